@@ -1,0 +1,392 @@
+//! Three-way merge of one knowledge item (SPEC.md section 4), shared by the
+//! hub's push path, `fleetkb merge` and the git merge driver.
+//!
+//! The merge works on canonical lines, not parsed triples: sides are sorted
+//! line lists, so every set operation is one linear walk, and only the lines
+//! a side changed are ever looked into (for functional properties). A
+//! conflict is a value, never an error: the caller keeps its own version and
+//! records the reasons.
+//!
+//! Sides follow git's names: `ours` is the branch merged into (the hub's
+//! `main`), `theirs` the incoming change (the pushing robot's version).
+
+use crate::canonical::CanonicalGraph;
+use crate::ids::ItemKind;
+use crate::validate::Violation;
+use std::collections::{BTreeSet, HashSet};
+use std::fmt;
+
+/// What makes a merged item a conflict besides a delete-versus-change.
+pub struct MergeRules<'a> {
+    /// IRIs of properties declared `owl:FunctionalProperty`.
+    pub functional: &'a HashSet<String>,
+    /// Validates a merged item of the given kind; `None` skips validation
+    /// (a merge with no known kind).
+    pub validate: Option<&'a dyn Fn(ItemKind, &CanonicalGraph) -> Vec<Violation>>,
+}
+
+impl fmt::Debug for MergeRules<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("MergeRules")
+            .field("functional", &self.functional.len())
+            .field("validate", &self.validate.is_some())
+            .finish()
+    }
+}
+
+impl MergeRules<'static> {
+    /// The rules of the bundled ontology and shapes.
+    pub fn bundled() -> Self {
+        static VALIDATE: fn(ItemKind, &CanonicalGraph) -> Vec<Violation> =
+            crate::validate::validate_item;
+        MergeRules {
+            functional: crate::ontology::Ontology::bundled().functional_properties(),
+            validate: Some(&VALIDATE),
+        }
+    }
+}
+
+/// Why a merged item is a conflict.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ConflictReason {
+    /// One side deleted the item, the other changed it.
+    DeleteVersusChange { deleted_by: Side },
+    /// A functional property of a subject ends up with several values.
+    FunctionalProperty {
+        subject: String,
+        property: String,
+        values: Vec<String>,
+    },
+    /// A property the shapes allow once ends up with several values.
+    SingleValued { violation: Violation },
+    /// The merged item breaks its shapes in another way.
+    Invalid { violation: Violation },
+}
+
+impl ConflictReason {
+    /// A short machine-readable code for the reason.
+    pub fn code(&self) -> &'static str {
+        match self {
+            ConflictReason::DeleteVersusChange { .. } => "delete_vs_change",
+            ConflictReason::FunctionalProperty { .. } => "functional_property",
+            ConflictReason::SingleValued { .. } => "single_valued",
+            ConflictReason::Invalid { .. } => "invalid",
+        }
+    }
+}
+
+impl fmt::Display for ConflictReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ConflictReason::DeleteVersusChange { deleted_by } => write!(
+                f,
+                "{deleted_by} deleted the item while {} changed it",
+                deleted_by.other()
+            ),
+            ConflictReason::FunctionalProperty {
+                subject,
+                property,
+                values,
+            } => write!(
+                f,
+                "{subject} would have {} values for {property}, which the ontology declares functional (one value): {}",
+                values.len(),
+                values.join(", ")
+            ),
+            ConflictReason::SingleValued { violation } => write!(
+                f,
+                "both sides set a single-valued property: {}",
+                violation.message
+            ),
+            ConflictReason::Invalid { violation } => {
+                write!(f, "the merged item is invalid: {}", violation.message)
+            }
+        }
+    }
+}
+
+/// One side of a three-way merge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    Ours,
+    Theirs,
+}
+
+impl Side {
+    fn other(self) -> Side {
+        match self {
+            Side::Ours => Side::Theirs,
+            Side::Theirs => Side::Ours,
+        }
+    }
+}
+
+impl fmt::Display for Side {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Side::Ours => "ours",
+            Side::Theirs => "theirs",
+        })
+    }
+}
+
+/// The result of merging one item.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ItemMerge {
+    /// The merged item; `None` when the item is deleted (or absent).
+    Clean(Option<CanonicalGraph>),
+    /// The sides clash. `candidate` is the plain set merge (what a person
+    /// editing the item by hand starts from); `None` for delete versus change.
+    Conflict {
+        reasons: Vec<ConflictReason>,
+        candidate: Option<CanonicalGraph>,
+    },
+}
+
+/// Merges one item three-way. An absent side and an empty graph are the same
+/// thing: the item does not exist there.
+pub fn merge_item(
+    kind: Option<ItemKind>,
+    base: Option<&CanonicalGraph>,
+    ours: Option<&CanonicalGraph>,
+    theirs: Option<&CanonicalGraph>,
+    rules: &MergeRules<'_>,
+) -> ItemMerge {
+    let (base, ours, theirs) = (present(base), present(ours), present(theirs));
+    if ours == theirs {
+        return ItemMerge::Clean(ours.cloned());
+    }
+    if ours == base {
+        return ItemMerge::Clean(theirs.cloned());
+    }
+    if theirs == base {
+        return ItemMerge::Clean(ours.cloned());
+    }
+    // Both sides changed the item, differently.
+    let (ours, theirs) = match (ours, theirs) {
+        (Some(o), Some(t)) => (o, t),
+        (None, _) => {
+            return conflict(ConflictReason::DeleteVersusChange {
+                deleted_by: Side::Ours,
+            });
+        }
+        (_, None) => {
+            return conflict(ConflictReason::DeleteVersusChange {
+                deleted_by: Side::Theirs,
+            });
+        }
+    };
+    let empty = CanonicalGraph::empty();
+    let base = base.unwrap_or(&empty);
+    let merged = set_merge(base, ours, theirs);
+
+    let mut reasons = functional_clashes(base, ours, theirs, &merged, rules.functional);
+    if let (Some(kind), Some(validate)) = (kind, rules.validate) {
+        for violation in validate(kind, &merged) {
+            reasons.push(if violation.component == "maxCount" {
+                ConflictReason::SingleValued { violation }
+            } else {
+                ConflictReason::Invalid { violation }
+            });
+        }
+    }
+    if reasons.is_empty() {
+        ItemMerge::Clean(Some(merged))
+    } else {
+        ItemMerge::Conflict {
+            reasons,
+            candidate: Some(merged),
+        }
+    }
+}
+
+fn present(graph: Option<&CanonicalGraph>) -> Option<&CanonicalGraph> {
+    graph.filter(|g| !g.is_empty())
+}
+
+fn conflict(reason: ConflictReason) -> ItemMerge {
+    ItemMerge::Conflict {
+        reasons: vec![reason],
+        candidate: None,
+    }
+}
+
+/// `base + (ours - base) + (theirs - base) - (base - ours) - (base - theirs)`:
+/// a line survives when both sides keep it or one side added it.
+fn set_merge(
+    base: &CanonicalGraph,
+    ours: &CanonicalGraph,
+    theirs: &CanonicalGraph,
+) -> CanonicalGraph {
+    let (b, o, t) = (base.lines(), ours.lines(), theirs.lines());
+    let (mut i, mut j, mut k) = (0, 0, 0);
+    let mut out = Vec::with_capacity(o.len().max(t.len()));
+    loop {
+        let next = match (o.get(j), t.get(k)) {
+            (None, None) => break,
+            (Some(x), None) => x,
+            (None, Some(y)) => y,
+            (Some(x), Some(y)) => x.min(y),
+        };
+        let in_o = o.get(j) == Some(next);
+        let in_t = t.get(k) == Some(next);
+        while b.get(i).is_some_and(|l| l < next) {
+            i += 1;
+        }
+        let in_b = b.get(i) == Some(next);
+        if (in_o && in_t) || !in_b {
+            out.push(next.clone());
+        }
+        if in_o {
+            j += 1;
+        }
+        if in_t {
+            k += 1;
+        }
+    }
+    CanonicalGraph::from_sorted_unique_lines(out)
+}
+
+/// Subjects whose functional properties the merge left with several values
+/// that neither side had on its own.
+fn functional_clashes(
+    base: &CanonicalGraph,
+    ours: &CanonicalGraph,
+    theirs: &CanonicalGraph,
+    merged: &CanonicalGraph,
+    functional: &HashSet<String>,
+) -> Vec<ConflictReason> {
+    if functional.is_empty() {
+        return Vec::new();
+    }
+    // Only subject-property pairs a side added to can have gained a value.
+    let mut touched: BTreeSet<(&str, &str)> = BTreeSet::new();
+    for line in ours.minus(base).into_iter().chain(theirs.minus(base)) {
+        if let Some((s, p)) = subject_and_predicate(line) {
+            if functional.contains(&p[1..p.len() - 1]) {
+                touched.insert((s, p));
+            }
+        }
+    }
+    let mut reasons = Vec::new();
+    for (s, p) in touched {
+        let prefix = format!("{s} {p} ");
+        let values = objects_with_prefix(merged, &prefix);
+        let most_on_one_side = objects_with_prefix(ours, &prefix)
+            .len()
+            .max(objects_with_prefix(theirs, &prefix).len());
+        if values.len() > 1 && values.len() > most_on_one_side {
+            reasons.push(ConflictReason::FunctionalProperty {
+                subject: s.to_owned(),
+                property: p.to_owned(),
+                values,
+            });
+        }
+    }
+    reasons
+}
+
+/// The objects of the lines starting with `prefix` (lines sharing a
+/// subject and predicate are contiguous in canonical order).
+fn objects_with_prefix(graph: &CanonicalGraph, prefix: &str) -> Vec<String> {
+    let lines = graph.lines();
+    let start = lines.partition_point(|l| l.as_str() < prefix);
+    lines[start..]
+        .iter()
+        .take_while(|l| l.starts_with(prefix))
+        .map(|l| l[prefix.len()..].trim_end_matches(" .").to_owned())
+        .collect()
+}
+
+/// The `<subject>` and `<predicate>` of a canonical line (no blank nodes,
+/// so both are IRIs in angle brackets, which cannot contain `>`).
+fn subject_and_predicate(line: &str) -> Option<(&str, &str)> {
+    let s_end = line.find("> ")? + 1;
+    let rest = &line[s_end + 1..];
+    let p_end = rest.find("> ")? + 1;
+    Some((&line[..s_end], &rest[..p_end]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn g(lines: &[&str]) -> CanonicalGraph {
+        CanonicalGraph::from_lines(lines.iter().map(|l| format!("{l} .")).collect())
+    }
+
+    fn no_rules() -> (HashSet<String>, ()) {
+        (HashSet::new(), ())
+    }
+
+    #[test]
+    fn set_merge_takes_both_sides_changes() {
+        let base = g(&["<a> <p> 1", "<a> <p> 2", "<a> <p> 3"]);
+        let ours = g(&["<a> <p> 1", "<a> <p> 3", "<a> <p> 4"]);
+        let theirs = g(&["<a> <p> 2", "<a> <p> 3", "<a> <p> 5"]);
+        let (functional, ()) = no_rules();
+        let rules = MergeRules {
+            functional: &functional,
+            validate: None,
+        };
+        let merged = merge_item(None, Some(&base), Some(&ours), Some(&theirs), &rules);
+        assert_eq!(
+            merged,
+            ItemMerge::Clean(Some(g(&["<a> <p> 3", "<a> <p> 4", "<a> <p> 5"])))
+        );
+    }
+
+    #[test]
+    fn delete_against_change_is_a_conflict_naming_who_deleted() {
+        let base = g(&["<a> <p> 1"]);
+        let ours = g(&["<a> <p> 2"]);
+        let functional = HashSet::new();
+        let rules = MergeRules {
+            functional: &functional,
+            validate: None,
+        };
+        let ItemMerge::Conflict { reasons, .. } =
+            merge_item(None, Some(&base), Some(&ours), None, &rules)
+        else {
+            panic!("expected a conflict");
+        };
+        assert_eq!(
+            reasons,
+            vec![ConflictReason::DeleteVersusChange {
+                deleted_by: Side::Theirs
+            }]
+        );
+        assert_eq!(
+            reasons[0].to_string(),
+            "theirs deleted the item while ours changed it"
+        );
+    }
+
+    #[test]
+    fn functional_property_with_two_new_values_is_a_conflict() {
+        let base = g(&["<http://x/s> <http://x/f> 1"]);
+        let ours = g(&["<http://x/s> <http://x/f> 2"]);
+        let theirs = g(&["<http://x/s> <http://x/f> 3"]);
+        let functional: HashSet<String> = ["http://x/f".to_owned()].into();
+        let rules = MergeRules {
+            functional: &functional,
+            validate: None,
+        };
+        let ItemMerge::Conflict { reasons, candidate } =
+            merge_item(None, Some(&base), Some(&ours), Some(&theirs), &rules)
+        else {
+            panic!("expected a conflict");
+        };
+        assert_eq!(reasons.len(), 1);
+        assert_eq!(reasons[0].code(), "functional_property");
+        assert_eq!(candidate.map(|c| c.len()), Some(2));
+    }
+
+    #[test]
+    fn subject_and_predicate_split_at_iri_ends() {
+        assert_eq!(
+            subject_and_predicate("<http://x/s> <http://x/p> \"a > b\" ."),
+            Some(("<http://x/s>", "<http://x/p>"))
+        );
+    }
+}

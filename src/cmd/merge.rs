@@ -1,0 +1,75 @@
+//! `fleetkb merge BASE OURS THEIRS`: the hub's item merge as a command and a
+//! git merge driver. Exit 0 merged, 1 conflict (reasons on stderr), 2 bad input.
+
+use super::item_file;
+use clap::Args;
+use fleetkb_core::ids::{ItemKind, ItemRef};
+use fleetkb_core::merge::{ItemMerge, MergeRules, merge_item};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The common ancestor's file (empty: the item did not exist).
+    pub base: PathBuf,
+    /// Our side's file (empty: deleted on our side).
+    pub ours: PathBuf,
+    /// Their side's file (empty: deleted on their side).
+    pub theirs: PathBuf,
+    /// The item's kind; validates the merged item against its shapes.
+    #[arg(long)]
+    pub kind: Option<ItemKind>,
+    /// The item's repository path (`{kind}/{id}.nt`, git's %P); sets the
+    /// kind when --kind is absent.
+    #[arg(long)]
+    pub path: Option<String>,
+    /// Write the result to this file instead of stdout (git's %A). On a
+    /// conflict the file gets the plain set merge for a person to edit.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Graph base under which blank nodes are skolemized.
+    #[arg(long, default_value = "https://kb.example.org/local/")]
+    pub graph_base: String,
+}
+
+pub fn run(args: MergeArgs) -> ExitCode {
+    let genid = format!("{}.well-known/genid/", args.graph_base);
+    let read = |p: &PathBuf| item_file::read(p, &genid);
+    let (base, ours, theirs) = match (read(&args.base), read(&args.ours), read(&args.theirs)) {
+        (Ok(b), Ok(o), Ok(t)) => (b, o, t),
+        (Err(e), _, _) | (_, Err(e), _) | (_, _, Err(e)) => return super::fail(2, e),
+    };
+    let kind = args.kind.or_else(|| {
+        args.path
+            .as_deref()
+            .and_then(ItemRef::from_repo_path)
+            .map(|item| item.kind)
+    });
+    let rules = MergeRules::bundled();
+    let (text, code) = match merge_item(kind, base.as_ref(), ours.as_ref(), theirs.as_ref(), &rules)
+    {
+        ItemMerge::Clean(merged) => (merged.map(|g| g.to_ntriples()).unwrap_or_default(), 0),
+        ItemMerge::Conflict { reasons, candidate } => {
+            eprintln!("fleetkb: merge conflict ({} reasons):", reasons.len());
+            for reason in &reasons {
+                eprintln!("  {}: {reason}", reason.code());
+            }
+            let kept = candidate.as_ref().or(ours.as_ref());
+            (kept.map(|g| g.to_ntriples()).unwrap_or_default(), 1)
+        }
+    };
+    let written = match &args.output {
+        Some(path) => std::fs::write(path, &text)
+            .map_err(|e| format!("{}: cannot write: {e}", path.display())),
+        None => {
+            use std::io::Write;
+            std::io::stdout()
+                .write_all(text.as_bytes())
+                .map_err(|e| format!("stdout: {e}"))
+        }
+    };
+    match written {
+        Ok(()) => ExitCode::from(code),
+        Err(e) => super::fail(2, e),
+    }
+}

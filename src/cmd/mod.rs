@@ -1,0 +1,18 @@
+//! One module per top-level subcommand; each exposes its clap arguments and
+//! a `run` that maps outcomes to exit codes.
+
+pub mod agent;
+pub mod check;
+pub mod demo;
+pub mod hub;
+mod item_file;
+pub mod merge;
+pub mod token;
+
+use std::process::ExitCode;
+
+/// Prints an error the way every command does and returns its exit code.
+pub fn fail(code: u8, message: impl std::fmt::Display) -> ExitCode {
+    eprintln!("fleetkb: {message}");
+    ExitCode::from(code)
+}
