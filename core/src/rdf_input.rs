@@ -2,10 +2,17 @@
 //! JSON-LD, with errors that name the line and column.
 //!
 //! Everything that turns bytes from outside into triples goes through
-//! [`parse_triples`]; it never panics and never returns partial data.
+//! [`parse_triples`] or [`parse_triples_with`]; they never panic and never
+//! return partial data. Before a parser sees the bytes, a cheap pre-scan
+//! ([`prescan`]) enforces the [`InputLimits`] (nesting depth, literal size,
+//! XML entity expansion), because the parsers keep their nesting on the heap
+//! without a bound and RDF/XML entities expand at declaration time; keep the
+//! pre-scan in front of every parser call.
+
+mod prescan;
 
 use oxigraph::io::{RdfFormat, RdfParser};
-use oxigraph::model::Triple;
+use oxigraph::model::{Term, Triple};
 
 /// An RDF syntax the core reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -41,6 +48,16 @@ impl RdfSyntax {
         }
     }
 
+    /// The syntax's usual name, for messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Turtle => "Turtle",
+            Self::NTriples => "N-Triples",
+            Self::RdfXml => "RDF/XML",
+            Self::JsonLd => "JSON-LD",
+        }
+    }
+
     fn format(self) -> RdfFormat {
         match self {
             Self::Turtle => RdfFormat::Turtle,
@@ -53,8 +70,17 @@ impl RdfSyntax {
     }
 }
 
+impl std::fmt::Display for RdfSyntax {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// Why input could not be read as RDF, with the position where known
-/// (1-based line and column).
+/// (1-based line and column, columns counted in characters).
+///
+/// The message starts with the syntax that was being read ("Turtle: ...")
+/// so that a person sees both what was expected and what went wrong.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("{}{message}", position.map(|(l, c)| format!("line {l}, column {c}: ")).unwrap_or_default())]
 pub struct RdfInputError {
@@ -64,18 +90,93 @@ pub struct RdfInputError {
     pub message: String,
 }
 
-/// Parses a document into triples; quads in named graphs are refused.
+/// Bounds on what one document may contain; input beyond them is refused
+/// with an [`RdfInputError`] before it can exhaust memory or stack.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct InputLimits {
+    /// Longest literal (or IRI, or XML entity expansion), in bytes.
+    pub max_literal_bytes: usize,
+    /// Deepest nesting of Turtle `[ ]` and `( )`, JSON arrays and objects,
+    /// and XML elements.
+    pub max_depth: usize,
+}
+
+impl InputLimits {
+    /// The limits [`parse_triples`] applies: literals up to 1 MiB, nesting
+    /// up to 64 levels.
+    pub const DEFAULT: InputLimits = InputLimits {
+        max_literal_bytes: 1 << 20,
+        max_depth: 64,
+    };
+
+    /// No limits at all; only for trusted input such as the bundled files.
+    pub const UNLIMITED: InputLimits = InputLimits {
+        max_literal_bytes: usize::MAX,
+        max_depth: usize::MAX,
+    };
+}
+
+impl Default for InputLimits {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// Parses a document into triples under the default [`InputLimits`];
+/// quads in named graphs are refused.
 pub fn parse_triples(
+    data: &[u8],
+    syntax: RdfSyntax,
+    base_iri: Option<&str>,
+) -> Result<Vec<Triple>, RdfInputError> {
+    parse_triples_with(data, syntax, base_iri, &InputLimits::DEFAULT)
+}
+
+/// Parses a document into triples under explicit limits; quads in named
+/// graphs are refused.
+pub fn parse_triples_with(
+    data: &[u8],
+    syntax: RdfSyntax,
+    base_iri: Option<&str>,
+    limits: &InputLimits,
+) -> Result<Vec<Triple>, RdfInputError> {
+    prescan::check(data, syntax, limits).map_err(|e| RdfInputError {
+        position: e.offset.map(|o| position_of(data, o)),
+        message: format!("{syntax}: {}", e.message),
+    })?;
+    let triples = match syntax {
+        RdfSyntax::RdfXml => parse_rdf_xml(data, base_iri)?,
+        _ => parse_generic(data, syntax, base_iri)?,
+    };
+    if limits.max_literal_bytes != usize::MAX {
+        // A backstop: the pre-scan bounds raw tokens, but escapes and
+        // JSON-LD values could still assemble a longer literal.
+        for t in &triples {
+            if let Term::Literal(l) = &t.object {
+                if l.value().len() > limits.max_literal_bytes {
+                    return Err(RdfInputError {
+                        position: None,
+                        message: format!(
+                            "{syntax}: a literal of {} bytes is longer than the limit of {} bytes",
+                            l.value().len(),
+                            limits.max_literal_bytes
+                        ),
+                    });
+                }
+            }
+        }
+    }
+    Ok(triples)
+}
+
+fn parse_generic(
     data: &[u8],
     syntax: RdfSyntax,
     base_iri: Option<&str>,
 ) -> Result<Vec<Triple>, RdfInputError> {
     let mut parser = RdfParser::from_format(syntax.format());
     if let Some(base) = base_iri {
-        parser = parser.with_base_iri(base).map_err(|e| RdfInputError {
-            position: None,
-            message: format!("base IRI {base:?} is not valid: {e}"),
-        })?;
+        parser = parser.with_base_iri(base).map_err(|e| bad_base(base, &e))?;
     }
     let mut out = Vec::new();
     for quad in parser.for_slice(data) {
@@ -83,14 +184,14 @@ pub fn parse_triples(
             let position = e.location().map(|r| (r.start.line + 1, r.start.column + 1));
             RdfInputError {
                 position,
-                message: e.to_string(),
+                message: with_hint(format!("{syntax}: {e}"), data, syntax),
             }
         })?;
         if !quad.graph_name.is_default_graph() {
             return Err(RdfInputError {
                 position: None,
                 message: format!(
-                    "a named graph ({}) is not allowed here; an item is one graph",
+                    "{syntax}: a named graph ({}) is not allowed here; an item is one graph",
                     quad.graph_name
                 ),
             });
@@ -98,6 +199,83 @@ pub fn parse_triples(
         out.push(Triple::new(quad.subject, quad.predicate, quad.object));
     }
     Ok(out)
+}
+
+/// RDF/XML goes to oxrdfxml directly because only its own slice parser
+/// tells where it stopped; oxigraph's wrapper drops the position.
+fn parse_rdf_xml(data: &[u8], base_iri: Option<&str>) -> Result<Vec<Triple>, RdfInputError> {
+    let mut parser = oxrdfxml::RdfXmlParser::new();
+    if let Some(base) = base_iri {
+        parser = parser.with_base_iri(base).map_err(|e| bad_base(base, &e))?;
+    }
+    let mut parser = parser.for_slice(data);
+    let mut out = Vec::new();
+    while let Some(triple) = parser.next() {
+        match triple {
+            Ok(t) => out.push(t),
+            Err(e) => {
+                let offset = usize::try_from(parser.buffer_position()).unwrap_or(usize::MAX);
+                return Err(RdfInputError {
+                    position: Some(position_of(data, offset.min(data.len()))),
+                    message: with_hint(format!("RDF/XML: {e}"), data, RdfSyntax::RdfXml),
+                });
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn bad_base(base: &str, e: &dyn std::fmt::Display) -> RdfInputError {
+    RdfInputError {
+        position: None,
+        message: format!("base IRI {base:?} is not valid: {e}"),
+    }
+}
+
+/// Adds "this looks like X" when the input plainly is another syntax than
+/// the one it was read as (a `.ttl` name on an RDF/XML file, say).
+fn with_hint(message: String, data: &[u8], syntax: RdfSyntax) -> String {
+    match sniff(data) {
+        Some(seen) if seen != syntax => {
+            format!("{message} (the input looks like {seen}, not {syntax})")
+        }
+        _ => message,
+    }
+}
+
+/// A guess at a document's syntax from its first bytes; `None` when unsure.
+pub fn sniff(data: &[u8]) -> Option<RdfSyntax> {
+    let data = data.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(data);
+    let start = data.iter().position(|b| !b.is_ascii_whitespace())?;
+    let head = &data[start..data.len().min(start + 256)];
+    let starts = |p: &[u8]| head.len() >= p.len() && head[..p.len()].eq_ignore_ascii_case(p);
+    if starts(b"<?xml") || starts(b"<rdf:") || starts(b"<!DOCTYPE") || starts(b"<!--") {
+        Some(RdfSyntax::RdfXml)
+    } else if head[0] == b'{' {
+        Some(RdfSyntax::JsonLd)
+    } else if starts(b"@prefix") || starts(b"@base") || starts(b"prefix ") || starts(b"base ") {
+        Some(RdfSyntax::Turtle)
+    } else {
+        None
+    }
+}
+
+/// The 1-based line and column (in characters) of a byte offset.
+pub(crate) fn position_of(data: &[u8], offset: usize) -> (u64, u64) {
+    let before = &data[..offset.min(data.len())];
+    let line_start = before
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(0, |i| i + 1);
+    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+    // Count characters, not bytes: every byte that does not continue a
+    // UTF-8 sequence starts one.
+    let column = before[line_start..]
+        .iter()
+        .filter(|&&b| (b & 0xC0) != 0x80)
+        .count()
+        + 1;
+    (line as u64, column as u64)
 }
 
 /// Parses lines the core wrote itself (canonical lines); they are valid by
