@@ -3,14 +3,19 @@
 //!
 //! A [`CanonicalGraph`] is a sorted, duplicate-free list of N-Triples lines
 //! with no blank nodes. Blank nodes are replaced by skolem IRIs whose names
-//! are hashes of the node's neighbourhood, so the same input gives the same
-//! file on every run and machine, and the same `[ ... ]` written in base,
-//! ours and theirs of a merge gets the same IRI on all three sides. Every
-//! constructor upholds the invariant; nothing may push an unsorted line.
+//! are hashes of the node's neighbourhood (see [`skolem`]), so the same input
+//! gives the same file on every run and machine, and the same `[ ... ]`
+//! written in base, ours and theirs of a merge gets the same IRI on all three
+//! sides. Every constructor upholds the invariant; nothing may push an
+//! unsorted line. Lines are written by [`push_line`], which must stay
+//! byte-identical to oxrdf's `Display` (a test checks it), because files
+//! written before and after any optimisation must compare equal.
 
-use oxigraph::model::{BlankNode, NamedNode, NamedOrBlankNode, Term, Triple};
-use sha2::{Digest, Sha256};
-use std::collections::HashMap;
+pub mod skolem;
+
+use crate::rdf_input::{InputLimits, RdfInputError, RdfSyntax};
+use oxigraph::io::{RdfFormat, RdfParser};
+use oxigraph::model::{Literal, NamedOrBlankNode, Term, Triple};
 
 /// An item's triples in canonical form: sorted, unique N-Triples lines.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Hash)]
@@ -29,26 +34,76 @@ impl CanonicalGraph {
     /// (normally [`crate::ids::GraphBase::genid_prefix`]).
     pub fn from_triples(triples: impl IntoIterator<Item = Triple>, genid_prefix: &str) -> Self {
         let triples: Vec<Triple> = triples.into_iter().collect();
-        let has_blank = triples.iter().any(|t| {
-            matches!(t.subject, NamedOrBlankNode::BlankNode(_))
-                || matches!(t.object, Term::BlankNode(_))
-        });
+        let has_blank = triples.iter().any(has_blank_node);
         let triples = if has_blank {
-            skolemize(triples, genid_prefix)
+            skolem::skolemize(triples, genid_prefix)
         } else {
             triples
         };
-        let lines = triples.iter().map(line_of).collect();
+        let lines = triples
+            .iter()
+            .map(|t| {
+                let mut line = String::with_capacity(line_len_hint(t));
+                push_line(&mut line, t);
+                line
+            })
+            .collect();
         Self::from_lines(lines)
     }
 
     /// Reads a document of any supported syntax into canonical form.
     pub fn parse(
         data: &[u8],
-        syntax: crate::rdf_input::RdfSyntax,
+        syntax: RdfSyntax,
         genid_prefix: &str,
-    ) -> Result<Self, crate::rdf_input::RdfInputError> {
+    ) -> Result<Self, RdfInputError> {
         let triples = crate::rdf_input::parse_triples(data, syntax, None)?;
+        Ok(Self::from_triples(triples, genid_prefix))
+    }
+
+    /// Reads N-Triples such as a repository file. Text that is already
+    /// canonical (every line exactly as [`push_line`] writes it, sorted,
+    /// unique, no blank nodes) is taken as it is, without re-sorting; any
+    /// other valid N-Triples is canonicalized. No input limits apply: this
+    /// is for files the hub wrote, which passed the limits on ingest.
+    pub fn parse_ntriples(text: &str, genid_prefix: &str) -> Result<Self, RdfInputError> {
+        let mut lines = text.split_terminator('\n');
+        let mut canonical = true;
+        let mut previous: Option<&str> = None;
+        let mut scratch = String::new();
+        let mut triples = Vec::new();
+        for quad in RdfParser::from_format(RdfFormat::NTriples).for_slice(text.as_bytes()) {
+            let quad = quad.map_err(|e| RdfInputError {
+                position: e.location().map(|r| (r.start.line + 1, r.start.column + 1)),
+                message: format!("N-Triples: {e}"),
+            })?;
+            let triple = Triple::new(quad.subject, quad.predicate, quad.object);
+            if canonical {
+                scratch.clear();
+                push_line(&mut scratch, &triple);
+                let line = lines.next();
+                canonical = line == Some(scratch.as_str())
+                    && previous.is_none_or(|p| p < scratch.as_str())
+                    && !has_blank_node(&triple);
+                previous = line;
+            }
+            triples.push(triple);
+        }
+        if canonical && lines.next().is_none() {
+            let lines = text.split_terminator('\n').map(str::to_owned).collect();
+            return Ok(Self::from_sorted_unique_lines(lines));
+        }
+        Ok(Self::from_triples(triples, genid_prefix))
+    }
+
+    /// Like [`CanonicalGraph::parse`] under explicit input limits.
+    pub fn parse_with(
+        data: &[u8],
+        syntax: RdfSyntax,
+        genid_prefix: &str,
+        limits: &InputLimits,
+    ) -> Result<Self, RdfInputError> {
+        let triples = crate::rdf_input::parse_triples_with(data, syntax, None, limits)?;
         Ok(Self::from_triples(triples, genid_prefix))
     }
 
@@ -119,100 +174,106 @@ impl CanonicalGraph {
     }
 }
 
+/// Whether a triple has a blank subject or object.
+pub(crate) fn has_blank_node(t: &Triple) -> bool {
+    matches!(t.subject, NamedOrBlankNode::BlankNode(_)) || matches!(t.object, Term::BlankNode(_))
+}
+
 /// The canonical N-Triples line of one triple without blank nodes.
 pub fn line_of(triple: &Triple) -> String {
-    format!("{triple} .")
+    let mut line = String::with_capacity(line_len_hint(triple));
+    push_line(&mut line, triple);
+    line
 }
 
-/// Replaces every blank node with a skolem IRI named by a hash of its
-/// neighbourhood, refined a few rounds so that nested `[ ... ]` nodes are
-/// told apart by what hangs below and above them.
-fn skolemize(triples: Vec<Triple>, genid_prefix: &str) -> Vec<Triple> {
-    const ROUNDS: usize = 4;
-    let mut labels: HashMap<BlankNode, [u8; 32]> = HashMap::new();
-    for t in &triples {
-        for b in blanks_of(t) {
-            labels.entry(b.clone()).or_insert([0; 32]);
+fn line_len_hint(t: &Triple) -> usize {
+    let object = match &t.object {
+        Term::NamedNode(n) => n.as_str().len() + 2,
+        Term::BlankNode(b) => b.as_str().len() + 2,
+        Term::Literal(l) => l.value().len() + l.datatype().as_str().len() + 6,
+    };
+    let subject = match &t.subject {
+        NamedOrBlankNode::NamedNode(n) => n.as_str().len() + 2,
+        NamedOrBlankNode::BlankNode(b) => b.as_str().len() + 2,
+    };
+    subject + t.predicate.as_str().len() + object + 6
+}
+
+/// Appends the N-Triples line of a triple (`<s> <p> o .`, no newline),
+/// byte-identical to `format!("{triple} .")`, without the formatting
+/// machinery.
+pub fn push_line(out: &mut String, t: &Triple) {
+    match &t.subject {
+        NamedOrBlankNode::NamedNode(n) => push_iri(out, n.as_str()),
+        NamedOrBlankNode::BlankNode(b) => {
+            out.push_str("_:");
+            out.push_str(b.as_str());
         }
     }
-    for _ in 0..ROUNDS {
-        let mut signatures: HashMap<&BlankNode, Vec<String>> = HashMap::new();
-        for t in &triples {
-            let subject = term_sig(&t.subject.clone().into(), &labels);
-            let object = term_sig(&t.object, &labels);
-            if let NamedOrBlankNode::BlankNode(b) = &t.subject {
-                if let Some((key, _)) = labels.get_key_value(b) {
-                    signatures
-                        .entry(key)
-                        .or_default()
-                        .push(format!("> {} {}", t.predicate, object));
-                }
-            }
-            if let Term::BlankNode(b) = &t.object {
-                if let Some((key, _)) = labels.get_key_value(b) {
-                    signatures
-                        .entry(key)
-                        .or_default()
-                        .push(format!("< {} {}", subject, t.predicate));
-                }
-            }
-        }
-        let next: HashMap<BlankNode, [u8; 32]> = signatures
-            .into_iter()
-            .map(|(b, mut sig)| {
-                sig.sort_unstable();
-                let mut h = Sha256::new();
-                for s in &sig {
-                    h.update(s.as_bytes());
-                    h.update(b"\n");
-                }
-                (b.clone(), h.finalize().into())
-            })
-            .collect();
-        labels = next;
-    }
-    let iri_of = |b: &BlankNode| -> NamedNode {
-        let hash = labels.get(b).copied().unwrap_or([0; 32]);
-        let hex: String = hash[..16].iter().map(|x| format!("{x:02x}")).collect();
-        NamedNode::new_unchecked(format!("{genid_prefix}{hex}"))
-    };
-    triples
-        .into_iter()
-        .map(|t| {
-            let subject = match t.subject {
-                NamedOrBlankNode::BlankNode(b) => NamedOrBlankNode::NamedNode(iri_of(&b)),
-                s => s,
-            };
-            let object = match t.object {
-                Term::BlankNode(b) => Term::NamedNode(iri_of(&b)),
-                o => o,
-            };
-            Triple::new(subject, t.predicate, object)
-        })
-        .collect()
+    out.push(' ');
+    push_iri(out, t.predicate.as_str());
+    out.push(' ');
+    push_term(out, &t.object);
+    out.push_str(" .");
 }
 
-fn blanks_of(t: &Triple) -> impl Iterator<Item = &BlankNode> {
-    let s = match &t.subject {
-        NamedOrBlankNode::BlankNode(b) => Some(b),
-        _ => None,
-    };
-    let o = match &t.object {
-        Term::BlankNode(b) => Some(b),
-        _ => None,
-    };
-    s.into_iter().chain(o)
-}
-
-fn term_sig(term: &Term, labels: &HashMap<BlankNode, [u8; 32]>) -> String {
+/// Appends one term in N-Triples form.
+pub fn push_term(out: &mut String, term: &Term) {
     match term {
+        Term::NamedNode(n) => push_iri(out, n.as_str()),
         Term::BlankNode(b) => {
-            let h = labels.get(b).copied().unwrap_or([0; 32]);
-            let hex: String = h[..8].iter().map(|x| format!("{x:02x}")).collect();
-            format!("_:{hex}")
+            out.push_str("_:");
+            out.push_str(b.as_str());
         }
-        other => other.to_string(),
+        Term::Literal(l) => push_literal(out, l),
     }
+}
+
+fn push_iri(out: &mut String, iri: &str) {
+    out.push('<');
+    out.push_str(iri);
+    out.push('>');
+}
+
+fn push_literal(out: &mut String, l: &Literal) {
+    push_quoted(out, l.value());
+    if let Some(language) = l.language() {
+        out.push('@');
+        out.push_str(language);
+    } else if l.datatype().as_str() != crate::vocab::xsd::STRING {
+        out.push_str("^^");
+        push_iri(out, l.datatype().as_str());
+    }
+}
+
+/// Quotes a string exactly as oxrdf's `print_quoted_str` does.
+fn push_quoted(out: &mut String, value: &str) {
+    out.push('"');
+    let needs_escape = value
+        .bytes()
+        .any(|b| b < 0x20 || b == 0x7F || b == b'"' || b == b'\\' || b == 0xEF);
+    if !needs_escape {
+        out.push_str(value);
+    } else {
+        for c in value.chars() {
+            match c {
+                '\u{8}' => out.push_str("\\b"),
+                '\t' => out.push_str("\\t"),
+                '\n' => out.push_str("\\n"),
+                '\u{C}' => out.push_str("\\f"),
+                '\r' => out.push_str("\\r"),
+                '"' => out.push_str("\\\""),
+                '\\' => out.push_str("\\\\"),
+                '\0'..='\u{1F}' | '\u{7F}' | '\u{FFFE}' | '\u{FFFF}' => {
+                    use std::fmt::Write;
+                    // Writing to a String cannot fail.
+                    let _ = write!(out, "\\u{:04X}", u32::from(c));
+                }
+                _ => out.push(c),
+            }
+        }
+    }
+    out.push('"');
 }
 
 #[cfg(test)]
