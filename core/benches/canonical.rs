@@ -93,17 +93,22 @@ pub fn blank_triples(n: usize) -> Vec<Triple> {
     let mut out = Vec::with_capacity(n);
     let mut k = 0u64;
     while out.len() < n {
-        let root = NamedNode::new_unchecked(format!(
-            "https://kb.example.org/demo/actions/a{}",
-            k / 10
-        ));
+        let root =
+            NamedNode::new_unchecked(format!("https://kb.example.org/demo/actions/a{}", k / 10));
         let b = BlankNode::new_unchecked(format!("b{k}"));
         out.push(Triple::new(root, kb("hasStep"), b.clone()));
-        out.push(Triple::new(b.clone(), kb("order"), Literal::from(k as i64 % 10)));
+        out.push(Triple::new(
+            b.clone(),
+            kb("order"),
+            Literal::from(k as i64 % 10),
+        ));
         out.push(Triple::new(
             b.clone(),
             kb("invokes"),
-            NamedNode::new_unchecked(format!("https://kb.example.org/demo/actions/x{}", rng.below(100))),
+            NamedNode::new_unchecked(format!(
+                "https://kb.example.org/demo/actions/x{}",
+                rng.below(100)
+            )),
         ));
         if k % 10 != 0 {
             let prev = BlankNode::new_unchecked(format!("b{}", k - 1));
@@ -172,7 +177,11 @@ pub fn run(n: usize) -> Vec<Figure> {
         triples: n,
         time: t,
     });
-    assert_eq!(graph.lines(), baseline.as_slice(), "canonical form differs from the baseline");
+    assert_eq!(
+        graph.lines(),
+        baseline.as_slice(),
+        "canonical form differs from the baseline"
+    );
 
     let text = graph.to_ntriples();
     let (again, t) = time(|| CanonicalGraph::parse_ntriples(&text, GENID));

@@ -92,7 +92,11 @@ fn canonical_text_takes_the_fast_path_and_anything_else_is_canonicalized() {
         text.trim_end().to_string(),
     ];
     for v in &variants {
-        assert_eq!(CanonicalGraph::parse_ntriples(v, GENID).as_ref(), Ok(&g), "{v}");
+        assert_eq!(
+            CanonicalGraph::parse_ntriples(v, GENID).as_ref(),
+            Ok(&g),
+            "{v}"
+        );
     }
     let blank = "<http://x/a> <http://x/q> _:z .\n_:z <http://x/r> \"1\"^^<http://www.w3.org/2001/XMLSchema#integer> .\n";
     let from_blank = CanonicalGraph::parse_ntriples(blank, GENID).expect("valid");
@@ -159,7 +163,13 @@ fn cycles_of_blank_nodes_terminate_and_keep_their_shape() {
     assert!(!g.to_ntriples().contains("_:"));
     // Relabelled and rotated, the ring canonicalizes to the same file.
     let rotated: String = (0..300)
-        .map(|i| format!("_:m{} <http://x/next> _:m{} .\n", (i + 7) % 300, (i + 8) % 300))
+        .map(|i| {
+            format!(
+                "_:m{} <http://x/next> _:m{} .\n",
+                (i + 7) % 300,
+                (i + 8) % 300
+            )
+        })
         .collect();
     assert_eq!(canon(&rotated), g);
 }
@@ -167,7 +177,9 @@ fn cycles_of_blank_nodes_terminate_and_keep_their_shape() {
 #[test]
 fn skolem_iris_are_stable_across_runs_and_machines() {
     // Pinned: a change here renames every skolem IRI in every repository.
-    let g = canon("@prefix kb: <https://w3id.org/fleetkb#> . <http://x/put> kb:parameter [ kb:name \"object\" ] .");
+    let g = canon(
+        "@prefix kb: <https://w3id.org/fleetkb#> . <http://x/put> kb:parameter [ kb:name \"object\" ] .",
+    );
     let b = format!("<{GENID}06c86c900360d6026c9852656ec47ba0>");
     assert_eq!(
         g.to_ntriples(),
@@ -217,7 +229,9 @@ fn canonical_form_ignores_blank_labels_and_triple_order() {
             shuffled.rotate_left((seed % len) as usize);
             shuffled.reverse();
             let second = CanonicalGraph::from_triples(
-                build(&shuffled, |b| format!("z{}", (u64::from(b) * 5 + seed) % 97)),
+                build(&shuffled, |b| {
+                    format!("z{}", (u64::from(b) * 5 + seed) % 97)
+                }),
                 GENID,
             );
             prop_assert_eq!(&first, &second);

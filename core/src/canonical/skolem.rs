@@ -55,10 +55,7 @@ fn term_hash(ntriples: &str) -> Color {
 /// `genid_prefix`; triples without blank nodes pass unchanged.
 pub fn skolemize(triples: Vec<Triple>, genid_prefix: &str) -> Vec<Triple> {
     let iris = skolem_iris(&triples, genid_prefix);
-    triples
-        .into_iter()
-        .map(|t| rename(t, &iris))
-        .collect()
+    triples.into_iter().map(|t| rename(t, &iris)).collect()
 }
 
 /// The skolem IRI each blank node of `triples` gets.
@@ -108,7 +105,10 @@ pub fn skolem_iris(triples: &[Triple], genid_prefix: &str) -> HashMap<BlankNode,
         .enumerate()
         .map(|(i, b)| {
             let hex: String = colors[i].iter().map(|x| format!("{x:02x}")).collect();
-            (b.clone(), NamedNode::new_unchecked(format!("{genid_prefix}{hex}")))
+            (
+                b.clone(),
+                NamedNode::new_unchecked(format!("{genid_prefix}{hex}")),
+            )
         })
         .collect()
 }
@@ -198,14 +198,22 @@ fn color_nodes(n: usize, edges: &[Edge]) -> Vec<Color> {
 /// differing further out would otherwise share names. The nodes are ranked
 /// by colour (a label-free order), every triple of the component is written
 /// with ranks, and each node's name hashes that text with its rank.
-fn name_component(members: &[usize], edges: &[Edge], incident: &[Vec<usize>], colors: &mut [Color]) {
+fn name_component(
+    members: &[usize],
+    edges: &[Edge],
+    incident: &[Vec<usize>],
+    colors: &mut [Color],
+) {
     let mut ranked: Vec<(Color, usize)> = members.iter().map(|&v| (colors[v], v)).collect();
     ranked.sort_unstable();
     let mut rank = HashMap::with_capacity(members.len());
     for (r, &(_, v)) in ranked.iter().enumerate() {
         rank.insert(v, r as u64);
     }
-    let mut edge_ids: Vec<usize> = members.iter().flat_map(|&v| incident[v].iter().copied()).collect();
+    let mut edge_ids: Vec<usize> = members
+        .iter()
+        .flat_map(|&v| incident[v].iter().copied())
+        .collect();
     edge_ids.sort_unstable();
     edge_ids.dedup();
     let end_bytes = |end: End| -> [u8; 17] {
@@ -282,10 +290,12 @@ fn refine(
                     End::Fixed(c) => c,
                 };
                 if matches!(edge.subject, End::Blank(x) if x == v) {
-                    s.items.push(item(b'>', &edge.predicate, &end_color(edge.object)));
+                    s.items
+                        .push(item(b'>', &edge.predicate, &end_color(edge.object)));
                 }
                 if matches!(edge.object, End::Blank(x) if x == v) {
-                    s.items.push(item(b'<', &edge.predicate, &end_color(edge.subject)));
+                    s.items
+                        .push(item(b'<', &edge.predicate, &end_color(edge.subject)));
                 }
             }
             s.items.sort_unstable();
