@@ -7,6 +7,7 @@
 
 pub mod canonical;
 pub mod ids;
+pub mod items;
 pub mod merge;
 pub mod ontology;
 pub mod patch;

@@ -69,6 +69,25 @@ pub mod kb {
         IS_FAR = "isFar";
     }
 
+    // Object signatures (items module): geometry and perception. The shape
+    // classes say "Shape" so that they never clash with object classes such
+    // as kb:Box.
+    terms! {
+        SHAPE = "shape";
+        BOX_SHAPE = "BoxShape";
+        CYLINDER_SHAPE = "CylinderShape";
+        SPHERE_SHAPE = "SphereShape";
+        SIZE_X = "sizeX";
+        SIZE_Y = "sizeY";
+        SIZE_Z = "sizeZ";
+        RADIUS = "radius";
+        HEIGHT = "height";
+        PERCEPTUAL_SIGNATURE_PROP = "perceptualSignature";
+        PERCEPTUAL_SIGNATURE = "PerceptualSignature";
+        SENSOR = "sensor";
+        CODE = "code";
+    }
+
     /// A `kb:` term from its local name.
     pub fn iri(local: &str) -> String {
         format!("{NS}{local}")
