@@ -110,7 +110,7 @@ pub fn blank_triples(n: usize) -> Vec<Triple> {
                 rng.below(100)
             )),
         ));
-        if k % 10 != 0 {
+        if !k.is_multiple_of(10) {
             let prev = BlankNode::new_unchecked(format!("b{}", k - 1));
             out.push(Triple::new(b, kb("dependsOn"), prev));
         }

@@ -67,31 +67,23 @@ impl CanonicalGraph {
     /// other valid N-Triples is canonicalized. No input limits apply: this
     /// is for files the hub wrote, which passed the limits on ingest.
     pub fn parse_ntriples(text: &str, genid_prefix: &str) -> Result<Self, RdfInputError> {
-        let mut lines = text.split_terminator('\n');
-        let mut canonical = true;
         let mut previous: Option<&str> = None;
-        let mut scratch = String::new();
+        let canonical = text.split_terminator('\n').all(|line| {
+            let ok = previous.is_none_or(|p| p < line) && is_canonical_line(line);
+            previous = Some(line);
+            ok
+        });
+        if canonical {
+            let lines = text.split_terminator('\n').map(str::to_owned).collect();
+            return Ok(Self::from_sorted_unique_lines(lines));
+        }
         let mut triples = Vec::new();
         for quad in RdfParser::from_format(RdfFormat::NTriples).for_slice(text.as_bytes()) {
             let quad = quad.map_err(|e| RdfInputError {
                 position: e.location().map(|r| (r.start.line + 1, r.start.column + 1)),
                 message: format!("N-Triples: {e}"),
             })?;
-            let triple = Triple::new(quad.subject, quad.predicate, quad.object);
-            if canonical {
-                scratch.clear();
-                push_line(&mut scratch, &triple);
-                let line = lines.next();
-                canonical = line == Some(scratch.as_str())
-                    && previous.is_none_or(|p| p < scratch.as_str())
-                    && !has_blank_node(&triple);
-                previous = line;
-            }
-            triples.push(triple);
-        }
-        if canonical && lines.next().is_none() {
-            let lines = text.split_terminator('\n').map(str::to_owned).collect();
-            return Ok(Self::from_sorted_unique_lines(lines));
+            triples.push(Triple::new(quad.subject, quad.predicate, quad.object));
         }
         Ok(Self::from_triples(triples, genid_prefix))
     }
@@ -110,7 +102,7 @@ impl CanonicalGraph {
     /// Sorts and deduplicates lines that are already valid N-Triples lines
     /// without blank nodes; the caller guarantees the lines' validity.
     pub(crate) fn from_lines(mut lines: Vec<String>) -> Self {
-        lines.sort_unstable();
+        sort_lines(&mut lines);
         lines.dedup();
         Self { lines }
     }
@@ -172,6 +164,109 @@ impl CanonicalGraph {
         }
         out
     }
+}
+
+/// Sorts lines bytewise. Item lines share long prefixes (the fleet's IRIs),
+/// so each line is keyed by the 8 bytes after the prefix all lines share and
+/// most comparisons are one integer compare; ties fall back to the strings.
+/// Lines never hold a NUL byte (it is written `\u0000`), so the zero padding
+/// of short keys orders a prefix first, as the string order does.
+fn sort_lines(lines: &mut Vec<String>) {
+    if lines.len() < 64 {
+        lines.sort_unstable();
+        return;
+    }
+    let first = lines[0].as_bytes();
+    let mut lcp = first.len();
+    for l in lines.iter() {
+        let b = l.as_bytes();
+        lcp = lcp.min(b.len());
+        lcp = first[..lcp]
+            .iter()
+            .zip(b)
+            .take_while(|(x, y)| x == y)
+            .count();
+        if lcp == 0 {
+            break;
+        }
+    }
+    let key = |l: &str| -> u64 {
+        let b = &l.as_bytes()[lcp..];
+        let mut k = [0u8; 8];
+        let n = b.len().min(8);
+        k[..n].copy_from_slice(&b[..n]);
+        u64::from_be_bytes(k)
+    };
+    let mut keyed: Vec<(u64, String)> = lines.drain(..).map(|l| (key(&l), l)).collect();
+    keyed.sort_unstable_by(|a, b| a.0.cmp(&b.0).then_with(|| a.1.cmp(&b.1)));
+    lines.extend(keyed.into_iter().map(|(_, l)| l));
+}
+
+/// Whether a line is exactly what [`push_line`] writes for some triple
+/// without blank nodes: `<s> <p> o .` with valid IRIs, a literal quoted and
+/// escaped as [`push_quoted`] does, a lower-case language tag, no
+/// `^^xsd:string`. This is the fast path's whole validation, so it must
+/// accept nothing the N-Triples parser would refuse or read differently.
+fn is_canonical_line(line: &str) -> bool {
+    fn take_iri(s: &str) -> Option<&str> {
+        let s = s.strip_prefix('<')?;
+        let end = s.find('>')?;
+        oxigraph::model::NamedNodeRef::new(&s[..end]).ok()?;
+        Some(&s[end + 1..])
+    }
+    fn check(line: &str) -> Option<()> {
+        let rest = line.strip_suffix(" .")?;
+        let rest = take_iri(rest)?.strip_prefix(' ')?;
+        let object = take_iri(rest)?.strip_prefix(' ')?;
+        if object.starts_with('<') {
+            return take_iri(object)?.is_empty().then_some(());
+        }
+        let after = canonical_quoted(object)?;
+        if after.is_empty() {
+            Some(())
+        } else if let Some(tag) = after.strip_prefix('@') {
+            let l = Literal::new_language_tagged_literal("", tag).ok()?;
+            (l.language() == Some(tag)).then_some(())
+        } else {
+            let dt = after.strip_prefix("^^")?;
+            let inner = dt.strip_prefix('<')?.strip_suffix('>')?;
+            (take_iri(dt)?.is_empty() && inner != crate::vocab::xsd::STRING).then_some(())
+        }
+    }
+    check(line).is_some()
+}
+
+/// The rest after a string quoted exactly as [`push_quoted`] writes it.
+fn canonical_quoted(s: &str) -> Option<&str> {
+    let body = s.strip_prefix('"')?;
+    let mut chars = body.char_indices();
+    while let Some((i, c)) = chars.next() {
+        match c {
+            '"' => return Some(&body[i + 1..]),
+            '\\' => match chars.next()?.1 {
+                'b' | 't' | 'n' | 'f' | 'r' | '"' | '\\' => {}
+                'u' => {
+                    let mut v = 0u32;
+                    for _ in 0..4 {
+                        let d = chars.next()?.1;
+                        if d.is_ascii_lowercase() {
+                            return None;
+                        }
+                        v = v * 16 + d.to_digit(16)?;
+                    }
+                    let escaped_as_u = matches!(v, 0..=0x1F | 0x7F | 0xFFFE | 0xFFFF)
+                        && !matches!(v, 0x8 | 0x9 | 0xA | 0xC | 0xD);
+                    if !escaped_as_u {
+                        return None;
+                    }
+                }
+                _ => return None,
+            },
+            '\0'..='\u{1F}' | '\u{7F}' | '\u{FFFE}' | '\u{FFFF}' => return None,
+            _ => {}
+        }
+    }
+    None
 }
 
 /// Whether a triple has a blank subject or object.

@@ -778,15 +778,16 @@ impl<'a> Parser<'a> {
                     let o = self.term(o)?;
                     let end = self.last_end;
                     let mut graph = GraphName::DefaultGraph;
-                    if let Some(t) = self.peek()? {
-                        if !matches!(t.kind, Tok::Dot) && t.start.0 == end.0 {
-                            let g = self.next()?.expect("peeked a token");
-                            let at = g.start;
-                            graph = match self.term(g)? {
-                                Term::NamedNode(n) => GraphName::NamedNode(n),
-                                _ => return Err(err(at, "a graph name must be an IRI")),
-                            };
-                        }
+                    if let Some(t) = self.peek()?
+                        && !matches!(t.kind, Tok::Dot)
+                        && t.start.0 == end.0
+                    {
+                        let g = self.next()?.expect("peeked a token");
+                        let at = g.start;
+                        graph = match self.term(g)? {
+                            Term::NamedNode(n) => GraphName::NamedNode(n),
+                            _ => return Err(err(at, "a graph name must be an IRI")),
+                        };
                     }
                     self.expect_dot(word)?;
                     patch.changes.push(Change {

@@ -152,17 +152,17 @@ pub fn parse_triples_with(
         // A backstop: the pre-scan bounds raw tokens, but escapes and
         // JSON-LD values could still assemble a longer literal.
         for t in &triples {
-            if let Term::Literal(l) = &t.object {
-                if l.value().len() > limits.max_literal_bytes {
-                    return Err(RdfInputError {
-                        position: None,
-                        message: format!(
-                            "{syntax}: a literal of {} bytes is longer than the limit of {} bytes",
-                            l.value().len(),
-                            limits.max_literal_bytes
-                        ),
-                    });
-                }
+            if let Term::Literal(l) = &t.object
+                && l.value().len() > limits.max_literal_bytes
+            {
+                return Err(RdfInputError {
+                    position: None,
+                    message: format!(
+                        "{syntax}: a literal of {} bytes is longer than the limit of {} bytes",
+                        l.value().len(),
+                        limits.max_literal_bytes
+                    ),
+                });
             }
         }
     }

@@ -65,6 +65,19 @@ fn lines_are_byte_identical_to_oxrdf_display() {
                 l,
             );
             prop_assert_eq!(line_of(&t), format!("{t} ."));
+            // The fast path of parse_ntriples reads the line back to itself,
+            // and oxigraph's parser agrees on what it means.
+            let text = format!("{}\n", line_of(&t));
+            let read = CanonicalGraph::parse_ntriples(&text, GENID).expect("our own line");
+            prop_assert_eq!(read.lines(), &[line_of(&t)][..]);
+            let parsed = parse_triples(text.as_bytes(), RdfSyntax::NTriples, None).expect("valid");
+            prop_assert_eq!(&parsed, &vec![t.clone()]);
+            // Non-canonical spellings of the same triple land on the same line.
+            let spaced = format!("{}   <http://x/p>\t{} .\n", t.subject, t.object);
+            prop_assert_eq!(
+                CanonicalGraph::parse_ntriples(&spaced, GENID).expect("valid"),
+                read
+            );
             Ok(())
         })
         .expect("lines match Display");
@@ -86,11 +99,19 @@ fn canonical_text_takes_the_fast_path_and_anything_else_is_canonicalized() {
         format!("{text}{}", lines[0]),
         text.replace("> <", ">   <"),
         format!("# a comment\n{text}"),
-        text.replace("\"\\u00E9\"", "\"\\u00E9\""),
         text.replace('é', "\\u00E9"),
         text.replace(" .\n", ".\n"),
         text.trim_end().to_string(),
+        text.replace("b\\n", "b\\u000A"),
+        text.replace("@fr", "@FR"),
+        text.replace(
+            "\"b\\n\"",
+            "\"b\\n\"^^<http://www.w3.org/2001/XMLSchema#string>",
+        ),
     ];
+    for v in &variants[8..] {
+        assert_ne!(v, &text, "the variant changes the text");
+    }
     for v in &variants {
         assert_eq!(
             CanonicalGraph::parse_ntriples(v, GENID).as_ref(),

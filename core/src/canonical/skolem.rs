@@ -160,10 +160,10 @@ fn color_nodes(n: usize, edges: &[Edge]) -> Vec<Color> {
         if let End::Blank(s) = e.subject {
             incident[s].push(i);
         }
-        if let End::Blank(o) = e.object {
-            if !matches!(e.subject, End::Blank(s) if s == o) {
-                incident[o].push(i);
-            }
+        if let End::Blank(o) = e.object
+            && !matches!(e.subject, End::Blank(s) if s == o)
+        {
+            incident[o].push(i);
         }
         if let (End::Blank(s), End::Blank(o)) = (e.subject, e.object) {
             let (a, b) = (find(&mut parent, s), find(&mut parent, o));
