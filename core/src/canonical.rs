@@ -67,14 +67,19 @@ impl CanonicalGraph {
     /// other valid N-Triples is canonicalized. No input limits apply: this
     /// is for files the hub wrote, which passed the limits on ingest.
     pub fn parse_ntriples(text: &str, genid_prefix: &str) -> Result<Self, RdfInputError> {
-        let mut previous: Option<&str> = None;
-        let canonical = text.split_terminator('\n').all(|line| {
-            let ok = previous.is_none_or(|p| p < line) && is_canonical_line(line);
-            previous = Some(line);
-            ok
-        });
-        if canonical {
-            let lines = text.split_terminator('\n').map(str::to_owned).collect();
+        Self::parse_ntriples_against(text, genid_prefix, &CanonicalGraph::empty())
+    }
+
+    /// Like [`CanonicalGraph::parse_ntriples`], trusting the lines `known`
+    /// already holds: a three-way merge reads base first and then only
+    /// checks the lines ours and theirs changed (a linear walk, since both
+    /// are sorted).
+    pub fn parse_ntriples_against(
+        text: &str,
+        genid_prefix: &str,
+        known: &CanonicalGraph,
+    ) -> Result<Self, RdfInputError> {
+        if let Some(lines) = canonical_lines(text, known) {
             return Ok(Self::from_sorted_unique_lines(lines));
         }
         let mut triples = Vec::new();
@@ -207,14 +212,59 @@ fn sort_lines(lines: &mut Vec<String>) {
 /// escaped as [`push_quoted`] does, a lower-case language tag, no
 /// `^^xsd:string`. This is the fast path's whole validation, so it must
 /// accept nothing the N-Triples parser would refuse or read differently.
-fn is_canonical_line(line: &str) -> bool {
-    fn take_iri(s: &str) -> Option<&str> {
+/// The lines of `text` when it is canonical (sorted, unique, every line as
+/// [`push_line`] writes it), or `None`. Lines that `known` holds are trusted;
+/// every distinct IRI is validated once.
+fn canonical_lines(text: &str, known: &CanonicalGraph) -> Option<Vec<String>> {
+    let mut checked = IriCache::default();
+    let known = known.lines();
+    let mut k = 0;
+    let mut previous: Option<&str> = None;
+    let mut lines = Vec::with_capacity(text.len() / 64);
+    for line in text.split_terminator('\n') {
+        if previous.is_some_and(|p| p >= line) {
+            return None;
+        }
+        previous = Some(line);
+        while k < known.len() && known[k].as_str() < line {
+            k += 1;
+        }
+        let trusted = known.get(k).is_some_and(|l| l == line);
+        if !trusted && !is_canonical_line(line, &mut checked) {
+            return None;
+        }
+        lines.push(line.to_owned());
+    }
+    Some(lines)
+}
+
+/// IRIs already validated in one pass: item files repeat their subjects and
+/// predicates on every line, and full IRI validation dominates the cost.
+#[derive(Default)]
+struct IriCache<'a> {
+    valid: std::collections::HashSet<&'a str>,
+}
+
+impl<'a> IriCache<'a> {
+    fn check(&mut self, iri: &'a str) -> bool {
+        if self.valid.contains(iri) {
+            return true;
+        }
+        let ok = oxigraph::model::NamedNodeRef::new(iri).is_ok();
+        if ok {
+            self.valid.insert(iri);
+        }
+        ok
+    }
+}
+
+fn is_canonical_line<'a>(line: &'a str, cache: &mut IriCache<'a>) -> bool {
+    let mut take_iri = |s: &'a str| -> Option<&'a str> {
         let s = s.strip_prefix('<')?;
         let end = s.find('>')?;
-        oxigraph::model::NamedNodeRef::new(&s[..end]).ok()?;
-        Some(&s[end + 1..])
-    }
-    fn check(line: &str) -> Option<()> {
+        cache.check(&s[..end]).then_some(&s[end + 1..])
+    };
+    let mut check = |line: &'a str| -> Option<()> {
         let rest = line.strip_suffix(" .")?;
         let rest = take_iri(rest)?.strip_prefix(' ')?;
         let object = take_iri(rest)?.strip_prefix(' ')?;
@@ -232,7 +282,7 @@ fn is_canonical_line(line: &str) -> bool {
             let inner = dt.strip_prefix('<')?.strip_suffix('>')?;
             (take_iri(dt)?.is_empty() && inner != crate::vocab::xsd::STRING).then_some(())
         }
-    }
+    };
     check(line).is_some()
 }
 

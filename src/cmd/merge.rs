@@ -34,10 +34,21 @@ pub struct MergeArgs {
 
 pub fn run(args: MergeArgs) -> ExitCode {
     let genid = format!("{}.well-known/genid/", args.graph_base);
-    let read = |p: &PathBuf| item_file::read(p, &genid);
-    let (base, ours, theirs) = match (read(&args.base), read(&args.ours), read(&args.theirs)) {
-        (Ok(b), Ok(o), Ok(t)) => (b, o, t),
-        (Err(e), _, _) | (_, Err(e), _) | (_, _, Err(e)) => return super::fail(2, e),
+    let base = match item_file::read(&args.base, &genid) {
+        Ok(b) => b,
+        Err(e) => return super::fail(2, e),
+    };
+    // Ours and theirs mostly repeat base: read them side by side, checking
+    // only the lines they changed.
+    let read = |p: &PathBuf| item_file::read_against(p, &genid, base.as_ref());
+    let (ours, theirs) = std::thread::scope(|s| {
+        let theirs = s.spawn(|| read(&args.theirs));
+        let ours = read(&args.ours);
+        (ours, theirs.join().unwrap_or_else(|_| Err("reading theirs failed".into())))
+    });
+    let (ours, theirs) = match (ours, theirs) {
+        (Ok(o), Ok(t)) => (o, t),
+        (Err(e), _) | (_, Err(e)) => return super::fail(2, e),
     };
     let kind = args.kind.or_else(|| {
         args.path
