@@ -12,5 +12,6 @@ pub mod ontology;
 pub mod patch;
 pub mod rdf_input;
 pub mod reason;
+pub mod shacl;
 pub mod validate;
 pub mod vocab;

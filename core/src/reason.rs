@@ -1,12 +1,332 @@
 //! Reasoning: the entailments robots rely on, kept apart from what was
 //! asserted.
 //!
-//! STUB: interface fixed, implementation owned by the semantics work.
+//! OWL 2 RL materialization is done by the `reasonable` crate (subclass and
+//! subproperty closure, type inheritance, domain and range, equivalent
+//! classes and properties, inverse, symmetric and transitive properties,
+//! disjointness checks). Two things are fleetkb's own:
+//!
+//! - rules `p kb:propertyConjunctionOf q1, q2, ...` (the ontology states
+//!   `kb:focusesOn` from `kb:looksAt` and `kb:pointsAt`, seed 001), applied
+//!   to the closure and fed back until nothing new appears;
+//! - the unique-name assumption for functional properties: fleetkb never
+//!   concludes that two IRIs name one thing because a functional property
+//!   has two values (OWL's `prp-fp` would make the table `owl:sameAs` the
+//!   shelf and copy every fact). Declarations of `owl:FunctionalProperty`
+//!   and `owl:InverseFunctionalProperty` are kept from `reasonable`, and a
+//!   second value is reported as a [`Diagnostic`] instead, like the merge
+//!   reports it as a conflict.
+//!
+//! The one thing to know before changing it: [`Reasoner::infer`] returns
+//! only new triples, sorted by their N-Triples line, without the noise every
+//! OWL closure carries (`x a owl:Thing`, reflexive `owl:sameAs`,
+//! `rdfs:subClassOf` and equivalences) and without triples that mention a
+//! blank node (restriction classes: a query cannot name them, and their
+//! labels change from run to run, which would make the output
+//! non-deterministic). The function is graph-agnostic: callers pass one
+//! graph's triples (one agent's model, or the fleet's items) with the
+//! ontology.
 
-use oxigraph::model::Triple;
+use crate::canonical::line_of;
+use crate::vocab::{owl, rdf, rdfs};
+use oxigraph::model::{NamedNode, NamedOrBlankNode, Term, Triple};
+use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+/// `kb:propertyConjunctionOf`.
+pub const PROPERTY_CONJUNCTION_OF: &str = "https://w3id.org/fleetkb#propertyConjunctionOf";
+const OWL_THING: &str = "http://www.w3.org/2002/07/owl#Thing";
+const OWL_NOTHING: &str = "http://www.w3.org/2002/07/owl#Nothing";
+const OWL_SAME_AS: &str = "http://www.w3.org/2002/07/owl#sameAs";
+const OWL_EQUIVALENT_PROPERTY: &str = "http://www.w3.org/2002/07/owl#equivalentProperty";
+const OWL_INVERSE_FUNCTIONAL: &str = "http://www.w3.org/2002/07/owl#InverseFunctionalProperty";
+/// Rounds of rule application before giving up (each round only adds).
+const MAX_RULE_ROUNDS: usize = 32;
+
+/// Something the reasoner found wrong with the knowledge: an inconsistency
+/// OWL 2 RL detects (disjoint classes or properties, ...) or a functional
+/// property with several values.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Diagnostic {
+    /// The rule that found it (`cax-dw`, `prp-pdw`, `prp-fp`, ...).
+    pub rule: String,
+    /// What is inconsistent, in words.
+    pub message: String,
+}
+
+impl std::fmt::Display for Diagnostic {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "[{}] {}", self.rule, self.message)
+    }
+}
+
+/// What reasoning over some triples produced.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Inference {
+    /// Entailed triples not asserted, sorted by N-Triples line, unique.
+    pub triples: Vec<Triple>,
+    /// Inconsistencies found, sorted.
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+/// A reasoner holding an ontology (the TBox) to reason over data with.
+#[derive(Debug, Clone, Default)]
+pub struct Reasoner {
+    tbox: Vec<Triple>,
+}
+
+impl Reasoner {
+    /// A reasoner over these ontology triples.
+    pub fn new(tbox: Vec<Triple>) -> Self {
+        Self { tbox }
+    }
+
+    /// A reasoner over the bundled ontology, built once.
+    pub fn bundled() -> &'static Reasoner {
+        static REASONER: std::sync::OnceLock<Reasoner> = std::sync::OnceLock::new();
+        REASONER
+            .get_or_init(|| Reasoner::new(crate::ontology::Ontology::bundled().triples().to_vec()))
+    }
+
+    /// The ontology triples this reasoner starts from.
+    pub fn tbox(&self) -> &[Triple] {
+        &self.tbox
+    }
+
+    /// Reasons over the ontology and `data` together: the triples entailed
+    /// that neither states, and the inconsistencies found.
+    pub fn infer(&self, data: &[Triple]) -> Inference {
+        let mut asserted: HashSet<&Triple> = HashSet::with_capacity(self.tbox.len() + data.len());
+        asserted.extend(self.tbox.iter());
+        asserted.extend(data.iter());
+        let asserted: Vec<&Triple> = asserted.into_iter().collect();
+        closure_of(&asserted)
+    }
+}
 
 /// The triples entailed by `asserted` (ontology and data together) that are
 /// not themselves asserted.
-pub fn infer(_asserted: &[Triple]) -> Vec<Triple> {
-    Vec::new()
+pub fn infer(asserted: &[Triple]) -> Vec<Triple> {
+    Reasoner::default().infer(asserted).triples
+}
+
+/// A `p kb:propertyConjunctionOf q1, q2, ...` rule.
+#[derive(Debug)]
+struct ConjunctionRule {
+    head: NamedNode,
+    body: Vec<NamedNode>,
+}
+
+fn closure_of(asserted: &[&Triple]) -> Inference {
+    let mut functional: BTreeSet<&str> = BTreeSet::new();
+    let mut inverse_functional: BTreeSet<&str> = BTreeSet::new();
+    let mut rules: BTreeMap<NamedNode, Vec<NamedNode>> = BTreeMap::new();
+    let mut input: Vec<Triple> = Vec::with_capacity(asserted.len());
+    for t in asserted {
+        let p = t.predicate.as_str();
+        if p == rdf::TYPE {
+            if let (NamedOrBlankNode::NamedNode(s), Term::NamedNode(o)) = (&t.subject, &t.object) {
+                match o.as_str() {
+                    owl::FUNCTIONAL_PROPERTY => {
+                        functional.insert(s.as_str());
+                        continue;
+                    }
+                    OWL_INVERSE_FUNCTIONAL => {
+                        inverse_functional.insert(s.as_str());
+                        continue;
+                    }
+                    _ => {}
+                }
+            }
+        }
+        if p == PROPERTY_CONJUNCTION_OF {
+            if let (NamedOrBlankNode::NamedNode(s), Term::NamedNode(o)) = (&t.subject, &t.object) {
+                rules.entry(s.clone()).or_default().push(o.clone());
+            }
+        }
+        input.push((*t).clone());
+    }
+    let rules: Vec<ConjunctionRule> = rules
+        .into_iter()
+        .map(|(head, mut body)| {
+            body.sort();
+            ConjunctionRule { head, body }
+        })
+        .collect();
+
+    let run = catch_unwind(AssertUnwindSafe(|| materialize(input, &rules)));
+    let (closure, mut diagnostics) = match run {
+        Ok(result) => result,
+        Err(_) => {
+            return Inference {
+                triples: Vec::new(),
+                diagnostics: vec![Diagnostic {
+                    rule: "reasoner".to_owned(),
+                    message: "the OWL 2 RL reasoner failed on this input; no triples were inferred"
+                        .to_owned(),
+                }],
+            };
+        }
+    };
+
+    diagnostics.extend(functional_clashes(&closure, &functional, false));
+    diagnostics.extend(functional_clashes(&closure, &inverse_functional, true));
+    diagnostics.sort();
+    diagnostics.dedup();
+
+    let asserted: HashSet<&Triple> = asserted.iter().copied().collect();
+    let mut lines: Vec<(String, Triple)> = closure
+        .into_iter()
+        .filter(|t| !asserted.contains(t) && !is_noise(t))
+        .map(|t| (line_of(&t), t))
+        .collect();
+    lines.sort_unstable_by(|a, b| a.0.cmp(&b.0));
+    lines.dedup_by(|a, b| a.0 == b.0);
+    Inference {
+        triples: lines.into_iter().map(|(_, t)| t).collect(),
+        diagnostics,
+    }
+}
+
+/// Runs `reasonable` to a fixpoint, then the conjunction rules, feeding
+/// their conclusions back until nothing new appears.
+fn materialize(input: Vec<Triple>, rules: &[ConjunctionRule]) -> (Vec<Triple>, Vec<Diagnostic>) {
+    let mut r = reasonable::reasoner::Reasoner::new();
+    r.load_triples(input);
+    r.reason();
+    for _ in 0..MAX_RULE_ROUNDS {
+        if rules.is_empty() {
+            break;
+        }
+        let new = apply_rules(r.view_output(), rules);
+        if new.is_empty() {
+            break;
+        }
+        r.load_triples(new);
+        r.reason();
+    }
+    let diagnostics = r
+        .errors()
+        .iter()
+        .map(|e| Diagnostic {
+            rule: e.rule().to_owned(),
+            message: e.message().to_owned(),
+        })
+        .collect();
+    (r.get_triples(), diagnostics)
+}
+
+/// The conclusions of the rules over `closure` that it does not hold yet.
+fn apply_rules(closure: &[Triple], rules: &[ConjunctionRule]) -> Vec<Triple> {
+    let wanted: HashSet<&str> = rules
+        .iter()
+        .flat_map(|r| r.body.iter().chain([&r.head]))
+        .map(NamedNode::as_str)
+        .collect();
+    let mut pairs: HashMap<&str, HashSet<(&NamedOrBlankNode, &Term)>> = HashMap::new();
+    for t in closure {
+        let p = t.predicate.as_str();
+        if wanted.contains(p) {
+            pairs.entry(p).or_default().insert((&t.subject, &t.object));
+        }
+    }
+    let empty = HashSet::new();
+    let mut out = Vec::new();
+    for rule in rules {
+        let Some((first, rest)) = rule.body.split_first() else {
+            continue;
+        };
+        let have = pairs.get(rule.head.as_str()).unwrap_or(&empty);
+        let mut found: Vec<(&NamedOrBlankNode, &Term)> = pairs
+            .get(first.as_str())
+            .unwrap_or(&empty)
+            .iter()
+            .filter(|pair| {
+                rest.iter()
+                    .all(|q| pairs.get(q.as_str()).is_some_and(|set| set.contains(*pair)))
+            })
+            .filter(|pair| !have.contains(*pair))
+            .copied()
+            .collect();
+        found.sort_by_key(|(s, o)| (s.to_string(), o.to_string()));
+        out.extend(
+            found
+                .into_iter()
+                .map(|(s, o)| Triple::new(s.clone(), rule.head.clone(), o.clone())),
+        );
+    }
+    out
+}
+
+/// Subjects (or, for inverse functional properties, objects) with several
+/// values of a property declared to allow one.
+fn functional_clashes(
+    closure: &[Triple],
+    props: &BTreeSet<&str>,
+    inverse: bool,
+) -> Vec<Diagnostic> {
+    if props.is_empty() {
+        return Vec::new();
+    }
+    let mut values: BTreeMap<(String, &str), BTreeSet<String>> = BTreeMap::new();
+    for t in closure {
+        let p = t.predicate.as_str();
+        if props.contains(p) {
+            let (key, value) = if inverse {
+                (t.object.to_string(), t.subject.to_string())
+            } else {
+                (t.subject.to_string(), t.object.to_string())
+            };
+            values.entry((key, p)).or_default().insert(value);
+        }
+    }
+    values
+        .into_iter()
+        .filter(|(_, v)| v.len() > 1)
+        .map(|((node, p), v)| {
+            let list: Vec<String> = v.into_iter().collect();
+            let message = if inverse {
+                format!(
+                    "{node} is the value of <{p}> for {} subjects ({}), but the property is declared inverse functional (one subject per value)",
+                    list.len(),
+                    list.join(", ")
+                )
+            } else {
+                format!(
+                    "{node} has {} values for <{p}> ({}), but the property is declared functional (one value); fleetkb does not conclude they are the same thing",
+                    list.len(),
+                    list.join(", ")
+                )
+            };
+            Diagnostic {
+                rule: if inverse { "prp-ifp" } else { "prp-fp" }.to_owned(),
+                message,
+            }
+        })
+        .collect()
+}
+
+/// Entailments every OWL closure carries that tell a robot nothing, and
+/// triples mentioning blank nodes.
+fn is_noise(t: &Triple) -> bool {
+    let NamedOrBlankNode::NamedNode(s) = &t.subject else {
+        return true;
+    };
+    let o = match &t.object {
+        Term::NamedNode(o) => Some(o.as_str()),
+        Term::BlankNode(_) => return true,
+        _ => None,
+    };
+    let p = t.predicate.as_str();
+    let reflexive = o == Some(s.as_str());
+    match p {
+        rdf::TYPE => {
+            o == Some(OWL_THING)
+                || (matches!(s.as_str(), OWL_THING | OWL_NOTHING) && o == Some(owl::CLASS))
+        }
+        OWL_SAME_AS | owl::EQUIVALENT_CLASS | OWL_EQUIVALENT_PROPERTY => reflexive,
+        rdfs::SUB_CLASS_OF => reflexive || o == Some(OWL_THING),
+        rdfs::SUB_PROPERTY_OF => reflexive,
+        _ => false,
+    }
 }

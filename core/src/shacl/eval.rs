@@ -1,0 +1,641 @@
+//! Evaluation of parsed shapes over one canonical graph.
+//!
+//! The graph is indexed once: its lines are already sorted by subject, so
+//! each subject's triples are one contiguous run (found through a hash map)
+//! and, within it, each predicate's values are contiguous too (IRIs cannot
+//! contain `>`), so a path lookup is a binary search. Only the predicates
+//! the targets need get a by-predicate list; the object index for inverse
+//! paths is built only when a shape uses one.
+
+use super::{Constraint, NodeKind, Path, Shapes, Target};
+use crate::canonical::CanonicalGraph;
+use crate::ontology::Ontology;
+use crate::validate::Violation;
+use crate::vocab::{rdf, rdfs, xsd};
+use std::collections::{BTreeSet, HashMap, HashSet};
+
+const RDF_TYPE_NT: &str = "<http://www.w3.org/1999/02/22-rdf-syntax-ns#type>";
+const SUB_CLASS_OF_NT: &str = "<http://www.w3.org/2000/01/rdf-schema#subClassOf>";
+
+/// One canonical graph, indexed for shape evaluation.
+#[derive(Debug)]
+pub struct Index<'a> {
+    /// (subject, predicate, object) in line order, N-Triples terms.
+    triples: Vec<(&'a str, &'a str, &'a str)>,
+    /// Subject -> its run in `triples`.
+    subjects: HashMap<&'a str, (usize, usize)>,
+    /// Predicate -> indices into `triples`, for the predicates targets use.
+    by_predicate: HashMap<&'a str, Vec<usize>>,
+    /// Object -> indices into `triples`, when inverse paths are used.
+    by_object: Option<HashMap<&'a str, Vec<usize>>>,
+    /// Data-graph `rdfs:subClassOf` edges, IRIs without brackets.
+    sub_class_edges: Vec<(&'a str, &'a str)>,
+}
+
+/// Splits a canonical line `<s> <p> o .` into its three terms.
+fn split(line: &str) -> Option<(&str, &str, &str)> {
+    let s_end = line.find("> ")? + 1;
+    let rest = line.get(s_end + 1..)?;
+    let p_end = rest.find("> ")? + 1;
+    let object = rest.get(p_end + 1..)?.strip_suffix(" .")?;
+    Some((&line[..s_end], &rest[..p_end], object))
+}
+
+fn strip_brackets(term: &str) -> Option<&str> {
+    term.strip_prefix('<')?.strip_suffix('>')
+}
+
+impl<'a> Index<'a> {
+    /// Indexes the graph for these shapes.
+    pub fn new(graph: &'a CanonicalGraph, shapes: &Shapes) -> Self {
+        let mut wanted: HashSet<&str> = HashSet::from([RDF_TYPE_NT]);
+        for n in &shapes.nodes {
+            for t in &n.targets {
+                if let Target::SubjectsOf(p) | Target::ObjectsOf(p) = t {
+                    wanted.insert(p.as_str());
+                }
+            }
+        }
+        let lines = graph.lines();
+        let mut triples = Vec::with_capacity(lines.len());
+        let mut subjects: HashMap<&str, (usize, usize)> = HashMap::new();
+        let mut by_predicate: HashMap<&str, Vec<usize>> = HashMap::new();
+        let mut sub_class_edges = Vec::new();
+        for line in lines {
+            let Some((s, p, o)) = split(line) else {
+                continue;
+            };
+            let i = triples.len();
+            triples.push((s, p, o));
+            subjects
+                .entry(s)
+                .and_modify(|r| r.1 = i + 1)
+                .or_insert((i, i + 1));
+            if wanted.contains(p) {
+                // Keys borrow from the shapes' strings only for lookup; store
+                // the graph's own slice so the index outlives nothing.
+                by_predicate.entry(p).or_default().push(i);
+            }
+            if p == SUB_CLASS_OF_NT {
+                if let (Some(sub), Some(sup)) = (strip_brackets(s), strip_brackets(o)) {
+                    sub_class_edges.push((sub, sup));
+                }
+            }
+        }
+        let by_object = shapes.uses_inverse.then(|| {
+            let mut m: HashMap<&str, Vec<usize>> = HashMap::new();
+            for (i, (_, _, o)) in triples.iter().enumerate() {
+                m.entry(*o).or_default().push(i);
+            }
+            m
+        });
+        Index {
+            triples,
+            subjects,
+            by_predicate,
+            by_object,
+            sub_class_edges,
+        }
+    }
+
+    /// The values of `predicate` (N-Triples form) on `focus`.
+    pub fn objects(&self, focus: &str, predicate: &str) -> Vec<&'a str> {
+        let Some(&(start, end)) = self.subjects.get(focus) else {
+            return Vec::new();
+        };
+        let run = &self.triples[start..end];
+        let first = run.partition_point(|t| t.1 < predicate);
+        run[first..]
+            .iter()
+            .take_while(|t| t.1 == predicate)
+            .map(|t| t.2)
+            .collect()
+    }
+
+    fn subjects_with_object(&self, object: &str, predicate: &str) -> Vec<&'a str> {
+        let Some(by_object) = &self.by_object else {
+            return Vec::new();
+        };
+        let mut out: Vec<&str> = by_object
+            .get(object)
+            .into_iter()
+            .flatten()
+            .map(|&i| self.triples[i])
+            .filter(|t| t.1 == predicate)
+            .map(|t| t.0)
+            .collect();
+        out.dedup();
+        out
+    }
+
+    fn values(&self, focus: &str, path: &Path) -> Vec<&'a str> {
+        match path {
+            Path::Predicate(p) => self.objects(focus, p),
+            Path::Inverse(p) => self.subjects_with_object(focus, p),
+        }
+    }
+
+    /// Every class that is `class` or below it, through the ontology and
+    /// the graph's own `rdfs:subClassOf` triples (IRIs without brackets).
+    fn descendants<'o>(&self, class: &'o str, ontology: &'o Ontology) -> BTreeSet<&'o str>
+    where
+        'a: 'o,
+    {
+        let mut set = ontology.subclasses(class);
+        if self.sub_class_edges.is_empty() {
+            return set;
+        }
+        loop {
+            let mut grew = false;
+            for &(sub, sup) in &self.sub_class_edges {
+                if set.contains(sup) && !set.contains(sub) {
+                    for s in ontology.subclasses(sub) {
+                        set.insert(s);
+                    }
+                    set.insert(sub);
+                    grew = true;
+                }
+            }
+            if !grew {
+                return set;
+            }
+        }
+    }
+
+    /// Subjects typed with `class` or one of its subclasses, N-Triples form.
+    pub fn instances_of(&self, class: &str, ontology: &Ontology) -> BTreeSet<&'a str> {
+        let classes = self.descendants(class, ontology);
+        let mut out = BTreeSet::new();
+        for &i in self.by_predicate.get(RDF_TYPE_NT).into_iter().flatten() {
+            let (s, _, o) = self.triples[i];
+            if strip_brackets(o).is_some_and(|c| classes.contains(c)) {
+                out.insert(s);
+            }
+        }
+        out
+    }
+
+    fn is_instance_of(&self, node: &str, class: &str, ontology: &Ontology) -> bool {
+        let mut seen: HashSet<String> = HashSet::new();
+        let mut stack: Vec<String> = self
+            .objects(node, RDF_TYPE_NT)
+            .into_iter()
+            .filter_map(strip_brackets)
+            .map(str::to_owned)
+            .collect();
+        while let Some(t) = stack.pop() {
+            if !seen.insert(t.clone()) {
+                continue;
+            }
+            if t == class || ontology.is_subclass_of(&t, class) {
+                return true;
+            }
+            for s in ontology.superclasses(&t) {
+                if !seen.contains(s) {
+                    stack.push(s.to_owned());
+                }
+            }
+            for &(sub, sup) in &self.sub_class_edges {
+                if sub == t {
+                    stack.push(sup.to_owned());
+                }
+            }
+        }
+        false
+    }
+
+    fn focus_nodes(&self, target: &Target, ontology: &Ontology) -> BTreeSet<&'a str>
+    where
+        Self: Sized,
+    {
+        match target {
+            Target::Class(c) => self.instances_of(c, ontology),
+            Target::Node(_) => BTreeSet::new(),
+            Target::SubjectsOf(p) | Target::ObjectsOf(p) => self
+                .by_predicate
+                .get(p.as_str())
+                .into_iter()
+                .flatten()
+                .map(|&i| {
+                    let (s, _, o) = self.triples[i];
+                    if matches!(target, Target::SubjectsOf(_)) {
+                        s
+                    } else {
+                        o
+                    }
+                })
+                .collect(),
+        }
+    }
+}
+
+/// Every violation of `shapes` in `graph`, sorted and without duplicates.
+pub fn validate_graph(
+    shapes: &Shapes,
+    ontology: &Ontology,
+    graph: &CanonicalGraph,
+) -> Vec<Violation> {
+    let index = Index::new(graph, shapes);
+    validate_indexed(shapes, ontology, &index)
+}
+
+/// [`validate_graph`] over an index the caller built (and may reuse).
+pub fn validate_indexed(shapes: &Shapes, ontology: &Ontology, index: &Index<'_>) -> Vec<Violation> {
+    let mut run = Run {
+        shapes,
+        ontology,
+        index,
+        done: HashSet::new(),
+        out: Vec::new(),
+    };
+    for (i, node) in shapes.nodes.iter().enumerate() {
+        let mut foci: BTreeSet<String> = BTreeSet::new();
+        for t in &node.targets {
+            match t {
+                Target::Node(n) => {
+                    foci.insert(n.clone());
+                }
+                other => foci.extend(
+                    index
+                        .focus_nodes(other, ontology)
+                        .into_iter()
+                        .map(str::to_owned),
+                ),
+            }
+        }
+        for f in foci {
+            run.check_node(i, &f);
+        }
+    }
+    let mut out = run.out;
+    out.sort_by(|a, b| {
+        (&a.focus, &a.path, a.component, &a.message).cmp(&(
+            &b.focus,
+            &b.path,
+            b.component,
+            &b.message,
+        ))
+    });
+    out.dedup();
+    out
+}
+
+struct Run<'r, 'a> {
+    shapes: &'r Shapes,
+    ontology: &'r Ontology,
+    index: &'r Index<'a>,
+    /// (shape, focus) pairs already checked: stops sh:node cycles and keeps
+    /// a node reached twice from reporting twice.
+    done: HashSet<(usize, String)>,
+    out: Vec<Violation>,
+}
+
+impl Run<'_, '_> {
+    fn check_node(&mut self, shape: usize, focus: &str) {
+        if !self.done.insert((shape, focus.to_owned())) {
+            return;
+        }
+        let node = &self.shapes.nodes[shape];
+        let noun = node.noun.clone().unwrap_or_else(|| "node".to_owned());
+        for c in &node.constraints {
+            self.check(c, &noun, focus, None, &[focus], node.message.as_deref());
+        }
+        for ps in &node.properties {
+            let values = self.index.values(focus, &ps.path);
+            for c in &ps.constraints {
+                self.check(
+                    c,
+                    &noun,
+                    focus,
+                    Some(&ps.path),
+                    &values,
+                    ps.message.as_deref(),
+                );
+            }
+        }
+    }
+
+    fn check(
+        &mut self,
+        c: &Constraint,
+        noun: &str,
+        focus: &str,
+        path: Option<&Path>,
+        values: &[&str],
+        message: Option<&str>,
+    ) {
+        let path_words = path.map_or_else(String::new, |p| match p {
+            Path::Predicate(p) => compact(p),
+            Path::Inverse(p) => format!("^{}", compact(p)),
+        });
+        let tail = |default: String| message.map_or(default, str::to_owned);
+        let mut report = |text: String| {
+            self.out.push(Violation {
+                focus: focus.to_owned(),
+                path: path.map(Path::to_ntriples),
+                component: c.component(),
+                message: text,
+            });
+        };
+        // "has kb:order 1.5" for property values, "is 1.5" for the focus.
+        let has = |v: &str| {
+            if path.is_some() {
+                format!("{noun} {focus} has {path_words} {}", show(v))
+            } else {
+                format!("{noun} {focus} is {}", show(v))
+            }
+        };
+        match c {
+            Constraint::MinCount(n) if values.len() < *n => {
+                let head = if values.is_empty() {
+                    format!("{noun} {focus} has no {path_words}")
+                } else {
+                    format!(
+                        "{noun} {focus} has {} values for {path_words}, fewer than {n}",
+                        values.len()
+                    )
+                };
+                report(format!(
+                    "{head}; {}",
+                    tail(format!("it needs at least {n}"))
+                ));
+            }
+            Constraint::MaxCount(n) if values.len() > *n => {
+                let mut shown: Vec<String> = values.iter().take(5).map(|v| show(v)).collect();
+                if values.len() > 5 {
+                    shown.push("...".to_owned());
+                }
+                report(format!(
+                    "{noun} {focus} has {} values for {path_words} ({}), more than {n}; {}",
+                    values.len(),
+                    shown.join(", "),
+                    tail(format!("it allows at most {n}"))
+                ));
+            }
+            Constraint::Datatype(dt) => {
+                for v in values.iter().filter(|v| !has_datatype(v, dt)) {
+                    report(format!(
+                        "{}, which is not a valid {} literal; {}",
+                        has(v),
+                        compact_iri(dt),
+                        tail(format!("it must be a {} literal", compact_iri(dt)))
+                    ));
+                }
+            }
+            Constraint::NodeKind(k) => {
+                for v in values.iter().filter(|v| !is_kind(v, *k)) {
+                    report(format!(
+                        "{}, which is not {}; {}",
+                        has(v),
+                        k.describe(),
+                        tail(format!("it must be {}", k.describe()))
+                    ));
+                }
+            }
+            Constraint::Class(class) => {
+                let bad: Vec<&str> = values
+                    .iter()
+                    .copied()
+                    .filter(|v| !self.index.is_instance_of(v, class, self.ontology))
+                    .collect();
+                for v in bad {
+                    report(format!(
+                        "{}, which is not typed {}; {}",
+                        has(v),
+                        compact_iri(class),
+                        tail(format!("it must be an instance of {}", compact_iri(class)))
+                    ));
+                }
+            }
+            Constraint::In(allowed) => {
+                let names: Vec<String> = allowed.iter().map(|a| show(a)).collect();
+                for v in values.iter().filter(|v| !allowed.iter().any(|a| a == *v)) {
+                    report(format!(
+                        "{}, which is not one of {}; {}",
+                        has(v),
+                        names.join(", "),
+                        tail(format!("it must be one of {}", names.join(", ")))
+                    ));
+                }
+            }
+            Constraint::HasValue(required) if !values.contains(&required.as_str()) => {
+                let head = if path.is_some() {
+                    format!("{noun} {focus} lacks {path_words} {}", show(required))
+                } else {
+                    format!("{noun} {focus} is not {}", show(required))
+                };
+                report(format!(
+                    "{head}; {}",
+                    tail(format!("it must have {}", show(required)))
+                ));
+            }
+            Constraint::Node(j) => {
+                let values: Vec<String> = values.iter().map(|v| (*v).to_owned()).collect();
+                for v in values {
+                    self.check_node(*j, &v);
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
+/// Prefixes used to shorten IRIs in messages.
+const PREFIXES: [(&str, &str); 7] = [
+    ("kb:", crate::vocab::kb::NS),
+    ("rdf:", rdf::NS),
+    ("rdfs:", rdfs::NS),
+    ("xsd:", xsd::NS),
+    ("owl:", crate::vocab::owl::NS),
+    ("prov:", crate::vocab::prov::NS),
+    ("sh:", crate::vocab::sh::NS),
+];
+
+/// An IRI without brackets as `kb:x`, or `<iri>` when no prefix fits.
+fn compact_iri(iri: &str) -> String {
+    for (prefix, ns) in PREFIXES {
+        if let Some(local) = iri.strip_prefix(ns) {
+            if !local.is_empty()
+                && local
+                    .chars()
+                    .all(|c| c.is_alphanumeric() || c == '_' || c == '-')
+            {
+                return format!("{prefix}{local}");
+            }
+        }
+    }
+    format!("<{iri}>")
+}
+
+/// An N-Triples IRI term shortened with [`compact_iri`].
+fn compact(term: &str) -> String {
+    strip_brackets(term).map_or_else(|| term.to_owned(), compact_iri)
+}
+
+/// A value as shown in a message: vocabulary IRIs shortened, other IRIs and
+/// literals in N-Triples form (datatype IRIs shortened).
+fn show(term: &str) -> String {
+    if term.starts_with('<') {
+        let c = compact(term);
+        // Keep data IRIs whole: people look them up.
+        if c.starts_with('<') {
+            term.to_owned()
+        } else {
+            c
+        }
+    } else if let Some((lex, Suffix::Datatype(dt))) = literal_parts(term) {
+        format!("\"{lex}\"^^{}", compact_iri(dt))
+    } else {
+        term.to_owned()
+    }
+}
+
+enum Suffix<'a> {
+    Plain,
+    Lang,
+    Datatype(&'a str),
+}
+
+/// The (escaped) lexical form and suffix of an N-Triples literal.
+fn literal_parts(term: &str) -> Option<(&str, Suffix<'_>)> {
+    let body = term.strip_prefix('"')?;
+    let close = body.rfind('"')?;
+    let (lex, suffix) = (&body[..close], &body[close + 1..]);
+    let suffix = if suffix.is_empty() {
+        Suffix::Plain
+    } else if suffix.starts_with('@') {
+        Suffix::Lang
+    } else {
+        Suffix::Datatype(suffix.strip_prefix("^^<")?.strip_suffix('>')?)
+    };
+    Some((lex, suffix))
+}
+
+fn is_kind(term: &str, kind: NodeKind) -> bool {
+    // Canonical graphs hold no blank nodes: skolem IRIs stand for them and
+    // count as blank nodes here, as they were blank in the input.
+    let iri = term.starts_with('<');
+    let literal = term.starts_with('"');
+    let blank = term.starts_with("_:") || (iri && term.contains("/.well-known/genid/"));
+    match kind {
+        NodeKind::Iri => iri && !blank,
+        NodeKind::BlankNode => blank,
+        NodeKind::Literal => literal,
+        NodeKind::BlankNodeOrIri => iri || blank,
+        NodeKind::BlankNodeOrLiteral => blank || literal,
+        NodeKind::IriOrLiteral => (iri && !blank) || literal,
+    }
+}
+
+fn has_datatype(term: &str, datatype: &str) -> bool {
+    let Some((lex, suffix)) = literal_parts(term) else {
+        return false;
+    };
+    let actual = match suffix {
+        Suffix::Plain => xsd::STRING,
+        Suffix::Lang => rdf::LANG_STRING,
+        Suffix::Datatype(dt) => dt,
+    };
+    actual == datatype && lexically_valid(lex, datatype)
+}
+
+/// Whether a lexical form is valid for the XSD types the shapes use; other
+/// datatypes are taken as written.
+fn lexically_valid(lex: &str, datatype: &str) -> bool {
+    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    let unsigned = |s: &str| s.strip_prefix(['+', '-']).unwrap_or(s).to_owned();
+    match datatype {
+        xsd::INTEGER => digits(&unsigned(lex)),
+        xsd::DECIMAL => {
+            let u = unsigned(lex);
+            match u.split_once('.') {
+                Some((a, b)) => {
+                    (a.is_empty() || digits(a))
+                        && (b.is_empty() || digits(b))
+                        && !(a.is_empty() && b.is_empty())
+                }
+                None => digits(&u),
+            }
+        }
+        xsd::DOUBLE => matches!(lex, "INF" | "-INF" | "+INF" | "NaN") || lex.parse::<f64>().is_ok(),
+        xsd::BOOLEAN => matches!(lex, "true" | "false" | "1" | "0"),
+        xsd::DATE_TIME => valid_date_time(lex),
+        _ => true,
+    }
+}
+
+/// `-?YYYY-MM-DDThh:mm:ss(.s+)?(Z|(+|-)hh:mm)?`
+fn valid_date_time(lex: &str) -> bool {
+    let Some((date, time)) = lex.split_once('T') else {
+        return false;
+    };
+    let date = date.strip_prefix('-').unwrap_or(date);
+    let parts: Vec<&str> = date.split('-').collect();
+    let num = |s: &str, len: usize, max: u32| {
+        s.len() == len
+            && s.bytes().all(|b| b.is_ascii_digit())
+            && s.parse::<u32>().is_ok_and(|n| n <= max)
+    };
+    let [y, m, d] = parts.as_slice() else {
+        return false;
+    };
+    let year_ok = y.len() >= 4 && y.bytes().all(|b| b.is_ascii_digit());
+    if !(year_ok && num(m, 2, 12) && num(d, 2, 31) && *m != "00" && *d != "00") {
+        return false;
+    }
+    let (clock, zone) = match time.find(['Z', '+', '-']) {
+        Some(i) => (&time[..i], &time[i..]),
+        None => (time, ""),
+    };
+    let zone_ok = match zone {
+        "" | "Z" => true,
+        z => {
+            let z = &z[1..];
+            matches!(z.split_once(':'), Some((h, m)) if num(h, 2, 14) && num(m, 2, 59))
+        }
+    };
+    let (hms, frac) = match clock.split_once('.') {
+        Some((a, f)) => (a, Some(f)),
+        None => (clock, None),
+    };
+    let hms: Vec<&str> = hms.split(':').collect();
+    let clock_ok = matches!(hms.as_slice(), [h, m, s] if num(h, 2, 24) && num(m, 2, 59) && num(s, 2, 60))
+        && frac.is_none_or(|f| !f.is_empty() && f.bytes().all(|b| b.is_ascii_digit()));
+    zone_ok && clock_ok
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn canonical_lines_split_into_terms() {
+        assert_eq!(
+            split("<http://x/s> <http://x/p> \"a > b .\"@en ."),
+            Some(("<http://x/s>", "<http://x/p>", "\"a > b .\"@en"))
+        );
+        assert_eq!(split("garbage"), None);
+    }
+
+    #[test]
+    fn lexical_forms_are_checked_for_common_xsd_types() {
+        for (lex, dt, ok) in [
+            ("12", xsd::INTEGER, true),
+            ("-3", xsd::INTEGER, true),
+            ("1.5", xsd::INTEGER, false),
+            ("", xsd::INTEGER, false),
+            ("1.5", xsd::DECIMAL, true),
+            (".", xsd::DECIMAL, false),
+            ("2024-05-01T10:00:00Z", xsd::DATE_TIME, true),
+            ("2024-05-01T10:00:00.25+02:00", xsd::DATE_TIME, true),
+            ("2024-05-01T10:00:00", xsd::DATE_TIME, true),
+            ("2024-05-01", xsd::DATE_TIME, false),
+            ("2024-13-01T10:00:00Z", xsd::DATE_TIME, false),
+            ("yesterday", xsd::DATE_TIME, false),
+            ("true", xsd::BOOLEAN, true),
+            ("yes", xsd::BOOLEAN, false),
+        ] {
+            assert_eq!(lexically_valid(lex, dt), ok, "{lex} {dt}");
+        }
+    }
+}
