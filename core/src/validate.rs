@@ -139,9 +139,9 @@ fn root_violations(kind: ItemKind, ontology: &Ontology, index: &Index<'_>) -> Ve
                 path: None,
                 component: "root",
                 message: format!(
-                    "the {kind} item has {} root resources typed {typed} ({}); an item holds exactly one, split the others into items of their own",
+                    "the {kind} item has {} root resources, {}, typed {typed}; an item holds exactly one root, so split the others into items of their own",
                     all.len(),
-                    all.join(", ")
+                    all.join(" and ")
                 ),
             }]
         }

@@ -484,7 +484,13 @@ fn show(term: &str) -> String {
             c
         }
     } else if let Some((lex, Suffix::Datatype(dt))) = literal_parts(term) {
-        format!("\"{lex}\"^^{}", compact_iri(dt))
+        // Numbers and booleans read as Turtle writes them.
+        let bare = matches!(dt, xsd::INTEGER | xsd::DECIMAL | xsd::BOOLEAN);
+        if bare && lexically_valid(lex, dt) {
+            lex.to_owned()
+        } else {
+            format!("\"{lex}\"^^{}", compact_iri(dt))
+        }
     } else {
         term.to_owned()
     }
