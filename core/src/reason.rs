@@ -195,10 +195,8 @@ fn materialize(input: Vec<Triple>, rules: &[ConjunctionRule]) -> (Vec<Triple>, V
     r.load_triples(input);
     r.reason();
     for _ in 0..MAX_RULE_ROUNDS {
-        if rules.is_empty() {
-            break;
-        }
-        let new = apply_rules(r.view_output(), rules);
+        let mut new = apply_rules(r.view_output(), rules);
+        new.extend(sub_property_closure(r.view_output()));
         if new.is_empty() {
             break;
         }
@@ -208,12 +206,69 @@ fn materialize(input: Vec<Triple>, rules: &[ConjunctionRule]) -> (Vec<Triple>, V
     let diagnostics = r
         .errors()
         .iter()
+        .filter(|e| !is_spurious_range_clash(e.rule(), e.message()))
         .map(|e| Diagnostic {
             rule: e.rule().to_owned(),
             message: e.message().to_owned(),
         })
         .collect();
     (r.get_triples(), diagnostics)
+}
+
+/// `rdfs:subPropertyOf` triples the schema entails but `reasonable` does
+/// not materialize (rules scm-spo and scm-eqp1: it applies subproperties to
+/// data, but does not close the property hierarchy itself).
+fn sub_property_closure(closure: &[Triple]) -> Vec<Triple> {
+    let mut up: BTreeMap<&NamedNode, BTreeSet<&NamedNode>> = BTreeMap::new();
+    let mut have: HashSet<(&NamedNode, &NamedNode)> = HashSet::new();
+    for t in closure {
+        let (NamedOrBlankNode::NamedNode(s), Term::NamedNode(o)) = (&t.subject, &t.object) else {
+            continue;
+        };
+        match t.predicate.as_str() {
+            rdfs::SUB_PROPERTY_OF => {
+                up.entry(s).or_default().insert(o);
+                have.insert((s, o));
+            }
+            OWL_EQUIVALENT_PROPERTY => {
+                up.entry(s).or_default().insert(o);
+                up.entry(o).or_default().insert(s);
+            }
+            _ => {}
+        }
+    }
+    let sub_property_of = NamedNode::new_unchecked(rdfs::SUB_PROPERTY_OF);
+    let mut out = Vec::new();
+    for &start in up.keys() {
+        let mut seen: BTreeSet<&NamedNode> = BTreeSet::new();
+        let mut stack: Vec<&NamedNode> = up[start].iter().copied().collect();
+        while let Some(p) = stack.pop() {
+            if !seen.insert(p) {
+                continue;
+            }
+            stack.extend(up.get(p).into_iter().flatten().copied());
+        }
+        for sup in seen {
+            if sup != start && !have.contains(&(start, sup)) {
+                out.push(Triple::new(
+                    start.clone(),
+                    sub_property_of.clone(),
+                    sup.clone(),
+                ));
+            }
+        }
+    }
+    out
+}
+
+/// `reasonable` 0.5.0-a1 reports a "range clash" for every IRI object of
+/// a property whose range is a class (it checks literal-ness before asking
+/// whether the range is a datatype at all). Only clashes with a real
+/// datatype (XSD or RDF) are kept.
+fn is_spurious_range_clash(rule: &str, message: &str) -> bool {
+    rule == "rdfs-datatype-range"
+        && !(message.contains("datatype <http://www.w3.org/2001/XMLSchema#")
+            || message.contains("datatype <http://www.w3.org/1999/02/22-rdf-syntax-ns#"))
 }
 
 /// The conclusions of the rules over `closure` that it does not hold yet.

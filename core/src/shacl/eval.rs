@@ -296,9 +296,9 @@ impl Run<'_, '_> {
             return;
         }
         let node = &self.shapes.nodes[shape];
-        let noun = node.noun.clone().unwrap_or_else(|| "node".to_owned());
+        let noun = node.noun.as_deref().unwrap_or("node");
         for c in &node.constraints {
-            self.check(c, &noun, focus, None, &[focus], node.message.as_deref());
+            self.check(c, noun, focus, None, &[focus], node.message.as_deref());
         }
         for ps in &node.properties {
             let values = self.index.values(focus, &ps.path);
@@ -324,10 +324,13 @@ impl Run<'_, '_> {
         values: &[&str],
         message: Option<&str>,
     ) {
-        let path_words = path.map_or_else(String::new, |p| match p {
-            Path::Predicate(p) => compact(p),
-            Path::Inverse(p) => format!("^{}", compact(p)),
-        });
+        // Words are only built for a violation: most checks pass.
+        let path_words = || {
+            path.map_or_else(String::new, |p| match p {
+                Path::Predicate(p) => compact(p),
+                Path::Inverse(p) => format!("^{}", compact(p)),
+            })
+        };
         let tail = |default: String| message.map_or(default, str::to_owned);
         let mut report = |text: String| {
             self.out.push(Violation {
@@ -340,7 +343,7 @@ impl Run<'_, '_> {
         // "has kb:order 1.5" for property values, "is 1.5" for the focus.
         let has = |v: &str| {
             if path.is_some() {
-                format!("{noun} {focus} has {path_words} {}", show(v))
+                format!("{noun} {focus} has {} {}", path_words(), show(v))
             } else {
                 format!("{noun} {focus} is {}", show(v))
             }
@@ -348,11 +351,12 @@ impl Run<'_, '_> {
         match c {
             Constraint::MinCount(n) if values.len() < *n => {
                 let head = if values.is_empty() {
-                    format!("{noun} {focus} has no {path_words}")
+                    format!("{noun} {focus} has no {}", path_words())
                 } else {
                     format!(
-                        "{noun} {focus} has {} values for {path_words}, fewer than {n}",
-                        values.len()
+                        "{noun} {focus} has {} values for {}, fewer than {n}",
+                        values.len(),
+                        path_words()
                     )
                 };
                 report(format!(
@@ -366,8 +370,9 @@ impl Run<'_, '_> {
                     shown.push("...".to_owned());
                 }
                 report(format!(
-                    "{noun} {focus} has {} values for {path_words} ({}), more than {n}; {}",
+                    "{noun} {focus} has {} values for {} ({}), more than {n}; {}",
                     values.len(),
+                    path_words(),
                     shown.join(", "),
                     tail(format!("it allows at most {n}"))
                 ));
@@ -420,7 +425,7 @@ impl Run<'_, '_> {
             }
             Constraint::HasValue(required) if !values.contains(&required.as_str()) => {
                 let head = if path.is_some() {
-                    format!("{noun} {focus} lacks {path_words} {}", show(required))
+                    format!("{noun} {focus} lacks {} {}", path_words(), show(required))
                 } else {
                     format!("{noun} {focus} is not {}", show(required))
                 };

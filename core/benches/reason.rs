@@ -1,0 +1,236 @@
+//! Benchmark of the semantics layer: the reasoning closure of ORO + SOMA
+//! (+ DUL) + the bundled ontology + N instances, and validation of a large
+//! item, each printed with a ratio against a baseline measured in the same
+//! run.
+//!
+//! `cargo bench -p fleetkb-core --bench reason` runs the full sizes
+//! (10,000 instances, a 200,000-triple plan). Run any other way (as
+//! `cargo test --benches` does, without `--bench`) it runs a smoke pass with
+//! small sizes, so the code is exercised in tests without costing time.
+//! Figures: the closure is compared with `reasonable` on the TBox alone
+//! (what the instances add), validation with parsing the same canonical
+//! lines back into triples (what the hub does anyway on every push).
+
+use fleetkb_core::canonical::CanonicalGraph;
+use fleetkb_core::ids::ItemKind;
+use fleetkb_core::ontology::Ontology;
+use fleetkb_core::rdf_input::{RdfSyntax, parse_triples};
+use fleetkb_core::reason::Reasoner;
+use fleetkb_core::validate::validate_item;
+use oxigraph::model::{Literal, NamedNode, Triple};
+use std::time::{Duration, Instant};
+
+const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data/ontologies");
+const FILES: [&str; 5] = [
+    "oro/commonsense.oro.owl",
+    "oro/oro-2.5.0.owl",
+    "soma/SOMA.owl",
+    "soma/SOMA-HOME.owl",
+    "soma/DUL.owl",
+];
+const KB: &str = "https://w3id.org/fleetkb#";
+const EX: &str = "http://example.org/scene/";
+const RDF_TYPE: &str = "http://www.w3.org/1999/02/22-rdf-syntax-ns#type";
+
+fn iri(s: String) -> NamedNode {
+    NamedNode::new(s).expect("generated IRIs are valid")
+}
+
+fn kb(local: &str) -> NamedNode {
+    iri(format!("{KB}{local}"))
+}
+
+fn tbox() -> Vec<Triple> {
+    let mut out = Ontology::bundled().triples().to_vec();
+    for f in FILES {
+        let path = format!("{DATA}/{f}");
+        let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+        out.extend(parse_triples(&bytes, RdfSyntax::RdfXml, None).expect("ontology parses"));
+    }
+    out
+}
+
+/// A scene of `n` instances of common-sense classes on tables, next to each
+/// other, with people looking and pointing at some of them.
+fn instances(n: usize) -> Vec<Triple> {
+    const CLASSES: [&str; 8] = [
+        "Mug",
+        "Banana",
+        "VideoTape",
+        "Box",
+        "Cup",
+        "Bottle",
+        "Can",
+        "Book",
+    ];
+    let ty = iri(RDF_TYPE.to_owned());
+    let mut out = Vec::with_capacity(n * 4);
+    let tables = n / 50 + 1;
+    for t in 0..tables {
+        out.push(Triple::new(
+            iri(format!("{EX}table{t}")),
+            ty.clone(),
+            kb("Table"),
+        ));
+    }
+    for i in 0..n {
+        let o = iri(format!("{EX}obj{i}"));
+        out.push(Triple::new(
+            o.clone(),
+            ty.clone(),
+            kb(CLASSES[i % CLASSES.len()]),
+        ));
+        out.push(Triple::new(
+            o.clone(),
+            kb("isOn"),
+            iri(format!("{EX}table{}", i % tables)),
+        ));
+        if i > 0 {
+            out.push(Triple::new(
+                o.clone(),
+                kb("isNextTo"),
+                iri(format!("{EX}obj{}", i - 1)),
+            ));
+        }
+        if i % 10 == 0 {
+            let h = iri(format!("{EX}human{}", i / 10));
+            out.push(Triple::new(h.clone(), ty.clone(), kb("Human")));
+            out.push(Triple::new(h.clone(), kb("looksAt"), o.clone()));
+            out.push(Triple::new(h.clone(), kb("pointsAt"), o.clone()));
+            out.push(Triple::new(o.clone(), kb("isVisible"), Literal::from(true)));
+        }
+    }
+    out
+}
+
+/// A plan item of about `target` triples: one root, two roles, steps of
+/// five triples each.
+fn big_plan(target: usize) -> CanonicalGraph {
+    let base = "https://kb.example.org/demo/plans/big";
+    let ty = iri(RDF_TYPE.to_owned());
+    let root = iri(base.to_owned());
+    let mut out = vec![
+        Triple::new(root.clone(), ty, kb("SharedPlan")),
+        Triple::new(
+            root.clone(),
+            iri("http://www.w3.org/2000/01/rdf-schema#label".to_owned()),
+            Literal::new_simple_literal("big plan"),
+        ),
+    ];
+    for r in ["robert", "larry"] {
+        let role = iri(format!("{base}#{r}"));
+        out.push(Triple::new(root.clone(), kb("hasRole"), role.clone()));
+        out.push(Triple::new(
+            role,
+            kb("name"),
+            Literal::new_simple_literal(r),
+        ));
+    }
+    let steps = target.saturating_sub(out.len()) / 5;
+    for i in 0..steps {
+        let s = iri(format!("{base}#s{i}"));
+        out.push(Triple::new(root.clone(), kb("hasStep"), s.clone()));
+        out.push(Triple::new(s.clone(), kb("order"), Literal::from(i as i64)));
+        out.push(Triple::new(s.clone(), kb("invokes"), kb("grasp")));
+        let who = if i % 2 == 0 { "robert" } else { "larry" };
+        out.push(Triple::new(
+            s.clone(),
+            kb("performedBy"),
+            iri(format!("{base}#{who}")),
+        ));
+        if i > 0 {
+            out.push(Triple::new(
+                s,
+                kb("dependsOn"),
+                iri(format!("{base}#s{}", i - 1)),
+            ));
+        }
+    }
+    CanonicalGraph::from_triples(out, "https://kb.example.org/demo/.well-known/genid/")
+}
+
+/// The median of `runs` timings of `f`.
+fn median(runs: usize, mut f: impl FnMut()) -> Duration {
+    let mut times: Vec<Duration> = (0..runs)
+        .map(|_| {
+            let start = Instant::now();
+            f();
+            start.elapsed()
+        })
+        .collect();
+    times.sort();
+    times[times.len() / 2]
+}
+
+fn ms(d: Duration) -> f64 {
+    d.as_secs_f64() * 1000.0
+}
+
+fn main() {
+    let full = std::env::args().any(|a| a == "--bench");
+    let (n, plan_triples, runs) = if full {
+        (10_000, 200_000, 5)
+    } else {
+        (200, 2_000, 1)
+    };
+    println!(
+        "fleetkb-core semantics bench ({} mode)",
+        if full { "full" } else { "smoke" }
+    );
+
+    let tbox = tbox();
+    let data = instances(n);
+    let reasoner = Reasoner::new(tbox.clone());
+
+    let mut tbox_inferred = 0;
+    let baseline = median(runs, || {
+        tbox_inferred = reasoner.infer(&[]).triples.len();
+    });
+    let mut inference = Default::default();
+    let closure = median(runs, || {
+        inference = reasoner.infer(&data);
+    });
+    let inference: fleetkb_core::reason::Inference = inference;
+    // Sanity: the closure holds the expected entailments.
+    let focus = inference
+        .triples
+        .iter()
+        .filter(|t| t.predicate.as_str() == format!("{KB}focusesOn"))
+        .count();
+    assert_eq!(focus, n.div_ceil(10), "one focusesOn per human");
+    println!(
+        "reasoning: TBox {} triples + {} instance triples ({} instances) -> {} inferred, {} diagnostics",
+        tbox.len(),
+        data.len(),
+        n,
+        inference.triples.len(),
+        inference.diagnostics.len()
+    );
+    println!(
+        "reasoning: closure {:.1} ms; baseline TBox alone {:.1} ms ({} inferred); ratio {:.2}x",
+        ms(closure),
+        ms(baseline),
+        tbox_inferred,
+        closure.as_secs_f64() / baseline.as_secs_f64().max(1e-9)
+    );
+
+    let plan = big_plan(plan_triples);
+    let mut violations = 0;
+    let validate = median(runs, || {
+        violations = validate_item(ItemKind::Plans, &plan).len();
+    });
+    assert_eq!(violations, 0, "the generated plan is valid");
+    let mut parsed = 0;
+    let parse = median(runs, || {
+        parsed = plan.triples().len();
+    });
+    println!(
+        "validation: {} triples in {:.1} ms ({:.0} triples/ms); baseline parsing the same lines {:.1} ms ({} triples); ratio {:.2}x",
+        plan.len(),
+        ms(validate),
+        plan.len() as f64 / ms(validate).max(1e-9),
+        ms(parse),
+        parsed,
+        validate.as_secs_f64() / parse.as_secs_f64().max(1e-9)
+    );
+}
