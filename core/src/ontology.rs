@@ -362,4 +362,78 @@ mod tests {
         assert!(o.functional_properties().contains(kb::ORDER));
         assert!(!o.functional_properties().contains(kb::IS_IN));
     }
+    #[test]
+    fn every_spine_term_has_an_english_label_and_a_comment() {
+        let o = Ontology::bundled();
+        for term in [
+            kb::ACTION,
+            kb::ATOMIC_ACTION,
+            kb::COMPOSITE_ACTION,
+            kb::PARAMETER,
+            kb::ACTION_STEP,
+            kb::TRIGGER,
+            kb::OBJECT_SIGNATURE,
+            kb::SHARED_PLAN,
+            kb::ROLE,
+            kb::PLAN_STEP,
+            kb::SITUATION,
+            kb::SUCCESS,
+            kb::FAILURE,
+            kb::SYNONYM,
+            kb::PARAMETER_PROP,
+            kb::NAME,
+            kb::THEMATIC_ROLE,
+            kb::EXPECTS_TYPE,
+            kb::HAS_STEP,
+            kb::ORDER,
+            kb::INVOKES,
+            kb::PRECONDITION,
+            kb::EFFECT,
+            kb::TRIGGER_PROP,
+            kb::VERB,
+            kb::TARGET,
+            kb::DESCRIBES,
+            kb::HAS_ROLE,
+            kb::PERFORMED_BY,
+            kb::ARGUMENT,
+            kb::DEPENDS_ON,
+            kb::SKILL,
+            kb::PARTICIPANT,
+            kb::OUTCOME,
+            kb::IS_ON,
+            kb::IS_IN,
+            kb::IS_NEXT_TO,
+            kb::IS_VISIBLE,
+            kb::LOOKS_AT,
+            kb::POINTS_AT,
+            kb::FOCUSES_ON,
+            kb::CAN_REACH,
+            kb::IS_IN_FRONT_OF,
+            kb::IS_BEHIND,
+            kb::IS_LEFT_OF,
+            kb::IS_RIGHT_OF,
+            kb::IS_NEAR,
+            kb::IS_FAR,
+        ] {
+            assert!(
+                o.labels(term)
+                    .iter()
+                    .any(|l| l.lang.as_deref() == Some("en")),
+                "{term} has no English label"
+            );
+            assert!(!o.comments(term).is_empty(), "{term} has no comment");
+        }
+        for class in [
+            "Table", "Mug", "Banana", "Cup", "Human", "Robot", "Drawer", "Can",
+        ] {
+            for lang in ["en", "fr", "es"] {
+                assert!(
+                    o.labels(&kb::iri(class))
+                        .iter()
+                        .any(|l| l.lang.as_deref() == Some(lang)),
+                    "kb:{class} has no {lang} label"
+                );
+            }
+        }
+    }
 }

@@ -124,24 +124,20 @@ fn closure_of(asserted: &[&Triple]) -> Inference {
     let mut input: Vec<Triple> = Vec::with_capacity(asserted.len());
     for t in asserted {
         let p = t.predicate.as_str();
-        if p == rdf::TYPE {
-            if let (NamedOrBlankNode::NamedNode(s), Term::NamedNode(o)) = (&t.subject, &t.object) {
-                match o.as_str() {
-                    owl::FUNCTIONAL_PROPERTY => {
-                        functional.insert(s.as_str());
-                        continue;
-                    }
-                    OWL_INVERSE_FUNCTIONAL => {
-                        inverse_functional.insert(s.as_str());
-                        continue;
-                    }
-                    _ => {}
+        if let (NamedOrBlankNode::NamedNode(s), Term::NamedNode(o)) = (&t.subject, &t.object) {
+            match (p, o.as_str()) {
+                (rdf::TYPE, owl::FUNCTIONAL_PROPERTY) => {
+                    functional.insert(s.as_str());
+                    continue;
                 }
-            }
-        }
-        if p == PROPERTY_CONJUNCTION_OF {
-            if let (NamedOrBlankNode::NamedNode(s), Term::NamedNode(o)) = (&t.subject, &t.object) {
-                rules.entry(s.clone()).or_default().push(o.clone());
+                (rdf::TYPE, OWL_INVERSE_FUNCTIONAL) => {
+                    inverse_functional.insert(s.as_str());
+                    continue;
+                }
+                (PROPERTY_CONJUNCTION_OF, _) => {
+                    rules.entry(s.clone()).or_default().push(o.clone());
+                }
+                _ => {}
             }
         }
         input.push((*t).clone());
@@ -155,7 +151,7 @@ fn closure_of(asserted: &[&Triple]) -> Inference {
         .collect();
 
     let run = catch_unwind(AssertUnwindSafe(|| materialize(input, &rules)));
-    let (closure, mut diagnostics) = match run {
+    let (reasoner, mut diagnostics) = match run {
         Ok(result) => result,
         Err(_) => {
             return Inference {
@@ -169,16 +165,17 @@ fn closure_of(asserted: &[&Triple]) -> Inference {
         }
     };
 
-    diagnostics.extend(functional_clashes(&closure, &functional, false));
-    diagnostics.extend(functional_clashes(&closure, &inverse_functional, true));
+    let closure = reasoner.view_output();
+    diagnostics.extend(functional_clashes(closure, &functional, false));
+    diagnostics.extend(functional_clashes(closure, &inverse_functional, true));
     diagnostics.sort();
     diagnostics.dedup();
 
     let asserted: HashSet<&Triple> = asserted.iter().copied().collect();
     let mut lines: Vec<(String, Triple)> = closure
-        .into_iter()
-        .filter(|t| !asserted.contains(t) && !is_noise(t))
-        .map(|t| (line_of(&t), t))
+        .iter()
+        .filter(|t| !is_noise(t) && !asserted.contains(t))
+        .map(|t| (line_of(t), t.clone()))
         .collect();
     lines.sort_unstable_by(|a, b| a.0.cmp(&b.0));
     lines.dedup_by(|a, b| a.0 == b.0);
@@ -190,7 +187,18 @@ fn closure_of(asserted: &[&Triple]) -> Inference {
 
 /// Runs `reasonable` to a fixpoint, then the conjunction rules, feeding
 /// their conclusions back until nothing new appears.
-fn materialize(input: Vec<Triple>, rules: &[ConjunctionRule]) -> (Vec<Triple>, Vec<Diagnostic>) {
+fn materialize(
+    input: Vec<Triple>,
+    rules: &[ConjunctionRule],
+) -> (reasonable::reasoner::Reasoner, Vec<Diagnostic>) {
+    // What the schema alone entails for the property hierarchy and the
+    // rules goes in with the data, so that one `reasonable` pass usually
+    // suffices (a second, incremental pass costs as much as the first).
+    let mut input = input;
+    let hierarchy = sub_property_closure(&input);
+    input.extend(hierarchy);
+    let early = rule_prepass(&input, rules);
+    input.extend(early);
     let mut r = reasonable::reasoner::Reasoner::new();
     r.load_triples(input);
     r.reason();
@@ -212,7 +220,124 @@ fn materialize(input: Vec<Triple>, rules: &[ConjunctionRule]) -> (Vec<Triple>, V
             message: e.message().to_owned(),
         })
         .collect();
-    (r.get_triples(), diagnostics)
+    (r, diagnostics)
+}
+
+/// Conclusions of the rules drawn from the asserted triples through the
+/// property hierarchy (subproperties, equivalent, inverse and symmetric
+/// properties), before the OWL closure; anything this misses is caught by
+/// the rounds after the closure.
+fn rule_prepass(input: &[Triple], rules: &[ConjunctionRule]) -> Vec<Triple> {
+    if rules.is_empty() {
+        return Vec::new();
+    }
+    // p -> every property it is a subproperty of (itself included).
+    let mut supers: HashMap<&str, BTreeSet<&str>> = HashMap::new();
+    let mut inverse: Vec<(&str, &str)> = Vec::new();
+    let mut symmetric: HashSet<&str> = HashSet::new();
+    for t in input {
+        let (NamedOrBlankNode::NamedNode(s), Term::NamedNode(o)) = (&t.subject, &t.object) else {
+            continue;
+        };
+        match t.predicate.as_str() {
+            rdfs::SUB_PROPERTY_OF => {
+                supers.entry(s.as_str()).or_default().insert(o.as_str());
+            }
+            OWL_EQUIVALENT_PROPERTY => {
+                supers.entry(s.as_str()).or_default().insert(o.as_str());
+                supers.entry(o.as_str()).or_default().insert(s.as_str());
+            }
+            owl::INVERSE_OF => {
+                inverse.push((s.as_str(), o.as_str()));
+                inverse.push((o.as_str(), s.as_str()));
+            }
+            rdf::TYPE if o.as_str() == owl::SYMMETRIC_PROPERTY => {
+                symmetric.insert(s.as_str());
+            }
+            _ => {}
+        }
+    }
+    let body: HashSet<&str> = rules
+        .iter()
+        .flat_map(|r| r.body.iter().map(NamedNode::as_str))
+        .collect();
+    // (p, swapped) -> body properties the triple of p counts for.
+    let mut counts_for: HashMap<&str, Vec<(&str, bool)>> = HashMap::new();
+    // The hierarchy triples are already transitive (sub_property_closure).
+    fn above<'t>(supers: &HashMap<&'t str, BTreeSet<&'t str>>, p: &'t str) -> BTreeSet<&'t str> {
+        let mut set = supers.get(p).cloned().unwrap_or_default();
+        set.insert(p);
+        set
+    }
+    let mut props: BTreeSet<&str> = supers.keys().copied().collect();
+    props.extend(body.iter().copied());
+    props.extend(inverse.iter().map(|(a, _)| *a));
+    for p in props {
+        for q in above(&supers, p) {
+            if body.contains(q) {
+                counts_for.entry(p).or_default().push((q, false));
+                if symmetric.contains(p) || symmetric.contains(q) {
+                    counts_for.entry(p).or_default().push((q, true));
+                }
+            }
+        }
+    }
+    for &(r, p) in &inverse {
+        // (x r y) gives (y p x), which counts for p's superproperties.
+        for q in above(&supers, p) {
+            if body.contains(q) {
+                counts_for.entry(r).or_default().push((q, true));
+            }
+        }
+    }
+    let mut pairs: HashMap<&str, HashSet<(&NamedOrBlankNode, &Term)>> = HashMap::new();
+    let mut swapped: Vec<(NamedOrBlankNode, Term, &str)> = Vec::new();
+    for t in input {
+        let Some(targets) = counts_for.get(t.predicate.as_str()) else {
+            continue;
+        };
+        for &(q, swap) in targets {
+            if !swap {
+                pairs.entry(q).or_default().insert((&t.subject, &t.object));
+            } else if let Some(s) = term_as_subject(&t.object) {
+                swapped.push((s, Term::from(t.subject.clone()), q));
+            }
+        }
+    }
+    for (s, o, q) in &swapped {
+        pairs.entry(q).or_default().insert((s, o));
+    }
+    let mut out = Vec::new();
+    for rule in rules {
+        let Some((first, rest)) = rule.body.split_first() else {
+            continue;
+        };
+        let Some(candidates) = pairs.get(first.as_str()) else {
+            continue;
+        };
+        let mut found: Vec<&(&NamedOrBlankNode, &Term)> = candidates
+            .iter()
+            .filter(|pair| {
+                rest.iter()
+                    .all(|q| pairs.get(q.as_str()).is_some_and(|set| set.contains(*pair)))
+            })
+            .collect();
+        found.sort_by_key(|(s, o)| (s.to_string(), o.to_string()));
+        out.extend(
+            found
+                .into_iter()
+                .map(|(s, o)| Triple::new((*s).clone(), rule.head.clone(), (*o).clone())),
+        );
+    }
+    out
+}
+
+fn term_as_subject(term: &Term) -> Option<NamedOrBlankNode> {
+    match term {
+        Term::NamedNode(n) => Some(n.clone().into()),
+        Term::BlankNode(b) => Some(b.clone().into()),
+        _ => None,
+    }
 }
 
 /// `rdfs:subPropertyOf` triples the schema entails but `reasonable` does

@@ -13,6 +13,34 @@ use crate::ontology::Ontology;
 use crate::validate::Violation;
 use crate::vocab::{rdf, rdfs, xsd};
 use std::collections::{BTreeSet, HashMap, HashSet};
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// FNV-1a: the index hashes hundreds of thousands of short IRIs per item,
+/// where SipHash's DoS resistance buys nothing (the keys are one item's own
+/// terms) and costs most of the validation time.
+#[derive(Default)]
+struct Fnv(u64);
+
+impl Hasher for Fnv {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        let mut h = if self.0 == 0 {
+            0xcbf2_9ce4_8422_2325
+        } else {
+            self.0
+        };
+        for b in bytes {
+            h ^= u64::from(*b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+        self.0 = h;
+    }
+}
+
+type FastMap<K, V> = HashMap<K, V, BuildHasherDefault<Fnv>>;
+type FastSet<K> = HashSet<K, BuildHasherDefault<Fnv>>;
 
 const RDF_TYPE_NT: &str = "<http://www.w3.org/1999/02/22-rdf-syntax-ns#type>";
 const SUB_CLASS_OF_NT: &str = "<http://www.w3.org/2000/01/rdf-schema#subClassOf>";
@@ -23,11 +51,11 @@ pub struct Index<'a> {
     /// (subject, predicate, object) in line order, N-Triples terms.
     triples: Vec<(&'a str, &'a str, &'a str)>,
     /// Subject -> its run in `triples`.
-    subjects: HashMap<&'a str, (usize, usize)>,
+    subjects: FastMap<&'a str, (usize, usize)>,
     /// Predicate -> indices into `triples`, for the predicates targets use.
-    by_predicate: HashMap<&'a str, Vec<usize>>,
+    by_predicate: FastMap<&'a str, Vec<usize>>,
     /// Object -> indices into `triples`, when inverse paths are used.
-    by_object: Option<HashMap<&'a str, Vec<usize>>>,
+    by_object: Option<FastMap<&'a str, Vec<usize>>>,
     /// Data-graph `rdfs:subClassOf` edges, IRIs without brackets.
     sub_class_edges: Vec<(&'a str, &'a str)>,
 }
@@ -57,33 +85,40 @@ impl<'a> Index<'a> {
             }
         }
         let lines = graph.lines();
-        let mut triples = Vec::with_capacity(lines.len());
-        let mut subjects: HashMap<&str, (usize, usize)> = HashMap::new();
-        let mut by_predicate: HashMap<&str, Vec<usize>> = HashMap::new();
+        let mut triples: Vec<(&str, &str, &str)> = Vec::with_capacity(lines.len());
+        let mut subjects: FastMap<&str, (usize, usize)> = FastMap::default();
+        let mut by_predicate: FastMap<&str, Vec<usize>> = FastMap::default();
         let mut sub_class_edges = Vec::new();
         for line in lines {
             let Some((s, p, o)) = split(line) else {
                 continue;
             };
             let i = triples.len();
+            // Lines are sorted, so a subject's lines are one run.
+            match triples.get(i.wrapping_sub(1)) {
+                Some(prev) if prev.0 == s => {
+                    if let Some(r) = subjects.get_mut(s) {
+                        r.1 = i + 1;
+                    }
+                }
+                _ => {
+                    subjects.insert(s, (i, i + 1));
+                }
+            }
             triples.push((s, p, o));
-            subjects
-                .entry(s)
-                .and_modify(|r| r.1 = i + 1)
-                .or_insert((i, i + 1));
             if wanted.contains(p) {
                 // Keys borrow from the shapes' strings only for lookup; store
                 // the graph's own slice so the index outlives nothing.
                 by_predicate.entry(p).or_default().push(i);
             }
-            if p == SUB_CLASS_OF_NT {
-                if let (Some(sub), Some(sup)) = (strip_brackets(s), strip_brackets(o)) {
-                    sub_class_edges.push((sub, sup));
-                }
+            if let (SUB_CLASS_OF_NT, Some(sub), Some(sup)) =
+                (p, strip_brackets(s), strip_brackets(o))
+            {
+                sub_class_edges.push((sub, sup));
             }
         }
         let by_object = shapes.uses_inverse.then(|| {
-            let mut m: HashMap<&str, Vec<usize>> = HashMap::new();
+            let mut m: FastMap<&str, Vec<usize>> = FastMap::default();
             for (i, (_, _, o)) in triples.iter().enumerate() {
                 m.entry(*o).or_default().push(i);
             }
@@ -245,26 +280,21 @@ pub fn validate_indexed(shapes: &Shapes, ontology: &Ontology, index: &Index<'_>)
         shapes,
         ontology,
         index,
-        done: HashSet::new(),
+        done: FastSet::default(),
         out: Vec::new(),
     };
     for (i, node) in shapes.nodes.iter().enumerate() {
-        let mut foci: BTreeSet<String> = BTreeSet::new();
+        let mut foci: Vec<&str> = Vec::new();
         for t in &node.targets {
             match t {
-                Target::Node(n) => {
-                    foci.insert(n.clone());
-                }
-                other => foci.extend(
-                    index
-                        .focus_nodes(other, ontology)
-                        .into_iter()
-                        .map(str::to_owned),
-                ),
+                Target::Node(n) => foci.push(n),
+                other => foci.extend(index.focus_nodes(other, ontology)),
             }
         }
+        foci.sort_unstable();
+        foci.dedup();
         for f in foci {
-            run.check_node(i, &f);
+            run.check_node(i, f);
         }
     }
     let mut out = run.out;
@@ -280,19 +310,19 @@ pub fn validate_indexed(shapes: &Shapes, ontology: &Ontology, index: &Index<'_>)
     out
 }
 
-struct Run<'r, 'a> {
-    shapes: &'r Shapes,
-    ontology: &'r Ontology,
-    index: &'r Index<'a>,
+struct Run<'x> {
+    shapes: &'x Shapes,
+    ontology: &'x Ontology,
+    index: &'x Index<'x>,
     /// (shape, focus) pairs already checked: stops sh:node cycles and keeps
     /// a node reached twice from reporting twice.
-    done: HashSet<(usize, String)>,
+    done: FastSet<(usize, &'x str)>,
     out: Vec<Violation>,
 }
 
-impl Run<'_, '_> {
-    fn check_node(&mut self, shape: usize, focus: &str) {
-        if !self.done.insert((shape, focus.to_owned())) {
+impl<'x> Run<'x> {
+    fn check_node(&mut self, shape: usize, focus: &'x str) {
+        if !self.done.insert((shape, focus)) {
             return;
         }
         let node = &self.shapes.nodes[shape];
@@ -305,7 +335,7 @@ impl Run<'_, '_> {
             for c in &ps.constraints {
                 self.check(
                     c,
-                    &noun,
+                    noun,
                     focus,
                     Some(&ps.path),
                     &values,
@@ -321,7 +351,7 @@ impl Run<'_, '_> {
         noun: &str,
         focus: &str,
         path: Option<&Path>,
-        values: &[&str],
+        values: &[&'x str],
         message: Option<&str>,
     ) {
         // Words are only built for a violation: most checks pass.
@@ -435,9 +465,8 @@ impl Run<'_, '_> {
                 ));
             }
             Constraint::Node(j) => {
-                let values: Vec<String> = values.iter().map(|v| (*v).to_owned()).collect();
                 for v in values {
-                    self.check_node(*j, &v);
+                    self.check_node(*j, v);
                 }
             }
             _ => {}
@@ -459,14 +488,13 @@ const PREFIXES: [(&str, &str); 7] = [
 /// An IRI without brackets as `kb:x`, or `<iri>` when no prefix fits.
 fn compact_iri(iri: &str) -> String {
     for (prefix, ns) in PREFIXES {
-        if let Some(local) = iri.strip_prefix(ns) {
-            if !local.is_empty()
-                && local
-                    .chars()
-                    .all(|c| c.is_alphanumeric() || c == '_' || c == '-')
-            {
-                return format!("{prefix}{local}");
-            }
+        if let Some(local) = iri.strip_prefix(ns)
+            && !local.is_empty()
+            && local
+                .chars()
+                .all(|c| c.is_alphanumeric() || c == '_' || c == '-')
+        {
+            return format!("{prefix}{local}");
         }
     }
     format!("<{iri}>")
