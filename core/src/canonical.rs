@@ -238,21 +238,25 @@ fn canonical_lines(text: &str, known: &CanonicalGraph) -> Option<Vec<String>> {
     Some(lines)
 }
 
-/// IRIs already validated in one pass: item files repeat their subjects and
-/// predicates on every line, and full IRI validation dominates the cost.
+/// IRIs already validated in one pass. Canonical files are sorted, so a
+/// line's subject is usually the previous line's, and an item uses a handful
+/// of predicates: remembering a few recent IRIs skips most of the full IRI
+/// validation that would otherwise dominate, without hashing every IRI.
 #[derive(Default)]
 struct IriCache<'a> {
-    valid: std::collections::HashSet<&'a str>,
+    recent: [&'a str; 8],
+    next: usize,
 }
 
 impl<'a> IriCache<'a> {
     fn check(&mut self, iri: &'a str) -> bool {
-        if self.valid.contains(iri) {
+        if !iri.is_empty() && self.recent.contains(&iri) {
             return true;
         }
         let ok = oxigraph::model::NamedNodeRef::new(iri).is_ok();
         if ok {
-            self.valid.insert(iri);
+            self.recent[self.next] = iri;
+            self.next = (self.next + 1) % self.recent.len();
         }
         ok
     }
