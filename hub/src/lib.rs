@@ -1,1 +1,17 @@
-//! Placeholder
+//! The fleetkb hub: one git repository per fleet, sync with three-way merge,
+//! conflict records, live graphs, auth and the HTTP API (SPEC.md 3-6).
+//!
+//! Only [`repo`] touches git2, and only a fleet's writer thread writes to
+//! its repository; everything HTTP handlers read comes from in-memory
+//! indexes that the writer publishes after a batch is durable.
+
+#![forbid(unsafe_code)]
+
+pub mod auth;
+pub mod config;
+pub mod repo;
+pub mod fleet;
+pub mod index;
+pub mod metrics;
+pub mod writer;
+pub mod http;

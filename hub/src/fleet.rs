@@ -1,0 +1,907 @@
+//! One fleet at run time: its config, the published index, the in-memory
+//! SPARQL store, reader handles on the repository, live graphs, events, and
+//! the channel to its writer thread.
+//!
+//! Readers never wait for the writer and never see a commit before it is
+//! durable: the writer publishes a batch (store first, then index) only after
+//! its pack and refs are fsynced. Every method here may block on git or the
+//! store; call them from `spawn_blocking`, never on the async executor.
+
+use crate::auth::Caller;
+use crate::config::FleetConfig;
+use crate::index::{ConflictEntry, ConflictRecord, Index, MainEntry, PushOutcome, Trailers};
+use crate::metrics::Metrics;
+use crate::repo::{self, MAIN_REF, RepoError};
+use crate::writer::{self, EditJob, Expect, Job, PushJob, PushedItem, ResolveJob, Take};
+use fleetkb_core::canonical::CanonicalGraph;
+use fleetkb_core::ids::{ItemKind, ItemRef, MemberId, commit_iri};
+use fleetkb_core::patch::{Change, Dataset, Op};
+use fleetkb_core::rdf_input::RdfSyntax;
+use fleetkb_core::validate::Violation;
+use git2::{Oid, Repository};
+use oxigraph::io::{RdfFormat, RdfParser};
+use oxigraph::model::{GraphName, NamedNode, NamedOrBlankNode, Term, Triple};
+use oxigraph::store::Store;
+use serde::Serialize;
+use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex, RwLock, mpsc};
+use std::time::{Duration, Instant};
+
+/// Seconds since the Unix epoch; injected so tests can fix time.
+pub type Clock = fn() -> i64;
+
+/// The system clock.
+pub fn system_clock() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs() as i64)
+        .unwrap_or(0)
+}
+
+/// Why a fleet operation failed; the HTTP layer maps each to its status.
+#[derive(Debug, thiserror::Error)]
+pub enum FleetError {
+    #[error("commit {0} is not main or an ancestor of main")]
+    UnknownCommit(String),
+    #[error("{0}")]
+    NotFound(String),
+    #[error("{0}")]
+    BadRequest(String),
+    #[error("{} item(s) break their shapes", .0.len())]
+    Invalid(Vec<(String, Vec<Violation>)>),
+    #[error("the item changed since the ETag the request names (now {current})")]
+    Stale { current: String },
+    #[error("conflict {0} is already resolved")]
+    AlreadyResolved(String),
+    #[error("the hub is shutting down")]
+    ShuttingDown,
+    #[error(transparent)]
+    Repo(#[from] RepoError),
+    #[error("store: {0}")]
+    Store(String),
+}
+
+impl From<git2::Error> for FleetError {
+    fn from(e: git2::Error) -> Self {
+        FleetError::Repo(RepoError::Git(e))
+    }
+}
+
+/// A commit made on main for an edit or a resolution.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct CommitOutcome {
+    pub commit: String,
+    pub head: String,
+    /// False when the edit changed nothing and no commit was made.
+    #[serde(skip)]
+    pub changed: bool,
+}
+
+/// One Server-Sent Event: `commit`, `conflict` or `resolved`.
+#[derive(Debug, Clone)]
+pub struct Event {
+    pub kind: &'static str,
+    pub data: serde_json::Value,
+}
+
+/// One entry of `GET /log`.
+#[derive(Debug, Clone, Serialize)]
+pub struct LogEntry {
+    pub id: String,
+    pub parents: Vec<String>,
+    pub author: String,
+    pub message: String,
+    pub time: String,
+    pub added: u64,
+    pub removed: u64,
+}
+
+/// Options of a fleet at start.
+#[derive(Debug, Clone)]
+pub struct FleetOptions {
+    pub clock: Clock,
+    /// Largest number of queued writes made durable together.
+    pub max_batch: usize,
+}
+
+impl Default for FleetOptions {
+    fn default() -> Self {
+        FleetOptions {
+            clock: system_clock,
+            max_batch: 256,
+        }
+    }
+}
+
+/// A running fleet.
+pub struct Fleet {
+    pub config: FleetConfig,
+    path: PathBuf,
+    pub(crate) index: RwLock<Index>,
+    pub(crate) store: Store,
+    readers: Mutex<Vec<Repository>>,
+    jobs: Mutex<Option<mpsc::Sender<Job>>>,
+    writer: Mutex<Option<std::thread::JoinHandle<()>>>,
+    pub(crate) events: tokio::sync::broadcast::Sender<Event>,
+    live: Mutex<HashMap<String, Instant>>,
+    pub metrics: Arc<Metrics>,
+    pub(crate) clock: Clock,
+}
+
+impl std::fmt::Debug for Fleet {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Fleet")
+            .field("name", &self.config.name)
+            .field("path", &self.path)
+            .finish()
+    }
+}
+
+/// The bundled ontology's items, as the first commit of a new fleet.
+fn seed_items() -> Vec<(ItemRef, CanonicalGraph)> {
+    fleetkb_core::ontology::Ontology::bundled()
+        .items()
+        .into_iter()
+        .map(|(id, g)| (ItemRef::new(ItemKind::Ontology, id), g))
+        .collect()
+}
+
+impl Fleet {
+    /// Opens the fleet's repository under `data` (creating and seeding it on
+    /// first start), rebuilds every index from it and starts the writer.
+    pub fn open(
+        config: FleetConfig,
+        data: &Path,
+        metrics: Arc<Metrics>,
+        options: FleetOptions,
+    ) -> Result<Arc<Fleet>, FleetError> {
+        let path = data.join(format!("{}.git", config.name));
+        let (repo, _) = repo::open_or_init(&path)?;
+        let mut refs = repo::read_refs(&repo)?;
+        if !refs.contains_key(MAIN_REF) {
+            let odb = repo.odb()?;
+            let mut w = repo::RepoWriter::new(&repo, &odb)?;
+            let mut tree = w.empty_tree()?;
+            let mut trailers = Trailers::default();
+            let mut changes = Vec::new();
+            for (item, graph) in seed_items() {
+                let blob = w.blob(graph.to_ntriples().as_bytes())?;
+                trailers.added += graph.len() as u64;
+                changes.push((item.repo_path(), Some(blob)));
+                trailers.items.push((item, Some(blob)));
+            }
+            tree = w.update_tree(tree, &changes)?;
+            let author = repo::Author {
+                name: "fleetkb-hub".into(),
+                email: "hub@fleetkb.invalid".into(),
+                time: (options.clock)(),
+            };
+            let message = format!(
+                "seed fleet {} with the bundled ontology\n\n{}",
+                config.name,
+                trailers.render()
+            );
+            let root = w.commit(tree, &[], &author, &message)?;
+            refs.insert(MAIN_REF.to_owned(), root);
+            w.flush(&refs)?;
+        }
+        drop(repo);
+        let repo = repo::open(&path)?;
+        let index = build_index(&repo, &refs)?;
+        let store = Store::new().map_err(|e| FleetError::Store(e.to_string()))?;
+        load_store(&repo, &store, &config, &index)?;
+        let (events, _) = tokio::sync::broadcast::channel(1024);
+        let (tx, rx) = mpsc::channel();
+        let fleet = Arc::new(Fleet {
+            config,
+            path,
+            index: RwLock::new(index),
+            store,
+            readers: Mutex::new(vec![repo]),
+            jobs: Mutex::new(Some(tx)),
+            writer: Mutex::new(None),
+            events,
+            live: Mutex::new(HashMap::new()),
+            metrics,
+            clock: options.clock,
+        });
+        let writer_repo = repo::open(&fleet.path)?;
+        let for_thread = Arc::clone(&fleet);
+        let max_batch = options.max_batch.max(1);
+        let handle = std::thread::Builder::new()
+            .name(format!("writer-{}", fleet.config.name))
+            .spawn(move || writer::run(for_thread, writer_repo, rx, max_batch))
+            .map_err(|e| FleetError::Store(format!("cannot start the writer thread: {e}")))?;
+        *lock(&fleet.writer) = Some(handle);
+        Ok(fleet)
+    }
+
+    /// The repository folder.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The SPARQL store: main's item graphs (`{graph_base}{kind}/{id}`) and
+    /// the live graphs, current as of the published head.
+    pub fn store(&self) -> &Store {
+        &self.store
+    }
+
+    /// A read view of the index.
+    pub fn index(&self) -> std::sync::RwLockReadGuard<'_, Index> {
+        self.index.read().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Main's head commit.
+    pub fn head(&self) -> Option<Oid> {
+        self.index().head_id()
+    }
+
+    /// Receives every event from now on.
+    pub fn subscribe(&self) -> tokio::sync::broadcast::Receiver<Event> {
+        self.events.subscribe()
+    }
+
+    /// Runs `f` with a repository handle from the pool.
+    pub fn with_repo<R>(
+        &self,
+        f: impl FnOnce(&Repository) -> Result<R, FleetError>,
+    ) -> Result<R, FleetError> {
+        let repo = match lock(&self.readers).pop() {
+            Some(r) => r,
+            None => repo::open(&self.path)?,
+        };
+        let out = f(&repo);
+        let mut pool = lock(&self.readers);
+        if pool.len() < 8 {
+            pool.push(repo);
+        }
+        out
+    }
+
+    /// Parses a commit id the index knows (main or an ancestor of it).
+    pub fn known_commit(&self, commit: &str) -> Result<Oid, FleetError> {
+        let unknown = || FleetError::UnknownCommit(commit.to_owned());
+        if commit.len() != 40 {
+            return Err(unknown());
+        }
+        let oid = Oid::from_str(commit).map_err(|_| unknown())?;
+        if self.index().knows(oid) {
+            Ok(oid)
+        } else {
+            Err(unknown())
+        }
+    }
+
+    /// An item's blob id and canonical N-Triples, on main or at `commit`.
+    pub fn item(
+        &self,
+        item: &ItemRef,
+        commit: Option<Oid>,
+    ) -> Result<(Oid, Vec<u8>), FleetError> {
+        let blob = {
+            let ix = self.index();
+            match commit {
+                Some(c) => ix.item_at(c, item),
+                None => ix.item_at_head(item),
+            }
+        };
+        let blob = blob.ok_or_else(|| FleetError::NotFound(format!("no item {item}")))?;
+        let bytes = self.with_repo(|r| Ok(repo::read_blob(r, blob)?))?;
+        Ok((blob, bytes))
+    }
+
+    /// The whole dataset of item graphs at a commit (for `?commit=` queries).
+    pub fn tree_at(&self, commit: Oid) -> Result<Dataset, FleetError> {
+        let tree = self
+            .index()
+            .tree_of(commit)
+            .ok_or_else(|| FleetError::UnknownCommit(commit.to_string()))?;
+        let genid = self.config.graph_base.genid_prefix();
+        self.with_repo(|r| {
+            let mut out = Dataset::new();
+            for kind in ItemKind::ALL {
+                for (name, blob) in repo::list_folder(r, tree, kind.as_str())? {
+                    let Some(item) = ItemRef::from_repo_path(&format!("{kind}/{name}")) else {
+                        continue;
+                    };
+                    let bytes = repo::read_blob(r, blob)?;
+                    let graph = CanonicalGraph::parse(&bytes, RdfSyntax::NTriples, &genid)
+                        .map_err(|e| FleetError::Store(format!("{item}: {e}")))?;
+                    out.insert(self.config.graph_base.item_graph(&item), graph);
+                }
+            }
+            Ok(out)
+        })
+    }
+
+    /// Main's items, optionally of one kind.
+    pub fn items(&self, kind: Option<ItemKind>) -> Vec<ItemRef> {
+        self.index()
+            .head_items
+            .keys()
+            .filter(|i| kind.is_none_or(|k| i.kind == k))
+            .cloned()
+            .collect()
+    }
+
+    /// Item counts on main, by kind.
+    pub fn counts(&self) -> BTreeMap<&'static str, usize> {
+        let mut out: BTreeMap<&'static str, usize> =
+            ItemKind::ALL.iter().map(|k| (k.as_str(), 0)).collect();
+        for item in self.index().head_items.keys() {
+            *out.entry(item.kind.as_str()).or_default() += 1;
+        }
+        out
+    }
+
+    /// Main's commits, newest first (first parents only).
+    pub fn log(&self, limit: usize) -> Result<Vec<LogEntry>, FleetError> {
+        let ids: Vec<Oid> = {
+            let ix = self.index();
+            ix.main.iter().rev().take(limit).map(|e| e.id).collect()
+        };
+        self.with_repo(|r| {
+            ids.iter()
+                .map(|id| {
+                    let c = repo::commit_info(r, *id)?;
+                    let t = Trailers::parse(&c.message);
+                    let message = c
+                        .message
+                        .lines()
+                        .take_while(|l| !l.starts_with("Fleetkb-"))
+                        .collect::<Vec<_>>()
+                        .join("\n")
+                        .trim()
+                        .to_owned();
+                    Ok(LogEntry {
+                        id: c.id.to_string(),
+                        parents: c.parents.iter().map(|p| p.to_string()).collect(),
+                        author: c.author,
+                        message,
+                        time: rfc3339(c.time),
+                        added: t.added,
+                        removed: t.removed,
+                    })
+                })
+                .collect()
+        })
+    }
+
+    /// RDF Patch text from `since` (or from empty) to main's head: `D` rows
+    /// before `A` rows, each quad naming its item graph. Reads only the items
+    /// changed since `since`.
+    pub fn changes_since(&self, since: Option<Oid>) -> Result<String, FleetError> {
+        let (head, pairs) = {
+            let ix = self.index();
+            let head = ix
+                .head_id()
+                .ok_or_else(|| FleetError::Store("fleet has no main".into()))?;
+            let pairs: Vec<(ItemRef, Option<Oid>, Option<Oid>)> = match since {
+                Some(c) => ix
+                    .changed_since(c)
+                    .ok_or_else(|| FleetError::UnknownCommit(c.to_string()))?
+                    .into_iter()
+                    .map(|item| {
+                        let old = ix.item_at(c, &item);
+                        let new = ix.item_at_head(&item);
+                        (item, old, new)
+                    })
+                    .filter(|(_, old, new)| old != new)
+                    .collect(),
+                None => ix
+                    .head_items
+                    .iter()
+                    .map(|(i, b)| (i.clone(), None, Some(*b)))
+                    .collect(),
+            };
+            (head, pairs)
+        };
+        let mut deletes = String::new();
+        let mut adds = String::new();
+        self.with_repo(|r| {
+            for (item, old, new) in &pairs {
+                let graph = self.config.graph_base.item_graph(item);
+                let old = old.map(|b| repo::read_blob(r, b)).transpose()?;
+                let new = new.map(|b| repo::read_blob(r, b)).transpose()?;
+                let old = lines_of(old.as_deref());
+                let new = lines_of(new.as_deref());
+                for line in sorted_minus(&old, &new) {
+                    push_row(&mut deletes, 'D', line, &graph);
+                }
+                for line in sorted_minus(&new, &old) {
+                    push_row(&mut adds, 'A', line, &graph);
+                }
+            }
+            Ok(())
+        })?;
+        let mut out = format!("H id <{}> .\n", commit_iri(&head.to_string()));
+        if let Some(c) = since {
+            out.push_str(&format!("H prev <{}> .\n", commit_iri(&c.to_string())));
+        }
+        out.push_str("TX .\n");
+        out.push_str(&deletes);
+        out.push_str(&adds);
+        out.push_str("TC .\n");
+        Ok(out)
+    }
+
+    /// Conflict records, optionally filtered by state.
+    pub fn conflicts(&self, state: Option<&str>) -> Vec<ConflictRecord> {
+        self.index()
+            .conflicts
+            .values()
+            .filter(|c| state.is_none_or(|s| c.record.state == s))
+            .map(|c| c.record.clone())
+            .collect()
+    }
+
+    /// One conflict record with its three sides' N-Triples.
+    pub fn conflict(&self, id: &str) -> Result<(ConflictEntry, [String; 3]), FleetError> {
+        let entry = self
+            .index()
+            .conflicts
+            .get(id)
+            .cloned()
+            .ok_or_else(|| FleetError::NotFound(format!("no conflict {id}")))?;
+        let sides = self.with_repo(|r| {
+            let read = |b: Option<Oid>| -> Result<String, FleetError> {
+                match b {
+                    Some(b) => Ok(String::from_utf8_lossy(&repo::read_blob(r, b)?).into_owned()),
+                    None => Ok(String::new()),
+                }
+            };
+            Ok([read(entry.sides[0])?, read(entry.sides[1])?, read(entry.sides[2])?])
+        })?;
+        Ok((entry, sides))
+    }
+
+    fn send(&self, job: Job) -> Result<(), FleetError> {
+        match lock(&self.jobs).as_ref() {
+            Some(tx) => tx.send(job).map_err(|_| FleetError::ShuttingDown),
+            None => Err(FleetError::ShuttingDown),
+        }
+    }
+
+    /// Applies a parsed patch as `caller`'s push: checks graphs, ids and
+    /// items, then queues it for the writer and waits until it is durable.
+    pub async fn push(
+        self: &Arc<Self>,
+        caller: &Caller,
+        patch_id: String,
+        prev: Oid,
+        changes: Vec<Change>,
+    ) -> Result<PushOutcome, FleetError> {
+        let started = Instant::now();
+        if let Some(done) = self.index().patches.get(&patch_id) {
+            return Ok(done.clone());
+        }
+        let fleet = Arc::clone(self);
+        let items = tokio::task::spawn_blocking(move || fleet.prepare_push(prev, &changes))
+            .await
+            .map_err(|e| FleetError::Store(format!("push preparation failed: {e}")))??;
+        let (reply, wait) = tokio::sync::oneshot::channel();
+        self.send(Job::Push(PushJob {
+            caller: caller.clone(),
+            patch_id,
+            prev,
+            items,
+            reply,
+        }))?;
+        let out = wait.await.map_err(|_| FleetError::ShuttingDown)?;
+        self.metrics.observe_push(started.elapsed(), out.as_ref().ok());
+        out
+    }
+
+    /// Groups a patch's changes by item, applies them to the items at `prev`
+    /// and validates the results.
+    pub(crate) fn prepare_push(
+        &self,
+        prev: Oid,
+        changes: &[Change],
+    ) -> Result<Vec<PushedItem>, FleetError> {
+        let base = &self.config.graph_base;
+        let mut by_item: BTreeMap<ItemRef, Vec<&Change>> = BTreeMap::new();
+        for (n, change) in changes.iter().enumerate() {
+            let graph = match &change.quad.graph_name {
+                GraphName::NamedNode(g) => g.as_str(),
+                other => {
+                    return Err(FleetError::BadRequest(format!(
+                        "change {}: every quad must name its item graph ({base}{{kind}}/{{id}}), not {}",
+                        n + 1,
+                        if other.is_default_graph() { "the default graph".to_owned() } else { other.to_string() }
+                    )));
+                }
+            };
+            let item = base
+                .item_of_graph(graph)
+                .map_err(|e| FleetError::BadRequest(format!("change {}: {e}", n + 1)))?;
+            if change.op == Op::Delete
+                && (matches!(change.quad.subject, NamedOrBlankNode::BlankNode(_))
+                    || matches!(change.quad.object, Term::BlankNode(_)))
+            {
+                return Err(FleetError::BadRequest(format!(
+                    "change {}: a deletion cannot name a blank node; stored items have none (use the skolem IRI)",
+                    n + 1
+                )));
+            }
+            by_item.entry(item).or_default().push(change);
+        }
+        let genid = base.genid_prefix();
+        let bases: Vec<Option<Oid>> = {
+            let ix = self.index();
+            if !ix.knows(prev) {
+                return Err(FleetError::UnknownCommit(prev.to_string()));
+            }
+            by_item.keys().map(|i| ix.item_at(prev, i)).collect()
+        };
+        let mut out = Vec::with_capacity(by_item.len());
+        let mut invalid = Vec::new();
+        self.with_repo(|r| {
+            for ((item, changes), base_blob) in by_item.into_iter().zip(bases) {
+                let base_graph = match base_blob {
+                    Some(b) => {
+                        let bytes = repo::read_blob(r, b)?;
+                        CanonicalGraph::parse(&bytes, RdfSyntax::NTriples, &genid)
+                            .map_err(|e| FleetError::Store(format!("{item}: {e}")))?
+                    }
+                    None => CanonicalGraph::empty(),
+                };
+                let theirs = apply_item(&base_graph, &changes, &genid);
+                if !theirs.is_empty() {
+                    let violations = fleetkb_core::validate::validate_item(item.kind, &theirs);
+                    if !violations.is_empty() {
+                        invalid.push((item.to_string(), violations));
+                    }
+                }
+                let added = theirs.minus(&base_graph).len() as u64;
+                let removed = base_graph.minus(&theirs).len() as u64;
+                out.push(PushedItem {
+                    item,
+                    base: base_blob,
+                    theirs: (!theirs.is_empty()).then_some(theirs),
+                    added,
+                    removed,
+                });
+            }
+            Ok(())
+        })?;
+        if !invalid.is_empty() {
+            return Err(FleetError::Invalid(invalid));
+        }
+        Ok(out)
+    }
+
+    /// Replaces (`Some`) or deletes (`None`) items as one commit on main,
+    /// after checking each expectation (`If-Match`); the seam SPARQL Update
+    /// and the Graph Store Protocol commit through.
+    pub async fn edit(
+        &self,
+        caller: &Caller,
+        items: Vec<(ItemRef, Option<CanonicalGraph>)>,
+        expect: Vec<(ItemRef, Expect)>,
+        message: String,
+    ) -> Result<CommitOutcome, FleetError> {
+        let mut invalid = Vec::new();
+        for (item, graph) in &items {
+            if let Some(g) = graph {
+                let v = fleetkb_core::validate::validate_item(item.kind, g);
+                if !v.is_empty() {
+                    invalid.push((item.to_string(), v));
+                }
+            }
+        }
+        if !invalid.is_empty() {
+            return Err(FleetError::Invalid(invalid));
+        }
+        let (reply, wait) = tokio::sync::oneshot::channel();
+        self.send(Job::Edit(EditJob {
+            caller: caller.clone(),
+            items,
+            expect,
+            message,
+            reply,
+        }))?;
+        wait.await.map_err(|_| FleetError::ShuttingDown)?
+    }
+
+    /// Resolves an open conflict by taking a side or an edited item.
+    pub async fn resolve(
+        &self,
+        caller: &Caller,
+        id: String,
+        take: Take,
+        message: Option<String>,
+    ) -> Result<CommitOutcome, FleetError> {
+        let (reply, wait) = tokio::sync::oneshot::channel();
+        self.send(Job::Resolve(ResolveJob {
+            caller: caller.clone(),
+            id,
+            take,
+            message,
+            reply,
+        }))?;
+        wait.await.map_err(|_| FleetError::ShuttingDown)?
+    }
+
+    /// Replaces a robot's live graph; it expires after `ttl`.
+    pub fn put_live(
+        &self,
+        robot: &MemberId,
+        triples: Vec<Triple>,
+        ttl: Duration,
+    ) -> Result<(), FleetError> {
+        let graph = NamedNode::new(self.config.graph_base.live_graph(robot))
+            .map_err(|e| FleetError::BadRequest(e.to_string()))?;
+        let genid = self.config.graph_base.genid_prefix();
+        let canonical = CanonicalGraph::from_triples(triples, &genid);
+        let mut live = lock(&self.live);
+        let store_err = |e: oxigraph::store::StorageError| FleetError::Store(e.to_string());
+        let mut tx = self.store.start_transaction().map_err(store_err)?;
+        tx.clear_graph(graph.as_ref()).map_err(store_err)?;
+        for t in canonical.triples() {
+            tx.insert(t.in_graph(graph.as_ref()).as_ref());
+        }
+        tx.commit().map_err(store_err)?;
+        live.insert(robot.to_string(), Instant::now() + ttl);
+        Ok(())
+    }
+
+    /// Drops the live graphs whose time is up.
+    pub fn expire_live(&self) -> Result<usize, FleetError> {
+        let now = Instant::now();
+        let mut live = lock(&self.live);
+        let expired: Vec<String> = live
+            .iter()
+            .filter(|(_, t)| **t <= now)
+            .map(|(r, _)| r.clone())
+            .collect();
+        for robot in &expired {
+            live.remove(robot);
+            if let Ok(member) = MemberId::new(robot) {
+                if let Ok(g) = NamedNode::new(self.config.graph_base.live_graph(&member)) {
+                    self.store
+                        .clear_graph(g.as_ref())
+                        .map_err(|e| FleetError::Store(e.to_string()))?;
+                }
+            }
+        }
+        Ok(expired.len())
+    }
+
+    /// Stops taking writes, lets the writer finish every queued one, and
+    /// waits for it.
+    pub fn shutdown(&self) {
+        lock(&self.jobs).take();
+        if let Some(handle) = lock(&self.writer).take() {
+            if handle.join().is_err() {
+                tracing::error!(fleet = %self.config.name, "writer thread panicked");
+            }
+        }
+    }
+}
+
+/// Locks a mutex, recovering from poisoning (state behind these mutexes is
+/// replaced whole, never left half-updated).
+pub(crate) fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Applies one item's changes in order to its base.
+fn apply_item(base: &CanonicalGraph, changes: &[&Change], genid: &str) -> CanonicalGraph {
+    let mut lines: BTreeSet<String> = base.lines().iter().cloned().collect();
+    let mut blank: Vec<Triple> = Vec::new();
+    for c in changes {
+        let triple = Triple::new(
+            c.quad.subject.clone(),
+            c.quad.predicate.clone(),
+            c.quad.object.clone(),
+        );
+        let has_blank = matches!(triple.subject, NamedOrBlankNode::BlankNode(_))
+            || matches!(triple.object, Term::BlankNode(_));
+        match (c.op, has_blank) {
+            (Op::Add, true) => blank.push(triple),
+            (Op::Add, false) => {
+                lines.insert(fleetkb_core::canonical::line_of(&triple));
+            }
+            (Op::Delete, _) => {
+                lines.remove(&fleetkb_core::canonical::line_of(&triple));
+            }
+        }
+    }
+    if blank.is_empty() && lines.len() == base.len() && lines.iter().eq(base.lines().iter()) {
+        return base.clone();
+    }
+    let mut text = String::new();
+    for l in &lines {
+        text.push_str(l);
+        text.push('\n');
+    }
+    let mut triples: Vec<Triple> = RdfParser::from_format(RdfFormat::NTriples)
+        .for_slice(text.as_bytes())
+        .filter_map(Result::ok)
+        .map(|q| Triple::new(q.subject, q.predicate, q.object))
+        .collect();
+    triples.extend(blank);
+    CanonicalGraph::from_triples(triples, genid)
+}
+
+fn lines_of(bytes: Option<&[u8]>) -> Vec<&str> {
+    match bytes.and_then(|b| std::str::from_utf8(b).ok()) {
+        Some(text) => text.lines().filter(|l| !l.is_empty()).collect(),
+        None => Vec::new(),
+    }
+}
+
+/// Lines of sorted `a` not in sorted `b`.
+fn sorted_minus<'a>(a: &[&'a str], b: &[&str]) -> Vec<&'a str> {
+    let mut out = Vec::new();
+    let mut j = 0;
+    for line in a {
+        while j < b.len() && b[j] < *line {
+            j += 1;
+        }
+        if j >= b.len() || b[j] != *line {
+            out.push(*line);
+        }
+    }
+    out
+}
+
+/// One `A`/`D` row from a canonical line `<s> <p> o .`.
+fn push_row(out: &mut String, op: char, line: &str, graph: &str) {
+    let triple = line.strip_suffix(" .").unwrap_or(line);
+    out.push(op);
+    out.push(' ');
+    out.push_str(triple);
+    out.push_str(" <");
+    out.push_str(graph);
+    out.push_str("> .\n");
+}
+
+/// Rebuilds the index from main's history, its refs and its `conflicts/`.
+fn build_index(repo: &Repository, refs: &BTreeMap<String, Oid>) -> Result<Index, FleetError> {
+    let head = refs
+        .get(MAIN_REF)
+        .copied()
+        .ok_or_else(|| FleetError::Store("main is missing".into()))?;
+    let mut chain = HashSet::new();
+    let mut at = Some(head);
+    while let Some(c) = at {
+        chain.insert(c);
+        at = repo.find_commit(c)?.parent_ids().next();
+    }
+    let mut ix = Index::default();
+    let mut resolved_in: HashMap<String, String> = HashMap::new();
+    for c in repo::history(repo, &[head])? {
+        let t = Trailers::parse(&c.message);
+        if chain.contains(&c.id) {
+            if let Some(pid) = &t.patch_id {
+                ix.patches.insert(
+                    pid.clone(),
+                    PushOutcome {
+                        commit: t.push.unwrap_or(c.id).to_string(),
+                        head: c.id.to_string(),
+                        merged: c.parents.len() > 1,
+                        conflicts: t.conflicts.clone(),
+                    },
+                );
+            }
+            for r in &t.resolved {
+                resolved_in.insert(r.clone(), c.id.to_string());
+            }
+            ix.push_main(MainEntry {
+                id: c.id,
+                tree: c.tree,
+                items: t.items,
+            });
+        } else if let Some(parent) = c.parents.first() {
+            ix.push_side(c.id, c.tree, *parent, &t.items);
+        }
+    }
+    for (name, target) in refs {
+        if let Some(robot) = name.strip_prefix("refs/robots/") {
+            ix.robots.insert(robot.to_owned(), *target);
+        }
+    }
+    let Some(tree) = ix.head().map(|e| e.tree) else {
+        return Ok(ix);
+    };
+    for (folder, _) in repo::list_folder(repo, tree, "conflicts")? {
+        let Some(id) = folder.strip_suffix('/') else {
+            continue;
+        };
+        let files: HashMap<String, Oid> = repo::list_folder(repo, tree, &format!("conflicts/{id}"))?
+            .into_iter()
+            .collect();
+        let Some(record) = files.get("record.json") else {
+            continue;
+        };
+        let bytes = repo::read_blob(repo, *record)?;
+        let record: ConflictRecord = serde_json::from_slice(&bytes).map_err(|e| {
+            FleetError::Repo(RepoError::Damaged {
+                path: repo.path().to_owned(),
+                message: format!("conflicts/{id}/record.json: {e}"),
+            })
+        })?;
+        ix.conflicts.insert(
+            id.to_owned(),
+            ConflictEntry {
+                record,
+                sides: [
+                    files.get("base.nt").copied(),
+                    files.get("ours.nt").copied(),
+                    files.get("theirs.nt").copied(),
+                ],
+                resolved_in: resolved_in.get(id).cloned(),
+            },
+        );
+    }
+    Ok(ix)
+}
+
+/// Loads main's items into the store, one named graph each.
+fn load_store(
+    repo: &Repository,
+    store: &Store,
+    config: &FleetConfig,
+    index: &Index,
+) -> Result<(), FleetError> {
+    let store_err = |e: oxigraph::store::StorageError| FleetError::Store(e.to_string());
+    let mut tx = store.start_transaction().map_err(store_err)?;
+    for (item, blob) in &index.head_items {
+        let bytes = repo::read_blob(repo, *blob)?;
+        let graph = NamedNode::new_unchecked(config.graph_base.item_graph(item));
+        for quad in RdfParser::from_format(RdfFormat::NTriples)
+            .with_default_graph(graph)
+            .for_slice(&bytes)
+        {
+            let quad = quad.map_err(|e| FleetError::Store(format!("{item}: {e}")))?;
+            tx.insert(quad.as_ref());
+        }
+    }
+    tx.commit().map_err(store_err)?;
+    Ok(())
+}
+
+/// RFC 3339 UTC time of Unix seconds.
+pub fn rfc3339(secs: i64) -> String {
+    let days = secs.div_euclid(86_400);
+    let rem = secs.rem_euclid(86_400);
+    // Howard Hinnant's civil_from_days.
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rfc3339_formats_utc() {
+        assert_eq!(rfc3339(0), "1970-01-01T00:00:00Z");
+        assert_eq!(rfc3339(1_700_000_000), "2023-11-14T22:13:20Z");
+        assert_eq!(rfc3339(951_782_400), "2000-02-29T00:00:00Z");
+    }
+
+    #[test]
+    fn rows_keep_the_triple_and_name_the_graph() {
+        let mut out = String::new();
+        push_row(&mut out, 'A', "<http://x/s> <http://x/p> \"a .\" .", "http://g/actions/a");
+        assert_eq!(out, "A <http://x/s> <http://x/p> \"a .\" <http://g/actions/a> .\n");
+    }
+}

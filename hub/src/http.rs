@@ -1,0 +1,930 @@
+//! The hub's HTTP API (SPEC.md section 5): routes, authorization, the one
+//! error type and its JSON, content negotiation.
+//!
+//! Build the router with [`app`]; the SPARQL module adds its routes with
+//! `app(state).merge(...)` and reuses [`authorize`], [`ApiError`] and
+//! [`Fleet::store`]. Handlers check, in this order, the token (401), the
+//! fleet (404, or 403 for another fleet's), the role (403), then the input;
+//! nothing is written before every check has passed.
+
+use crate::auth::{Caller, Tokens};
+use crate::config::{FleetConfig, Role};
+use crate::fleet::{Fleet, FleetError, FleetOptions};
+use crate::metrics::Metrics;
+use crate::writer::{Expect, Take};
+use axum::Router;
+use axum::body::Body;
+use axum::extract::{Path, Query, Request, State};
+use axum::http::{HeaderMap, HeaderValue, Method, StatusCode, header};
+use axum::middleware::Next;
+use axum::response::sse::{Event as SseEvent, KeepAlive, Sse};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post, put};
+use fleetkb_core::canonical::CanonicalGraph;
+use fleetkb_core::ids::{ItemId, ItemKind, ItemRef, MemberId, commit_of_iri};
+use fleetkb_core::patch::Patch;
+use fleetkb_core::rdf_input::{RdfSyntax, parse_triples};
+use git2::Oid;
+use oxigraph::io::{JsonLdProfileSet, RdfFormat, RdfParser, RdfSerializer};
+use serde::Deserialize;
+use serde_json::{Value, json};
+use std::collections::{BTreeMap, HashMap};
+use std::path::Path as FsPath;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// The whole hub: its fleets, their tokens and the limits.
+#[derive(Debug)]
+pub struct Hub {
+    pub fleets: BTreeMap<String, Arc<Fleet>>,
+    pub tokens: Tokens,
+    pub max_body: usize,
+    pub metrics: Arc<Metrics>,
+}
+
+impl Hub {
+    /// Opens (or creates) every configured fleet's repository under `data`.
+    pub fn open(
+        configs: Vec<FleetConfig>,
+        data: &FsPath,
+        max_body: usize,
+        options: FleetOptions,
+    ) -> Result<Hub, FleetError> {
+        std::fs::create_dir_all(data).map_err(|source| {
+            FleetError::Repo(crate::repo::RepoError::Io {
+                path: data.to_owned(),
+                source,
+            })
+        })?;
+        let metrics = Arc::new(Metrics::default());
+        let tokens = Tokens::new(&configs);
+        let mut fleets = BTreeMap::new();
+        for config in configs {
+            let name = config.name.to_string();
+            let fleet = Fleet::open(config, data, Arc::clone(&metrics), options.clone())?;
+            fleets.insert(name, fleet);
+        }
+        Ok(Hub {
+            fleets,
+            tokens,
+            max_body,
+            metrics,
+        })
+    }
+
+    /// Finishes every queued write of every fleet and stops the writers.
+    pub fn shutdown(&self) {
+        for fleet in self.fleets.values() {
+            fleet.shutdown();
+        }
+    }
+}
+
+/// What handlers share.
+pub type AppState = Arc<Hub>;
+
+/// The one error type of the API, rendered as SPEC.md section 5's JSON.
+#[derive(Debug)]
+pub struct ApiError {
+    pub status: StatusCode,
+    pub code: &'static str,
+    pub message: String,
+    pub details: Vec<Value>,
+}
+
+impl ApiError {
+    /// An error with a status, code and message, no details.
+    pub fn new(status: StatusCode, code: &'static str, message: impl Into<String>) -> Self {
+        ApiError {
+            status,
+            code,
+            message: message.into(),
+            details: Vec::new(),
+        }
+    }
+
+    /// `bad_request` 400.
+    pub fn bad_request(message: impl Into<String>) -> Self {
+        Self::new(StatusCode::BAD_REQUEST, "bad_request", message)
+    }
+
+    /// `not_found` 404.
+    pub fn not_found(message: impl Into<String>) -> Self {
+        Self::new(StatusCode::NOT_FOUND, "not_found", message)
+    }
+
+    /// `forbidden` 403.
+    pub fn forbidden(message: impl Into<String>) -> Self {
+        Self::new(StatusCode::FORBIDDEN, "forbidden", message)
+    }
+
+    /// `unsupported_media_type` 415.
+    pub fn media_type(message: impl Into<String>) -> Self {
+        Self::new(
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "unsupported_media_type",
+            message,
+        )
+    }
+
+    /// `parse_error` 400 with the line and column.
+    pub fn parse(message: impl Into<String>, line: Option<u64>, column: Option<u64>) -> Self {
+        let message = message.into();
+        ApiError {
+            details: vec![json!({"line": line, "column": column, "message": message.clone()})],
+            ..Self::new(StatusCode::BAD_REQUEST, "parse_error", message)
+        }
+    }
+
+    /// `internal` 500; the cause is logged, never sent.
+    pub fn internal(cause: impl std::fmt::Display) -> Self {
+        tracing::error!(error = %cause, "internal error");
+        Self::new(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "internal",
+            "the hub failed to handle the request; see its log",
+        )
+    }
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        let body = json!({"error": self.code, "message": self.message, "details": self.details});
+        (self.status, axum::Json(body)).into_response()
+    }
+}
+
+impl From<FleetError> for ApiError {
+    fn from(e: FleetError) -> Self {
+        match e {
+            FleetError::UnknownCommit(c) => ApiError::new(
+                StatusCode::NOT_FOUND,
+                "unknown_commit",
+                format!("commit {c} is not main or an ancestor of main"),
+            ),
+            FleetError::NotFound(m) => ApiError::not_found(m),
+            FleetError::BadRequest(m) => ApiError::bad_request(m),
+            FleetError::Invalid(items) => {
+                let mut details = Vec::new();
+                for (item, violations) in &items {
+                    for v in violations {
+                        details.push(json!({
+                            "item": item,
+                            "focus": v.focus,
+                            "path": v.path,
+                            "component": v.component,
+                            "message": v.message,
+                        }));
+                    }
+                }
+                let names: Vec<&str> = items.iter().map(|(i, _)| i.as_str()).collect();
+                ApiError {
+                    details,
+                    ..ApiError::new(
+                        StatusCode::UNPROCESSABLE_ENTITY,
+                        "invalid_item",
+                        format!("invalid item(s): {}", names.join(", ")),
+                    )
+                }
+            }
+            FleetError::Stale { current } => ApiError::new(
+                StatusCode::PRECONDITION_FAILED,
+                "precondition_failed",
+                format!("the item changed since the given ETag; it is now {current}"),
+            ),
+            FleetError::AlreadyResolved(id) => ApiError::new(
+                StatusCode::CONFLICT,
+                "conflict",
+                format!("conflict {id} is already resolved"),
+            ),
+            e @ (FleetError::ShuttingDown | FleetError::Repo(_) | FleetError::Store(_)) => {
+                ApiError::internal(e)
+            }
+        }
+    }
+}
+
+type ApiResult<T = Response> = Result<T, ApiError>;
+
+/// What a request needs the caller to be.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Need {
+    /// Any member of the fleet.
+    Read,
+    /// A robot or an operator.
+    Write,
+    /// An operator.
+    Operate,
+}
+
+/// The member the bearer token names, or 401.
+pub fn caller(hub: &Hub, headers: &HeaderMap) -> ApiResult<Caller> {
+    let unauthorized = |m: &str| ApiError::new(StatusCode::UNAUTHORIZED, "unauthorized", m);
+    let value = headers
+        .get(header::AUTHORIZATION)
+        .ok_or_else(|| unauthorized("missing Authorization: Bearer {token}"))?;
+    let token = value
+        .to_str()
+        .ok()
+        .and_then(|v| v.strip_prefix("Bearer "))
+        .map(str::trim)
+        .filter(|t| !t.is_empty())
+        .ok_or_else(|| unauthorized("Authorization must be Bearer {token}"))?;
+    hub.tokens
+        .lookup(token)
+        .cloned()
+        .ok_or_else(|| unauthorized("unknown token"))
+}
+
+/// Checks that the token's member may do `need` in `fleet`.
+pub fn authorize(
+    hub: &Hub,
+    headers: &HeaderMap,
+    fleet: &str,
+    need: Need,
+) -> ApiResult<(Arc<Fleet>, Caller)> {
+    let caller = caller(hub, headers)?;
+    let Some(f) = hub.fleets.get(fleet) else {
+        return Err(ApiError::not_found(format!("no fleet {fleet:?}")));
+    };
+    if caller.fleet.as_str() != fleet {
+        return Err(ApiError::forbidden(format!(
+            "this token belongs to fleet {}, not {fleet}",
+            caller.fleet
+        )));
+    }
+    let allowed = match need {
+        Need::Read => true,
+        Need::Write => matches!(caller.role, Role::Robot | Role::Operator),
+        Need::Operate => caller.role == Role::Operator,
+    };
+    if !allowed {
+        let what = match need {
+            Need::Read => "read",
+            Need::Write => "write (robots and operators only)",
+            Need::Operate => "do this (operators only)",
+        };
+        return Err(ApiError::forbidden(format!(
+            "{} {} may not {what}",
+            caller.role, caller.member
+        )));
+    }
+    Ok((Arc::clone(f), caller))
+}
+
+/// Reads a body of at most `limit` bytes, or 413.
+pub async fn read_body(headers: &HeaderMap, body: Body, limit: usize) -> ApiResult<Vec<u8>> {
+    let too_large = || {
+        ApiError::new(
+            StatusCode::PAYLOAD_TOO_LARGE,
+            "payload_too_large",
+            format!("the body is larger than the hub's limit of {limit} bytes"),
+        )
+    };
+    if let Some(len) = headers
+        .get(header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.parse::<u64>().ok())
+    {
+        if len > limit as u64 {
+            return Err(too_large());
+        }
+    }
+    let limited = http_body_util::Limited::new(body, limit);
+    match http_body_util::BodyExt::collect(limited).await {
+        Ok(c) => Ok(c.to_bytes().to_vec()),
+        Err(e) if e.downcast_ref::<http_body_util::LengthLimitError>().is_some() => {
+            Err(too_large())
+        }
+        Err(e) => Err(ApiError::bad_request(format!("cannot read the body: {e}"))),
+    }
+}
+
+fn media_type(headers: &HeaderMap) -> Option<String> {
+    headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .map(|v| {
+            v.split(';')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .to_ascii_lowercase()
+        })
+}
+
+/// Runs blocking fleet work off the executor.
+async fn blocking<T: Send + 'static>(
+    f: impl FnOnce() -> Result<T, FleetError> + Send + 'static,
+) -> ApiResult<T> {
+    match tokio::task::spawn_blocking(f).await {
+        Ok(r) => r.map_err(ApiError::from),
+        Err(e) => Err(ApiError::internal(e)),
+    }
+}
+
+/// The router of every endpoint but SPARQL.
+pub fn app(state: AppState) -> Router {
+    Router::new()
+        .route("/healthz", get(healthz))
+        .route("/metrics", get(metrics))
+        .route("/fleets", get(list_fleets))
+        .route("/fleets/{fleet}", get(fleet_summary))
+        .route("/fleets/{fleet}/log", get(log))
+        .route("/fleets/{fleet}/items", get(list_items))
+        .route(
+            "/fleets/{fleet}/items/{kind}/{id}",
+            get(get_item).put(put_item).delete(delete_item),
+        )
+        .route(
+            "/fleets/{fleet}/changes",
+            get(get_changes).post(post_changes),
+        )
+        .route("/fleets/{fleet}/conflicts", get(list_conflicts))
+        .route("/fleets/{fleet}/conflicts/{id}", get(get_conflict))
+        .route("/fleets/{fleet}/conflicts/{id}/resolve", post(resolve))
+        .route("/fleets/{fleet}/live/{robot}", put(put_live))
+        .route("/fleets/{fleet}/events", get(events))
+        .fallback(|| async { ApiError::not_found("no such endpoint") })
+        .method_not_allowed_fallback(|method: Method| async move {
+            ApiError::bad_request(format!("method {method} is not allowed on this path"))
+        })
+        .layer(axum::middleware::from_fn_with_state(
+            Arc::clone(&state),
+            observe,
+        ))
+        .with_state(state)
+}
+
+/// Counts and logs every request.
+async fn observe(State(hub): State<AppState>, req: Request, next: Next) -> Response {
+    let started = Instant::now();
+    let method = req.method().clone();
+    let path = req.uri().path().to_owned();
+    let response = next.run(req).await;
+    let status = response.status().as_u16();
+    hub.metrics.count_request(method.as_str(), status);
+    tracing::info!(%method, %path, status, micros = started.elapsed().as_micros() as u64, "request");
+    response
+}
+
+async fn healthz() -> &'static str {
+    "ok\n"
+}
+
+async fn metrics(State(hub): State<AppState>, headers: HeaderMap) -> ApiResult {
+    caller(&hub, &headers)?;
+    Ok((
+        [(header::CONTENT_TYPE, "text/plain; version=0.0.4")],
+        hub.metrics.render(),
+    )
+        .into_response())
+}
+
+async fn list_fleets(State(hub): State<AppState>, headers: HeaderMap) -> ApiResult {
+    let caller = caller(&hub, &headers)?;
+    let list: Vec<Value> = hub
+        .fleets
+        .values()
+        .filter(|f| f.config.name == caller.fleet)
+        .map(|f| {
+            json!({
+                "name": f.config.name.as_str(),
+                "graph_base": f.config.graph_base.as_str(),
+                "description": f.config.description,
+            })
+        })
+        .collect();
+    Ok(axum::Json(list).into_response())
+}
+
+async fn fleet_summary(
+    State(hub): State<AppState>,
+    Path(fleet): Path<String>,
+    headers: HeaderMap,
+) -> ApiResult {
+    let (f, _) = authorize(&hub, &headers, &fleet, Need::Read)?;
+    let (head, open) = {
+        let ix = f.index();
+        (ix.head_id().map(|h| h.to_string()), ix.open_conflicts())
+    };
+    let members: Vec<Value> = f
+        .config
+        .members
+        .iter()
+        .map(|m| json!({"id": m.id.as_str(), "role": m.role.as_str(), "platform": m.platform}))
+        .collect();
+    Ok(axum::Json(json!({
+        "name": f.config.name.as_str(),
+        "graph_base": f.config.graph_base.as_str(),
+        "description": f.config.description,
+        "head": head,
+        "counts": f.counts(),
+        "open_conflicts": open,
+        "members": members,
+    }))
+    .into_response())
+}
+
+fn query_map(q: &HashMap<String, String>, allowed: &[&str]) -> ApiResult<()> {
+    for k in q.keys() {
+        if !allowed.contains(&k.as_str()) {
+            return Err(ApiError::bad_request(format!(
+                "unknown query parameter {k:?}; this endpoint takes {}",
+                if allowed.is_empty() { "none".to_owned() } else { allowed.join(", ") }
+            )));
+        }
+    }
+    Ok(())
+}
+
+async fn log(
+    State(hub): State<AppState>,
+    Path(fleet): Path<String>,
+    Query(q): Query<HashMap<String, String>>,
+    headers: HeaderMap,
+) -> ApiResult {
+    let (f, _) = authorize(&hub, &headers, &fleet, Need::Read)?;
+    query_map(&q, &["limit"])?;
+    let limit = match q.get("limit") {
+        Some(l) => l
+            .parse::<usize>()
+            .ok()
+            .filter(|n| (1..=10_000).contains(n))
+            .ok_or_else(|| ApiError::bad_request("limit must be a number from 1 to 10000"))?,
+        None => 50,
+    };
+    let entries = blocking(move || f.log(limit)).await?;
+    Ok(axum::Json(entries).into_response())
+}
+
+fn parse_kind(kind: &str) -> ApiResult<ItemKind> {
+    kind.parse::<ItemKind>()
+        .map_err(|e| ApiError::bad_request(e.to_string()))
+}
+
+async fn list_items(
+    State(hub): State<AppState>,
+    Path(fleet): Path<String>,
+    Query(q): Query<HashMap<String, String>>,
+    headers: HeaderMap,
+) -> ApiResult {
+    let (f, _) = authorize(&hub, &headers, &fleet, Need::Read)?;
+    query_map(&q, &["kind"])?;
+    let kind = q.get("kind").map(|k| parse_kind(k)).transpose()?;
+    let list: Vec<Value> = f
+        .items(kind)
+        .into_iter()
+        .map(|i| {
+            json!({
+                "kind": i.kind.as_str(),
+                "id": i.id.as_str(),
+                "graph": f.config.graph_base.item_graph(&i),
+            })
+        })
+        .collect();
+    Ok(axum::Json(list).into_response())
+}
+
+fn item_ref(kind: &str, id: &str) -> ApiResult<ItemRef> {
+    let kind = parse_kind(kind)?;
+    let id = ItemId::new(id).map_err(|e| ApiError::bad_request(e.to_string()))?;
+    Ok(ItemRef::new(kind, id))
+}
+
+/// A commit id given as 40 hex digits or as `urn:fleetkb:commit:{id}`.
+fn commit_param(f: &Fleet, value: &str) -> ApiResult<Oid> {
+    let id = value.strip_prefix('<').and_then(|v| v.strip_suffix('>')).unwrap_or(value);
+    let id = commit_of_iri(id).unwrap_or(id);
+    Ok(f.known_commit(id)?)
+}
+
+fn etag(blob: Oid) -> HeaderValue {
+    HeaderValue::from_str(&format!("\"{blob}\"")).expect("hex digits and quotes are a valid header")
+}
+
+/// The serialization an `Accept` header asks for: Turtle unless N-Triples or
+/// JSON-LD is preferred.
+fn negotiate(headers: &HeaderMap) -> (RdfFormat, &'static str) {
+    let accept = headers
+        .get(header::ACCEPT)
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    let mut best: Option<(f32, usize, RdfFormat, &'static str)> = None;
+    for (pos, part) in accept.split(',').enumerate() {
+        let mut pieces = part.split(';');
+        let mime = pieces.next().unwrap_or("").trim();
+        let q = pieces
+            .filter_map(|p| p.trim().strip_prefix("q="))
+            .find_map(|v| v.parse::<f32>().ok())
+            .unwrap_or(1.0);
+        let format = match mime {
+            "text/turtle" | "application/x-turtle" => (RdfFormat::Turtle, "text/turtle"),
+            "application/n-triples" => (RdfFormat::NTriples, "application/n-triples"),
+            "application/ld+json" => (
+                RdfFormat::JsonLd {
+                    profile: JsonLdProfileSet::empty(),
+                },
+                "application/ld+json",
+            ),
+            _ => continue,
+        };
+        if q > 0.0 && best.as_ref().is_none_or(|b| q > b.0) {
+            best = Some((q, pos, format.0, format.1));
+        }
+    }
+    best.map(|b| (b.2, b.3))
+        .unwrap_or((RdfFormat::Turtle, "text/turtle"))
+}
+
+fn serialize(nt: &[u8], format: RdfFormat) -> Result<Vec<u8>, FleetError> {
+    if format == RdfFormat::NTriples {
+        return Ok(nt.to_vec());
+    }
+    let mut serializer = RdfSerializer::from_format(format);
+    if format == RdfFormat::Turtle {
+        for (prefix, ns) in [
+            ("kb", fleetkb_core::vocab::kb::NS),
+            ("rdf", fleetkb_core::vocab::rdf::NS),
+            ("rdfs", fleetkb_core::vocab::rdfs::NS),
+            ("owl", fleetkb_core::vocab::owl::NS),
+            ("xsd", fleetkb_core::vocab::xsd::NS),
+            ("prov", fleetkb_core::vocab::prov::NS),
+        ] {
+            serializer = serializer
+                .with_prefix(prefix, ns)
+                .map_err(|e| FleetError::Store(e.to_string()))?;
+        }
+    }
+    let mut writer = serializer.for_writer(Vec::new());
+    for quad in RdfParser::from_format(RdfFormat::NTriples).for_slice(nt) {
+        let quad = quad.map_err(|e| FleetError::Store(e.to_string()))?;
+        writer
+            .serialize_quad(&quad)
+            .map_err(|e| FleetError::Store(e.to_string()))?;
+    }
+    writer.finish().map_err(|e| FleetError::Store(e.to_string()))
+}
+
+async fn get_item(
+    State(hub): State<AppState>,
+    Path((fleet, kind, id)): Path<(String, String, String)>,
+    Query(q): Query<HashMap<String, String>>,
+    headers: HeaderMap,
+) -> ApiResult {
+    let (f, _) = authorize(&hub, &headers, &fleet, Need::Read)?;
+    query_map(&q, &["commit"])?;
+    let item = item_ref(&kind, &id)?;
+    let commit = q.get("commit").map(|c| commit_param(&f, c)).transpose()?;
+    let (format, mime) = negotiate(&headers);
+    let (blob, body) = blocking(move || {
+        let (blob, nt) = f.item(&item, commit)?;
+        Ok((blob, serialize(&nt, format)?))
+    })
+    .await?;
+    let mut response = Response::new(Body::from(body));
+    let h = response.headers_mut();
+    h.insert(header::CONTENT_TYPE, HeaderValue::from_static(mime));
+    h.insert(header::ETAG, etag(blob));
+    h.insert(header::VARY, HeaderValue::from_static("Accept"));
+    Ok(response)
+}
+
+/// The expectation an `If-Match` header states, if any.
+fn if_match(headers: &HeaderMap) -> ApiResult<Option<Expect>> {
+    let Some(value) = headers.get(header::IF_MATCH) else {
+        return Ok(None);
+    };
+    let value = value
+        .to_str()
+        .map_err(|_| ApiError::bad_request("If-Match is not text"))?
+        .trim();
+    if value == "*" {
+        return Ok(Some(Expect::Any));
+    }
+    let tag = value.trim_start_matches("W/").trim_matches('"');
+    match Oid::from_str(tag) {
+        Ok(oid) if tag.len() == 40 => Ok(Some(Expect::Blob(oid))),
+        _ => Err(ApiError::new(
+            StatusCode::PRECONDITION_FAILED,
+            "precondition_failed",
+            format!("If-Match {value} matches no version of this item"),
+        )),
+    }
+}
+
+/// Reads an RDF body (Turtle, N-Triples, JSON-LD, RDF/XML by Content-Type)
+/// into canonical form.
+fn parse_rdf_body(
+    headers: &HeaderMap,
+    body: &[u8],
+    genid: &str,
+) -> ApiResult<CanonicalGraph> {
+    let mime = media_type(headers).ok_or_else(|| {
+        ApiError::media_type("Content-Type is missing; send text/turtle, application/n-triples, application/ld+json or application/rdf+xml")
+    })?;
+    let syntax = RdfSyntax::from_media_type(&mime).ok_or_else(|| {
+        ApiError::media_type(format!(
+            "{mime} is not an RDF syntax the hub reads (text/turtle, application/n-triples, application/ld+json, application/rdf+xml)"
+        ))
+    })?;
+    let triples = parse_triples(body, syntax, None).map_err(|e| {
+        ApiError::parse(
+            e.message.clone(),
+            e.position.map(|p| p.0),
+            e.position.map(|p| p.1),
+        )
+    })?;
+    Ok(CanonicalGraph::from_triples(triples, genid))
+}
+
+async fn put_item(
+    State(hub): State<AppState>,
+    Path((fleet, kind, id)): Path<(String, String, String)>,
+    headers: HeaderMap,
+    body: Body,
+) -> ApiResult {
+    let (f, caller) = authorize(&hub, &headers, &fleet, Need::Write)?;
+    let item = item_ref(&kind, &id)?;
+    let expect = if_match(&headers)?;
+    let bytes = read_body(&headers, body, hub.max_body).await?;
+    let graph = parse_rdf_body(&headers, &bytes, &f.config.graph_base.genid_prefix())?;
+    if graph.is_empty() {
+        return Err(ApiError::bad_request(
+            "the item has no triples; use DELETE to remove an item",
+        ));
+    }
+    let existed = f.index().item_at_head(&item).is_some();
+    let message = format!("put {item}");
+    let expect: Vec<_> = expect.map(|e| (item.clone(), e)).into_iter().collect();
+    let outcome = f
+        .edit(&caller, vec![(item.clone(), Some(graph))], expect, message)
+        .await?;
+    let blob = f.index().item_at_head(&item);
+    let status = if existed || !outcome.changed {
+        StatusCode::OK
+    } else {
+        StatusCode::CREATED
+    };
+    let mut response = (status, axum::Json(&outcome)).into_response();
+    if let Some(b) = blob {
+        response.headers_mut().insert(header::ETAG, etag(b));
+    }
+    Ok(response)
+}
+
+async fn delete_item(
+    State(hub): State<AppState>,
+    Path((fleet, kind, id)): Path<(String, String, String)>,
+    headers: HeaderMap,
+) -> ApiResult {
+    let (f, caller) = authorize(&hub, &headers, &fleet, Need::Write)?;
+    let item = item_ref(&kind, &id)?;
+    let mut expect = vec![(item.clone(), Expect::Exists)];
+    if let Some(e) = if_match(&headers)? {
+        expect.push((item.clone(), e));
+    }
+    let message = format!("delete {item}");
+    let outcome = f.edit(&caller, vec![(item, None)], expect, message).await?;
+    Ok(axum::Json(outcome).into_response())
+}
+
+async fn get_changes(
+    State(hub): State<AppState>,
+    Path(fleet): Path<String>,
+    Query(q): Query<HashMap<String, String>>,
+    headers: HeaderMap,
+) -> ApiResult {
+    let (f, _) = authorize(&hub, &headers, &fleet, Need::Read)?;
+    query_map(&q, &["since"])?;
+    let since = q.get("since").map(|c| commit_param(&f, c)).transpose()?;
+    let text = blocking(move || f.changes_since(since)).await?;
+    Ok(([(header::CONTENT_TYPE, "application/rdf-patch")], text).into_response())
+}
+
+fn iri_value(v: &str) -> &str {
+    let v = v.trim();
+    v.strip_prefix('<').and_then(|x| x.strip_suffix('>')).unwrap_or(v)
+}
+
+async fn post_changes(
+    State(hub): State<AppState>,
+    Path(fleet): Path<String>,
+    headers: HeaderMap,
+    body: Body,
+) -> ApiResult {
+    let (f, caller) = authorize(&hub, &headers, &fleet, Need::Write)?;
+    match media_type(&headers).as_deref() {
+        Some("application/rdf-patch") | Some("text/rdf-patch") => {}
+        Some(other) => {
+            return Err(ApiError::media_type(format!(
+                "{other} is not application/rdf-patch"
+            )));
+        }
+        None => {
+            return Err(ApiError::media_type(
+                "Content-Type is missing; send application/rdf-patch",
+            ));
+        }
+    }
+    let bytes = read_body(&headers, body, hub.max_body).await?;
+    let text = std::str::from_utf8(&bytes)
+        .map_err(|e| ApiError::parse(format!("the patch is not UTF-8: {e}"), None, None))?;
+    let patch = Patch::parse(text)
+        .map_err(|e| ApiError::parse(e.message.clone(), Some(e.line), Some(e.column)))?;
+    let id = patch
+        .id
+        .as_deref()
+        .map(iri_value)
+        .filter(|s| !s.is_empty())
+        .ok_or_else(|| ApiError::bad_request("the patch needs an `H id <iri>` header: a unique id of this change, so that retries apply once"))?
+        .to_owned();
+    let prev = patch
+        .prev
+        .as_deref()
+        .map(iri_value)
+        .ok_or_else(|| ApiError::bad_request("the patch needs an `H prev <urn:fleetkb:commit:{id}>` header: the commit it is based on"))?;
+    if let Some(done) = f.index().patches.get(&id) {
+        return Ok((StatusCode::CREATED, axum::Json(done.clone())).into_response());
+    }
+    let prev_id = commit_of_iri(prev).ok_or_else(|| {
+        ApiError::bad_request(format!(
+            "H prev <{prev}> is not a commit IRI (urn:fleetkb:commit:{{40 hex digits}})"
+        ))
+    })?;
+    let prev = f.known_commit(prev_id)?;
+    let outcome = f.push(&caller, id, prev, patch.changes).await?;
+    Ok((StatusCode::CREATED, axum::Json(outcome)).into_response())
+}
+
+async fn list_conflicts(
+    State(hub): State<AppState>,
+    Path(fleet): Path<String>,
+    Query(q): Query<HashMap<String, String>>,
+    headers: HeaderMap,
+) -> ApiResult {
+    let (f, _) = authorize(&hub, &headers, &fleet, Need::Read)?;
+    query_map(&q, &["state"])?;
+    let state = match q.get("state").map(String::as_str) {
+        None | Some("open") => Some("open"),
+        Some("resolved") => Some("resolved"),
+        Some("all") => None,
+        Some(other) => {
+            return Err(ApiError::bad_request(format!(
+                "state {other:?} is not open, resolved or all"
+            )));
+        }
+    };
+    let list: Vec<Value> = f
+        .conflicts(state)
+        .into_iter()
+        .map(|r| {
+            json!({
+                "id": r.id, "state": r.state, "kind": r.kind, "item": r.item,
+                "robot": r.robot, "reasons": r.reasons, "created": r.created,
+            })
+        })
+        .collect();
+    Ok(axum::Json(list).into_response())
+}
+
+async fn get_conflict(
+    State(hub): State<AppState>,
+    Path((fleet, id)): Path<(String, String)>,
+    headers: HeaderMap,
+) -> ApiResult {
+    let (f, _) = authorize(&hub, &headers, &fleet, Need::Read)?;
+    let (entry, [base, ours, theirs]) = blocking(move || f.conflict(&id)).await?;
+    let mut v = serde_json::to_value(&entry.record).map_err(ApiError::internal)?;
+    if let Some(o) = v.as_object_mut() {
+        o.insert("base".into(), base.into());
+        o.insert("ours".into(), ours.into());
+        o.insert("theirs".into(), theirs.into());
+        o.insert("resolved_in".into(), entry.resolved_in.into());
+    }
+    Ok(axum::Json(v).into_response())
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ResolveBody {
+    take: Option<String>,
+    turtle: Option<String>,
+    message: Option<String>,
+}
+
+async fn resolve(
+    State(hub): State<AppState>,
+    Path((fleet, id)): Path<(String, String)>,
+    headers: HeaderMap,
+    body: Body,
+) -> ApiResult {
+    let (f, caller) = authorize(&hub, &headers, &fleet, Need::Operate)?;
+    let (kind, state) = {
+        let ix = f.index();
+        let c = ix
+            .conflicts
+            .get(&id)
+            .ok_or_else(|| ApiError::not_found(format!("no conflict {id}")))?;
+        (c.record.kind.clone(), c.record.state.clone())
+    };
+    if state != "open" {
+        return Err(FleetError::AlreadyResolved(id).into());
+    }
+    if media_type(&headers).as_deref() != Some("application/json") {
+        return Err(ApiError::media_type("send the resolution as application/json"));
+    }
+    let bytes = read_body(&headers, body, hub.max_body).await?;
+    let req: ResolveBody = serde_json::from_slice(&bytes).map_err(|e| {
+        ApiError::bad_request(format!(
+            "the body must be {{\"take\": \"ours\"|\"theirs\"|\"base\"}} or {{\"turtle\": TEXT}}, with an optional \"message\": {e}"
+        ))
+    })?;
+    let take = match (req.take.as_deref(), req.turtle) {
+        (Some("ours"), None) => Take::Ours,
+        (Some("theirs"), None) => Take::Theirs,
+        (Some("base"), None) => Take::Base,
+        (None, Some(ttl)) => {
+            let kind = parse_kind(&kind)?;
+            let triples = parse_triples(ttl.as_bytes(), RdfSyntax::Turtle, None).map_err(|e| {
+                ApiError::parse(e.message.clone(), e.position.map(|p| p.0), e.position.map(|p| p.1))
+            })?;
+            let graph = CanonicalGraph::from_triples(triples, &f.config.graph_base.genid_prefix());
+            if !graph.is_empty() {
+                let v = fleetkb_core::validate::validate_item(kind, &graph);
+                if !v.is_empty() {
+                    return Err(FleetError::Invalid(vec![(format!("{kind}/?"), v)]).into());
+                }
+            }
+            Take::Edited(graph)
+        }
+        (Some(other), None) => {
+            return Err(ApiError::bad_request(format!(
+                "take {other:?} is not ours, theirs or base"
+            )));
+        }
+        _ => {
+            return Err(ApiError::bad_request(
+                "give exactly one of \"take\" and \"turtle\"",
+            ));
+        }
+    };
+    let outcome = f.resolve(&caller, id, take, req.message).await?;
+    Ok(axum::Json(outcome).into_response())
+}
+
+async fn put_live(
+    State(hub): State<AppState>,
+    Path((fleet, robot)): Path<(String, String)>,
+    Query(q): Query<HashMap<String, String>>,
+    headers: HeaderMap,
+    body: Body,
+) -> ApiResult {
+    let (f, caller) = authorize(&hub, &headers, &fleet, Need::Write)?;
+    if caller.role != Role::Robot || caller.member.as_str() != robot {
+        return Err(ApiError::forbidden(format!(
+            "only robot {robot} may write its live graph"
+        )));
+    }
+    query_map(&q, &["ttl"])?;
+    let ttl = match q.get("ttl") {
+        Some(t) => t
+            .parse::<u64>()
+            .ok()
+            .filter(|s| (1..=86_400).contains(s))
+            .ok_or_else(|| ApiError::bad_request("ttl must be whole seconds from 1 to 86400"))?,
+        None => 60,
+    };
+    let bytes = read_body(&headers, body, hub.max_body).await?;
+    let graph = parse_rdf_body(&headers, &bytes, &f.config.graph_base.genid_prefix())?;
+    let member = MemberId::new(&robot).map_err(|e| ApiError::bad_request(e.to_string()))?;
+    let graph_iri = f.config.graph_base.live_graph(&member);
+    let triples = graph.len();
+    blocking(move || f.put_live(&member, graph.triples(), Duration::from_secs(ttl))).await?;
+    Ok(axum::Json(json!({"graph": graph_iri, "triples": triples, "ttl": ttl})).into_response())
+}
+
+async fn events(
+    State(hub): State<AppState>,
+    Path(fleet): Path<String>,
+    headers: HeaderMap,
+) -> ApiResult {
+    let (f, _) = authorize(&hub, &headers, &fleet, Need::Read)?;
+    let rx = f.subscribe();
+    let stream = futures_util::stream::unfold(rx, |mut rx| async move {
+        loop {
+            match rx.recv().await {
+                Ok(e) => {
+                    let event = SseEvent::default().event(e.kind).data(e.data.to_string());
+                    return Some((Ok::<_, std::convert::Infallible>(event), rx));
+                }
+                Err(tokio::sync::broadcast::error::RecvError::Lagged(_)) => continue,
+                Err(tokio::sync::broadcast::error::RecvError::Closed) => return None,
+            }
+        }
+    });
+    Ok(Sse::new(stream)
+        .keep_alive(KeepAlive::default())
+        .into_response())
+}

@@ -1,0 +1,751 @@
+//! A fleet's writer thread: the only code that creates commits and moves
+//! refs, one batch at a time (group commit).
+//!
+//! It takes every queued job, turns each into commits in order on a working
+//! copy of the index, makes the whole batch durable with one pack and one
+//! `packed-refs` rename, then publishes (store, then index, then events) and
+//! only then answers each job. If making the batch durable fails, nothing is
+//! published, every job in it gets an error, and the working index is reset
+//! to the published one, so a rejected or failed write changes nothing.
+
+use crate::auth::Caller;
+use crate::config::Role;
+use crate::fleet::{CommitOutcome, Event, Fleet, FleetError, rfc3339};
+use crate::index::{
+    ConflictCommits, ConflictEntry, ConflictRecord, Index, MainEntry, PushOutcome, ReasonJson,
+    ResolutionJson, Trailers,
+};
+use crate::repo::{self, Author, MAIN_REF, RepoWriter, robot_ref};
+use fleetkb_core::canonical::CanonicalGraph;
+use fleetkb_core::ids::ItemRef;
+use fleetkb_core::merge::{ItemMerge, MergeRules, merge_item};
+use fleetkb_core::rdf_input::RdfSyntax;
+use git2::{Oid, Repository};
+use oxigraph::io::{RdfFormat, RdfParser};
+use oxigraph::model::NamedNode;
+use std::collections::BTreeMap;
+use std::sync::{Arc, mpsc};
+use tokio::sync::oneshot;
+
+/// One item of a push, applied to its base in the request handler.
+#[derive(Debug)]
+pub struct PushedItem {
+    pub item: ItemRef,
+    /// The item's blob at the push's `prev`.
+    pub base: Option<Oid>,
+    /// The robot's version (`None`: deleted or empty).
+    pub theirs: Option<CanonicalGraph>,
+    pub added: u64,
+    pub removed: u64,
+}
+
+/// A robot's or operator's patch.
+#[derive(Debug)]
+pub struct PushJob {
+    pub caller: Caller,
+    pub patch_id: String,
+    pub prev: Oid,
+    pub items: Vec<PushedItem>,
+    pub reply: oneshot::Sender<Result<PushOutcome, FleetError>>,
+}
+
+/// What an edit expects of an item on main before it applies.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Expect {
+    /// `If-Match`: the item's current blob (its ETag) is this one.
+    Blob(Oid),
+    /// `If-Match: *`: the item exists (412 otherwise).
+    Any,
+    /// The item exists (404 otherwise), e.g. for DELETE.
+    Exists,
+}
+
+/// Direct edits of items on main.
+#[derive(Debug)]
+pub struct EditJob {
+    pub caller: Caller,
+    pub items: Vec<(ItemRef, Option<CanonicalGraph>)>,
+    pub expect: Vec<(ItemRef, Expect)>,
+    pub message: String,
+    pub reply: oneshot::Sender<Result<CommitOutcome, FleetError>>,
+}
+
+/// What a resolution takes.
+#[derive(Debug, Clone)]
+pub enum Take {
+    Base,
+    Ours,
+    Theirs,
+    /// An edited item, already validated.
+    Edited(CanonicalGraph),
+}
+
+impl Take {
+    fn name(&self) -> &'static str {
+        match self {
+            Take::Base => "base",
+            Take::Ours => "ours",
+            Take::Theirs => "theirs",
+            Take::Edited(_) => "edited",
+        }
+    }
+}
+
+/// An operator's resolution of a conflict.
+#[derive(Debug)]
+pub struct ResolveJob {
+    pub caller: Caller,
+    pub id: String,
+    pub take: Take,
+    pub message: Option<String>,
+    pub reply: oneshot::Sender<Result<CommitOutcome, FleetError>>,
+}
+
+/// Work for the writer.
+#[derive(Debug)]
+pub enum Job {
+    Push(PushJob),
+    Edit(EditJob),
+    Resolve(ResolveJob),
+}
+
+/// A change to the index, applied to the working copy at once and to the
+/// published one after the batch is durable.
+#[derive(Debug, Clone)]
+enum Update {
+    Main(MainEntry),
+    Side {
+        id: Oid,
+        tree: Oid,
+        parent: Oid,
+        items: Vec<(ItemRef, Option<Oid>)>,
+    },
+    Patch(String, PushOutcome),
+    Robot(String, Oid),
+    Conflict(Box<ConflictEntry>),
+}
+
+fn apply(ix: &mut Index, u: &Update) {
+    match u {
+        Update::Main(e) => ix.push_main(e.clone()),
+        Update::Side {
+            id,
+            tree,
+            parent,
+            items,
+        } => {
+            ix.push_side(*id, *tree, *parent, items);
+        }
+        Update::Patch(id, o) => {
+            ix.patches.insert(id.clone(), o.clone());
+        }
+        Update::Robot(r, c) => {
+            ix.robots.insert(r.clone(), *c);
+        }
+        Update::Conflict(c) => {
+            ix.conflicts.insert(c.record.id.clone(), (**c).clone());
+        }
+    }
+}
+
+enum Reply {
+    Push(
+        oneshot::Sender<Result<PushOutcome, FleetError>>,
+        Result<PushOutcome, FleetError>,
+    ),
+    Commit(
+        oneshot::Sender<Result<CommitOutcome, FleetError>>,
+        Result<CommitOutcome, FleetError>,
+    ),
+}
+
+#[derive(Default)]
+struct Batch {
+    updates: Vec<Update>,
+    /// Graph IRI and its new N-Triples (`None`: removed), in order.
+    store: Vec<(String, Option<String>)>,
+    events: Vec<Event>,
+    replies: Vec<Reply>,
+}
+
+/// The writer thread's body: runs until every sender is gone and the queue
+/// is drained.
+pub fn run(fleet: Arc<Fleet>, repo: Repository, rx: mpsc::Receiver<Job>, max_batch: usize) {
+    let odb = match repo.odb() {
+        Ok(o) => o,
+        Err(e) => {
+            tracing::error!(fleet = %fleet.config.name, error = %e, "writer cannot open the object database");
+            return;
+        }
+    };
+    let mut w = match RepoWriter::new(&repo, &odb) {
+        Ok(w) => w,
+        Err(e) => {
+            tracing::error!(fleet = %fleet.config.name, error = %e, "writer cannot start");
+            return;
+        }
+    };
+    let mut working = fleet.index().clone();
+    while let Ok(first) = rx.recv() {
+        let mut jobs = vec![first];
+        while jobs.len() < max_batch {
+            match rx.try_recv() {
+                Ok(j) => jobs.push(j),
+                Err(_) => break,
+            }
+        }
+        let mut batch = Batch::default();
+        for job in jobs {
+            process(&fleet, &mut w, &mut working, &mut batch, job);
+        }
+        let durable = if batch.updates.is_empty() {
+            Ok(())
+        } else {
+            let mut refs = BTreeMap::new();
+            if let Some(h) = working.head_id() {
+                refs.insert(MAIN_REF.to_owned(), h);
+            }
+            for (robot, c) in &working.robots {
+                refs.insert(robot_ref(robot), *c);
+            }
+            w.flush(&refs)
+        };
+        match durable {
+            Ok(()) => publish(&fleet, batch),
+            Err(e) => {
+                tracing::error!(fleet = %fleet.config.name, error = %e, "batch could not be made durable; nothing of it was published");
+                let _ = w.discard();
+                working = fleet.index().clone();
+                for r in batch.replies {
+                    match r {
+                        Reply::Push(tx, res) => {
+                            let _ = tx.send(res.and(Err(FleetError::Store(
+                                "the push could not be made durable".into(),
+                            ))));
+                        }
+                        Reply::Commit(tx, res) => {
+                            let _ = tx.send(res.and(Err(FleetError::Store(
+                                "the commit could not be made durable".into(),
+                            ))));
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+fn publish(fleet: &Fleet, batch: Batch) {
+    if let Err(e) = update_store(fleet, &batch.store) {
+        tracing::error!(fleet = %fleet.config.name, error = %e, "store update failed");
+    }
+    {
+        let mut ix = fleet.index.write().unwrap_or_else(|e| e.into_inner());
+        for u in &batch.updates {
+            apply(&mut ix, u);
+        }
+    }
+    for e in batch.events {
+        let _ = fleet.events.send(e);
+    }
+    for r in batch.replies {
+        match r {
+            Reply::Push(tx, res) => {
+                let _ = tx.send(res);
+            }
+            Reply::Commit(tx, res) => {
+                let _ = tx.send(res);
+            }
+        }
+    }
+}
+
+fn update_store(fleet: &Fleet, changes: &[(String, Option<String>)]) -> Result<(), String> {
+    if changes.is_empty() {
+        return Ok(());
+    }
+    let mut tx = fleet.store.start_transaction().map_err(|e| e.to_string())?;
+    for (graph, content) in changes {
+        let g = NamedNode::new_unchecked(graph.clone());
+        tx.clear_graph(g.as_ref()).map_err(|e| e.to_string())?;
+        if let Some(text) = content {
+            for quad in RdfParser::from_format(RdfFormat::NTriples)
+                .with_default_graph(g.clone())
+                .for_slice(text.as_bytes())
+            {
+                let quad = quad.map_err(|e| e.to_string())?;
+                tx.insert(quad.as_ref());
+            }
+        }
+    }
+    tx.commit().map_err(|e| e.to_string())
+}
+
+fn process(fleet: &Fleet, w: &mut RepoWriter<'_>, ix: &mut Index, batch: &mut Batch, job: Job) {
+    match job {
+        Job::Push(j) => {
+            let reply = j.reply;
+            let mut local = Batch::default();
+            let res = push(fleet, w, ix, &mut local, &j.caller, &j.patch_id, j.prev, j.items);
+            finish(ix, batch, local, res.is_ok());
+            batch.replies.push(Reply::Push(reply, res));
+        }
+        Job::Edit(j) => {
+            let reply = j.reply;
+            let mut local = Batch::default();
+            let res = edit(fleet, w, ix, &mut local, &j.caller, j.items, &j.expect, &j.message);
+            finish(ix, batch, local, res.is_ok());
+            batch.replies.push(Reply::Commit(reply, res));
+        }
+        Job::Resolve(j) => {
+            let reply = j.reply;
+            let mut local = Batch::default();
+            let res = resolve(fleet, w, ix, &mut local, &j.caller, &j.id, j.take, j.message);
+            finish(ix, batch, local, res.is_ok());
+            batch.replies.push(Reply::Commit(reply, res));
+        }
+    }
+}
+
+/// Moves one job's updates into the batch, applying them to the working
+/// index; a failed job's updates are dropped (its objects stay unreferenced).
+fn finish(ix: &mut Index, batch: &mut Batch, local: Batch, ok: bool) {
+    if !ok {
+        return;
+    }
+    for u in &local.updates {
+        apply(ix, u);
+    }
+    batch.updates.extend(local.updates);
+    batch.store.extend(local.store);
+    batch.events.extend(local.events);
+}
+
+fn author_of(fleet: &Fleet, caller: &Caller) -> Author {
+    Author {
+        name: caller.member.to_string(),
+        email: format!("{}@{}.fleetkb.invalid", caller.member, caller.fleet),
+        time: (fleet.clock)(),
+    }
+}
+
+fn read_graph(fleet: &Fleet, repo: &Repository, blob: Option<Oid>) -> Result<Option<CanonicalGraph>, FleetError> {
+    let Some(b) = blob else { return Ok(None) };
+    let bytes = repo::read_blob(repo, b)?;
+    let genid = fleet.config.graph_base.genid_prefix();
+    CanonicalGraph::parse(&bytes, RdfSyntax::NTriples, &genid)
+        .map(Some)
+        .map_err(|e| FleetError::Store(format!("stored blob {b} is not N-Triples: {e}")))
+}
+
+fn commit_event(fleet: &Fleet, commit: Oid, parents: &[Oid], author: &str, summary: &str, items: &[(ItemRef, Option<Oid>)]) -> Event {
+    Event {
+        kind: "commit",
+        data: serde_json::json!({
+            "fleet": fleet.config.name.as_str(),
+            "commit": commit.to_string(),
+            "parents": parents.iter().map(|p| p.to_string()).collect::<Vec<_>>(),
+            "author": author,
+            "message": summary,
+            "items": items.iter().map(|(i, _)| i.to_string()).collect::<Vec<_>>(),
+        }),
+    }
+}
+
+/// Per-item line counts of a change from `old` to `new`.
+fn counts(old: Option<&CanonicalGraph>, new: Option<&CanonicalGraph>) -> (u64, u64) {
+    let empty = CanonicalGraph::empty();
+    let (o, n) = (old.unwrap_or(&empty), new.unwrap_or(&empty));
+    (n.minus(o).len() as u64, o.minus(n).len() as u64)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn push(
+    fleet: &Fleet,
+    w: &mut RepoWriter<'_>,
+    ix: &Index,
+    out: &mut Batch,
+    caller: &Caller,
+    patch_id: &str,
+    prev: Oid,
+    items: Vec<PushedItem>,
+) -> Result<PushOutcome, FleetError> {
+    if let Some(done) = ix.patches.get(patch_id) {
+        return Ok(done.clone());
+    }
+    let head = ix
+        .head()
+        .cloned()
+        .ok_or_else(|| FleetError::Store("fleet has no main".into()))?;
+    let prev_tree = ix
+        .tree_of(prev)
+        .ok_or_else(|| FleetError::UnknownCommit(prev.to_string()))?;
+    let author = author_of(fleet, caller);
+    // The robot's own commit: prev plus its changes.
+    let mut tree_changes = Vec::new();
+    let mut own_items = Vec::new();
+    let mut theirs_blobs = Vec::with_capacity(items.len());
+    let (mut added, mut removed) = (0, 0);
+    for p in &items {
+        let blob = match &p.theirs {
+            Some(g) => Some(w.blob(g.to_ntriples().as_bytes())?),
+            None => None,
+        };
+        theirs_blobs.push(blob);
+        if blob != p.base {
+            tree_changes.push((p.item.repo_path(), blob));
+            own_items.push((p.item.clone(), blob));
+            added += p.added;
+            removed += p.removed;
+        }
+    }
+    let own_tree = w.update_tree(prev_tree, &tree_changes)?;
+    let summary = format!("push from {}: {} item(s)", caller.member, own_items.len());
+    let ff = prev == head.id;
+    let mut own_trailers = Trailers {
+        patch_id: ff.then(|| patch_id.to_owned()),
+        items: own_items.clone(),
+        added,
+        removed,
+        ..Trailers::default()
+    };
+    let own = w.commit(own_tree, &[prev], &author, &format!("{summary}\n\n{}", own_trailers.render()))?;
+    out.updates.push(Update::Robot(caller.member.to_string(), own));
+    if ff {
+        for (p, blob) in items.iter().zip(&theirs_blobs) {
+            if *blob != p.base {
+                out.store.push((
+                    fleet.config.graph_base.item_graph(&p.item),
+                    p.theirs.as_ref().map(|g| g.to_ntriples()),
+                ));
+            }
+        }
+        out.events.push(commit_event(fleet, own, &[prev], caller.member.as_str(), &summary, &own_items));
+        out.updates.push(Update::Main(MainEntry {
+            id: own,
+            tree: own_tree,
+            items: own_items,
+        }));
+        let outcome = PushOutcome {
+            commit: own.to_string(),
+            head: own.to_string(),
+            merged: false,
+            conflicts: Vec::new(),
+        };
+        out.updates.push(Update::Patch(patch_id.to_owned(), outcome.clone()));
+        return Ok(outcome);
+    }
+    own_trailers.patch_id = None;
+    out.updates.push(Update::Side {
+        id: own,
+        tree: own_tree,
+        parent: prev,
+        items: own_items,
+    });
+    // Merge into main item by item.
+    let rules = MergeRules::bundled();
+    let mut main_changes = Vec::new();
+    let mut main_items = Vec::new();
+    let mut conflict_ids = Vec::new();
+    let mut next_conflict: u64 = ix.next_conflict_id().parse().unwrap_or(1);
+    let (mut m_added, mut m_removed) = (0, 0);
+    let now = rfc3339((fleet.clock)());
+    for (p, theirs_blob) in items.iter().zip(&theirs_blobs) {
+        if *theirs_blob == p.base {
+            continue;
+        }
+        let ours_blob = ix.item_at_head(&p.item);
+        if ours_blob == *theirs_blob {
+            continue;
+        }
+        let graph = fleet.config.graph_base.item_graph(&p.item);
+        if ours_blob == p.base {
+            main_changes.push((p.item.repo_path(), *theirs_blob));
+            main_items.push((p.item.clone(), *theirs_blob));
+            out.store.push((graph, p.theirs.as_ref().map(|g| g.to_ntriples())));
+            m_added += p.added;
+            m_removed += p.removed;
+            continue;
+        }
+        let base_g = read_graph(fleet, w.repo(), p.base)?;
+        let ours_g = read_graph(fleet, w.repo(), ours_blob)?;
+        match merge_item(Some(p.item.kind), base_g.as_ref(), ours_g.as_ref(), p.theirs.as_ref(), &rules) {
+            ItemMerge::Clean(merged) => {
+                let blob = match &merged {
+                    Some(g) => Some(w.blob(g.to_ntriples().as_bytes())?),
+                    None => None,
+                };
+                if blob != ours_blob {
+                    let (a, r) = counts(ours_g.as_ref(), merged.as_ref());
+                    m_added += a;
+                    m_removed += r;
+                    main_changes.push((p.item.repo_path(), blob));
+                    main_items.push((p.item.clone(), blob));
+                    out.store.push((graph, merged.map(|g| g.to_ntriples())));
+                }
+            }
+            ItemMerge::Conflict { reasons, .. } => {
+                let id = format!("{next_conflict:06}");
+                next_conflict += 1;
+                let record = ConflictRecord {
+                    id: id.clone(),
+                    state: "open".into(),
+                    kind: p.item.kind.to_string(),
+                    item: p.item.id.to_string(),
+                    robot: caller.member.to_string(),
+                    reasons: reasons
+                        .iter()
+                        .map(|r| ReasonJson {
+                            code: r.code().to_owned(),
+                            message: r.to_string(),
+                        })
+                        .collect(),
+                    created: now.clone(),
+                    commits: ConflictCommits {
+                        base: prev.to_string(),
+                        ours: head.id.to_string(),
+                        theirs: own.to_string(),
+                    },
+                    resolution: None,
+                };
+                let json = serde_json::to_vec_pretty(&record)
+                    .map_err(|e| FleetError::Store(e.to_string()))?;
+                let record_blob = w.blob(&json)?;
+                let dir = format!("conflicts/{id}");
+                main_changes.push((format!("{dir}/record.json"), Some(record_blob)));
+                for (name, blob) in [("base.nt", p.base), ("ours.nt", ours_blob), ("theirs.nt", *theirs_blob)] {
+                    if let Some(b) = blob {
+                        main_changes.push((format!("{dir}/{name}"), Some(b)));
+                    }
+                }
+                out.events.push(Event {
+                    kind: "conflict",
+                    data: serde_json::json!({
+                        "fleet": fleet.config.name.as_str(),
+                        "id": id,
+                        "kind": record.kind,
+                        "item": record.item,
+                        "robot": record.robot,
+                        "reasons": record.reasons,
+                    }),
+                });
+                out.updates.push(Update::Conflict(Box::new(ConflictEntry {
+                    record,
+                    sides: [p.base, ours_blob, *theirs_blob],
+                    resolved_in: None,
+                })));
+                conflict_ids.push(id);
+            }
+        }
+    }
+    let merge_tree = w.update_tree(head.tree, &main_changes)?;
+    let trailers = Trailers {
+        patch_id: Some(patch_id.to_owned()),
+        push: Some(own),
+        items: main_items.clone(),
+        conflicts: conflict_ids.clone(),
+        resolved: Vec::new(),
+        added: m_added,
+        removed: m_removed,
+    };
+    let merge_summary = if conflict_ids.is_empty() {
+        format!("merge push from {}", caller.member)
+    } else {
+        format!("merge push from {} with {} conflict(s)", caller.member, conflict_ids.len())
+    };
+    let parents = [head.id, own];
+    let merge = w.commit(merge_tree, &parents, &author, &format!("{merge_summary}\n\n{}", trailers.render()))?;
+    out.events.push(commit_event(fleet, merge, &parents, caller.member.as_str(), &merge_summary, &main_items));
+    out.updates.push(Update::Main(MainEntry {
+        id: merge,
+        tree: merge_tree,
+        items: main_items,
+    }));
+    fleet.metrics.count_conflicts(conflict_ids.len() as u64);
+    let outcome = PushOutcome {
+        commit: own.to_string(),
+        head: merge.to_string(),
+        merged: true,
+        conflicts: conflict_ids,
+    };
+    out.updates.push(Update::Patch(patch_id.to_owned(), outcome.clone()));
+    Ok(outcome)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn edit(
+    fleet: &Fleet,
+    w: &mut RepoWriter<'_>,
+    ix: &Index,
+    out: &mut Batch,
+    caller: &Caller,
+    items: Vec<(ItemRef, Option<CanonicalGraph>)>,
+    expect: &[(ItemRef, Expect)],
+    message: &str,
+) -> Result<CommitOutcome, FleetError> {
+    let head = ix
+        .head()
+        .cloned()
+        .ok_or_else(|| FleetError::Store("fleet has no main".into()))?;
+    for (item, e) in expect {
+        let current = ix.item_at_head(item);
+        match (e, current) {
+            (Expect::Blob(b), Some(c)) if c == *b => {}
+            (Expect::Blob(_), Some(c)) => return Err(FleetError::Stale { current: c.to_string() }),
+            (Expect::Blob(_), None) | (Expect::Any, None) => {
+                return Err(FleetError::Stale { current: "absent".into() });
+            }
+            (Expect::Any, Some(_)) => {}
+            (Expect::Exists, Some(_)) => {}
+            (Expect::Exists, None) => return Err(FleetError::NotFound(format!("no item {item}"))),
+        }
+    }
+    let mut changes = Vec::new();
+    let mut changed = Vec::new();
+    let (mut added, mut removed) = (0, 0);
+    for (item, graph) in &items {
+        let graph = graph.as_ref().filter(|g| !g.is_empty());
+        let blob = match graph {
+            Some(g) => Some(w.blob(g.to_ntriples().as_bytes())?),
+            None => None,
+        };
+        let current = ix.item_at_head(item);
+        if blob == current {
+            continue;
+        }
+        let old = read_graph(fleet, w.repo(), current)?;
+        let (a, r) = counts(old.as_ref(), graph);
+        added += a;
+        removed += r;
+        changes.push((item.repo_path(), blob));
+        changed.push((item.clone(), blob));
+        out.store.push((fleet.config.graph_base.item_graph(item), graph.map(|g| g.to_ntriples())));
+    }
+    if changes.is_empty() {
+        return Ok(CommitOutcome {
+            commit: head.id.to_string(),
+            head: head.id.to_string(),
+            changed: false,
+        });
+    }
+    let tree = w.update_tree(head.tree, &changes)?;
+    let trailers = Trailers {
+        items: changed.clone(),
+        added,
+        removed,
+        ..Trailers::default()
+    };
+    let author = author_of(fleet, caller);
+    let commit = w.commit(tree, &[head.id], &author, &format!("{message}\n\n{}", trailers.render()))?;
+    if caller.role == Role::Robot {
+        out.updates.push(Update::Robot(caller.member.to_string(), commit));
+    }
+    out.events.push(commit_event(fleet, commit, &[head.id], caller.member.as_str(), message, &changed));
+    out.updates.push(Update::Main(MainEntry { id: commit, tree, items: changed }));
+    Ok(CommitOutcome {
+        commit: commit.to_string(),
+        head: commit.to_string(),
+        changed: true,
+    })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn resolve(
+    fleet: &Fleet,
+    w: &mut RepoWriter<'_>,
+    ix: &Index,
+    out: &mut Batch,
+    caller: &Caller,
+    id: &str,
+    take: Take,
+    message: Option<String>,
+) -> Result<CommitOutcome, FleetError> {
+    let entry = ix
+        .conflicts
+        .get(id)
+        .cloned()
+        .ok_or_else(|| FleetError::NotFound(format!("no conflict {id}")))?;
+    if entry.record.state != "open" {
+        return Err(FleetError::AlreadyResolved(id.to_owned()));
+    }
+    let head = ix
+        .head()
+        .cloned()
+        .ok_or_else(|| FleetError::Store("fleet has no main".into()))?;
+    let item = ItemRef::parse(&entry.record.kind, &entry.record.item)
+        .map_err(|e| FleetError::Store(format!("conflict {id}: {e}")))?;
+    let content = match &take {
+        Take::Base => read_graph(fleet, w.repo(), entry.sides[0])?,
+        Take::Ours => read_graph(fleet, w.repo(), entry.sides[1])?,
+        Take::Theirs => read_graph(fleet, w.repo(), entry.sides[2])?,
+        Take::Edited(g) => Some(g.clone()),
+    }
+    .filter(|g| !g.is_empty());
+    if let Some(g) = &content {
+        let violations = fleetkb_core::validate::validate_item(item.kind, g);
+        if !violations.is_empty() {
+            return Err(FleetError::Invalid(vec![(item.to_string(), violations)]));
+        }
+    }
+    let blob = match &content {
+        Some(g) => Some(w.blob(g.to_ntriples().as_bytes())?),
+        None => None,
+    };
+    let current = ix.item_at_head(&item);
+    let mut record = entry.record.clone();
+    record.state = "resolved".into();
+    record.resolution = Some(ResolutionJson {
+        take: take.name().to_owned(),
+        by: caller.member.to_string(),
+        time: rfc3339((fleet.clock)()),
+        message: message.clone(),
+    });
+    let json = serde_json::to_vec_pretty(&record).map_err(|e| FleetError::Store(e.to_string()))?;
+    let record_blob = w.blob(&json)?;
+    let mut changes = vec![(format!("conflicts/{id}/record.json"), Some(record_blob))];
+    let mut items = Vec::new();
+    let (mut added, mut removed) = (0, 0);
+    if blob != current {
+        let old = read_graph(fleet, w.repo(), current)?;
+        let (a, r) = counts(old.as_ref(), content.as_ref());
+        added += a;
+        removed += r;
+        changes.push((item.repo_path(), blob));
+        items.push((item.clone(), blob));
+        out.store.push((fleet.config.graph_base.item_graph(&item), content.as_ref().map(|g| g.to_ntriples())));
+    }
+    let tree = w.update_tree(head.tree, &changes)?;
+    let summary = format!("resolve conflict {id} on {item}: take {}", take.name());
+    let body = message.map(|m| format!("\n\n{m}")).unwrap_or_default();
+    let trailers = Trailers {
+        items: items.clone(),
+        resolved: vec![id.to_owned()],
+        added,
+        removed,
+        ..Trailers::default()
+    };
+    let author = author_of(fleet, caller);
+    let commit = w.commit(tree, &[head.id], &author, &format!("{summary}{body}\n\n{}", trailers.render()))?;
+    out.events.push(commit_event(fleet, commit, &[head.id], caller.member.as_str(), &summary, &items));
+    out.events.push(Event {
+        kind: "resolved",
+        data: serde_json::json!({
+            "fleet": fleet.config.name.as_str(),
+            "id": id,
+            "commit": commit.to_string(),
+            "take": take.name(),
+            "by": caller.member.as_str(),
+        }),
+    });
+    out.updates.push(Update::Main(MainEntry { id: commit, tree, items }));
+    out.updates.push(Update::Conflict(Box::new(ConflictEntry {
+        record,
+        sides: entry.sides,
+        resolved_in: Some(commit.to_string()),
+    })));
+    Ok(CommitOutcome {
+        commit: commit.to_string(),
+        head: commit.to_string(),
+        changed: true,
+    })
+}
