@@ -40,6 +40,8 @@ pub struct Hub {
     pub tokens: Tokens,
     pub max_body: usize,
     pub metrics: Arc<Metrics>,
+    /// Flips to true when the hub stops; long-lived responses (events) end.
+    pub stopping: tokio::sync::watch::Sender<bool>,
 }
 
 impl Hub {
@@ -69,6 +71,7 @@ impl Hub {
             tokens,
             max_body,
             metrics,
+            stopping: tokio::sync::watch::Sender::new(false),
         })
     }
 
@@ -912,15 +915,26 @@ async fn events(
 ) -> ApiResult {
     let (f, _) = authorize(&hub, &headers, &fleet, Need::Read)?;
     let rx = f.subscribe();
-    let stream = futures_util::stream::unfold(rx, |mut rx| async move {
+    let stop = hub.stopping.subscribe();
+    let stream = futures_util::stream::unfold((rx, stop), |(mut rx, mut stop)| async move {
         loop {
-            match rx.recv().await {
-                Ok(e) => {
-                    let event = SseEvent::default().event(e.kind).data(e.data.to_string());
-                    return Some((Ok::<_, std::convert::Infallible>(event), rx));
+            if *stop.borrow() {
+                return None;
+            }
+            tokio::select! {
+                got = rx.recv() => match got {
+                    Ok(e) => {
+                        let event = SseEvent::default().event(e.kind).data(e.data.to_string());
+                        return Some((Ok::<_, std::convert::Infallible>(event), (rx, stop)));
+                    }
+                    Err(tokio::sync::broadcast::error::RecvError::Lagged(_)) => continue,
+                    Err(tokio::sync::broadcast::error::RecvError::Closed) => return None,
+                },
+                changed = stop.changed() => {
+                    if changed.is_err() {
+                        return None;
+                    }
                 }
-                Err(tokio::sync::broadcast::error::RecvError::Lagged(_)) => continue,
-                Err(tokio::sync::broadcast::error::RecvError::Closed) => return None,
             }
         }
     });

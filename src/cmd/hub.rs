@@ -1,6 +1,13 @@
-//! `fleetkb hub serve`: run the hub.
+//! `fleetkb hub serve`: run the hub (SPEC.md section 8).
+//!
+//! Prints `listening on http://ADDR` on stdout before anything else once
+//! the port is bound and every fleet is loaded, so scripts and tests can
+//! wait for it; logs go to stderr (`RUST_LOG` filters, `FLEETKB_LOG=json`
+//! for JSON lines).
 
 use clap::{Args, Subcommand};
+use fleetkb_hub::server::{ServeOptions, serve, shutdown_signal};
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -26,8 +33,42 @@ pub struct ServeArgs {
     pub max_body: usize,
 }
 
+fn init_logging() {
+    use tracing_subscriber::EnvFilter;
+    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
+    let _ = if std::env::var("FLEETKB_LOG").as_deref() == Ok("json") {
+        builder.json().try_init()
+    } else {
+        builder.try_init()
+    };
+}
+
 pub fn run(command: HubCommand) -> ExitCode {
     match command {
-        HubCommand::Serve(_) => super::fail(2, "hub serve: not built yet"),
+        HubCommand::Serve(args) => {
+            init_logging();
+            let runtime = match tokio::runtime::Runtime::new() {
+                Ok(r) => r,
+                Err(e) => return super::fail(2, format!("cannot start the runtime: {e}")),
+            };
+            let options = ServeOptions {
+                listen: args.listen,
+                data: args.data,
+                fleets: args.fleets,
+                max_body: args.max_body,
+            };
+            let ready = |addr| {
+                let mut out = std::io::stdout();
+                let _ = writeln!(out, "listening on http://{addr}");
+                let _ = out.flush();
+            };
+            match runtime.block_on(serve(options, ready, shutdown_signal())) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => super::fail(2, e),
+            }
+        }
     }
 }

@@ -1,0 +1,137 @@
+//! `fleetkb hub serve`: load the fleets, open their repositories, listen,
+//! and shut down gracefully.
+//!
+//! On SIGTERM or Ctrl-C the listener stops accepting, in-flight requests
+//! (including pushes waiting for their durable acknowledgement) finish, event
+//! streams end, and each fleet's writer drains its queue before the process
+//! exits; nothing acknowledged is ever left unwritten.
+
+use crate::config::{ConfigError, load_fleets, uses_demo_tokens};
+use crate::fleet::{FleetError, FleetOptions};
+use crate::http::{Hub, app};
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Duration;
+
+/// What `hub serve` needs.
+#[derive(Debug, Clone)]
+pub struct ServeOptions {
+    pub listen: String,
+    pub data: PathBuf,
+    pub fleets: PathBuf,
+    pub max_body: usize,
+}
+
+/// Why the hub could not start or run.
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error("no fleet configured in {0} (add one with `fleetkb token new --fleet F ...`)")]
+    NoFleets(PathBuf),
+    #[error(transparent)]
+    Fleet(#[from] FleetError),
+    #[error("cannot listen on {addr}: {source}")]
+    Listen {
+        addr: String,
+        source: std::io::Error,
+    },
+    #[error("server: {0}")]
+    Serve(std::io::Error),
+}
+
+/// Resolves when SIGTERM or Ctrl-C arrives.
+pub async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let term = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let term = std::future::pending::<()>();
+    tokio::select! {
+        () = ctrl_c => {},
+        () = term => {},
+    }
+}
+
+/// Runs the hub until `stop` resolves; `ready` gets the bound address
+/// first thing (the CLI prints it for scripts and tests).
+pub async fn serve(
+    options: ServeOptions,
+    ready: impl FnOnce(SocketAddr),
+    stop: impl std::future::Future<Output = ()> + Send + 'static,
+) -> Result<(), ServeError> {
+    let configs = load_fleets(&options.fleets)?;
+    if configs.is_empty() {
+        return Err(ServeError::NoFleets(options.fleets.clone()));
+    }
+    let listener = tokio::net::TcpListener::bind(&options.listen)
+        .await
+        .map_err(|source| ServeError::Listen {
+            addr: options.listen.clone(),
+            source,
+        })?;
+    let addr = listener.local_addr().map_err(ServeError::Serve)?;
+    let demo: Vec<String> = configs
+        .iter()
+        .filter(|f| uses_demo_tokens(f))
+        .map(|f| f.name.to_string())
+        .collect();
+    let data = options.data.clone();
+    let max_body = options.max_body;
+    let hub = tokio::task::spawn_blocking(move || {
+        Hub::open(configs, &data, max_body, FleetOptions::default())
+    })
+    .await
+    .map_err(|e| ServeError::Serve(std::io::Error::other(e)))??;
+    let hub = Arc::new(hub);
+    ready(addr);
+    if !addr.ip().is_loopback() && !demo.is_empty() {
+        tracing::warn!(
+            fleets = ?demo,
+            %addr,
+            "serving fleets that use the published demo tokens beyond loopback: anyone can read and write them; mint new tokens with `fleetkb token new`"
+        );
+    }
+    tracing::info!(%addr, fleets = hub.fleets.len(), "hub listening");
+    let sweeper = {
+        let hub = Arc::clone(&hub);
+        tokio::spawn(async move {
+            let mut tick = tokio::time::interval(Duration::from_secs(1));
+            loop {
+                tick.tick().await;
+                let hub = Arc::clone(&hub);
+                let _ = tokio::task::spawn_blocking(move || {
+                    for f in hub.fleets.values() {
+                        if let Err(e) = f.expire_live() {
+                            tracing::error!(fleet = %f.config.name, error = %e, "live graph expiry failed");
+                        }
+                    }
+                })
+                .await;
+            }
+        })
+    };
+    let stopping = hub.stopping.clone();
+    let result = axum::serve(listener, app(Arc::clone(&hub)))
+        .with_graceful_shutdown(async move {
+            stop.await;
+            tracing::info!("shutting down: finishing in-flight requests");
+            stopping.send_replace(true);
+        })
+        .await;
+    sweeper.abort();
+    let closing = Arc::clone(&hub);
+    let _ = tokio::task::spawn_blocking(move || closing.shutdown()).await;
+    tracing::info!("hub stopped");
+    result.map_err(ServeError::Serve)
+}
