@@ -10,7 +10,9 @@ use std::time::Duration;
 
 /// A small deterministic generator for the kill delays.
 fn next(seed: &mut u64) -> u64 {
-    *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     *seed >> 33
 }
 
@@ -30,9 +32,18 @@ fn sigkill_during_writes_loses_no_acknowledged_write() {
             writers.push(std::thread::spawn(move || {
                 for n in 0.. {
                     let id = format!("e-{round}-{r}-{n}");
-                    let body = format!("<http://example.org/{id}> <https://w3id.org/fleetkb#name> \"{id}\" .\n");
+                    let body = format!(
+                        "<http://example.org/{id}> <https://w3id.org/fleetkb#name> \"{id}\" .\n"
+                    );
                     let token = format!("tok-r{r}");
-                    match request(&addr, "PUT", &format!("/fleets/lab/items/experiences/{id}"), Some(&token), &[("Content-Type", "application/n-triples")], body.as_bytes()) {
+                    match request(
+                        &addr,
+                        "PUT",
+                        &format!("/fleets/lab/items/experiences/{id}"),
+                        Some(&token),
+                        &[("Content-Type", "application/n-triples")],
+                        body.as_bytes(),
+                    ) {
                         Ok(a) if a.status == 201 => acked.lock().expect("lock").push((id, body)),
                         Ok(a) => panic!("unexpected answer {a:?}"),
                         Err(_) => return,
@@ -49,14 +60,29 @@ fn sigkill_during_writes_loses_no_acknowledged_write() {
         }
     }
     let acked = acked.lock().expect("lock").clone();
-    assert!(acked.len() > 20, "too few writes acknowledged ({}) to mean anything", acked.len());
+    assert!(
+        acked.len() > 20,
+        "too few writes acknowledged ({}) to mean anything",
+        acked.len()
+    );
     let repo = data.join("lab.git");
     let out = git(&repo, &["fsck", "--strict"]);
-    assert!(out.status.success(), "fsck: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "fsck: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let hub = start_hub(&data, &fleets);
     for (id, body) in &acked {
-        let a = request(&hub.addr, "GET", &format!("/fleets/lab/items/experiences/{id}"), Some("tok-op"), &[("Accept", "application/n-triples")], b"")
-            .expect("hub answers");
+        let a = request(
+            &hub.addr,
+            "GET",
+            &format!("/fleets/lab/items/experiences/{id}"),
+            Some("tok-op"),
+            &[("Accept", "application/n-triples")],
+            b"",
+        )
+        .expect("hub answers");
         assert_eq!(a.status, 200, "acknowledged {id} is lost");
         assert_eq!(&a.body, body);
     }

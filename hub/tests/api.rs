@@ -15,8 +15,14 @@ async fn api_walk_for_robot_operator_and_reader() {
     let t = TestHub::new(2);
     assert_eq!(t.call("GET", "/healthz", None, &[], "").await.status, 200);
     let fleets = t.call("GET", "/fleets", Some("tok-viewer"), &[], "").await;
-    assert_eq!(fleets.json(), json!([{"name": "lab", "graph_base": GRAPH_BASE, "description": ""}]));
-    let summary = t.call("GET", "/fleets/lab", Some("tok-viewer"), &[], "").await.json();
+    assert_eq!(
+        fleets.json(),
+        json!([{"name": "lab", "graph_base": GRAPH_BASE, "description": ""}])
+    );
+    let summary = t
+        .call("GET", "/fleets/lab", Some("tok-viewer"), &[], "")
+        .await
+        .json();
     assert_eq!(summary["graph_base"], json!(GRAPH_BASE));
     assert_eq!(summary["head"], json!(t.head()));
     assert_eq!(summary["counts"]["actions"], json!(0));
@@ -24,40 +30,141 @@ async fn api_walk_for_robot_operator_and_reader() {
 
     // A robot creates an item; Turtle in, blank nodes skolemized.
     let ttl = [("content-type", "text/turtle")];
-    let put = t.call("PUT", "/fleets/lab/items/actions/put", Some("tok-r1"), &ttl, TTL).await;
+    let put = t
+        .call(
+            "PUT",
+            "/fleets/lab/items/actions/put",
+            Some("tok-r1"),
+            &ttl,
+            TTL,
+        )
+        .await;
     assert_eq!(put.status, 201, "{}", put.text());
     let tag = put.header("etag").expect("etag");
     assert_eq!(put.json()["head"], json!(t.head()));
-    let nt = t.call("GET", "/fleets/lab/items/actions/put", Some("tok-viewer"), &[("accept", "application/n-triples")], "").await;
+    let nt = t
+        .call(
+            "GET",
+            "/fleets/lab/items/actions/put",
+            Some("tok-viewer"),
+            &[("accept", "application/n-triples")],
+            "",
+        )
+        .await;
     assert_eq!(nt.status, 200);
     assert_eq!(nt.header("etag"), Some(tag.clone()));
-    assert!(nt.text().contains(&format!("{GRAPH_BASE}.well-known/genid/")));
+    assert!(
+        nt.text()
+            .contains(&format!("{GRAPH_BASE}.well-known/genid/"))
+    );
     assert!(!nt.text().contains("_:"));
-    let turtle = t.call("GET", "/fleets/lab/items/actions/put", Some("tok-viewer"), &[], "").await;
-    assert_eq!(turtle.header("content-type").as_deref(), Some("text/turtle"));
+    let turtle = t
+        .call(
+            "GET",
+            "/fleets/lab/items/actions/put",
+            Some("tok-viewer"),
+            &[],
+            "",
+        )
+        .await;
+    assert_eq!(
+        turtle.header("content-type").as_deref(),
+        Some("text/turtle")
+    );
     assert!(turtle.text().contains("kb:"));
-    let jsonld = t.call("GET", "/fleets/lab/items/actions/put", Some("tok-viewer"), &[("accept", "application/ld+json")], "").await;
-    assert_eq!(jsonld.header("content-type").as_deref(), Some("application/ld+json"));
+    let jsonld = t
+        .call(
+            "GET",
+            "/fleets/lab/items/actions/put",
+            Some("tok-viewer"),
+            &[("accept", "application/ld+json")],
+            "",
+        )
+        .await;
+    assert_eq!(
+        jsonld.header("content-type").as_deref(),
+        Some("application/ld+json")
+    );
     assert!(jsonld.json().is_array() || jsonld.json().is_object());
 
-    let items = t.call("GET", "/fleets/lab/items?kind=actions", Some("tok-viewer"), &[], "").await.json();
-    assert_eq!(items, json!([{"kind": "actions", "id": "put", "graph": graph_of("actions/put")}]));
-    assert_eq!(t.call("GET", "/fleets/lab/items?kind=plans", Some("tok-viewer"), &[], "").await.json(), json!([]));
+    let items = t
+        .call(
+            "GET",
+            "/fleets/lab/items?kind=actions",
+            Some("tok-viewer"),
+            &[],
+            "",
+        )
+        .await
+        .json();
+    assert_eq!(
+        items,
+        json!([{"kind": "actions", "id": "put", "graph": graph_of("actions/put")}])
+    );
+    assert_eq!(
+        t.call(
+            "GET",
+            "/fleets/lab/items?kind=plans",
+            Some("tok-viewer"),
+            &[],
+            ""
+        )
+        .await
+        .json(),
+        json!([])
+    );
 
     // The operator replaces it with the right ETag; a stale one is refused.
     let first_commit = t.head();
-    let v2 = "<http://example.org/put> <http://www.w3.org/2000/01/rdf-schema#label> \"put down\" .\n";
-    let nt_ct = [("content-type", "application/n-triples"), ("if-match", tag.as_str())];
-    let r = t.call("PUT", "/fleets/lab/items/actions/put", Some("tok-op"), &nt_ct, v2).await;
+    let v2 =
+        "<http://example.org/put> <http://www.w3.org/2000/01/rdf-schema#label> \"put down\" .\n";
+    let nt_ct = [
+        ("content-type", "application/n-triples"),
+        ("if-match", tag.as_str()),
+    ];
+    let r = t
+        .call(
+            "PUT",
+            "/fleets/lab/items/actions/put",
+            Some("tok-op"),
+            &nt_ct,
+            v2,
+        )
+        .await;
     assert_eq!(r.status, 200, "{}", r.text());
-    let stale = t.call("PUT", "/fleets/lab/items/actions/put", Some("tok-op"), &nt_ct, v2).await;
+    let stale = t
+        .call(
+            "PUT",
+            "/fleets/lab/items/actions/put",
+            Some("tok-op"),
+            &nt_ct,
+            v2,
+        )
+        .await;
     assert_eq!(stale.status, 412);
     assert_eq!(stale.json()["error"], json!("precondition_failed"));
     // The old version stays readable at its commit.
-    let old = t.call("GET", &format!("/fleets/lab/items/actions/put?commit={first_commit}"), Some("tok-r2"), &[("accept", "application/n-triples")], "").await;
+    let old = t
+        .call(
+            "GET",
+            &format!("/fleets/lab/items/actions/put?commit={first_commit}"),
+            Some("tok-r2"),
+            &[("accept", "application/n-triples")],
+            "",
+        )
+        .await;
     assert_eq!(old.header("etag"), Some(tag.clone()));
 
-    let log = t.call("GET", "/fleets/lab/log?limit=2", Some("tok-viewer"), &[], "").await.json();
+    let log = t
+        .call(
+            "GET",
+            "/fleets/lab/log?limit=2",
+            Some("tok-viewer"),
+            &[],
+            "",
+        )
+        .await
+        .json();
     assert_eq!(log.as_array().map(Vec::len), Some(2));
     assert_eq!(log[0]["author"], json!("op"));
     assert_eq!(log[0]["message"], json!("put actions/put"));
@@ -67,25 +174,70 @@ async fn api_walk_for_robot_operator_and_reader() {
     assert_eq!(log[0]["time"], json!("2023-11-14T22:13:20Z"));
 
     // The reader may not write; the robot deletes.
-    let denied = t.call("DELETE", "/fleets/lab/items/actions/put", Some("tok-viewer"), &[], "").await;
+    let denied = t
+        .call(
+            "DELETE",
+            "/fleets/lab/items/actions/put",
+            Some("tok-viewer"),
+            &[],
+            "",
+        )
+        .await;
     assert_eq!(denied.status, 403);
     assert_eq!(denied.json()["error"], json!("forbidden"));
-    let del = t.call("DELETE", "/fleets/lab/items/actions/put", Some("tok-r2"), &[], "").await;
+    let del = t
+        .call(
+            "DELETE",
+            "/fleets/lab/items/actions/put",
+            Some("tok-r2"),
+            &[],
+            "",
+        )
+        .await;
     assert_eq!(del.status, 200);
-    let gone = t.call("GET", "/fleets/lab/items/actions/put", Some("tok-r2"), &[], "").await;
+    let gone = t
+        .call(
+            "GET",
+            "/fleets/lab/items/actions/put",
+            Some("tok-r2"),
+            &[],
+            "",
+        )
+        .await;
     assert_eq!(gone.status, 404);
     assert_eq!(gone.json()["error"], json!("not_found"));
 
     // Live graphs: a robot writes only its own; they are in the store.
-    let live = t.call("PUT", "/fleets/lab/live/r1?ttl=30", Some("tok-r1"), &ttl, "<http://example.org/cup> <https://w3id.org/fleetkb#isOn> <http://example.org/table> .").await;
+    let live = t
+        .call(
+            "PUT",
+            "/fleets/lab/live/r1?ttl=30",
+            Some("tok-r1"),
+            &ttl,
+            "<http://example.org/cup> <https://w3id.org/fleetkb#isOn> <http://example.org/table> .",
+        )
+        .await;
     assert_eq!(live.status, 200, "{}", live.text());
     assert_eq!(live.json()["graph"], json!(format!("{GRAPH_BASE}live/r1")));
     for (token, robot) in [("tok-r2", "r1"), ("tok-op", "r1"), ("tok-viewer", "viewer")] {
-        let r = t.call("PUT", &format!("/fleets/lab/live/{robot}"), Some(token), &ttl, "").await;
+        let r = t
+            .call(
+                "PUT",
+                &format!("/fleets/lab/live/{robot}"),
+                Some(token),
+                &ttl,
+                "",
+            )
+            .await;
         assert_eq!(r.status, 403, "{token} on {robot}");
     }
     let g = oxigraph::model::NamedNode::new(format!("{GRAPH_BASE}live/r1")).expect("iri");
-    assert!(t.fleet().store().contains_named_graph(g.as_ref()).expect("store"));
+    assert!(
+        t.fleet()
+            .store()
+            .contains_named_graph(g.as_ref())
+            .expect("store")
+    );
     let metrics = t.call("GET", "/metrics", Some("tok-viewer"), &[], "").await;
     assert!(metrics.text().contains("fleetkb_http_requests_total"));
     assert!(metrics.text().contains("fleetkb_merge_conflicts_total 0"));
@@ -101,7 +253,9 @@ async fn live_graphs_expire() {
         oxigraph::model::NamedNode::new("http://example.org/b").expect("iri"),
         oxigraph::model::NamedNode::new("http://example.org/c").expect("iri"),
     );
-    fleet.put_live(&robot, vec![triple], std::time::Duration::ZERO).expect("put");
+    fleet
+        .put_live(&robot, vec![triple], std::time::Duration::ZERO)
+        .expect("put");
     assert_eq!(fleet.store().len().expect("len"), 1);
     assert_eq!(fleet.expire_live().expect("expire"), 1);
     assert_eq!(fleet.store().len().expect("len"), 0);
@@ -119,8 +273,24 @@ struct Case {
     code: &'static str,
 }
 
-fn case(name: &'static str, method: &'static str, path: &str, token: Option<&'static str>, status: u16, code: &'static str) -> Case {
-    Case { name, method, path: path.to_owned(), token, headers: Vec::new(), body: Vec::new(), status, code }
+fn case(
+    name: &'static str,
+    method: &'static str,
+    path: &str,
+    token: Option<&'static str>,
+    status: u16,
+    code: &'static str,
+) -> Case {
+    Case {
+        name,
+        method,
+        path: path.to_owned(),
+        token,
+        headers: Vec::new(),
+        body: Vec::new(),
+        status,
+        code,
+    }
 }
 
 impl Case {
@@ -135,7 +305,15 @@ impl Case {
 async fn bad_requests_get_their_documented_error_and_change_nothing() {
     let t = TestHub::new(1);
     let ttl = [("content-type", "text/turtle")];
-    let put = t.call("PUT", "/fleets/lab/items/actions/put", Some("tok-r1"), &ttl, TTL).await;
+    let put = t
+        .call(
+            "PUT",
+            "/fleets/lab/items/actions/put",
+            Some("tok-r1"),
+            &ttl,
+            TTL,
+        )
+        .await;
     assert_eq!(put.status, 201);
     let patch = [("content-type", "application/rdf-patch")];
     let json_ct = [("content-type", "application/json")];
@@ -143,48 +321,379 @@ async fn bad_requests_get_their_documented_error_and_change_nothing() {
     let item = "/fleets/lab/items/actions/put";
     let cases = vec![
         case("no token", "GET", "/fleets/lab", None, 401, "unauthorized"),
-        case("unknown token", "GET", "/fleets/lab", Some("tok-nobody"), 401, "unauthorized"),
-        case("no token on metrics", "GET", "/metrics", None, 401, "unauthorized"),
-        case("other fleet", "GET", "/fleets/other", Some("tok-r1"), 403, "forbidden"),
-        case("other fleet's items", "GET", item, Some("tok-x1"), 403, "forbidden"),
-        case("unknown fleet", "GET", "/fleets/nope", Some("tok-r1"), 404, "not_found"),
-        case("unknown path", "GET", "/nothing/here", Some("tok-r1"), 404, "not_found"),
-        case("wrong method", "PATCH", item, Some("tok-r1"), 400, "bad_request"),
-        case("reader push", "POST", "/fleets/lab/changes", Some("tok-viewer"), 403, "forbidden").with(&patch, "TX .\nTC .\n"),
-        case("reader put", "PUT", item, Some("tok-viewer"), 403, "forbidden").with(&ttl, TTL),
-        case("robot resolve", "POST", "/fleets/lab/conflicts/000001/resolve", Some("tok-r1"), 403, "forbidden").with(&json_ct, r#"{"take":"ours"}"#),
-        case("unknown conflict", "GET", "/fleets/lab/conflicts/000042", Some("tok-r1"), 404, "not_found"),
-        case("bad conflict state", "GET", "/fleets/lab/conflicts?state=closed", Some("tok-r1"), 400, "bad_request"),
-        case("bad kind", "GET", "/fleets/lab/items/widgets/put", Some("tok-r1"), 400, "bad_request"),
-        case("bad item id", "GET", "/fleets/lab/items/actions/a..b", Some("tok-r1"), 400, "bad_request"),
-        case("bad kind filter", "GET", "/fleets/lab/items?kind=widgets", Some("tok-r1"), 400, "bad_request"),
-        case("unknown parameter", "GET", "/fleets/lab/items?colour=red", Some("tok-r1"), 400, "bad_request"),
-        case("absent item", "GET", "/fleets/lab/items/actions/nothing", Some("tok-r1"), 404, "not_found"),
-        case("unknown commit", "GET", "/fleets/lab/items/actions/put?commit=0123456789abcdef0123456789abcdef01234567", Some("tok-r1"), 404, "unknown_commit"),
-        case("short commit", "GET", "/fleets/lab/items/actions/put?commit=0123", Some("tok-r1"), 404, "unknown_commit"),
-        case("bad log limit", "GET", "/fleets/lab/log?limit=0", Some("tok-r1"), 400, "bad_request"),
-        case("changes unknown", "GET", "/fleets/lab/changes?since=ffffffffffffffffffffffffffffffffffffffff", Some("tok-r1"), 404, "unknown_commit"),
-        case("put no content type", "PUT", item, Some("tok-r1"), 415, "unsupported_media_type").with(&[], TTL),
-        case("put wrong content type", "PUT", item, Some("tok-r1"), 415, "unsupported_media_type").with(&[("content-type", "application/pdf")], TTL),
-        case("put bad turtle", "PUT", item, Some("tok-r1"), 400, "parse_error").with(&ttl, "<http://x/a> <http://x/b> ."),
-        case("put bad iri", "PUT", item, Some("tok-r1"), 400, "parse_error").with(&ttl, "<not an iri> <http://x/b> <http://x/c> ."),
-        case("put named graph", "PUT", item, Some("tok-r1"), 400, "parse_error").with(&[("content-type", "application/n-triples")], "<http://x/a> <http://x/b> <http://x/c> <http://x/g> ."),
-        case("put empty item", "PUT", item, Some("tok-r1"), 400, "bad_request").with(&ttl, "# nothing\n"),
-        case("put huge", "PUT", item, Some("tok-r1"), 413, "payload_too_large").with(&ttl, huge.clone()),
-        case("put bad etag", "PUT", item, Some("tok-r1"), 412, "precondition_failed").with(&[("content-type", "text/turtle"), ("if-match", "\"abc\"")], TTL),
-        case("put stale etag", "PUT", item, Some("tok-r1"), 412, "precondition_failed").with(&[("content-type", "text/turtle"), ("if-match", "\"0123456789abcdef0123456789abcdef01234567\"")], TTL),
-        case("put if-match on absent", "PUT", "/fleets/lab/items/actions/new", Some("tok-r1"), 412, "precondition_failed").with(&[("content-type", "text/turtle"), ("if-match", "*")], TTL),
-        case("delete absent", "DELETE", "/fleets/lab/items/actions/nothing", Some("tok-r1"), 404, "not_found"),
-        case("delete stale", "DELETE", item, Some("tok-r1"), 412, "precondition_failed").with(&[("if-match", "\"0123456789abcdef0123456789abcdef01234567\"")], ""),
-        case("push no content type", "POST", "/fleets/lab/changes", Some("tok-r1"), 415, "unsupported_media_type").with(&[], "TX .\nTC .\n"),
-        case("push turtle", "POST", "/fleets/lab/changes", Some("tok-r1"), 415, "unsupported_media_type").with(&ttl, TTL),
-        case("push huge", "POST", "/fleets/lab/changes", Some("tok-r1"), 413, "payload_too_large").with(&patch, huge.clone()),
-        case("push not utf-8", "POST", "/fleets/lab/changes", Some("tok-r1"), 400, "parse_error").with(&patch, vec![0xff, 0xfe, b'\n']),
-        case("push malformed", "POST", "/fleets/lab/changes", Some("tok-r1"), 400, "parse_error").with(&patch, "Q <a> <b> .\n"),
-        case("live bad ttl", "PUT", "/fleets/lab/live/r1?ttl=-5", Some("tok-r1"), 400, "bad_request").with(&ttl, TTL),
-        case("live huge", "PUT", "/fleets/lab/live/r1", Some("tok-r1"), 413, "payload_too_large").with(&ttl, huge.clone()),
-        case("live bad turtle", "PUT", "/fleets/lab/live/r1", Some("tok-r1"), 400, "parse_error").with(&ttl, "<a"),
-        case("events other fleet", "GET", "/fleets/lab/events", Some("tok-x1"), 403, "forbidden"),
+        case(
+            "unknown token",
+            "GET",
+            "/fleets/lab",
+            Some("tok-nobody"),
+            401,
+            "unauthorized",
+        ),
+        case(
+            "no token on metrics",
+            "GET",
+            "/metrics",
+            None,
+            401,
+            "unauthorized",
+        ),
+        case(
+            "other fleet",
+            "GET",
+            "/fleets/other",
+            Some("tok-r1"),
+            403,
+            "forbidden",
+        ),
+        case(
+            "other fleet's items",
+            "GET",
+            item,
+            Some("tok-x1"),
+            403,
+            "forbidden",
+        ),
+        case(
+            "unknown fleet",
+            "GET",
+            "/fleets/nope",
+            Some("tok-r1"),
+            404,
+            "not_found",
+        ),
+        case(
+            "unknown path",
+            "GET",
+            "/nothing/here",
+            Some("tok-r1"),
+            404,
+            "not_found",
+        ),
+        case(
+            "wrong method",
+            "PATCH",
+            item,
+            Some("tok-r1"),
+            400,
+            "bad_request",
+        ),
+        case(
+            "reader push",
+            "POST",
+            "/fleets/lab/changes",
+            Some("tok-viewer"),
+            403,
+            "forbidden",
+        )
+        .with(&patch, "TX .\nTC .\n"),
+        case(
+            "reader put",
+            "PUT",
+            item,
+            Some("tok-viewer"),
+            403,
+            "forbidden",
+        )
+        .with(&ttl, TTL),
+        case(
+            "robot resolve",
+            "POST",
+            "/fleets/lab/conflicts/000001/resolve",
+            Some("tok-r1"),
+            403,
+            "forbidden",
+        )
+        .with(&json_ct, r#"{"take":"ours"}"#),
+        case(
+            "unknown conflict",
+            "GET",
+            "/fleets/lab/conflicts/000042",
+            Some("tok-r1"),
+            404,
+            "not_found",
+        ),
+        case(
+            "bad conflict state",
+            "GET",
+            "/fleets/lab/conflicts?state=closed",
+            Some("tok-r1"),
+            400,
+            "bad_request",
+        ),
+        case(
+            "bad kind",
+            "GET",
+            "/fleets/lab/items/widgets/put",
+            Some("tok-r1"),
+            400,
+            "bad_request",
+        ),
+        case(
+            "bad item id",
+            "GET",
+            "/fleets/lab/items/actions/a..b",
+            Some("tok-r1"),
+            400,
+            "bad_request",
+        ),
+        case(
+            "bad kind filter",
+            "GET",
+            "/fleets/lab/items?kind=widgets",
+            Some("tok-r1"),
+            400,
+            "bad_request",
+        ),
+        case(
+            "unknown parameter",
+            "GET",
+            "/fleets/lab/items?colour=red",
+            Some("tok-r1"),
+            400,
+            "bad_request",
+        ),
+        case(
+            "absent item",
+            "GET",
+            "/fleets/lab/items/actions/nothing",
+            Some("tok-r1"),
+            404,
+            "not_found",
+        ),
+        case(
+            "unknown commit",
+            "GET",
+            "/fleets/lab/items/actions/put?commit=0123456789abcdef0123456789abcdef01234567",
+            Some("tok-r1"),
+            404,
+            "unknown_commit",
+        ),
+        case(
+            "short commit",
+            "GET",
+            "/fleets/lab/items/actions/put?commit=0123",
+            Some("tok-r1"),
+            404,
+            "unknown_commit",
+        ),
+        case(
+            "bad log limit",
+            "GET",
+            "/fleets/lab/log?limit=0",
+            Some("tok-r1"),
+            400,
+            "bad_request",
+        ),
+        case(
+            "changes unknown",
+            "GET",
+            "/fleets/lab/changes?since=ffffffffffffffffffffffffffffffffffffffff",
+            Some("tok-r1"),
+            404,
+            "unknown_commit",
+        ),
+        case(
+            "put no content type",
+            "PUT",
+            item,
+            Some("tok-r1"),
+            415,
+            "unsupported_media_type",
+        )
+        .with(&[], TTL),
+        case(
+            "put wrong content type",
+            "PUT",
+            item,
+            Some("tok-r1"),
+            415,
+            "unsupported_media_type",
+        )
+        .with(&[("content-type", "application/pdf")], TTL),
+        case(
+            "put bad turtle",
+            "PUT",
+            item,
+            Some("tok-r1"),
+            400,
+            "parse_error",
+        )
+        .with(&ttl, "<http://x/a> <http://x/b> ."),
+        case(
+            "put bad iri",
+            "PUT",
+            item,
+            Some("tok-r1"),
+            400,
+            "parse_error",
+        )
+        .with(&ttl, "<not an iri> <http://x/b> <http://x/c> ."),
+        case(
+            "put named graph",
+            "PUT",
+            item,
+            Some("tok-r1"),
+            400,
+            "parse_error",
+        )
+        .with(
+            &[("content-type", "application/n-triples")],
+            "<http://x/a> <http://x/b> <http://x/c> <http://x/g> .",
+        ),
+        case(
+            "put empty item",
+            "PUT",
+            item,
+            Some("tok-r1"),
+            400,
+            "bad_request",
+        )
+        .with(&ttl, "# nothing\n"),
+        case(
+            "put huge",
+            "PUT",
+            item,
+            Some("tok-r1"),
+            413,
+            "payload_too_large",
+        )
+        .with(&ttl, huge.clone()),
+        case(
+            "put bad etag",
+            "PUT",
+            item,
+            Some("tok-r1"),
+            412,
+            "precondition_failed",
+        )
+        .with(
+            &[("content-type", "text/turtle"), ("if-match", "\"abc\"")],
+            TTL,
+        ),
+        case(
+            "put stale etag",
+            "PUT",
+            item,
+            Some("tok-r1"),
+            412,
+            "precondition_failed",
+        )
+        .with(
+            &[
+                ("content-type", "text/turtle"),
+                ("if-match", "\"0123456789abcdef0123456789abcdef01234567\""),
+            ],
+            TTL,
+        ),
+        case(
+            "put if-match on absent",
+            "PUT",
+            "/fleets/lab/items/actions/new",
+            Some("tok-r1"),
+            412,
+            "precondition_failed",
+        )
+        .with(&[("content-type", "text/turtle"), ("if-match", "*")], TTL),
+        case(
+            "delete absent",
+            "DELETE",
+            "/fleets/lab/items/actions/nothing",
+            Some("tok-r1"),
+            404,
+            "not_found",
+        ),
+        case(
+            "delete stale",
+            "DELETE",
+            item,
+            Some("tok-r1"),
+            412,
+            "precondition_failed",
+        )
+        .with(
+            &[("if-match", "\"0123456789abcdef0123456789abcdef01234567\"")],
+            "",
+        ),
+        case(
+            "push no content type",
+            "POST",
+            "/fleets/lab/changes",
+            Some("tok-r1"),
+            415,
+            "unsupported_media_type",
+        )
+        .with(&[], "TX .\nTC .\n"),
+        case(
+            "push turtle",
+            "POST",
+            "/fleets/lab/changes",
+            Some("tok-r1"),
+            415,
+            "unsupported_media_type",
+        )
+        .with(&ttl, TTL),
+        case(
+            "push huge",
+            "POST",
+            "/fleets/lab/changes",
+            Some("tok-r1"),
+            413,
+            "payload_too_large",
+        )
+        .with(&patch, huge.clone()),
+        case(
+            "push not utf-8",
+            "POST",
+            "/fleets/lab/changes",
+            Some("tok-r1"),
+            400,
+            "parse_error",
+        )
+        .with(&patch, vec![0xff, 0xfe, b'\n']),
+        case(
+            "push malformed",
+            "POST",
+            "/fleets/lab/changes",
+            Some("tok-r1"),
+            400,
+            "parse_error",
+        )
+        .with(&patch, "Q <a> <b> .\n"),
+        case(
+            "live bad ttl",
+            "PUT",
+            "/fleets/lab/live/r1?ttl=-5",
+            Some("tok-r1"),
+            400,
+            "bad_request",
+        )
+        .with(&ttl, TTL),
+        case(
+            "live huge",
+            "PUT",
+            "/fleets/lab/live/r1",
+            Some("tok-r1"),
+            413,
+            "payload_too_large",
+        )
+        .with(&ttl, huge.clone()),
+        case(
+            "live bad turtle",
+            "PUT",
+            "/fleets/lab/live/r1",
+            Some("tok-r1"),
+            400,
+            "parse_error",
+        )
+        .with(&ttl, "<a"),
+        case(
+            "events other fleet",
+            "GET",
+            "/fleets/lab/events",
+            Some("tok-x1"),
+            403,
+            "forbidden",
+        ),
     ];
     let fleet = t.fleet();
     for c in cases {
@@ -192,18 +701,29 @@ async fn bad_requests_get_their_documented_error_and_change_nothing() {
         let items = fleet.items(None);
         let store_len = fleet.store().len().expect("store");
         let headers: Vec<(&str, &str)> = c.headers.clone();
-        let r = t.call(c.method, &c.path, c.token, &headers, c.body.clone()).await;
+        let r = t
+            .call(c.method, &c.path, c.token, &headers, c.body.clone())
+            .await;
         assert_eq!(r.status.as_u16(), c.status, "{}: {}", c.name, r.text());
         let body = r.json();
         assert_eq!(body["error"], json!(c.code), "{}: {body}", c.name);
-        assert!(body["message"].as_str().is_some_and(|m| !m.is_empty()), "{}", c.name);
+        assert!(
+            body["message"].as_str().is_some_and(|m| !m.is_empty()),
+            "{}",
+            c.name
+        );
         assert!(body["details"].is_array(), "{}", c.name);
         if c.code == "parse_error" && c.name != "push not utf-8" {
             assert!(body["details"][0]["line"].is_u64(), "{}: {body}", c.name);
         }
         assert_eq!(t.head(), head, "{} changed main", c.name);
         assert_eq!(fleet.items(None), items, "{} changed items", c.name);
-        assert_eq!(fleet.store().len().expect("store"), store_len, "{} changed the store", c.name);
+        assert_eq!(
+            fleet.store().len().expect("store"),
+            store_len,
+            "{} changed the store",
+            c.name
+        );
     }
 }
 
@@ -220,17 +740,29 @@ async fn pushes_over_http_once_the_patch_reader_lands() {
     if !patch_reader_ready() {
         // The reader is a stub on this branch: the push is refused as a
         // parse error (400) and changes nothing.
-        let r = t.call("POST", "/fleets/lab/changes", Some("tok-r1"), &patch, body).await;
+        let r = t
+            .call("POST", "/fleets/lab/changes", Some("tok-r1"), &patch, body)
+            .await;
         assert_eq!(r.status, 400);
         assert_eq!(t.head(), head);
         eprintln!("RDF Patch reader not landed: wire-format push checks limited to the error path");
         return;
     }
-    let r = t.call("POST", "/fleets/lab/changes", Some("tok-r1"), &patch, body.clone()).await;
+    let r = t
+        .call(
+            "POST",
+            "/fleets/lab/changes",
+            Some("tok-r1"),
+            &patch,
+            body.clone(),
+        )
+        .await;
     assert_eq!(r.status, 201, "{}", r.text());
     let first = r.json();
     assert_eq!(first["merged"], json!(false));
-    let again = t.call("POST", "/fleets/lab/changes", Some("tok-r1"), &patch, body).await;
+    let again = t
+        .call("POST", "/fleets/lab/changes", Some("tok-r1"), &patch, body)
+        .await;
     assert_eq!(again.json(), first);
     let cases = [
         ("no id", format!("H prev <urn:fleetkb:commit:{head}> .\nTX .\nTC .\n"), 400, "bad_request"),
@@ -241,7 +773,9 @@ async fn pushes_over_http_once_the_patch_reader_lands() {
     ];
     for (name, body, status, code) in cases {
         let before = t.head();
-        let r = t.call("POST", "/fleets/lab/changes", Some("tok-r1"), &patch, body).await;
+        let r = t
+            .call("POST", "/fleets/lab/changes", Some("tok-r1"), &patch, body)
+            .await;
         assert_eq!(r.status.as_u16(), status, "{name}: {}", r.text());
         assert_eq!(r.json()["error"], json!(code), "{name}");
         assert_eq!(t.head(), before, "{name}");

@@ -52,28 +52,55 @@ async fn thirty_two_robots_fifty_pushes_each_lose_nothing() {
     }
     let conflicts = fleet.conflicts(None);
     for (shared, own, subject, out) in &all {
-        assert!(fleet.known_commit(&out.commit).is_ok(), "robot commit {} unreachable", out.commit);
+        assert!(
+            fleet.known_commit(&out.commit).is_ok(),
+            "robot commit {} unreachable",
+            out.commit
+        );
         for path in [shared, own] {
             let needle = format!("<http://example.org/{subject}>");
-            let on_main = items.get(path.as_str()).is_some_and(|text| text.contains(&needle));
-            let in_conflict = conflicts.iter().any(|c| format!("{}/{}", c.kind, c.item) == *path && c.commits.theirs == out.commit);
+            let on_main = items
+                .get(path.as_str())
+                .is_some_and(|text| text.contains(&needle));
+            let in_conflict = conflicts.iter().any(|c| {
+                format!("{}/{}", c.kind, c.item) == *path && c.commits.theirs == out.commit
+            });
             assert!(on_main || in_conflict, "{subject} of {path} is lost");
         }
     }
     for kind in ItemKind::ALL {
         for i in fleet.items(Some(kind)) {
             let (_, bytes) = fleet.item(&i, None).expect("item");
-            let g = fleetkb_core::canonical::CanonicalGraph::parse(&bytes, fleetkb_core::rdf_input::RdfSyntax::NTriples, "urn:x:").expect("canonical");
-            assert!(fleetkb_core::validate::validate_item(kind, &g).is_empty(), "{i} invalid");
+            let g = fleetkb_core::canonical::CanonicalGraph::parse(
+                &bytes,
+                fleetkb_core::rdf_input::RdfSyntax::NTriples,
+                "urn:x:",
+            )
+            .expect("canonical");
+            assert!(
+                fleetkb_core::validate::validate_item(kind, &g).is_empty(),
+                "{i} invalid"
+            );
         }
     }
     let out = git(fleet.path(), &["fsck", "--strict"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     // Robot refs point at each robot's last pushed commit.
     let ix = fleet.index();
     for r in 1..=ROBOTS {
-        let last = all.iter().rev().find(|(_, own, _, _)| own == &format!("experiences/own-r{r}")).expect("pushed");
-        assert_eq!(ix.robots.get(&format!("r{r}")).map(|c| c.to_string()), Some(last.3.commit.clone()));
+        let last = all
+            .iter()
+            .rev()
+            .find(|(_, own, _, _)| own == &format!("experiences/own-r{r}"))
+            .expect("pushed");
+        assert_eq!(
+            ix.robots.get(&format!("r{r}")).map(|c| c.to_string()),
+            Some(last.3.commit.clone())
+        );
     }
     drop(ix);
     let head = t.head();
@@ -81,7 +108,11 @@ async fn thirty_two_robots_fifty_pushes_each_lose_nothing() {
     assert_eq!(t.head(), head);
     let fleet = t.fleet();
     for (path, text) in &items {
-        assert_eq!(&item_text(&fleet, path), text, "{path} differs after restart");
+        assert_eq!(
+            &item_text(&fleet, path),
+            text,
+            "{path} differs after restart"
+        );
     }
     assert_eq!(fleet.index().patches.len(), ROBOTS * PUSHES);
 }

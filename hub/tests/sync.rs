@@ -18,10 +18,15 @@ async fn fast_forward_merge_and_conflict_then_resolution() {
 
     // r1 fast-forwards main with two items.
     let first = fleet
-        .push(&r1, "urn:p:1".into(), root, vec![
-            add("actions/put", "put", "put"),
-            add("objects/cup", "cup", "cup"),
-        ])
+        .push(
+            &r1,
+            "urn:p:1".into(),
+            root,
+            vec![
+                add("actions/put", "put", "put"),
+                add("objects/cup", "cup", "cup"),
+            ],
+        )
         .await
         .expect("push 1");
     assert!(!first.merged);
@@ -30,15 +35,25 @@ async fn fast_forward_merge_and_conflict_then_resolution() {
 
     // r2 pushes from c1 while r1 moves main again: a clean merge.
     let second = fleet
-        .push(&r1, "urn:p:2".into(), c1, vec![add("actions/put", "put", "place")])
+        .push(
+            &r1,
+            "urn:p:2".into(),
+            c1,
+            vec![add("actions/put", "put", "place")],
+        )
         .await
         .expect("push 2");
     assert!(!second.merged);
     let third = fleet
-        .push(&r2, "urn:p:3".into(), c1, vec![
-            add("actions/put", "put", "deposit"),
-            add("plans/tidy", "tidy", "tidy"),
-        ])
+        .push(
+            &r2,
+            "urn:p:3".into(),
+            c1,
+            vec![
+                add("actions/put", "put", "deposit"),
+                add("plans/tidy", "tidy", "tidy"),
+            ],
+        )
         .await
         .expect("push 3");
     assert!(third.merged);
@@ -46,14 +61,22 @@ async fn fast_forward_merge_and_conflict_then_resolution() {
     assert_ne!(third.commit, third.head);
     let put = item_text(&fleet, "actions/put");
     for word in ["\"put\"", "\"place\"", "\"deposit\""] {
-        assert!(put.contains(word), "{word} missing from merged item:\n{put}");
+        assert!(
+            put.contains(word),
+            "{word} missing from merged item:\n{put}"
+        );
     }
     assert!(!item_text(&fleet, "plans/tidy").is_empty());
 
     // A retry returns the first result and applies nothing twice.
     let head_before = t.head();
     let again = fleet
-        .push(&r2, "urn:p:3".into(), c1, vec![add("objects/never", "x", "y")])
+        .push(
+            &r2,
+            "urn:p:3".into(),
+            c1,
+            vec![add("objects/never", "x", "y")],
+        )
         .await
         .expect("retry");
     assert_eq!(again, third);
@@ -63,15 +86,25 @@ async fn fast_forward_merge_and_conflict_then_resolution() {
     // r1 deletes the cup while r2, from the same base, changes it: conflict.
     let c3 = fleet.known_commit(&third.head).expect("known");
     let del = fleet
-        .push(&r1, "urn:p:4".into(), c3, vec![change(Op::Delete, "objects/cup", "cup", "name", "cup")])
+        .push(
+            &r1,
+            "urn:p:4".into(),
+            c3,
+            vec![change(Op::Delete, "objects/cup", "cup", "name", "cup")],
+        )
         .await
         .expect("push 4");
     assert!(!del.merged);
     let clash = fleet
-        .push(&r2, "urn:p:5".into(), c3, vec![
-            add("objects/cup", "cup", "mug"),
-            add("objects/plate", "plate", "plate"),
-        ])
+        .push(
+            &r2,
+            "urn:p:5".into(),
+            c3,
+            vec![
+                add("objects/cup", "cup", "mug"),
+                add("objects/plate", "plate", "plate"),
+            ],
+        )
         .await
         .expect("push 5 is taken despite the conflict");
     assert!(clash.merged);
@@ -80,12 +113,18 @@ async fn fast_forward_merge_and_conflict_then_resolution() {
     assert!(!item_text(&fleet, "objects/plate").is_empty());
     assert_eq!(item_text(&fleet, "objects/cup"), "");
     // The robot's commit holds its version.
-    let robot_commit = fleet.known_commit(&clash.commit).expect("robot commit known");
-    let (_, theirs) = fleet.item(&item("objects/cup"), Some(robot_commit)).expect("theirs kept");
+    let robot_commit = fleet
+        .known_commit(&clash.commit)
+        .expect("robot commit known");
+    let (_, theirs) = fleet
+        .item(&item("objects/cup"), Some(robot_commit))
+        .expect("theirs kept");
     assert!(String::from_utf8_lossy(&theirs).contains("mug"));
 
     let id = clash.conflicts[0].clone();
-    let listed = t.call("GET", "/fleets/lab/conflicts", Some("tok-viewer"), &[], "").await;
+    let listed = t
+        .call("GET", "/fleets/lab/conflicts", Some("tok-viewer"), &[], "")
+        .await;
     assert_eq!(listed.status, 200);
     let listed = listed.json();
     assert_eq!(listed.as_array().map(Vec::len), Some(1));
@@ -93,31 +132,72 @@ async fn fast_forward_merge_and_conflict_then_resolution() {
     assert_eq!(listed[0]["reasons"][0]["code"], json!("delete_vs_change"));
     assert_eq!(listed[0]["robot"], json!("r2"));
 
-    let detail = t.call("GET", &format!("/fleets/lab/conflicts/{id}"), Some("tok-r1"), &[], "").await;
+    let detail = t
+        .call(
+            "GET",
+            &format!("/fleets/lab/conflicts/{id}"),
+            Some("tok-r1"),
+            &[],
+            "",
+        )
+        .await;
     assert_eq!(detail.status, 200);
     let detail = detail.json();
     assert!(detail["base"].as_str().expect("base").contains("\"cup\""));
     assert_eq!(detail["ours"], json!(""));
     assert!(detail["theirs"].as_str().expect("theirs").contains("mug"));
     assert_eq!(detail["commits"]["theirs"], json!(clash.commit));
-    let summary = t.call("GET", "/fleets/lab", Some("tok-r1"), &[], "").await.json();
+    let summary = t
+        .call("GET", "/fleets/lab", Some("tok-r1"), &[], "")
+        .await
+        .json();
     assert_eq!(summary["open_conflicts"], json!(1));
 
     // Robots may not resolve; the operator takes theirs.
     let path = format!("/fleets/lab/conflicts/{id}/resolve");
     let ct = [("content-type", "application/json")];
-    let denied = t.call("POST", &path, Some("tok-r1"), &ct, r#"{"take":"theirs"}"#).await;
+    let denied = t
+        .call("POST", &path, Some("tok-r1"), &ct, r#"{"take":"theirs"}"#)
+        .await;
     assert_eq!(denied.status, 403);
-    let ok = t.call("POST", &path, Some("tok-op"), &ct, r#"{"take":"theirs","message":"keep the mug"}"#).await;
+    let ok = t
+        .call(
+            "POST",
+            &path,
+            Some("tok-op"),
+            &ct,
+            r#"{"take":"theirs","message":"keep the mug"}"#,
+        )
+        .await;
     assert_eq!(ok.status, 200, "{}", ok.text());
     assert_eq!(ok.json()["head"], json!(t.head()));
     assert!(item_text(&fleet, "objects/cup").contains("mug"));
-    let twice = t.call("POST", &path, Some("tok-op"), &ct, r#"{"take":"ours"}"#).await;
+    let twice = t
+        .call("POST", &path, Some("tok-op"), &ct, r#"{"take":"ours"}"#)
+        .await;
     assert_eq!(twice.status, 409);
     assert_eq!(twice.json()["error"], json!("conflict"));
-    let open = t.call("GET", "/fleets/lab/conflicts?state=open", Some("tok-op"), &[], "").await.json();
+    let open = t
+        .call(
+            "GET",
+            "/fleets/lab/conflicts?state=open",
+            Some("tok-op"),
+            &[],
+            "",
+        )
+        .await
+        .json();
     assert_eq!(open, json!([]));
-    let resolved = t.call("GET", "/fleets/lab/conflicts?state=resolved", Some("tok-op"), &[], "").await.json();
+    let resolved = t
+        .call(
+            "GET",
+            "/fleets/lab/conflicts?state=resolved",
+            Some("tok-op"),
+            &[],
+            "",
+        )
+        .await
+        .json();
     assert_eq!(resolved[0]["state"], json!("resolved"));
 
     // Events: a commit per main commit, the conflict and the resolution.
@@ -135,9 +215,27 @@ async fn fast_forward_merge_and_conflict_then_resolution() {
     let fleet = t.fleet();
     assert_eq!(t.head(), head);
     assert!(item_text(&fleet, "objects/cup").contains("mug"));
-    let all = t.call("GET", "/fleets/lab/conflicts?state=all", Some("tok-op"), &[], "").await.json();
+    let all = t
+        .call(
+            "GET",
+            "/fleets/lab/conflicts?state=all",
+            Some("tok-op"),
+            &[],
+            "",
+        )
+        .await
+        .json();
     assert_eq!(all[0]["state"], json!("resolved"));
-    let detail = t.call("GET", &format!("/fleets/lab/conflicts/{id}"), Some("tok-op"), &[], "").await.json();
+    let detail = t
+        .call(
+            "GET",
+            &format!("/fleets/lab/conflicts/{id}"),
+            Some("tok-op"),
+            &[],
+            "",
+        )
+        .await
+        .json();
     assert_eq!(detail["resolution"]["take"], json!("theirs"));
     assert_eq!(detail["resolved_in"], json!(ok.json()["commit"]));
     let retry = fleet
@@ -155,10 +253,34 @@ async fn resolution_with_an_edited_item_and_bad_resolutions() {
     let fleet = t.fleet();
     let root = fleet.head().expect("root");
     let (r1, r2) = (t.caller("r1"), t.caller("r2"));
-    let c = fleet.push(&r1, "urn:a".into(), root, vec![add("objects/cup", "cup", "cup")]).await.expect("push");
+    let c = fleet
+        .push(
+            &r1,
+            "urn:a".into(),
+            root,
+            vec![add("objects/cup", "cup", "cup")],
+        )
+        .await
+        .expect("push");
     let c = fleet.known_commit(&c.head).expect("known");
-    fleet.push(&r1, "urn:b".into(), c, vec![change(Op::Delete, "objects/cup", "cup", "name", "cup")]).await.expect("delete");
-    let clash = fleet.push(&r2, "urn:c".into(), c, vec![add("objects/cup", "cup", "mug")]).await.expect("change");
+    fleet
+        .push(
+            &r1,
+            "urn:b".into(),
+            c,
+            vec![change(Op::Delete, "objects/cup", "cup", "name", "cup")],
+        )
+        .await
+        .expect("delete");
+    let clash = fleet
+        .push(
+            &r2,
+            "urn:c".into(),
+            c,
+            vec![add("objects/cup", "cup", "mug")],
+        )
+        .await
+        .expect("change");
     let id = &clash.conflicts[0];
     let path = format!("/fleets/lab/conflicts/{id}/resolve");
     let ct = [("content-type", "application/json")];
@@ -168,18 +290,40 @@ async fn resolution_with_an_edited_item_and_bad_resolutions() {
         (r#"{"take":"ours","turtle":""}"#, 400, "bad_request"),
         (r#"{}"#, 400, "bad_request"),
         (r#"not json"#, 400, "bad_request"),
-        (r#"{"turtle":"<http://x/a> <http://x/b> ."}"#, 400, "parse_error"),
+        (
+            r#"{"turtle":"<http://x/a> <http://x/b> ."}"#,
+            400,
+            "parse_error",
+        ),
     ] {
         let r = t.call("POST", &path, Some("tok-op"), &ct, body).await;
         assert_eq!(r.status, status, "{body}: {}", r.text());
         assert_eq!(r.json()["error"], json!(code), "{body}");
         assert_eq!(t.head(), head, "{body} changed main");
     }
-    let r = t.call("POST", &path, Some("tok-op"), &[("content-type", "text/plain")], r#"{"take":"ours"}"#).await;
+    let r = t
+        .call(
+            "POST",
+            &path,
+            Some("tok-op"),
+            &[("content-type", "text/plain")],
+            r#"{"take":"ours"}"#,
+        )
+        .await;
     assert_eq!(r.status, 415);
-    let missing = t.call("POST", "/fleets/lab/conflicts/999999/resolve", Some("tok-op"), &ct, r#"{"take":"ours"}"#).await;
+    let missing = t
+        .call(
+            "POST",
+            "/fleets/lab/conflicts/999999/resolve",
+            Some("tok-op"),
+            &ct,
+            r#"{"take":"ours"}"#,
+        )
+        .await;
     assert_eq!(missing.status, 404);
-    let edited = json!({"turtle": "<http://example.org/cup> <https://w3id.org/fleetkb#name> \"beaker\" ."}).to_string();
+    let edited =
+        json!({"turtle": "<http://example.org/cup> <https://w3id.org/fleetkb#name> \"beaker\" ."})
+            .to_string();
     let r = t.call("POST", &path, Some("tok-op"), &ct, edited).await;
     assert_eq!(r.status, 200, "{}", r.text());
     assert!(item_text(&fleet, "objects/cup").contains("beaker"));
@@ -191,15 +335,42 @@ async fn changes_since_lists_only_what_changed_deletions_first() {
     let fleet = t.fleet();
     let root = fleet.head().expect("root");
     let r1 = t.caller("r1");
-    let a = fleet.push(&r1, "urn:1".into(), root, vec![add("actions/a", "a", "one"), add("actions/b", "b", "b")]).await.expect("push");
+    let a = fleet
+        .push(
+            &r1,
+            "urn:1".into(),
+            root,
+            vec![add("actions/a", "a", "one"), add("actions/b", "b", "b")],
+        )
+        .await
+        .expect("push");
     let ca = fleet.known_commit(&a.head).expect("known");
-    let b = fleet.push(&r1, "urn:2".into(), ca, vec![
-        change(Op::Delete, "actions/a", "a", "name", "one"),
-        add("actions/a", "a", "two"),
-    ]).await.expect("push");
-    let r = t.call("GET", &format!("/fleets/lab/changes?since={}", a.head), Some("tok-viewer"), &[], "").await;
+    let b = fleet
+        .push(
+            &r1,
+            "urn:2".into(),
+            ca,
+            vec![
+                change(Op::Delete, "actions/a", "a", "name", "one"),
+                add("actions/a", "a", "two"),
+            ],
+        )
+        .await
+        .expect("push");
+    let r = t
+        .call(
+            "GET",
+            &format!("/fleets/lab/changes?since={}", a.head),
+            Some("tok-viewer"),
+            &[],
+            "",
+        )
+        .await;
     assert_eq!(r.status, 200);
-    assert_eq!(r.header("content-type").as_deref(), Some("application/rdf-patch"));
+    assert_eq!(
+        r.header("content-type").as_deref(),
+        Some("application/rdf-patch")
+    );
     let g = graph_of("actions/a");
     let expected = format!(
         "H id <urn:fleetkb:commit:{}> .\nH prev <urn:fleetkb:commit:{}> .\nTX .\n\
@@ -210,16 +381,53 @@ async fn changes_since_lists_only_what_changed_deletions_first() {
     assert_eq!(r.text(), expected);
     // The IRI form of a commit works too; from empty lists every item.
     let iri = format!("urn:fleetkb:commit:{}", a.head);
-    let r = t.call("GET", &format!("/fleets/lab/changes?since={iri}"), Some("tok-viewer"), &[], "").await;
+    let r = t
+        .call(
+            "GET",
+            &format!("/fleets/lab/changes?since={iri}"),
+            Some("tok-viewer"),
+            &[],
+            "",
+        )
+        .await;
     assert_eq!(r.text(), expected);
-    let all = t.call("GET", "/fleets/lab/changes", Some("tok-viewer"), &[], "").await.text();
+    let all = t
+        .call("GET", "/fleets/lab/changes", Some("tok-viewer"), &[], "")
+        .await
+        .text();
     assert!(!all.contains("H prev"));
     assert_eq!(all.lines().filter(|l| l.starts_with("A ")).count(), 2);
     // Since head: an empty transaction.
-    let none = t.call("GET", &format!("/fleets/lab/changes?since={}", b.head), Some("tok-viewer"), &[], "").await.text();
-    assert_eq!(none.lines().filter(|l| l.starts_with('A') || l.starts_with('D')).count(), 0);
-    for bad in ["0123456789abcdef0123456789abcdef01234567", "nope", "urn:fleetkb:commit:zz"] {
-        let r = t.call("GET", &format!("/fleets/lab/changes?since={bad}"), Some("tok-viewer"), &[], "").await;
+    let none = t
+        .call(
+            "GET",
+            &format!("/fleets/lab/changes?since={}", b.head),
+            Some("tok-viewer"),
+            &[],
+            "",
+        )
+        .await
+        .text();
+    assert_eq!(
+        none.lines()
+            .filter(|l| l.starts_with('A') || l.starts_with('D'))
+            .count(),
+        0
+    );
+    for bad in [
+        "0123456789abcdef0123456789abcdef01234567",
+        "nope",
+        "urn:fleetkb:commit:zz",
+    ] {
+        let r = t
+            .call(
+                "GET",
+                &format!("/fleets/lab/changes?since={bad}"),
+                Some("tok-viewer"),
+                &[],
+                "",
+            )
+            .await;
         assert_eq!(r.status, 404, "{bad}");
         assert_eq!(r.json()["error"], json!("unknown_commit"));
     }
@@ -233,7 +441,8 @@ async fn bad_pushes_change_nothing() {
     let r1 = t.caller("r1");
     let foreign = |g: &str| {
         let mut c = add("actions/a", "a", "a");
-        c.quad.graph_name = oxigraph::model::GraphName::NamedNode(oxigraph::model::NamedNode::new(g).expect("iri"));
+        c.quad.graph_name =
+            oxigraph::model::GraphName::NamedNode(oxigraph::model::NamedNode::new(g).expect("iri"));
         c
     };
     let mut default_graph = add("actions/a", "a", "a");
@@ -242,20 +451,47 @@ async fn bad_pushes_change_nothing() {
     blank_delete.quad.subject = oxigraph::model::BlankNode::default().into();
     let unknown = git2::Oid::from_str("0123456789abcdef0123456789abcdef01234567").expect("oid");
     let cases: Vec<(&str, git2::Oid, Vec<fleetkb_core::patch::Change>)> = vec![
-        ("foreign graph", root, vec![add("actions/ok", "a", "a"), foreign("https://kb.example.org/other/actions/a")]),
-        ("inferred graph", root, vec![foreign(&format!("{GRAPH_BASE}inferred"))]),
-        ("unknown kind", root, vec![foreign(&format!("{GRAPH_BASE}widgets/a"))]),
-        ("bad item id", root, vec![foreign(&format!("{GRAPH_BASE}actions/a..b"))]),
+        (
+            "foreign graph",
+            root,
+            vec![
+                add("actions/ok", "a", "a"),
+                foreign("https://kb.example.org/other/actions/a"),
+            ],
+        ),
+        (
+            "inferred graph",
+            root,
+            vec![foreign(&format!("{GRAPH_BASE}inferred"))],
+        ),
+        (
+            "unknown kind",
+            root,
+            vec![foreign(&format!("{GRAPH_BASE}widgets/a"))],
+        ),
+        (
+            "bad item id",
+            root,
+            vec![foreign(&format!("{GRAPH_BASE}actions/a..b"))],
+        ),
         ("default graph", root, vec![default_graph]),
         ("blank deletion", root, vec![blank_delete]),
         ("unknown commit", unknown, vec![add("actions/a", "a", "a")]),
     ];
     for (name, prev, changes) in cases {
         let head = t.head();
-        let r = fleet.push(&r1, format!("urn:bad:{name}"), prev, changes).await;
+        let r = fleet
+            .push(&r1, format!("urn:bad:{name}"), prev, changes)
+            .await;
         assert!(r.is_err(), "{name} was accepted");
         assert_eq!(t.head(), head, "{name} changed main");
-        assert!(fleet.index().patches.get(&format!("urn:bad:{name}")).is_none(), "{name} recorded");
+        assert!(
+            !fleet
+                .index()
+                .patches
+                .contains_key(&format!("urn:bad:{name}")),
+            "{name} recorded"
+        );
     }
     assert_eq!(fleet.items(None).len(), 0);
 }
@@ -268,20 +504,67 @@ async fn a_fleet_repository_clones_with_git_and_shows_items_and_history() {
     let t = TestHub::new(2);
     let fleet = t.fleet();
     let root = fleet.head().expect("root");
-    let p = fleet.push(&t.caller("r1"), "urn:g:1".into(), root, vec![add("actions/put", "put", "put")]).await.expect("push");
-    fleet.push(&t.caller("r2"), "urn:g:2".into(), root, vec![add("objects/cup", "cup", "cup")]).await.expect("push");
+    let p = fleet
+        .push(
+            &t.caller("r1"),
+            "urn:g:1".into(),
+            root,
+            vec![add("actions/put", "put", "put")],
+        )
+        .await
+        .expect("push");
+    fleet
+        .push(
+            &t.caller("r2"),
+            "urn:g:2".into(),
+            root,
+            vec![add("objects/cup", "cup", "cup")],
+        )
+        .await
+        .expect("push");
     let out = git(fleet.path(), &["fsck", "--strict"]);
-    assert!(out.status.success(), "fsck: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "fsck: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let clone = t.dir.path().join("clone");
-    let out = git(t.dir.path(), &["clone", "-q", fleet.path().to_str().expect("utf-8 path"), clone.to_str().expect("utf-8")]);
-    assert!(out.status.success(), "clone: {}", String::from_utf8_lossy(&out.stderr));
+    let out = git(
+        t.dir.path(),
+        &[
+            "clone",
+            "-q",
+            fleet.path().to_str().expect("utf-8 path"),
+            clone.to_str().expect("utf-8"),
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "clone: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let put = std::fs::read_to_string(clone.join("actions/put.nt")).expect("item file in clone");
     assert_eq!(put, item_text(&fleet, "actions/put"));
     assert!(put.ends_with(" .\n"));
     assert!(clone.join("objects/cup.nt").exists());
-    let log = String::from_utf8_lossy(&git(&clone, &["log", "--format=%an %s"]).stdout).into_owned();
+    let log =
+        String::from_utf8_lossy(&git(&clone, &["log", "--format=%an %s"]).stdout).into_owned();
     assert!(log.contains("r1 push from r1"), "{log}");
     assert!(log.contains("r2 merge push from r2"), "{log}");
-    let robots = String::from_utf8_lossy(&git(fleet.path(), &["for-each-ref", "--format=%(refname) %(objectname)", "refs/robots"]).stdout).into_owned();
-    assert!(robots.contains(&format!("refs/robots/r1 {}", p.commit)), "{robots}");
+    let robots = String::from_utf8_lossy(
+        &git(
+            fleet.path(),
+            &[
+                "for-each-ref",
+                "--format=%(refname) %(objectname)",
+                "refs/robots",
+            ],
+        )
+        .stdout,
+    )
+    .into_owned();
+    assert!(
+        robots.contains(&format!("refs/robots/r1 {}", p.commit)),
+        "{robots}"
+    );
 }

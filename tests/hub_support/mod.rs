@@ -59,7 +59,10 @@ pub fn request(
 ) -> std::io::Result<Answer> {
     let mut s = TcpStream::connect(addr)?;
     s.set_read_timeout(Some(Duration::from_secs(30)))?;
-    let mut head = format!("{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Length: {}\r\n", body.len());
+    let mut head = format!(
+        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Length: {}\r\n",
+        body.len()
+    );
     if let Some(t) = token {
         head.push_str(&format!("Authorization: Bearer {t}\r\n"));
     }
@@ -84,14 +87,12 @@ pub fn request(
     let body = if lower.contains("transfer-encoding: chunked") {
         dechunk(rest).ok_or_else(|| std::io::Error::other("truncated chunked body"))?
     } else {
-        if let Some(len) = lower
+        let len = lower
             .lines()
             .find_map(|l| l.strip_prefix("content-length: "))
-            .and_then(|v| v.trim().parse::<usize>().ok())
-        {
-            if rest.len() < len {
-                return Err(std::io::Error::other("truncated body"));
-            }
+            .and_then(|v| v.trim().parse::<usize>().ok());
+        if len.is_some_and(|len| rest.len() < len) {
+            return Err(std::io::Error::other("truncated body"));
         }
         rest.to_owned()
     };
@@ -126,10 +127,16 @@ pub fn git(dir: &Path, args: &[&str]) -> std::process::Output {
 pub fn write_fleet(fleets: &Path, robots: usize) {
     use fleetkb_hub::config::{NewMember, add_member_with_token};
     std::fs::create_dir_all(fleets).expect("fleets folder");
-    let mut members: Vec<(String, &str)> = (1..=robots).map(|i| (format!("r{i}"), "robot")).collect();
+    let mut members: Vec<(String, &str)> =
+        (1..=robots).map(|i| (format!("r{i}"), "robot")).collect();
     members.push(("op".into(), "operator"));
     for (id, role) in &members {
-        let new = NewMember { fleet: "lab", id, role, platform: None };
+        let new = NewMember {
+            fleet: "lab",
+            id,
+            role,
+            platform: None,
+        };
         add_member_with_token(fleets, &new, &format!("tok-{id}")).expect("member added");
     }
 }

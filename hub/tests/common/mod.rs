@@ -38,20 +38,34 @@ pub fn write_fleets(dir: &std::path::Path, robots: usize) {
         format!("name = \"lab\"\ngraph_base = \"{GRAPH_BASE}\"\n"),
     )
     .expect("write lab.toml");
-    let mut members: Vec<(String, &str)> = (1..=robots).map(|i| (format!("r{i}"), "robot")).collect();
+    let mut members: Vec<(String, &str)> =
+        (1..=robots).map(|i| (format!("r{i}"), "robot")).collect();
     members.push(("op".into(), "operator"));
     members.push(("viewer".into(), "reader"));
     for (id, role) in &members {
-        let new = NewMember { fleet: "lab", id, role, platform: None };
+        let new = NewMember {
+            fleet: "lab",
+            id,
+            role,
+            platform: None,
+        };
         add_member_with_token(&fleets, &new, &format!("tok-{id}")).expect("add member");
     }
-    let new = NewMember { fleet: "other", id: "x1", role: "robot", platform: None };
+    let new = NewMember {
+        fleet: "other",
+        id: "x1",
+        role: "robot",
+        platform: None,
+    };
     add_member_with_token(&fleets, &new, "tok-x1").expect("add member");
 }
 
 pub fn open_hub(dir: &std::path::Path, max_body: usize) -> Arc<Hub> {
     let configs = load_fleets(&dir.join("fleets")).expect("configs");
-    let options = FleetOptions { clock: fixed_clock, ..FleetOptions::default() };
+    let options = FleetOptions {
+        clock: fixed_clock,
+        ..FleetOptions::default()
+    };
     Arc::new(Hub::open(configs, &dir.join("data"), max_body, options).expect("hub opens"))
 }
 
@@ -69,7 +83,11 @@ impl TestHub {
     }
 
     pub fn caller(&self, member: &str) -> Caller {
-        self.hub.tokens.lookup(&format!("tok-{member}")).expect("member").clone()
+        self.hub
+            .tokens
+            .lookup(&format!("tok-{member}"))
+            .expect("member")
+            .clone()
     }
 
     /// Stops the writers and opens the same folders again.
@@ -120,7 +138,10 @@ impl Reply {
         String::from_utf8_lossy(&self.body).into_owned()
     }
     pub fn header(&self, name: &str) -> Option<String> {
-        self.headers.get(name).and_then(|v| v.to_str().ok()).map(str::to_owned)
+        self.headers
+            .get(name)
+            .and_then(|v| v.to_str().ok())
+            .map(str::to_owned)
     }
 }
 
@@ -147,7 +168,11 @@ pub async fn call(
         .await
         .expect("body")
         .to_vec();
-    Reply { status, headers, body }
+    Reply {
+        status,
+        headers,
+        body,
+    }
 }
 
 pub fn graph_of(item: &str) -> String {
