@@ -1,0 +1,177 @@
+//! Hub benchmark: durable push throughput and latency at 1, 16 and 64
+//! concurrent robots, `changes?since` cost on a small and a large fleet, and
+//! restart time of a large fleet. Prints figures and ratios from one run.
+//!
+//! Pushes go through `Fleet::push` (the same path as `POST /changes` after
+//! parsing) with real fsyncs on a temporary folder. `--smoke` shrinks every
+//! size so that a test can run it; its figures mean nothing.
+
+use fleetkb_core::patch::{Change, Op};
+use fleetkb_hub::auth::Tokens;
+use fleetkb_hub::config::{NewMember, add_member_with_token, load_fleets};
+use fleetkb_hub::fleet::{Fleet, FleetOptions};
+use fleetkb_hub::metrics::Metrics;
+use oxigraph::model::{GraphName, Literal, NamedNode, Quad};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+const BASE: &str = "https://kb.example.org/bench/";
+
+fn experience(robot: &str, n: usize, triples: usize) -> Vec<Change> {
+    let graph = NamedNode::new(format!("{BASE}experiences/{robot}-{n}")).expect("iri");
+    let subject = NamedNode::new(format!("http://example.org/run/{robot}/{n}")).expect("iri");
+    (0..triples)
+        .map(|i| Change {
+            op: Op::Add,
+            quad: Quad::new(
+                subject.clone(),
+                NamedNode::new(format!("https://w3id.org/fleetkb#p{i}")).expect("iri"),
+                Literal::new_simple_literal(format!("{robot} {n} {i}")),
+                GraphName::NamedNode(graph.clone()),
+            ),
+        })
+        .collect()
+}
+
+struct Setup {
+    _dir: tempfile::TempDir,
+    data: std::path::PathBuf,
+    fleets: std::path::PathBuf,
+}
+
+fn setup(robots: usize) -> Setup {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let fleets = dir.path().join("fleets");
+    std::fs::create_dir_all(&fleets).expect("fleets");
+    std::fs::write(fleets.join("bench.toml"), format!("name = \"bench\"\ngraph_base = \"{BASE}\"\n")).expect("config");
+    for i in 0..robots {
+        let id = format!("r{i}");
+        let new = NewMember { fleet: "bench", id: &id, role: "robot", platform: None };
+        add_member_with_token(&fleets, &new, &format!("tok-{id}")).expect("member");
+    }
+    let data = dir.path().join("data");
+    Setup { _dir: dir, data, fleets }
+}
+
+fn open(s: &Setup) -> (Arc<Fleet>, Tokens) {
+    let configs = load_fleets(&s.fleets).expect("configs");
+    let tokens = Tokens::new(&configs);
+    let config = configs.into_iter().next().expect("one fleet");
+    let fleet = Fleet::open(config, &s.data, Arc::new(Metrics::default()), FleetOptions::default()).expect("fleet");
+    (fleet, tokens)
+}
+
+fn percentile(sorted: &[Duration], p: f64) -> Duration {
+    if sorted.is_empty() {
+        return Duration::ZERO;
+    }
+    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
+}
+
+async fn pushes(robots: usize, per_robot: usize) -> (f64, Duration, Duration) {
+    let s = setup(robots);
+    let (fleet, tokens) = open(&s);
+    let root = fleet.head().expect("root");
+    let started = Instant::now();
+    let mut tasks = Vec::new();
+    for r in 0..robots {
+        let fleet = fleet.clone();
+        let caller = tokens.lookup(&format!("tok-r{r}")).expect("member").clone();
+        tasks.push(tokio::spawn(async move {
+            let mut lat = Vec::with_capacity(per_robot);
+            let mut prev = root;
+            for n in 0..per_robot {
+                let t = Instant::now();
+                let out = fleet
+                    .push(&caller, format!("urn:bench:{r}:{n}"), prev, experience(caller.member.as_str(), n, 20))
+                    .await
+                    .expect("push");
+                lat.push(t.elapsed());
+                prev = fleet.known_commit(&out.head).expect("head");
+            }
+            lat
+        }));
+    }
+    let mut all = Vec::new();
+    for t in tasks {
+        all.extend(t.await.expect("task"));
+    }
+    let secs = started.elapsed().as_secs_f64();
+    all.sort();
+    fleet.shutdown();
+    (all.len() as f64 / secs, percentile(&all, 0.5), percentile(&all, 0.99))
+}
+
+/// A fleet of about `triples` triples in 20-triple items, then 5 pushes of
+/// 20 triples; returns the time of `changes_since` over those 100 triples
+/// and the restart time.
+async fn large(triples: usize, rounds: usize) -> (Duration, Duration) {
+    let s = setup(1);
+    let (fleet, tokens) = open(&s);
+    let caller = tokens.lookup("tok-r0").expect("member").clone();
+    let items = triples / 20;
+    let chunk = 5_000;
+    let mut n = 0;
+    let mut prev = fleet.head().expect("root");
+    while n < items {
+        let mut changes = Vec::new();
+        for i in n..(n + chunk).min(items) {
+            changes.extend(experience("bulk", i, 20));
+        }
+        n = (n + chunk).min(items);
+        let out = fleet.push(&caller, format!("urn:bulk:{n}"), prev, changes).await.expect("bulk");
+        prev = fleet.known_commit(&out.head).expect("head");
+    }
+    let since = prev;
+    for i in 0..5 {
+        let out = fleet.push(&caller, format!("urn:late:{i}"), prev, experience("late", i, 20)).await.expect("late");
+        prev = fleet.known_commit(&out.head).expect("head");
+    }
+    let mut best = Duration::MAX;
+    for _ in 0..rounds {
+        let t = Instant::now();
+        let text = fleet.changes_since(Some(since)).expect("changes");
+        best = best.min(t.elapsed());
+        assert_eq!(text.lines().filter(|l| l.starts_with("A ")).count(), 100);
+    }
+    fleet.shutdown();
+    drop(fleet);
+    let t = Instant::now();
+    let (fleet, _) = open(&s);
+    let restart = t.elapsed();
+    assert_eq!(fleet.head(), Some(prev));
+    fleet.shutdown();
+    (best, restart)
+}
+
+fn main() {
+    let smoke = std::env::args().any(|a| a == "--smoke");
+    let runtime = tokio::runtime::Builder::new_multi_thread().enable_all().build().expect("runtime");
+    runtime.block_on(async {
+        let levels: &[(usize, usize)] = if smoke { &[(1, 5), (4, 5)] } else { &[(1, 200), (16, 60), (64, 30)] };
+        let mut base = None;
+        println!("durable pushes of 20-triple experiences:");
+        for &(robots, per) in levels {
+            let (rate, p50, p99) = pushes(robots, per).await;
+            let ratio = rate / *base.get_or_insert(rate);
+            println!(
+                "  {robots:>3} robots x {per:>3}: {rate:>8.0} pushes/s  p50 {:>7.2} ms  p99 {:>7.2} ms  ({ratio:.1}x the 1-robot rate)",
+                p50.as_secs_f64() * 1e3,
+                p99.as_secs_f64() * 1e3
+            );
+        }
+        let (small, large_n) = if smoke { (2_000, 10_000) } else { (10_000, 1_000_000) };
+        let (c_small, r_small) = large(small, 5).await;
+        let (c_large, r_large) = large(large_n, 5).await;
+        println!("changes?since over 100 changed triples:");
+        println!("  fleet of {small:>9} triples: {:>8.3} ms", c_small.as_secs_f64() * 1e3);
+        println!(
+            "  fleet of {large_n:>9} triples: {:>8.3} ms  ({:.2}x the small fleet; target <= 2x)",
+            c_large.as_secs_f64() * 1e3,
+            c_large.as_secs_f64() / c_small.as_secs_f64().max(1e-9)
+        );
+        println!("restart until the fleet answers:");
+        println!("  {small:>9} triples: {:>8.3} s", r_small.as_secs_f64());
+        println!("  {large_n:>9} triples: {:>8.3} s  (target < 10 s)", r_large.as_secs_f64());
+    });
+}

@@ -1,0 +1,13 @@
+//! The benchmark binary runs end to end in its smoke mode (figures unchecked).
+
+#[test]
+fn benchmark_smoke_mode_runs() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_fleetkb-bench"))
+        .arg("--smoke")
+        .output()
+        .expect("bench runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("pushes/s"), "{stdout}");
+    assert!(stdout.contains("restart"), "{stdout}");
+}
