@@ -174,7 +174,9 @@ pub struct RepoWriter<'r> {
     odb: &'r git2::Odb<'r>,
     mempack: git2::Mempack<'r>,
     path: PathBuf,
-    pending_objects: usize,
+    /// Objects created since the last flush, in creation order.
+    pending: Vec<Oid>,
+    seen: std::collections::HashSet<Oid>,
 }
 
 impl std::fmt::Debug for RepoWriter<'_> {
@@ -194,7 +196,8 @@ impl<'r> RepoWriter<'r> {
             odb,
             mempack,
             path: repo.path().to_owned(),
-            pending_objects: 0,
+            pending: Vec::new(),
+            seen: std::collections::HashSet::new(),
         })
     }
 
@@ -203,16 +206,23 @@ impl<'r> RepoWriter<'r> {
         self.repo
     }
 
+    fn track(&mut self, id: Oid) -> Oid {
+        if self.seen.insert(id) {
+            self.pending.push(id);
+        }
+        id
+    }
+
     /// Stores a blob (in memory until the next flush).
     pub fn blob(&mut self, data: &[u8]) -> Result<Oid, RepoError> {
-        self.pending_objects += 1;
-        Ok(self.repo.blob(data)?)
+        let id = self.repo.blob(data)?;
+        Ok(self.track(id))
     }
 
     /// The empty tree.
     pub fn empty_tree(&mut self) -> Result<Oid, RepoError> {
-        self.pending_objects += 1;
-        Ok(self.repo.treebuilder(None)?.write()?)
+        let id = self.repo.treebuilder(None)?.write()?;
+        Ok(self.track(id))
     }
 
     /// `base` with each path set to its blob, or removed for `None`.
@@ -232,8 +242,29 @@ impl<'r> RepoWriter<'r> {
                 None => update.remove(path.as_str()),
             };
         }
-        self.pending_objects += 2;
-        Ok(update.create_updated(self.repo, &base)?)
+        let root = update.create_updated(self.repo, &base)?;
+        self.track(root);
+        // The subtrees on each changed path are new objects too.
+        let tree = self.repo.find_tree(root)?;
+        let mut dirs: Vec<&str> = Vec::new();
+        for (path, _) in changes {
+            let mut end = 0;
+            while let Some(i) = path[end..].find('/') {
+                end += i;
+                dirs.push(&path[..end]);
+                end += 1;
+            }
+        }
+        dirs.sort_unstable();
+        dirs.dedup();
+        for dir in dirs {
+            if let Ok(entry) = tree.get_path(Path::new(dir))
+                && entry.kind() == Some(ObjectType::Tree)
+            {
+                self.track(entry.id());
+            }
+        }
+        Ok(root)
     }
 
     /// Creates a commit without moving any ref.
@@ -256,16 +287,16 @@ impl<'r> RepoWriter<'r> {
             .map(|p| self.repo.find_commit(*p))
             .collect::<Result<_, _>>()?;
         let parent_refs: Vec<&git2::Commit<'_>> = parents.iter().collect();
-        self.pending_objects += 1;
-        Ok(self
+        let id = self
             .repo
-            .commit(None, &sig, &committer, message, &tree, &parent_refs)?)
+            .commit(None, &sig, &committer, message, &tree, &parent_refs)?;
+        Ok(self.track(id))
     }
 
     /// Makes every object created since the last flush durable as one pack,
     /// then publishes `refs` (the complete set of refs) durably.
     pub fn flush(&mut self, refs: &BTreeMap<String, Oid>) -> Result<(), RepoError> {
-        if self.pending_objects > 0 {
+        if !self.pending.is_empty() {
             self.write_pack()?;
         }
         write_packed_refs(&self.path, refs)
@@ -273,24 +304,46 @@ impl<'r> RepoWriter<'r> {
 
     /// Drops the objects created since the last flush (a failed batch).
     pub fn discard(&mut self) -> Result<(), RepoError> {
-        self.pending_objects = 0;
+        self.pending.clear();
+        self.seen.clear();
         Ok(self.mempack.reset()?)
     }
 
+    /// Writes the pending objects as one pack without deltas (libgit2's
+    /// packbuilder spends most of a batch searching deltas among the large,
+    /// similar trees of consecutive commits), indexes it, and fsyncs it.
     fn write_pack(&mut self) -> Result<(), RepoError> {
-        let mut buf = git2::Buf::new();
-        self.mempack.dump(self.repo, &mut buf)?;
-        let pack: &[u8] = &buf;
-        if pack.len() < 32 {
-            return Err(RepoError::Damaged {
-                path: self.path.clone(),
-                message: "mempack produced no pack".into(),
-            });
+        let mut pack = Vec::with_capacity(64 * 1024);
+        pack.extend_from_slice(b"PACK");
+        pack.extend_from_slice(&2u32.to_be_bytes());
+        let count = u32::try_from(self.pending.len()).map_err(|_| RepoError::Damaged {
+            path: self.path.clone(),
+            message: "too many objects in one batch".into(),
+        })?;
+        pack.extend_from_slice(&count.to_be_bytes());
+        for id in &self.pending {
+            let object = self.odb.read(*id)?;
+            let kind: u8 = match object.kind() {
+                ObjectType::Commit => 1,
+                ObjectType::Tree => 2,
+                ObjectType::Blob => 3,
+                ObjectType::Tag => 4,
+                _ => {
+                    return Err(RepoError::Damaged {
+                        path: self.path.clone(),
+                        message: format!("object {id} has no packable type"),
+                    });
+                }
+            };
+            pack_object_header(&mut pack, kind, object.len() as u64);
+            zlib_stored(&mut pack, object.data());
         }
-        let checksum = crate::config::hex(&pack[pack.len() - 20..]);
+        let checksum = <sha1::Sha1 as sha2::Digest>::digest(&pack);
+        pack.extend_from_slice(&checksum);
+        let checksum = crate::config::hex(&checksum);
         {
             let mut writer = self.odb.packwriter()?;
-            writer.write_all(pack).map_err(io_err(&self.path))?;
+            writer.write_all(&pack).map_err(io_err(&self.path))?;
             writer.commit()?;
         }
         let dir = self.path.join("objects").join("pack");
@@ -302,10 +355,49 @@ impl<'r> RepoWriter<'r> {
         }
         sync_dir(&dir)?;
         self.mempack.reset()?;
-        self.pending_objects = 0;
+        self.pending.clear();
+        self.seen.clear();
         self.odb.refresh()?;
         Ok(())
     }
+}
+
+/// A pack entry's header: type and inflated size, little-endian base 128.
+fn pack_object_header(out: &mut Vec<u8>, kind: u8, size: u64) {
+    let mut byte = (kind << 4) | (size & 0x0f) as u8;
+    let mut rest = size >> 4;
+    while rest > 0 {
+        out.push(byte | 0x80);
+        byte = (rest & 0x7f) as u8;
+        rest >>= 7;
+    }
+    out.push(byte);
+}
+
+/// `data` as a zlib stream of stored (uncompressed) deflate blocks.
+fn zlib_stored(out: &mut Vec<u8>, data: &[u8]) {
+    out.extend_from_slice(&[0x78, 0x01]);
+    let mut chunks = data.chunks(65_535).peekable();
+    if chunks.peek().is_none() {
+        out.extend_from_slice(&[1, 0, 0, 0xff, 0xff]);
+    }
+    while let Some(chunk) = chunks.next() {
+        out.push(u8::from(chunks.peek().is_none()));
+        let len = chunk.len() as u16;
+        out.extend_from_slice(&len.to_le_bytes());
+        out.extend_from_slice(&(!len).to_le_bytes());
+        out.extend_from_slice(chunk);
+    }
+    let (mut a, mut b) = (1u32, 0u32);
+    for chunk in data.chunks(5552) {
+        for x in chunk {
+            a += u32::from(*x);
+            b += a;
+        }
+        a %= 65_521;
+        b %= 65_521;
+    }
+    out.extend_from_slice(&((b << 16) | a).to_be_bytes());
 }
 
 fn sync_dir(dir: &Path) -> Result<(), RepoError> {

@@ -195,9 +195,12 @@ pub fn run(fleet: Arc<Fleet>, repo: Repository, rx: mpsc::Receiver<Job>, max_bat
             }
         }
         let mut batch = Batch::default();
+        let t0 = std::time::Instant::now();
+        let n_jobs = jobs.len();
         for job in jobs {
             process(&fleet, &mut w, &mut working, &mut batch, job);
         }
+        let t1 = std::time::Instant::now();
         let durable = if batch.updates.is_empty() {
             Ok(())
         } else {
@@ -210,6 +213,8 @@ pub fn run(fleet: Arc<Fleet>, repo: Repository, rx: mpsc::Receiver<Job>, max_bat
             }
             w.flush(&refs)
         };
+        let t2 = std::time::Instant::now();
+        tracing::debug!(fleet = %fleet.config.name, jobs = n_jobs, process_us = (t1 - t0).as_micros() as u64, flush_us = (t2 - t1).as_micros() as u64, "batch");
         match durable {
             Ok(()) => publish(&fleet, batch),
             Err(e) => {

@@ -7,7 +7,11 @@ fn benchmark_smoke_mode_runs() {
         .output()
         .expect("bench runs");
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(stdout.contains("pushes/s"), "{stdout}");
     assert!(stdout.contains("restart"), "{stdout}");
 }

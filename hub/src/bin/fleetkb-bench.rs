@@ -43,21 +43,40 @@ fn setup(robots: usize) -> Setup {
     let dir = tempfile::tempdir().expect("temp dir");
     let fleets = dir.path().join("fleets");
     std::fs::create_dir_all(&fleets).expect("fleets");
-    std::fs::write(fleets.join("bench.toml"), format!("name = \"bench\"\ngraph_base = \"{BASE}\"\n")).expect("config");
+    std::fs::write(
+        fleets.join("bench.toml"),
+        format!("name = \"bench\"\ngraph_base = \"{BASE}\"\n"),
+    )
+    .expect("config");
     for i in 0..robots {
         let id = format!("r{i}");
-        let new = NewMember { fleet: "bench", id: &id, role: "robot", platform: None };
+        let new = NewMember {
+            fleet: "bench",
+            id: &id,
+            role: "robot",
+            platform: None,
+        };
         add_member_with_token(&fleets, &new, &format!("tok-{id}")).expect("member");
     }
     let data = dir.path().join("data");
-    Setup { _dir: dir, data, fleets }
+    Setup {
+        _dir: dir,
+        data,
+        fleets,
+    }
 }
 
 fn open(s: &Setup) -> (Arc<Fleet>, Tokens) {
     let configs = load_fleets(&s.fleets).expect("configs");
     let tokens = Tokens::new(&configs);
     let config = configs.into_iter().next().expect("one fleet");
-    let fleet = Fleet::open(config, &s.data, Arc::new(Metrics::default()), FleetOptions::default()).expect("fleet");
+    let fleet = Fleet::open(
+        config,
+        &s.data,
+        Arc::new(Metrics::default()),
+        FleetOptions::default(),
+    )
+    .expect("fleet");
     (fleet, tokens)
 }
 
@@ -83,7 +102,12 @@ async fn pushes(robots: usize, per_robot: usize) -> (f64, Duration, Duration) {
             for n in 0..per_robot {
                 let t = Instant::now();
                 let out = fleet
-                    .push(&caller, format!("urn:bench:{r}:{n}"), prev, experience(caller.member.as_str(), n, 20))
+                    .push(
+                        &caller,
+                        format!("urn:bench:{r}:{n}"),
+                        prev,
+                        experience(caller.member.as_str(), n, 20),
+                    )
                     .await
                     .expect("push");
                 lat.push(t.elapsed());
@@ -99,7 +123,11 @@ async fn pushes(robots: usize, per_robot: usize) -> (f64, Duration, Duration) {
     let secs = started.elapsed().as_secs_f64();
     all.sort();
     fleet.shutdown();
-    (all.len() as f64 / secs, percentile(&all, 0.5), percentile(&all, 0.99))
+    (
+        all.len() as f64 / secs,
+        percentile(&all, 0.5),
+        percentile(&all, 0.99),
+    )
 }
 
 /// A fleet of about `triples` triples in 20-triple items, then 5 pushes of
@@ -119,12 +147,23 @@ async fn large(triples: usize, rounds: usize) -> (Duration, Duration) {
             changes.extend(experience("bulk", i, 20));
         }
         n = (n + chunk).min(items);
-        let out = fleet.push(&caller, format!("urn:bulk:{n}"), prev, changes).await.expect("bulk");
+        let out = fleet
+            .push(&caller, format!("urn:bulk:{n}"), prev, changes)
+            .await
+            .expect("bulk");
         prev = fleet.known_commit(&out.head).expect("head");
     }
     let since = prev;
     for i in 0..5 {
-        let out = fleet.push(&caller, format!("urn:late:{i}"), prev, experience("late", i, 20)).await.expect("late");
+        let out = fleet
+            .push(
+                &caller,
+                format!("urn:late:{i}"),
+                prev,
+                experience("late", i, 20),
+            )
+            .await
+            .expect("late");
         prev = fleet.known_commit(&out.head).expect("head");
     }
     let mut best = Duration::MAX;
@@ -146,9 +185,13 @@ async fn large(triples: usize, rounds: usize) -> (Duration, Duration) {
 
 fn main() {
     let smoke = std::env::args().any(|a| a == "--smoke");
-    let runtime = tokio::runtime::Builder::new_multi_thread().enable_all().build().expect("runtime");
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .expect("runtime");
     runtime.block_on(async {
-        let levels: &[(usize, usize)] = if smoke { &[(1, 5), (4, 5)] } else { &[(1, 200), (16, 60), (64, 30)] };
+        let only_pushes = std::env::args().any(|a| a == "--pushes");
+        let levels: &[(usize, usize)] = if only_pushes { &[(64, 30)] } else if smoke { &[(1, 5), (4, 5)] } else { &[(1, 200), (16, 60), (64, 30)] };
         let mut base = None;
         println!("durable pushes of 20-triple experiences:");
         for &(robots, per) in levels {
@@ -159,6 +202,9 @@ fn main() {
                 p50.as_secs_f64() * 1e3,
                 p99.as_secs_f64() * 1e3
             );
+        }
+        if only_pushes {
+            return;
         }
         let (small, large_n) = if smoke { (2_000, 10_000) } else { (10_000, 1_000_000) };
         let (c_small, r_small) = large(small, 5).await;
