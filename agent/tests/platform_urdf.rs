@@ -6,7 +6,11 @@ use fleetkb_agent::platform::{Platform, PlatformError, RobotModel, UrdfError, lo
 use std::path::{Path, PathBuf};
 
 fn data(rel: &str) -> PathBuf {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data/urdf")).join(rel)
+    Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../shared/data/urdf"
+    ))
+    .join(rel)
 }
 
 fn robots() -> PathBuf {
@@ -26,8 +30,12 @@ fn q_of(model: &RobotModel, angles: &[f64]) -> Vec<f64> {
 
 #[test]
 fn panda_forward_kinematics_matches_the_real_urdf_within_a_millimetre() {
-    let ours = load_urdf(&robots().join("panda/panda.urdf")).expect("our panda loads").model;
-    let real = load_urdf(&data("panda/panda.urdf")).expect("real panda loads").model;
+    let ours = load_urdf(&robots().join("panda/panda.urdf"))
+        .expect("our panda loads")
+        .model;
+    let real = load_urdf(&data("panda/panda.urdf"))
+        .expect("real panda loads")
+        .model;
     let configurations: &[[f64; 7]] = &[
         [0.0, 0.0, 0.0, -0.07, 0.0, 0.0, 0.0],
         [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
@@ -42,7 +50,10 @@ fn panda_forward_kinematics_matches_the_real_urdf_within_a_millimetre() {
             let dp = (a.translation.vector - b.translation.vector).norm();
             let dr = a.rotation.angle_to(&b.rotation);
             assert!(dp < 1e-3, "{link} at {conf:?}: positions differ by {dp} m");
-            assert!(dr < 1e-3, "{link} at {conf:?}: orientations differ by {dr} rad");
+            assert!(
+                dr < 1e-3,
+                "{link} at {conf:?}: orientations differ by {dr} rad"
+            );
         }
     }
 }
@@ -60,11 +71,20 @@ fn real_urdfs_load_with_their_trees() {
         let loaded = load_urdf(&data(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
         assert_eq!(loaded.model.links.len(), links, "{file} links");
         assert_eq!(loaded.model.dof(), dof, "{file} movable joints");
-        let shaped = loaded.model.links.iter().filter(|l| !l.collisions.is_empty()).count();
+        let shaped = loaded
+            .model
+            .links
+            .iter()
+            .filter(|l| !l.collisions.is_empty())
+            .count();
         assert!(shaped >= with_shapes, "{file}: {shaped} links with shapes");
         // FK over the whole tree gives finite poses.
         let poses = loaded.model.link_poses(&loaded.model.zero_position());
-        assert!(poses.iter().all(|p| p.translation.vector.iter().all(|x| x.is_finite())));
+        assert!(
+            poses
+                .iter()
+                .all(|p| p.translation.vector.iter().all(|x| x.is_finite()))
+        );
     }
 }
 
@@ -84,8 +104,16 @@ fn unresolvable_meshes_are_diagnostics_not_errors() {
 #[test]
 fn every_broken_file_gets_its_own_clear_error() {
     let cases: [(&str, fn(&UrdfError) -> bool, &str); 4] = [
-        ("not_xml.urdf", |e| matches!(e, UrdfError::NotXml { .. }), "not XML"),
-        ("empty_robot.urdf", |e| matches!(e, UrdfError::EmptyRobot { .. }), "has no links"),
+        (
+            "not_xml.urdf",
+            |e| matches!(e, UrdfError::NotXml { .. }),
+            "not XML",
+        ),
+        (
+            "empty_robot.urdf",
+            |e| matches!(e, UrdfError::EmptyRobot { .. }),
+            "has no links",
+        ),
         (
             "husky_xacro_residue.urdf",
             |e| matches!(e, UrdfError::XacroResidue { line: 97, .. }),
@@ -101,7 +129,10 @@ fn every_broken_file_gets_its_own_clear_error() {
         let err = load_urdf(&data(&format!("broken/{file}"))).expect_err(file);
         let message = err.to_string();
         assert!(is_expected(&err), "{file}: unexpected error {err:?}");
-        assert!(message.contains(file), "{file}: message does not name the file: {message}");
+        assert!(
+            message.contains(file),
+            "{file}: message does not name the file: {message}"
+        );
         assert!(message.contains(text), "{file}: {message}");
     }
 }
@@ -119,7 +150,11 @@ fn the_three_platforms_load_with_every_atomic_action() {
         let p = Platform::load(&robots().join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(p.profile.platform, name);
         assert!(p.diagnostics.is_empty(), "{name}: {:?}", p.diagnostics);
-        assert!(p.arm.movable.len() >= 6, "{name}: arm has {} joints", p.arm.movable.len());
+        assert!(
+            p.arm.movable.len() >= 6,
+            "{name}: arm has {} joints",
+            p.arm.movable.len()
+        );
         for action in ["grasp", "release", "reach", "point", "orient"] {
             assert!(p.actions.contains_key(action), "{name} lacks {action}");
         }
@@ -140,7 +175,12 @@ fn a_profile_naming_a_missing_link_fails_with_file_and_key() {
     let err = Platform::load(dir.path()).expect_err("bad camera link");
     assert!(matches!(err, PlatformError::Mismatch { .. }), "{err:?}");
     let message = err.to_string();
-    assert!(message.contains("profile.toml") && message.contains("camera.link") && message.contains("panda_kamera"), "{message}");
+    assert!(
+        message.contains("profile.toml")
+            && message.contains("camera.link")
+            && message.contains("panda_kamera"),
+        "{message}"
+    );
 
     let bad_toml = "platform = 3\n";
     std::fs::write(dir.path().join("profile.toml"), bad_toml).expect("write profile");

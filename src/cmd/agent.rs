@@ -22,6 +22,36 @@ pub struct AssessArgs {
 
 pub fn run(command: AgentCommand) -> ExitCode {
     match command {
-        AgentCommand::Assess(_) => super::fail(2, "agent assess: not built yet"),
+        AgentCommand::Assess(args) => assess(&args),
+    }
+}
+
+/// Reads the world, assesses it and prints N-Quads; exit 2 names the file
+/// and the problem.
+fn assess(args: &AssessArgs) -> ExitCode {
+    use fleetkb_agent::assess::{Thresholds, World, assess, write_nquads};
+    use fleetkb_agent::platform::PlatformLibrary;
+    let file = args.world.display();
+    let text = match std::fs::read_to_string(&args.world) {
+        Ok(t) => t,
+        Err(e) => return super::fail(2, format!("agent assess: {file}: cannot read: {e}")),
+    };
+    let world = match World::from_json(&text) {
+        Ok(w) => w,
+        Err(e) => return super::fail(2, format!("agent assess: {file}: {e}")),
+    };
+    let platforms = PlatformLibrary::new(&args.robots);
+    let assessment = match assess(&world, &platforms, &Thresholds::default()) {
+        Ok(a) => a,
+        Err(e) => return super::fail(2, format!("agent assess: {file}: {e}")),
+    };
+    let quads = match assessment.quads() {
+        Ok(q) => q,
+        Err(e) => return super::fail(2, format!("agent assess: {file}: {e}")),
+    };
+    let stdout = std::io::stdout();
+    match write_nquads(std::io::BufWriter::new(stdout.lock()), &quads) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => super::fail(2, format!("agent assess: writing the output: {e}")),
     }
 }

@@ -59,7 +59,8 @@ pub struct Thresholds {
     pub shoulder_drop: f64,
     /// Sample points sit at this share of the half extents. Default 0.8.
     pub sample_scale: f64,
-    /// Share of the 9 sample points that must be seen. Default 0.2 (2 of 9).
+    /// Share of the sample points inside the field of view that must have a
+    /// clear line of sight (at least one). Default 0.2.
     pub visible_fraction: f64,
     /// Longest pointing ray, metres. Default 10.
     pub pointing_range: f64,
@@ -256,7 +257,13 @@ pub fn assess_scene(scene: &Scene, t: &Thresholds) -> Assessment {
             (None, can, scene.robots[r].base_pose())
         };
         let places = (0..n)
-            .map(|i| location::place(&frame, &Point3::from(world.objects[i].pose.translation.vector), t))
+            .map(|i| {
+                location::place(
+                    &frame,
+                    &Point3::from(world.objects[i].pose.translation.vector),
+                    t,
+                )
+            })
             .collect();
         views.push(AgentView {
             id: id.clone(),

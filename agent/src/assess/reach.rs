@@ -117,7 +117,8 @@ pub fn robot_can_reach(
         return false;
     }
     stats.ik_targets += 1;
-    let target_in_root = root_world.inverse_transform_vector(&(goal - root_world.translation.vector));
+    let target_in_root =
+        root_world.inverse_transform_vector(&(goal - root_world.translation.vector));
     let supports: BTreeSet<usize> = symbolic
         .on
         .iter()
@@ -217,7 +218,13 @@ fn arm_free(
 }
 
 /// Whether a person with head pose `head` reaches the centre of `target`.
-pub fn human_can_reach(scene: &Scene, head: &Point3<f64>, reach: f64, target: usize, t: &Thresholds) -> bool {
+pub fn human_can_reach(
+    scene: &Scene,
+    head: &Point3<f64>,
+    reach: f64,
+    target: usize,
+    t: &Thresholds,
+) -> bool {
     let shoulder = head - Vector3::z() * t.shoulder_drop;
     let goal = Point3::from(scene.world.objects[target].pose.translation.vector);
     (goal - shoulder).norm() <= reach

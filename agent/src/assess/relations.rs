@@ -135,7 +135,11 @@ pub fn symbolic(scene: &Scene, t: &Thresholds) -> Symbolic {
     // Objects in something are not also on what that container stands on.
     let contained: BTreeSet<usize> = out.inside.iter().map(|&(a, _)| a).collect();
     out.on.retain(|&(a, b)| {
-        !contained.contains(&a) || out.inside.iter().any(|&(x, c)| x == a && (c == b || out.inside.contains(&(b, c))))
+        !contained.contains(&a)
+            || out
+                .inside
+                .iter()
+                .any(|&(x, c)| x == a && (c == b || out.inside.contains(&(b, c))))
     });
     let ratio = t.next_to_ratio as f32;
     for a in 0..n {
@@ -145,7 +149,11 @@ pub fn symbolic(scene: &Scene, t: &Thresholds) -> Symbolic {
             if b >= n || b <= a {
                 continue;
             }
-            if related(&out, a, b) {
+            if related(&out, a, b)
+                || container(&out, a) != container(&out, b)
+                || stands_on(&out, a, b)
+                || stands_on(&out, b, a)
+            {
                 continue;
             }
             let threshold = ratio * (size_a + size(scene, b)) / 2.0;
@@ -157,8 +165,43 @@ pub fn symbolic(scene: &Scene, t: &Thresholds) -> Symbolic {
             }
         }
     }
-    debug_assert!(scene.bodies[..n].iter().all(|b| matches!(b.owner, Owner::Object(_))));
+    debug_assert!(
+        scene.bodies[..n]
+            .iter()
+            .all(|b| matches!(b.owner, Owner::Object(_)))
+    );
     out
+}
+
+/// Whether `a` stands on `b` through a chain of isOn (cup on plate on table).
+fn stands_on(s: &Symbolic, a: usize, b: usize) -> bool {
+    let mut frontier = vec![a];
+    let mut seen = BTreeSet::new();
+    while let Some(x) = frontier.pop() {
+        for &(_, y) in s.on.range((x, 0)..=(x, usize::MAX)) {
+            if y == b {
+                return true;
+            }
+            if seen.insert(y) {
+                frontier.push(y);
+            }
+        }
+    }
+    false
+}
+
+/// The innermost container of `a` (the smallest-index one if several).
+fn container(s: &Symbolic, a: usize) -> Option<usize> {
+    let mut all = s.inside.iter().filter(|&&(x, _)| x == a).map(|&(_, c)| c);
+    let first = all.next()?;
+    // The innermost container is the one inside all the others.
+    Some(all.fold(first, |best, c| {
+        if s.inside.contains(&(c, best)) {
+            c
+        } else {
+            best
+        }
+    }))
 }
 
 fn related(s: &Symbolic, a: usize, b: usize) -> bool {

@@ -13,7 +13,7 @@ use crate::platform::{Platform, PlatformLibrary};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use parry3d::bounding_volume::{Aabb, BoundingVolume};
 use parry3d::partitioning::{Bvh, BvhBuildStrategy};
-use parry3d::query::{Ray, RayCast as _};
+use parry3d::query::Ray;
 use parry3d::shape::SharedShape;
 use std::sync::Arc;
 
@@ -110,19 +110,34 @@ pub fn object_shape(o: &Object) -> (SharedShape, Isometry3<f32>) {
     let h = o.shape.half_extents().map(|x| x as f32);
     let w = o.wall as f32;
     match (o.shape, o.open_top) {
-        (ShapeSpec::Box(_), false) => (SharedShape::cuboid(h[0], h[1], h[2]), Isometry3::identity()),
-        (ShapeSpec::Cylinder { .. }, false) => {
-            (SharedShape::cylinder(h[2], h[0]), z_from_y)
+        (ShapeSpec::Box(_), false) => {
+            (SharedShape::cuboid(h[0], h[1], h[2]), Isometry3::identity())
         }
+        (ShapeSpec::Cylinder { .. }, false) => (SharedShape::cylinder(h[2], h[0]), z_from_y),
         (ShapeSpec::Sphere { .. }, _) => (SharedShape::ball(h[0]), Isometry3::identity()),
         (ShapeSpec::Box(_), true) => {
             let at = |x: f32, y: f32, z: f32| Isometry3::translation(x, y, z);
             let parts = vec![
-                (at(0.0, 0.0, -h[2] + w / 2.0), SharedShape::cuboid(h[0], h[1], w / 2.0)),
-                (at(h[0] - w / 2.0, 0.0, 0.0), SharedShape::cuboid(w / 2.0, h[1], h[2])),
-                (at(-h[0] + w / 2.0, 0.0, 0.0), SharedShape::cuboid(w / 2.0, h[1], h[2])),
-                (at(0.0, h[1] - w / 2.0, 0.0), SharedShape::cuboid(h[0] - w, w / 2.0, h[2])),
-                (at(0.0, -h[1] + w / 2.0, 0.0), SharedShape::cuboid(h[0] - w, w / 2.0, h[2])),
+                (
+                    at(0.0, 0.0, -h[2] + w / 2.0),
+                    SharedShape::cuboid(h[0], h[1], w / 2.0),
+                ),
+                (
+                    at(h[0] - w / 2.0, 0.0, 0.0),
+                    SharedShape::cuboid(w / 2.0, h[1], h[2]),
+                ),
+                (
+                    at(-h[0] + w / 2.0, 0.0, 0.0),
+                    SharedShape::cuboid(w / 2.0, h[1], h[2]),
+                ),
+                (
+                    at(0.0, h[1] - w / 2.0, 0.0),
+                    SharedShape::cuboid(h[0] - w, w / 2.0, h[2]),
+                ),
+                (
+                    at(0.0, -h[1] + w / 2.0, 0.0),
+                    SharedShape::cuboid(h[0] - w, w / 2.0, h[2]),
+                ),
             ];
             (SharedShape::compound(parts), Isometry3::identity())
         }
@@ -171,13 +186,14 @@ impl<'w> Scene<'w> {
         }
         let mut robots = Vec::with_capacity(world.robots.len());
         for (r, robot) in world.robots.iter().enumerate() {
-            let platform = platforms.get(&robot.platform).map_err(|source| {
-                AssessError::Platform {
-                    path: format!("robots[{r}].platform"),
-                    platform: robot.platform.clone(),
-                    source: Box::new(source),
-                }
-            })?;
+            let platform =
+                platforms
+                    .get(&robot.platform)
+                    .map_err(|source| AssessError::Platform {
+                        path: format!("robots[{r}].platform"),
+                        platform: robot.platform.clone(),
+                        source: Box::new(source),
+                    })?;
             let model = &platform.model;
             let mut q = model.zero_position();
             for (name, value) in &robot.joints {

@@ -2,9 +2,10 @@
 //! occlusion by ray casting, the narrower field of attention, and the first
 //! object hit by a pointing ray (seed 001 section 3.1).
 //!
-//! An object counts as visible when enough of its sample points (its centre
-//! and the corners of its box, pulled in towards the centre) are inside the
-//! cone and have a clear line of sight; the target itself never occludes its
+//! An object counts as visible when at least one of its sample points (its
+//! centre, the corners and face centres of its box, pulled in towards the
+//! centre) inside the cone has a clear line of sight, and at least
+//! `visible_fraction` of the samples inside the cone do; the target itself never occludes its
 //! own samples, everything else does (other objects, container walls, other
 //! robots' links, but not the observer's own links).
 
@@ -36,19 +37,33 @@ fn angle(a: &Vector3<f32>, b: &Vector3<f32>) -> f32 {
     (a.dot(b) / n).clamp(-1.0, 1.0).acos()
 }
 
-/// Sample points of object `i` in the world: centre first.
-pub fn samples(scene: &Scene, i: usize, scale: f64) -> [Point3<f32>; 9] {
+/// Number of sample points per object.
+pub const SAMPLES: usize = 15;
+
+/// Sample points of object `i` in the world: the centre, the 8 corners and
+/// the 6 face centres of its box, pulled in to `scale` of the half extents.
+pub fn samples(scene: &Scene, i: usize, scale: f64) -> [Point3<f32>; SAMPLES] {
     let o = &scene.world.objects[i];
-    let h = o.shape.half_extents();
-    let mut out = [Point3::origin(); 9];
+    let h = o.shape.half_extents().map(|x| x * scale);
+    let mut out = [Point3::origin(); SAMPLES];
     out[0] = scene.centre(i);
+    let mut k = 1;
     for c in 0..8 {
         let local = Point3::new(
-            if c & 1 == 0 { -h[0] } else { h[0] } * scale,
-            if c & 2 == 0 { -h[1] } else { h[1] } * scale,
-            if c & 4 == 0 { -h[2] } else { h[2] } * scale,
+            if c & 1 == 0 { -h[0] } else { h[0] },
+            if c & 2 == 0 { -h[1] } else { h[1] },
+            if c & 4 == 0 { -h[2] } else { h[2] },
         );
-        out[c + 1] = (o.pose * local).cast::<f32>();
+        out[k] = (o.pose * local).cast::<f32>();
+        k += 1;
+    }
+    for axis in 0..3 {
+        for sign in [-1.0, 1.0] {
+            let mut local = Point3::origin();
+            local[axis] = sign * h[axis];
+            out[k] = (o.pose * local).cast::<f32>();
+            k += 1;
+        }
     }
     out
 }
@@ -75,14 +90,14 @@ pub fn is_visible(scene: &Scene, eye: &Eye, i: usize, t: &Thresholds) -> bool {
         }
     }
     let pts = samples(scene, i, t.sample_scale);
-    let needed = ((t.visible_fraction * pts.len() as f64).ceil() as usize).max(1);
+    let in_view: Vec<&Point3<f32>> = pts
+        .iter()
+        .filter(|p| angle(&eye.forward, &(*p - eye.origin)) <= eye.fov_half)
+        .collect();
+    let needed = ((t.visible_fraction * in_view.len() as f64).ceil() as usize).max(1);
     let keep = occluder(eye, i);
     let mut clear = 0;
-    for (k, p) in pts.iter().enumerate() {
-        let dir = p - eye.origin;
-        if angle(&eye.forward, &dir) > eye.fov_half {
-            continue;
-        }
+    for (k, p) in in_view.iter().enumerate() {
         if !scene.blocked(&eye.origin, p, 1e-4, &keep) {
             clear += 1;
             if clear >= needed {
@@ -90,7 +105,7 @@ pub fn is_visible(scene: &Scene, eye: &Eye, i: usize, t: &Thresholds) -> bool {
             }
         }
         // Not enough samples left to reach the quota.
-        if clear + (pts.len() - k - 1) < needed {
+        if clear + (in_view.len() - k - 1) < needed {
             return false;
         }
     }
@@ -104,11 +119,14 @@ pub fn visibility(scene: &Scene, eye: &Eye, t: &Thresholds) -> Vec<bool> {
         .collect()
 }
 
-/// Visible objects whose centre lies in the field of attention.
+/// Visible objects whose centre lies in the field of attention with a
+/// clear line of sight to it (a table whose centre is hidden behind the box
+/// on it is not what the agent looks at).
 pub fn looks_at(scene: &Scene, eye: &Eye, visible: &[bool]) -> Vec<usize> {
     (0..scene.object_count())
         .filter(|&i| visible[i])
         .filter(|&i| angle(&eye.forward, &(scene.centre(i) - eye.origin)) <= eye.foa_half)
+        .filter(|&i| !scene.blocked(&eye.origin, &scene.centre(i), 1e-4, occluder(eye, i)))
         .collect()
 }
 

@@ -210,11 +210,7 @@ fn base_of(root: &Map<String, Value>) -> Result<String, WorldError> {
     Ok(base)
 }
 
-fn world_from(
-    root: &Map<String, Value>,
-    base: String,
-    prefix: &str,
-) -> Result<World, WorldError> {
+fn world_from(root: &Map<String, Value>, base: String, prefix: &str) -> Result<World, WorldError> {
     let mut seen = HashSet::new();
     let mut objects = Vec::new();
     for (i, v) in array(root, "objects", prefix)?.iter().enumerate() {
@@ -321,8 +317,12 @@ fn id_of(
             format!("`{id}` cannot be the end of an IRI"),
         ));
     }
-    oxigraph::model::NamedNode::new(format!("{base}{id}"))
-        .map_err(|e| err(&format!("{path}.id"), format!("`{base}{id}` is not an IRI: {e}")))?;
+    oxigraph::model::NamedNode::new(format!("{base}{id}")).map_err(|e| {
+        err(
+            &format!("{path}.id"),
+            format!("`{base}{id}` is not an IRI: {e}"),
+        )
+    })?;
     if !seen.insert(id.to_owned()) {
         return Err(err(
             &format!("{path}.id"),
@@ -369,7 +369,10 @@ fn object(
         let e = vec3(b, &p)?;
         for (k, x) in e.iter().enumerate() {
             if *x <= 0.0 {
-                return Err(err(&format!("{p}[{k}]"), format!("must be positive, found {x}")));
+                return Err(err(
+                    &format!("{p}[{k}]"),
+                    format!("must be positive, found {x}"),
+                ));
             }
         }
         ShapeSpec::Box(e)
@@ -428,7 +431,11 @@ fn object(
     })
 }
 
-fn optional_angle(obj: &Map<String, Value>, key: &str, path: &str) -> Result<Option<f64>, WorldError> {
+fn optional_angle(
+    obj: &Map<String, Value>,
+    key: &str,
+    path: &str,
+) -> Result<Option<f64>, WorldError> {
     match obj.get(key) {
         None | Some(Value::Null) => Ok(None),
         Some(v) => {
@@ -462,7 +469,10 @@ fn human(
         Some(_) => return Err(err(&format!("{path}.pointing"), "must be true or false")),
     };
     if pointing && hand.is_none() {
-        return Err(err(&format!("{path}.pointing"), "pointing needs a `hand` pose"));
+        return Err(err(
+            &format!("{path}.pointing"),
+            "pointing needs a `hand` pose",
+        ));
     }
     let reach = match obj.get("reach") {
         None | Some(Value::Null) => None,
@@ -492,11 +502,15 @@ fn robot(
         .as_str()
         .filter(|p| {
             !p.is_empty()
-                && p
-                    .chars()
+                && p.chars()
                     .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
         })
-        .ok_or_else(|| err(&format!("{path}.platform"), "must be a platform folder name"))?
+        .ok_or_else(|| {
+            err(
+                &format!("{path}.platform"),
+                "must be a platform folder name",
+            )
+        })?
         .to_owned();
     let base_pose = pose(required(obj, "base", path)?, &format!("{path}.base"))?;
     let mut joints = BTreeMap::new();

@@ -58,9 +58,7 @@ impl Joint {
             JointKind::Revolute | JointKind::Continuous => {
                 self.origin * UnitQuaternion::from_axis_angle(&self.axis, q)
             }
-            JointKind::Prismatic => {
-                self.origin * Translation3::from(self.axis.into_inner() * q)
-            }
+            JointKind::Prismatic => self.origin * Translation3::from(self.axis.into_inner() * q),
         }
     }
 

@@ -127,14 +127,14 @@ impl Platform {
             problem,
         };
         let link = |key: &str, name: &str| {
-            model.link(name).ok_or_else(|| {
-                mismatch(key, format!("the URDF has no link named `{name}`"))
-            })
+            model
+                .link(name)
+                .ok_or_else(|| mismatch(key, format!("the URDF has no link named `{name}`")))
         };
         let joint = |key: &str, name: &str| {
-            model.joint(name).ok_or_else(|| {
-                mismatch(key, format!("the URDF has no joint named `{name}`"))
-            })
+            model
+                .joint(name)
+                .ok_or_else(|| mismatch(key, format!("the URDF has no joint named `{name}`")))
         };
         let base_link = link("base_link", &profile.base_link)?;
         let end_effector = link("end_effector", &profile.end_effector)?;
@@ -167,7 +167,13 @@ impl Platform {
             let mapping = profile
                 .actions
                 .get(name)
-                .ok_or_else(|| mismatch(&key, "missing: every platform maps grasp, release, reach, point and orient".to_owned()))?
+                .ok_or_else(|| {
+                    mismatch(
+                        &key,
+                        "missing: every platform maps grasp, release, reach, point and orient"
+                            .to_owned(),
+                    )
+                })?
                 .clone();
             let effector = link(&format!("{key}.effector"), &mapping.effector)?;
             let joints = if mapping.joints.is_empty() {
@@ -180,7 +186,10 @@ impl Platform {
                     .collect::<Result<Vec<_>, _>>()?
             };
             if mapping.motion == Motion::PointAxis && mapping.axis.is_none() {
-                return Err(mismatch(&format!("{key}.axis"), "point_axis needs an axis".to_owned()));
+                return Err(mismatch(
+                    &format!("{key}.axis"),
+                    "point_axis needs an axis".to_owned(),
+                ));
             }
             actions.insert(
                 name.to_owned(),
@@ -191,7 +200,11 @@ impl Platform {
                 },
             );
         }
-        if let Some(extra) = profile.actions.keys().find(|k| !ATOMIC_ACTIONS.contains(&k.as_str())) {
+        if let Some(extra) = profile
+            .actions
+            .keys()
+            .find(|k| !ATOMIC_ACTIONS.contains(&k.as_str()))
+        {
             return Err(mismatch(
                 &format!("actions.{extra}"),
                 "not an atomic action (grasp, release, reach, point, orient); composite actions belong in the knowledge base".to_owned(),

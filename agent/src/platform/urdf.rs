@@ -321,7 +321,9 @@ fn build(robot: urdf_rs::Robot, path: &Path) -> Result<LoadedUrdf, UrdfError> {
             upper,
         });
     }
-    let roots: Vec<usize> = (0..links.len()).filter(|&i| has_parent[i].is_none()).collect();
+    let roots: Vec<usize> = (0..links.len())
+        .filter(|&i| has_parent[i].is_none())
+        .collect();
     let root = match roots.as_slice() {
         [r] => *r,
         [] => {
@@ -331,7 +333,11 @@ fn build(robot: urdf_rs::Robot, path: &Path) -> Result<LoadedUrdf, UrdfError> {
             });
         }
         many => {
-            let names: Vec<&str> = many.iter().take(5).map(|&i| links[i].name.as_str()).collect();
+            let names: Vec<&str> = many
+                .iter()
+                .take(5)
+                .map(|&i| links[i].name.as_str())
+                .collect();
             return Err(UrdfError::NotATree {
                 path: path.to_owned(),
                 problem: format!("{} root links ({}...)", many.len(), names.join(", ")),
@@ -364,7 +370,9 @@ fn geometry(
         if v.is_finite() && v > 0.0 {
             Ok(v as f32)
         } else {
-            Err(format!("{what} {v} is not a positive length; shape skipped"))
+            Err(format!(
+                "{what} {v} is not a positive length; shape skipped"
+            ))
         }
     };
     match g {
