@@ -89,8 +89,8 @@ fn take_and_put() -> Sequence {
                 { "id": "ball", "shape": { "sphere": { "radius": 0.04 } }, "pose": { "xyz": ball_n } }
             ],
             "humans": [
-                { "id": "tom", "head": { "xyz": [1.2, 0, 1.6], "rpy": [0, 0.6, 3.14159] },
-                  "hand": { "xyz": hand, "rpy": [0, 0, 3.14159] } }
+                { "id": "tom", "head": { "xyz": [1.2, 0, 1.6], "rpy": [0, 0.6, std::f64::consts::PI] },
+                  "hand": { "xyz": hand, "rpy": [0, 0, std::f64::consts::PI] } }
             ]
         }));
     }

@@ -103,7 +103,8 @@ fn unresolvable_meshes_are_diagnostics_not_errors() {
 
 #[test]
 fn every_broken_file_gets_its_own_clear_error() {
-    let cases: [(&str, fn(&UrdfError) -> bool, &str); 4] = [
+    type Case = (&'static str, fn(&UrdfError) -> bool, &'static str);
+    let cases: [Case; 4] = [
         (
             "not_xml.urdf",
             |e| matches!(e, UrdfError::NotXml { .. }),

@@ -58,12 +58,25 @@ pub fn solve_position(
     let chain = &p.arm;
     let mut cols = Vec::with_capacity(chain.movable.len());
     let lambda2 = t.ik_damping * t.ik_damping;
+    // Stop a seed that has stalled (a target outside the workspace makes
+    // DLS creep at a limit): less than 1 mm of progress in 15 iterations.
+    let mut best = f64::INFINITY;
+    let mut since_best = 0;
     for _ in 0..t.ik_iterations {
         let tip = chain.position_jacobian(model, q, &mut cols);
         let mut e = target_in_root - tip;
         let err = e.norm();
         if err <= t.ik_tolerance {
             return true;
+        }
+        if err < best - 1e-3 {
+            best = err;
+            since_best = 0;
+        } else {
+            since_best += 1;
+            if since_best >= 15 {
+                return false;
+            }
         }
         if err > t.ik_max_step {
             e *= t.ik_max_step / err;

@@ -12,8 +12,8 @@ use super::world::{Object, ShapeSpec, World};
 use crate::platform::{Platform, PlatformLibrary};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use parry3d::bounding_volume::{Aabb, BoundingVolume};
-use parry3d::partitioning::{Bvh, BvhBuildStrategy};
-use parry3d::query::Ray;
+use parry3d::partitioning::{Bvh, BvhBuildStrategy, TraversalAction};
+use parry3d::query::{Ray, RayCast};
 use parry3d::shape::SharedShape;
 use std::sync::Arc;
 
@@ -268,7 +268,8 @@ impl<'w> Scene<'w> {
     }
 
     /// Whether any accepted body blocks the segment from `from` to `to`
-    /// (hits strictly before `to`, less `slack`).
+    /// (hits strictly before `to`, less `slack`). An any-hit query: it stops
+    /// at the first blocker instead of looking for the nearest.
     pub fn blocked(
         &self,
         from: &Point3<f32>,
@@ -282,7 +283,22 @@ impl<'w> Scene<'w> {
             return false;
         }
         let ray = Ray::new(*from, d / len);
-        self.cast(&ray, len - slack, keep).is_some()
+        let max = len - slack;
+        let mut hit = false;
+        self.bvh.traverse(|node| {
+            if node.aabb().cast_local_ray(&ray, max, true).is_none() {
+                return TraversalAction::Prune;
+            }
+            if let Some(leaf) = node.leaf_data() {
+                let body = &self.bodies[leaf as usize];
+                if keep(body) && body.shape.cast_ray(&body.pose, &ray, max, true).is_some() {
+                    hit = true;
+                    return TraversalAction::EarlyExit;
+                }
+            }
+            TraversalAction::Continue
+        });
+        hit
     }
 
     /// Centre of object `i` in the world.
