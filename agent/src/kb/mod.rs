@@ -1,0 +1,1292 @@
+//! The robot's local knowledge base: the fleet's items as last synced, the
+//! robot's staged changes, and one model per agent (the robot's own and one
+//! per person or robot it interacts with), queryable together with SPARQL
+//! and kept reasoned over; plus the ORO operations on each model (seed 001,
+//! section 2): add, remove, update, find, safe add, label lookup,
+//! categorization, memory profiles and events.
+//!
+//! The one thing to know before changing it: the in-memory oxigraph
+//! [`Store`] is a *projection*. The truth is the KB folder (items, staged
+//! changes, model snapshots and journals, see `items` and `model`) plus,
+//! for each model, the asserted facts and their closure held in
+//! [`rules::FactIndex`]. Every mutation goes through [`Kb::mutate`] (memory
+//! only, reversible) and then [`Kb::commit`] (store, journal, events), in
+//! that order, so a refused `safe_add` or a failed write leaves nothing
+//! behind. Graphs in the store:
+//!
+//! | graph | holds |
+//! |---|---|
+//! | `{graph_base}{kind}/{id}` | an item: the staged version if any, else the synced one (ontology items fall back to the bundled ontology) |
+//! | `{graph_base}models/{agent}` | what the model asserts |
+//! | `{graph_base}inferred/{agent}` | what the model's reasoning adds |
+//! | `{graph_base}local/ontology` | the robot's own ontology extensions |
+//! | `{graph_base}local/ontology-inferred` | what reasoning adds to the ontology alone |
+
+mod categorize;
+mod clock;
+mod config;
+mod error;
+mod events;
+mod fsio;
+mod items;
+mod model;
+mod rules;
+mod statements;
+mod terms;
+
+pub use categorize::{Discriminant, Found, ResourceKind};
+pub use clock::{Clock, ManualClock, Profile, SystemClock};
+pub use config::{FORMAT_VERSION, KbConfig};
+pub use error::KbError;
+pub use events::{Binding, Callback, Event, EventKind, SubscriptionId, Trigger};
+pub use items::Staged;
+pub use model::ModelId;
+
+use events::Subscription;
+use fleetkb_core::canonical::CanonicalGraph;
+use fleetkb_core::ids::{ItemId, ItemKind, ItemRef};
+use fleetkb_core::ontology::Ontology;
+use fleetkb_core::rdf_input::{RdfSyntax, parse_triples};
+use fleetkb_core::vocab::xsd;
+use model::{Meta, Model};
+use oxigraph::model::{GraphName, NamedNode, Quad, Term, Triple};
+use oxigraph::sparql::{PreparedSparqlQuery, QueryResults, SparqlEvaluator};
+use oxigraph::store::Store;
+use rules::{FactIndex, View};
+use statements::{PREFIXES, Syntax, Tok};
+use std::cmp::Reverse;
+use std::collections::{BTreeMap, BTreeSet, BinaryHeap, HashMap, HashSet};
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use terms::{Fact, Id, Interner, Vocab};
+
+const CONFIG_FILE: &str = "kb.toml";
+const SYNCED: &str = "synced";
+const STAGED: &str = "staged";
+const MODELS: &str = "models";
+const LOCAL_ONTOLOGY: &str = "local/ontology.nt";
+
+/// What a change did to a model, as triples.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Change {
+    /// Facts the model now asserts that it did not before.
+    pub asserted: Vec<Triple>,
+    /// Facts the model no longer asserts.
+    pub retracted: Vec<Triple>,
+    /// Facts reasoning now adds (not asserted).
+    pub inferred: Vec<Triple>,
+    /// Facts that no longer hold at all (neither asserted nor inferred).
+    pub lost: Vec<Triple>,
+}
+
+/// Why [`Kb::safe_add`] refused statements.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Contradiction {
+    /// A functional property would have two values.
+    Functional {
+        subject: Term,
+        property: Term,
+        values: Vec<Term>,
+    },
+    /// The subject would belong to two disjoint classes.
+    Disjoint {
+        subject: Term,
+        class: Term,
+        other: Term,
+    },
+    /// A value outside the property's declared range.
+    Range {
+        subject: Term,
+        property: Term,
+        value: Term,
+        range: Term,
+    },
+    /// The subject would be an `owl:Nothing`.
+    Unsatisfiable { subject: Term },
+}
+
+impl fmt::Display for Contradiction {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Contradiction::Functional {
+                subject,
+                property,
+                values,
+            } => {
+                let values: Vec<String> = values.iter().map(ToString::to_string).collect();
+                write!(
+                    f,
+                    "{property} is functional but {subject} would have {} values: {}",
+                    values.len(),
+                    values.join(", ")
+                )
+            }
+            Contradiction::Disjoint {
+                subject,
+                class,
+                other,
+            } => write!(f, "{subject} would be both a {class} and a {other}, which are disjoint"),
+            Contradiction::Range {
+                subject,
+                property,
+                value,
+                range,
+            } => write!(f, "{subject} {property} {value}: the value is not a {range}, the range of {property}"),
+            Contradiction::Unsatisfiable { subject } => write!(f, "{subject} would be an owl:Nothing"),
+        }
+    }
+}
+
+/// What one mutation did, in memory, before it is committed.
+#[derive(Debug, Default)]
+struct Delta {
+    /// Facts newly asserted.
+    asserted: Vec<Fact>,
+    /// Facts asserted before whose profile or time changed: (fact, old meta).
+    refreshed: Vec<(Fact, Meta)>,
+    /// Facts no longer asserted, with their meta.
+    retracted: Vec<(Fact, Meta)>,
+    /// Facts that entered the closure.
+    entered: Vec<Fact>,
+    /// Facts that left the closure.
+    left: Vec<Fact>,
+}
+
+/// A robot's local knowledge base, open on its folder.
+pub struct Kb {
+    dir: PathBuf,
+    config: KbConfig,
+    clock: Arc<dyn Clock>,
+    store: Store,
+    terms: Interner,
+    vocab: Vocab,
+    syntax: Syntax,
+    /// Closure of the ontology alone; every model sits on it.
+    base: FactIndex,
+    tbox: Vec<Triple>,
+    tbox_graphs: Vec<NamedNode>,
+    local_ontology: CanonicalGraph,
+    synced: BTreeMap<ItemRef, CanonicalGraph>,
+    staged: BTreeMap<ItemRef, Staged>,
+    models: Vec<Model>,
+    model_index: HashMap<ModelId, usize>,
+    expiry: BinaryHeap<Reverse<(u64, usize, Fact)>>,
+    subscriptions: Vec<Subscription>,
+    next_subscription: u64,
+    full_reasoning: bool,
+}
+
+impl fmt::Debug for Kb {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Kb")
+            .field("dir", &self.dir)
+            .field("robot", &self.config.robot)
+            .field("models", &self.models.len())
+            .field("staged", &self.staged.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl Kb {
+    /// Makes a new, empty knowledge base folder (what `agent init` does).
+    /// Refuses a folder that already holds one.
+    pub fn create(dir: &Path, config: &KbConfig) -> Result<(), KbError> {
+        let config_path = dir.join(CONFIG_FILE);
+        if config_path.exists() {
+            return Err(KbError::AlreadyExists { path: dir.to_owned() });
+        }
+        for sub in [SYNCED, STAGED, MODELS, "local"] {
+            let d = dir.join(sub);
+            std::fs::create_dir_all(&d).map_err(KbError::io(&d))?;
+        }
+        write_config(&config_path, config)
+    }
+
+    /// Opens a knowledge base folder; `clock` drives memory profiles.
+    /// Nothing on disk changes when this fails.
+    pub fn open(dir: &Path, clock: Arc<dyn Clock>) -> Result<Kb, KbError> {
+        std::fs::read_dir(dir).map_err(KbError::io(dir))?;
+        let config_path = dir.join(CONFIG_FILE);
+        if !config_path.exists() {
+            return Err(KbError::NotAKb { path: dir.to_owned() });
+        }
+        let text = fsio::read(&config_path)?;
+        let text = String::from_utf8(text).map_err(|_| KbError::Config {
+            path: config_path.clone(),
+            message: "not UTF-8 text".into(),
+        })?;
+        let config = KbConfig::from_toml(&text, &config_path)?;
+        let genid = config.graph_base.genid_prefix();
+        // Read everything before writing anything.
+        let synced = items::load_synced(&dir.join(SYNCED), &genid)?;
+        let staged = items::load_staged(&dir.join(STAGED), &genid)?;
+        let local_path = dir.join(LOCAL_ONTOLOGY);
+        let local_ontology = if local_path.exists() {
+            let data = fsio::read(&local_path)?;
+            CanonicalGraph::parse(&data, RdfSyntax::NTriples, &genid).map_err(|e| {
+                let (line, column) = e.position.unwrap_or((1, 1));
+                KbError::Corrupt {
+                    path: local_path.clone(),
+                    line,
+                    column,
+                    message: e.message,
+                }
+            })?
+        } else {
+            CanonicalGraph::empty()
+        };
+        let mut terms = Interner::default();
+        let vocab = Vocab::new(&mut terms);
+        let mut loaded = Vec::new();
+        let models_dir = dir.join(MODELS);
+        let mut ids = BTreeSet::new();
+        for (path, name, is_dir) in fsio::list(&models_dir)? {
+            let stem = name.strip_suffix(".nt").or_else(|| name.strip_suffix(".journal"));
+            match stem.filter(|_| !is_dir).and_then(|s| ModelId::new(s).ok()) {
+                Some(id) => {
+                    ids.insert(id);
+                }
+                None => {
+                    return Err(KbError::UnexpectedFile {
+                        path,
+                        why: "expected {agent}.nt or {agent}.journal with a valid model id".into(),
+                    });
+                }
+            }
+        }
+        for id in ids {
+            let (snapshot, journal) = model::paths(&models_dir, &id);
+            let (asserted, replayed) = model::load(&snapshot, &journal, &mut terms)?;
+            loaded.push((id, asserted, replayed));
+        }
+        let mut kb = Kb {
+            dir: dir.to_owned(),
+            syntax: Syntax {
+                base: config.entity_base.clone(),
+            },
+            config,
+            clock,
+            store: Store::new()?,
+            terms,
+            vocab,
+            base: FactIndex::default(),
+            tbox: Vec::new(),
+            tbox_graphs: Vec::new(),
+            local_ontology,
+            synced,
+            staged,
+            models: Vec::new(),
+            model_index: HashMap::new(),
+            expiry: BinaryHeap::new(),
+            subscriptions: Vec::new(),
+            next_subscription: 1,
+            full_reasoning: true,
+        };
+        let items: BTreeSet<ItemRef> = kb.synced.keys().chain(kb.staged.keys()).cloned().collect();
+        for item in &items {
+            kb.refresh_item_graph(item)?;
+        }
+        let now = kb.clock.now_ms();
+        let mut compact = Vec::new();
+        for (id, mut asserted, replayed) in loaded {
+            let before = asserted.len();
+            asserted.retain(|_, m| m.expires_at().is_none_or(|t| t > now));
+            let mi = kb.model_slot(&id);
+            for (f, m) in &asserted {
+                if let Some(t) = m.expires_at() {
+                    kb.expiry.push(Reverse((t, mi, *f)));
+                }
+            }
+            kb.models[mi].asserted = asserted;
+            if replayed > 0 || before != kb.models[mi].asserted.len() {
+                compact.push(mi);
+            }
+        }
+        kb.rebuild_tbox()?;
+        for mi in compact {
+            kb.compact_model(mi)?;
+        }
+        for mi in 0..kb.models.len() {
+            kb.deep_pass(mi)?;
+        }
+        Ok(kb)
+    }
+
+    /// The configuration read from `kb.toml`.
+    pub fn config(&self) -> &KbConfig {
+        &self.config
+    }
+
+    /// The knowledge base folder.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Replaces the configuration and writes `kb.toml` atomically.
+    pub fn set_config(&mut self, config: KbConfig) -> Result<(), KbError> {
+        write_config(&self.dir.join(CONFIG_FILE), &config)?;
+        self.syntax.base = config.entity_base.clone();
+        self.config = config;
+        Ok(())
+    }
+
+    /// Turns the full reasoning pass of `fleetkb_core::reason` (run on open,
+    /// on [`Kb::tick`] for changed models and by [`Kb::reason_fully`]) on or
+    /// off; the incremental rules always run.
+    pub fn set_full_reasoning(&mut self, on: bool) {
+        self.full_reasoning = on;
+    }
+
+    /// The robot's own model.
+    pub fn me(&self) -> ModelId {
+        ModelId::new(self.config.robot.as_str()).expect("a member id is a valid model id")
+    }
+
+    /// Every model the base holds, sorted.
+    pub fn models(&self) -> Vec<ModelId> {
+        let mut ids: Vec<ModelId> = self.model_index.keys().cloned().collect();
+        ids.sort();
+        ids
+    }
+
+    /// The graph IRI of a model's asserted facts.
+    pub fn model_graph(&self, model: &ModelId) -> NamedNode {
+        self.graph(&format!("models/{model}"))
+    }
+
+    /// The graph IRI of a model's inferred facts.
+    pub fn inferred_graph(&self, model: &ModelId) -> NamedNode {
+        self.graph(&format!("inferred/{model}"))
+    }
+
+    fn graph(&self, suffix: &str) -> NamedNode {
+        NamedNode::new_unchecked(format!("{}{suffix}", self.config.graph_base))
+    }
+
+    /// The in-memory store, for read-only use (SPARQL through
+    /// [`Kb::query`] is the usual way in).
+    pub fn store(&self) -> &Store {
+        &self.store
+    }
+
+    // ----- items: synced and staged -------------------------------------
+
+    /// The fleet's items as last synced.
+    pub fn synced(&self) -> &BTreeMap<ItemRef, CanonicalGraph> {
+        &self.synced
+    }
+
+    /// The staged changes, by item.
+    pub fn staged(&self) -> &BTreeMap<ItemRef, Staged> {
+        &self.staged
+    }
+
+    /// An item as the robot sees it: staged if staged, else synced.
+    pub fn item(&self, item: &ItemRef) -> Option<&CanonicalGraph> {
+        match self.staged.get(item) {
+            Some(Staged::Put(g)) => Some(g),
+            Some(Staged::Delete) => None,
+            None => self.synced.get(item),
+        }
+    }
+
+    /// Stages a new version of an item, validated at once against its
+    /// shapes; an invalid item is refused and nothing is staged. Durable
+    /// when this returns.
+    pub fn stage_put(&mut self, kind: ItemKind, id: &ItemId, graph: CanonicalGraph) -> Result<(), KbError> {
+        let item = ItemRef::new(kind, id.clone());
+        let violations = fleetkb_core::validate::validate_item(kind, &graph);
+        if !violations.is_empty() {
+            return Err(KbError::InvalidItem { item, violations });
+        }
+        let change = Staged::Put(graph);
+        items::write_staged(&self.dir.join(STAGED), &item, &change)?;
+        self.staged.insert(item.clone(), change);
+        self.item_changed(&item)
+    }
+
+    /// Stages the deletion of an item. An item that only ever existed as a
+    /// staged put simply loses its staged version. Durable when this returns.
+    pub fn stage_delete(&mut self, kind: ItemKind, id: &ItemId) -> Result<(), KbError> {
+        let item = ItemRef::new(kind, id.clone());
+        if self.synced.contains_key(&item) {
+            items::write_staged(&self.dir.join(STAGED), &item, &Staged::Delete)?;
+            self.staged.insert(item.clone(), Staged::Delete);
+        } else {
+            items::remove_staged(&self.dir.join(STAGED), &item)?;
+            self.staged.remove(&item);
+        }
+        self.item_changed(&item)
+    }
+
+    /// Drops staged changes (after the hub accepted them).
+    pub fn clear_staged(&mut self, done: &[ItemRef]) -> Result<(), KbError> {
+        for item in done {
+            items::remove_staged(&self.dir.join(STAGED), item)?;
+            self.staged.remove(item);
+            self.item_changed(item)?;
+        }
+        Ok(())
+    }
+
+    /// Records items pulled from the hub (`None`: deleted) and the commit
+    /// they were pulled at. Item files are written first and the base
+    /// commit last, so a crash in between makes the next pull repeat the
+    /// same changes rather than skip them.
+    pub fn apply_pulled(&mut self, changes: &[(ItemRef, Option<CanonicalGraph>)], head: &str) -> Result<(), KbError> {
+        let root = self.dir.join(SYNCED);
+        for (item, graph) in changes {
+            items::write_synced(&root, item, graph.as_ref())?;
+            match graph {
+                Some(g) => {
+                    self.synced.insert(item.clone(), g.clone());
+                }
+                None => {
+                    self.synced.remove(item);
+                }
+            }
+        }
+        let mut config = self.config.clone();
+        config.base_commit = Some(head.to_owned());
+        self.set_config(config)?;
+        let ontology = changes.iter().any(|(i, _)| i.kind == ItemKind::Ontology);
+        for (item, _) in changes {
+            self.refresh_item_graph(item)?;
+        }
+        if ontology {
+            self.rebuild_tbox()?;
+        }
+        Ok(())
+    }
+
+    fn item_changed(&mut self, item: &ItemRef) -> Result<(), KbError> {
+        self.refresh_item_graph(item)?;
+        if item.kind == ItemKind::Ontology {
+            self.rebuild_tbox()?;
+        }
+        Ok(())
+    }
+
+    /// What an item graph holds: the robot's view, and for ontology items
+    /// the bundled file when the fleet has not sent its own.
+    fn item_content(&self, item: &ItemRef) -> Option<CanonicalGraph> {
+        if self.staged.contains_key(item) || self.synced.contains_key(item) {
+            return self.item(item).cloned();
+        }
+        if item.kind == ItemKind::Ontology {
+            return Ontology::bundled()
+                .items()
+                .into_iter()
+                .find(|(id, _)| *id == item.id)
+                .map(|(_, g)| g);
+        }
+        None
+    }
+
+    fn refresh_item_graph(&mut self, item: &ItemRef) -> Result<(), KbError> {
+        let graph = NamedNode::new_unchecked(self.config.graph_base.item_graph(item));
+        self.store.clear_graph(graph.as_ref())?;
+        if let Some(content) = self.item_content(item) {
+            let g = GraphName::NamedNode(graph);
+            self.store.extend(
+                content
+                    .triples()
+                    .into_iter()
+                    .map(|t| Quad::new(t.subject, t.predicate, t.object, g.clone())),
+            )?;
+        }
+        Ok(())
+    }
+
+    // ----- ontology -------------------------------------------------------
+
+    /// Adds ontology triples (Turtle) of the robot's own, e.g. classes it
+    /// learnt or a test's small TBox; they are kept in
+    /// `local/ontology.nt`, reasoned with like the fleet's ontology, and
+    /// apply to every model. Returns the number of new triples.
+    pub fn extend_ontology(&mut self, turtle: &str) -> Result<usize, KbError> {
+        let triples = parse_triples(turtle.as_bytes(), RdfSyntax::Turtle, Some(&self.config.entity_base))
+            .map_err(|e| KbError::Statement {
+                statement: "ontology extension".into(),
+                column: e.position.map_or(1, |p| p.1 as usize),
+                message: e.to_string(),
+            })?;
+        let mut all = self.local_ontology.triples();
+        let before = all.len();
+        all.extend(triples);
+        let graph = CanonicalGraph::from_triples(all, &self.config.graph_base.genid_prefix());
+        let added = graph.len().saturating_sub(before);
+        if added == 0 {
+            return Ok(0);
+        }
+        fsio::write_atomic(&self.dir.join(LOCAL_ONTOLOGY), graph.to_ntriples().as_bytes())?;
+        self.local_ontology = graph;
+        self.rebuild_tbox()?;
+        Ok(added)
+    }
+
+    /// Recomputes the ontology's closure and every model on top of it.
+    fn rebuild_tbox(&mut self) -> Result<(), KbError> {
+        let mut ontology_items: BTreeSet<ItemRef> = self
+            .synced
+            .keys()
+            .chain(self.staged.keys())
+            .filter(|i| i.kind == ItemKind::Ontology)
+            .cloned()
+            .collect();
+        for (id, _) in Ontology::bundled().items() {
+            ontology_items.insert(ItemRef::new(ItemKind::Ontology, id));
+        }
+        let mut tbox = Vec::new();
+        let mut graphs = Vec::new();
+        for item in &ontology_items {
+            self.refresh_item_graph(item)?;
+            if let Some(g) = self.item_content(item) {
+                tbox.extend(g.triples());
+                graphs.push(NamedNode::new_unchecked(self.config.graph_base.item_graph(item)));
+            }
+        }
+        let local_graph = self.graph("local/ontology");
+        let local_inferred = self.graph("local/ontology-inferred");
+        self.store.clear_graph(local_graph.as_ref())?;
+        let local = self.local_ontology.triples();
+        self.store.extend(
+            local
+                .iter()
+                .map(|t| Quad::new(t.subject.clone(), t.predicate.clone(), t.object.clone(), local_graph.clone())),
+        )?;
+        tbox.extend(local);
+        graphs.push(local_graph);
+        graphs.push(local_inferred.clone());
+
+        let mut seeds: Vec<Fact> = tbox.iter().map(|t| self.terms.fact_of(t)).collect();
+        let asserted: HashSet<Fact> = seeds.iter().copied().collect();
+        for p in Ontology::bundled().functional_properties() {
+            let p = self.terms.intern_iri(p);
+            seeds.push([p, self.vocab.type_, self.vocab.functional]);
+        }
+        for t in fleetkb_core::reason::infer(&tbox) {
+            seeds.push(self.terms.fact_of(&t));
+        }
+        let mut base = FactIndex::default();
+        rules::saturate(&FactIndex::default(), &mut base, seeds, &self.vocab, &self.terms);
+        self.store.clear_graph(local_inferred.as_ref())?;
+        let mut tx = self.store.start_transaction()?;
+        for f in base.iter() {
+            if !asserted.contains(f) {
+                if let Some(q) = self.terms.quad(*f, local_inferred.as_ref()) {
+                    tx.insert(q);
+                }
+            }
+        }
+        tx.commit()?;
+        self.base = base;
+        self.tbox = tbox;
+        self.tbox_graphs = graphs;
+        for mi in 0..self.models.len() {
+            self.rebuild_model(mi)?;
+        }
+        Ok(())
+    }
+
+    /// Recomputes one model's closure from its asserted and deep facts and
+    /// rewrites its graphs in the store.
+    fn rebuild_model(&mut self, mi: usize) -> Result<(), KbError> {
+        let m = &mut self.models[mi];
+        let mut closure = FactIndex::default();
+        let seeds: Vec<Fact> = m.asserted.keys().chain(m.deep.iter()).copied().collect();
+        rules::saturate(&self.base, &mut closure, seeds, &self.vocab, &self.terms);
+        m.closure = closure;
+        self.store.clear_graph(m.graph.as_ref())?;
+        self.store.clear_graph(m.inferred.as_ref())?;
+        let mut tx = self.store.start_transaction()?;
+        for f in m.closure.iter() {
+            let g = if m.asserted.contains_key(f) { &m.graph } else { &m.inferred };
+            if let Some(q) = self.terms.quad(*f, g.as_ref()) {
+                tx.insert(q);
+            }
+        }
+        tx.commit()?;
+        self.models[mi].deep_dirty = true;
+        self.fire_events(mi, None)
+    }
+
+    // ----- models and their files -----------------------------------------
+
+    /// The slot of a model, made empty on first use.
+    fn model_slot(&mut self, id: &ModelId) -> usize {
+        if let Some(i) = self.model_index.get(id) {
+            return *i;
+        }
+        let m = Model::new(id.clone(), self.model_graph(id), self.inferred_graph(id));
+        self.models.push(m);
+        let i = self.models.len() - 1;
+        self.model_index.insert(id.clone(), i);
+        i
+    }
+
+    fn compact_model(&mut self, mi: usize) -> Result<(), KbError> {
+        let dir = self.dir.join(MODELS);
+        let m = &mut self.models[mi];
+        let (snapshot, journal) = model::paths(&dir, &m.id);
+        model::write_snapshot(&snapshot, &self.terms, &m.asserted)?;
+        m.journal = None;
+        fsio::write_atomic(&journal, b"")?;
+        m.journal_lines = 0;
+        Ok(())
+    }
+
+    /// Folds every model's journal into its snapshot.
+    pub fn compact(&mut self) -> Result<(), KbError> {
+        for mi in 0..self.models.len() {
+            self.compact_model(mi)?;
+        }
+        Ok(())
+    }
+
+    /// Makes every model journal durable (fsync). Model changes are always
+    /// handed to the operating system before an operation returns; this
+    /// also survives a power cut.
+    pub fn sync_to_disk(&mut self) -> Result<(), KbError> {
+        let dir = self.dir.join(MODELS);
+        for m in &mut self.models {
+            if let Some(j) = &m.journal {
+                j.sync_all().map_err(KbError::io(model::paths(&dir, &m.id).1))?;
+            }
+        }
+        Ok(())
+    }
+
+    // ----- the ORO operations ---------------------------------------------
+
+    /// Adds statements to a model in a memory profile; re-adding a fact
+    /// never shortens its life.
+    pub fn add(&mut self, model: &ModelId, statements: &[&str], profile: Profile) -> Result<Change, KbError> {
+        let triples = self.parse_ground(statements)?;
+        self.add_triples(model, &triples, profile)
+    }
+
+    /// [`Kb::add`] for triples already parsed.
+    pub fn add_triples(&mut self, model: &ModelId, triples: &[Triple], profile: Profile) -> Result<Change, KbError> {
+        self.expire_due()?;
+        let mi = self.model_slot(model);
+        let facts: Vec<Fact> = triples.iter().map(|t| self.terms.fact_of(t)).collect();
+        let delta = self.mutate(mi, Vec::new(), facts, profile);
+        self.commit(mi, delta)
+    }
+
+    /// Adds statements unless they would contradict a functional property
+    /// or the ontology (disjoint classes, a property's range) in that model;
+    /// a refused call changes nothing.
+    pub fn safe_add(&mut self, model: &ModelId, statements: &[&str], profile: Profile) -> Result<Change, KbError> {
+        let triples = self.parse_ground(statements)?;
+        self.expire_due()?;
+        let mi = self.model_slot(model);
+        let facts: Vec<Fact> = triples.iter().map(|t| self.terms.fact_of(t)).collect();
+        let delta = self.mutate(mi, Vec::new(), facts, profile);
+        let mut check: Vec<Fact> = delta.asserted.clone();
+        check.extend(delta.entered.iter().copied());
+        if let Some(contradiction) = self.contradiction(mi, &check) {
+            self.rollback(mi, delta);
+            return Err(KbError::Contradiction {
+                model: model.to_string(),
+                contradiction,
+            });
+        }
+        self.commit(mi, delta)
+    }
+
+    /// Removes statements from a model. A statement with variables removes
+    /// every asserted fact it matches (`<tom> kb:looksAt ?x`).
+    pub fn remove(&mut self, model: &ModelId, statements: &[&str]) -> Result<Change, KbError> {
+        let patterns = statements
+            .iter()
+            .map(|s| self.syntax.pattern(s))
+            .collect::<Result<Vec<_>, _>>()?;
+        self.expire_due()?;
+        let Some(&mi) = self.model_index.get(model) else {
+            return Ok(Change::default());
+        };
+        let mut gone = Vec::new();
+        for p in &patterns {
+            gone.extend(self.matching_asserted(mi, p));
+        }
+        let delta = self.mutate(mi, gone, Vec::new(), Profile::LongTerm);
+        self.commit(mi, delta)
+    }
+
+    /// Replaces the values of a functional property: for each statement
+    /// `s p o`, every asserted `s p ?` goes and `s p o` is added.
+    pub fn update(&mut self, model: &ModelId, statements: &[&str], profile: Profile) -> Result<Change, KbError> {
+        let triples = self.parse_ground(statements)?;
+        self.expire_due()?;
+        let mi = self.model_slot(model);
+        let facts: Vec<Fact> = triples.iter().map(|t| self.terms.fact_of(t)).collect();
+        let mut gone = Vec::new();
+        for f in &facts {
+            let pattern = [Some(f[0]), Some(f[1]), None];
+            gone.extend(self.matching_ids(mi, pattern).into_iter().filter(|g| !facts.contains(g)));
+        }
+        let delta = self.mutate(mi, gone, facts, profile);
+        self.commit(mi, delta)
+    }
+
+    /// Finds the bindings of `vars` (all variables when empty) that satisfy
+    /// every pattern and filter in a model, with its inferences and the
+    /// ontology: `find(&me, &["?x"], &["?x kb:isOn <table>"], &[])`,
+    /// filters such as `weight < 150`.
+    pub fn find(&mut self, model: &ModelId, vars: &[&str], patterns: &[&str], filters: &[&str]) -> Result<Vec<Binding>, KbError> {
+        self.expire_due()?;
+        let (text, _) = self.syntax.select(vars, patterns, filters)?;
+        let query = self.prepare(&text)?;
+        let dataset = self.dataset(model);
+        run_select(&self.store, query, dataset, &text)
+    }
+
+    /// Whether every pattern holds in a model.
+    pub fn exists(&mut self, model: &ModelId, patterns: &[&str]) -> Result<bool, KbError> {
+        Ok(!self.find(model, &[], patterns, &[])?.is_empty())
+    }
+
+    /// A SPARQL query over the whole base: the default graph is the union
+    /// of every graph (items, models, inferences, ontology); each is also a
+    /// named graph. The kb:, rdf:, rdfs:, owl:, xsd: and prov: prefixes are
+    /// predeclared.
+    pub fn query(&mut self, sparql: &str) -> Result<QueryResults<'static>, KbError> {
+        self.expire_due()?;
+        let mut q = self.prepare(sparql)?;
+        q.dataset_mut().set_default_graph_as_union();
+        q.on_store(&self.store).execute().map_err(|e| KbError::Query {
+            query: sparql.to_owned(),
+            message: e.to_string(),
+        })
+    }
+
+    /// A SPARQL query whose default graph is one model: its facts, its
+    /// inferences and the ontology.
+    pub fn query_model(&mut self, model: &ModelId, sparql: &str) -> Result<QueryResults<'static>, KbError> {
+        self.expire_due()?;
+        let mut q = self.prepare(sparql)?;
+        q.dataset_mut().set_default_graph(self.dataset(model));
+        q.on_store(&self.store).execute().map_err(|e| KbError::Query {
+            query: sparql.to_owned(),
+            message: e.to_string(),
+        })
+    }
+
+    /// Calls `callback` when `patterns` become true, false, or either in a
+    /// model, through inference too. The current state is recorded and
+    /// fires nothing.
+    pub fn subscribe(
+        &mut self,
+        model: &ModelId,
+        patterns: &[&str],
+        kind: EventKind,
+        trigger: Trigger,
+        callback: Callback,
+    ) -> Result<SubscriptionId, KbError> {
+        self.expire_due()?;
+        let (text, parsed) = self.syntax.select(&[], patterns, &[])?;
+        let query = self.prepare(&text)?;
+        let mut predicates = Some(HashSet::new());
+        for [_, p, _] in &parsed {
+            match (p, predicates.as_mut()) {
+                (Tok::Term(t), Some(set)) => {
+                    set.insert(self.terms.intern(t));
+                }
+                _ => predicates = None,
+            }
+        }
+        self.model_slot(model);
+        let state = run_select(&self.store, query.clone(), self.dataset(model), &text)?
+            .into_iter()
+            .collect();
+        let id = SubscriptionId(self.next_subscription);
+        self.next_subscription += 1;
+        self.subscriptions.push(Subscription {
+            id,
+            model: model.clone(),
+            query,
+            predicates,
+            kind,
+            trigger,
+            state,
+            callback,
+        });
+        Ok(id)
+    }
+
+    /// Stops a subscription; false when it was not active.
+    pub fn unsubscribe(&mut self, id: SubscriptionId) -> bool {
+        let before = self.subscriptions.len();
+        self.subscriptions.retain(|s| s.id != id);
+        before != self.subscriptions.len()
+    }
+
+    /// Expires facts whose memory profile ran out (their consequences and
+    /// "became false" events follow) and runs the full reasoner over models
+    /// changed since the last pass. Call it periodically (e.g. at 10 Hz);
+    /// every other operation expires facts lazily too.
+    pub fn tick(&mut self) -> Result<(), KbError> {
+        self.expire_due()?;
+        for mi in 0..self.models.len() {
+            if self.models[mi].deep_dirty {
+                self.deep_pass(mi)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Runs the full reasoner (`fleetkb_core::reason::infer`) over one
+    /// model now.
+    pub fn reason_fully(&mut self, model: &ModelId) -> Result<(), KbError> {
+        self.expire_due()?;
+        match self.model_index.get(model) {
+            Some(&mi) => self.deep_pass(mi),
+            None => Ok(()),
+        }
+    }
+
+    /// How many facts a model asserts and how many its reasoning adds.
+    pub fn model_size(&self, model: &ModelId) -> (usize, usize) {
+        self.model_index.get(model).map_or((0, 0), |&mi| {
+            let m = &self.models[mi];
+            (m.asserted.len(), m.closure.len() - m.closure.iter().filter(|f| m.asserted.contains_key(*f)).count())
+        })
+    }
+
+    // ----- internals --------------------------------------------------------
+
+    fn parse_ground(&self, statements: &[&str]) -> Result<Vec<Triple>, KbError> {
+        statements.iter().map(|s| self.syntax.triple(s)).collect()
+    }
+
+    fn evaluator(&self) -> SparqlEvaluator {
+        let mut e = SparqlEvaluator::new();
+        if let Ok(with_base) = e.clone().with_base_iri(self.config.entity_base.as_str()) {
+            e = with_base;
+        }
+        for (p, ns) in PREFIXES {
+            e = e.with_prefix(p, ns).expect("the predeclared prefixes are valid IRIs");
+        }
+        e
+    }
+
+    fn prepare(&self, text: &str) -> Result<PreparedSparqlQuery, KbError> {
+        self.evaluator().parse_query(text).map_err(|e| KbError::Query {
+            query: text.to_owned(),
+            message: e.to_string(),
+        })
+    }
+
+    /// The default graph of a model's queries.
+    fn dataset(&self, model: &ModelId) -> Vec<GraphName> {
+        let mut graphs = vec![
+            GraphName::NamedNode(self.model_graph(model)),
+            GraphName::NamedNode(self.inferred_graph(model)),
+        ];
+        graphs.extend(self.tbox_graphs.iter().cloned().map(GraphName::NamedNode));
+        graphs
+    }
+
+    fn view(&self, mi: usize) -> View<'_> {
+        View {
+            base: &self.base,
+            local: &self.models[mi].closure,
+        }
+    }
+
+    /// Asserted facts of a model matching a pattern.
+    fn matching_asserted(&self, mi: usize, pattern: &[Tok; 3]) -> Vec<Fact> {
+        let mut ids = [None; 3];
+        for (i, t) in pattern.iter().enumerate() {
+            if let Tok::Term(term) = t {
+                match self.terms.get(term) {
+                    Some(id) => ids[i] = Some(id),
+                    None => return Vec::new(),
+                }
+            }
+        }
+        self.matching_ids(mi, ids)
+    }
+
+    fn matching_ids(&self, mi: usize, [s, p, o]: [Option<Id>; 3]) -> Vec<Fact> {
+        let m = &self.models[mi];
+        m.asserted
+            .keys()
+            .filter(|f| s.is_none_or(|x| f[0] == x) && p.is_none_or(|x| f[1] == x) && o.is_none_or(|x| f[2] == x))
+            .copied()
+            .collect()
+    }
+
+    /// Applies retractions then assertions to a model's memory (not the
+    /// store, files or subscribers): reversible with [`Kb::rollback`].
+    fn mutate(&mut self, mi: usize, retract: Vec<Fact>, assert: Vec<Fact>, profile: Profile) -> Delta {
+        let now = self.clock.now_ms();
+        let mut delta = Delta::default();
+        let m = &mut self.models[mi];
+        for f in retract {
+            if let Some(meta) = m.asserted.remove(&f) {
+                delta.retracted.push((f, meta));
+            }
+        }
+        if !delta.retracted.is_empty() {
+            let (asserted, deep) = (&m.asserted, &m.deep);
+            let keeps = |f: &Fact| asserted.contains_key(f) || deep.contains(f);
+            delta.left = rules::retract(
+                &self.base,
+                &mut m.closure,
+                delta.retracted.iter().map(|(f, _)| *f),
+                &keeps,
+                &self.vocab,
+                &self.terms,
+            );
+        }
+        let new_meta = Meta { profile, added_ms: now };
+        let mut fresh = Vec::new();
+        for f in assert {
+            match m.asserted.get(&f).copied() {
+                Some(old) => {
+                    let meta = old.max(new_meta);
+                    if meta != old {
+                        m.asserted.insert(f, meta);
+                        delta.refreshed.push((f, old));
+                        if let Some(t) = meta.expires_at() {
+                            self.expiry.push(Reverse((t, mi, f)));
+                        }
+                    }
+                }
+                None => {
+                    m.asserted.insert(f, new_meta);
+                    delta.asserted.push(f);
+                    fresh.push(f);
+                    if let Some(t) = new_meta.expires_at() {
+                        self.expiry.push(Reverse((t, mi, f)));
+                    }
+                }
+            }
+        }
+        if !fresh.is_empty() {
+            delta.entered = rules::saturate(&self.base, &mut m.closure, fresh, &self.vocab, &self.terms);
+        }
+        delta
+    }
+
+    /// Undoes a [`Kb::mutate`] that has not been committed.
+    fn rollback(&mut self, mi: usize, delta: Delta) {
+        let m = &mut self.models[mi];
+        for (f, old) in &delta.refreshed {
+            m.asserted.insert(*f, *old);
+        }
+        for f in &delta.asserted {
+            m.asserted.remove(f);
+        }
+        let (asserted, deep) = (&m.asserted, &m.deep);
+        let keeps = |f: &Fact| asserted.contains_key(f) || deep.contains(f);
+        rules::retract(
+            &self.base,
+            &mut m.closure,
+            delta.asserted.iter().copied(),
+            &keeps,
+            &self.vocab,
+            &self.terms,
+        );
+        let back: Vec<Fact> = delta
+            .retracted
+            .iter()
+            .map(|(f, meta)| {
+                m.asserted.insert(*f, *meta);
+                *f
+            })
+            .collect();
+        rules::saturate(&self.base, &mut m.closure, back, &self.vocab, &self.terms);
+    }
+
+    /// Writes a mutation through: the store's graphs, the model's journal,
+    /// then the subscribers.
+    fn commit(&mut self, mi: usize, delta: Delta) -> Result<Change, KbError> {
+        let mut touched: Vec<Fact> = Vec::new();
+        touched.extend(delta.retracted.iter().map(|(f, _)| *f));
+        touched.extend(delta.left.iter().copied());
+        touched.extend(delta.asserted.iter().copied());
+        touched.extend(delta.entered.iter().copied());
+        if touched.is_empty() && delta.refreshed.is_empty() {
+            return Ok(Change::default());
+        }
+        let m = &self.models[mi];
+        let mut tx = self.store.start_transaction()?;
+        for f in &touched {
+            let (Some(qa), Some(qi)) = (
+                self.terms.quad(*f, m.graph.as_ref()),
+                self.terms.quad(*f, m.inferred.as_ref()),
+            ) else {
+                continue;
+            };
+            let asserted = m.asserted.contains_key(f);
+            let held = m.closure.contains(f);
+            if asserted {
+                tx.insert(qa);
+            } else {
+                tx.remove(qa);
+            }
+            if held && !asserted {
+                tx.insert(qi);
+            } else {
+                tx.remove(qi);
+            }
+        }
+        tx.commit()?;
+        // Journal: what is asserted now, with its meta, and what went.
+        let mut records = String::new();
+        for (f, _) in &delta.retracted {
+            if !m.asserted.contains_key(f) {
+                records.push_str(&format!(
+                    "D {} {} {} .\n",
+                    self.terms.term(f[0]),
+                    self.terms.term(f[1]),
+                    self.terms.term(f[2])
+                ));
+            }
+        }
+        for f in delta.asserted.iter().chain(delta.refreshed.iter().map(|(f, _)| f)) {
+            if let Some(meta) = m.asserted.get(f) {
+                records.push_str("A ");
+                records.push_str(&model::fact_line(&self.terms, *f, *meta));
+                records.push('\n');
+            }
+        }
+        let change = Change {
+            asserted: self.triples(delta.asserted.iter().filter(|f| m.asserted.contains_key(*f))),
+            retracted: self.triples(delta.retracted.iter().map(|(f, _)| f).filter(|f| !m.asserted.contains_key(*f))),
+            inferred: self.triples(delta.entered.iter().filter(|f| !m.asserted.contains_key(*f))),
+            lost: self.triples(delta.left.iter()),
+        };
+        let lines = records.lines().count();
+        self.append_journal(mi, &records, lines)?;
+        let mut predicates = HashSet::new();
+        for f in &touched {
+            predicates.insert(f[1]);
+        }
+        self.models[mi].deep_dirty = true;
+        self.fire_events(mi, Some(&predicates))?;
+        Ok(change)
+    }
+
+    fn triples<'a>(&self, facts: impl Iterator<Item = &'a Fact>) -> Vec<Triple> {
+        let mut out: Vec<Triple> = facts.filter_map(|f| self.terms.triple(*f)).collect();
+        out.sort_by_cached_key(ToString::to_string);
+        out
+    }
+
+    fn append_journal(&mut self, mi: usize, records: &str, lines: usize) -> Result<(), KbError> {
+        if records.is_empty() {
+            return Ok(());
+        }
+        let dir = self.dir.join(MODELS);
+        let m = &mut self.models[mi];
+        let (_, path) = model::paths(&dir, &m.id);
+        if m.journal.is_none() {
+            std::fs::create_dir_all(&dir).map_err(KbError::io(&dir))?;
+            m.journal = Some(fsio::open_append(&path)?);
+        }
+        let journal = m.journal.as_mut().expect("opened just above");
+        model::append(journal, &path, records)?;
+        m.journal_lines += lines;
+        if m.journal_lines > 10_000.max(2 * m.asserted.len()) {
+            self.compact_model(mi)?;
+        }
+        Ok(())
+    }
+
+    /// Re-evaluates a model's subscriptions touched by `predicates` (all of
+    /// them with `None`) and calls the subscribers.
+    fn fire_events(&mut self, mi: usize, predicates: Option<&HashSet<Id>>) -> Result<(), KbError> {
+        if self.subscriptions.is_empty() {
+            return Ok(());
+        }
+        let model = self.models[mi].id.clone();
+        let dataset = self.dataset(&model);
+        let mut spent = Vec::new();
+        for sub in &mut self.subscriptions {
+            if sub.model != model || predicates.is_some_and(|p| !sub.touched_by(p)) {
+                continue;
+            }
+            let now: HashSet<Binding> = run_select(&self.store, sub.query.clone(), dataset.clone(), "subscription")?
+                .into_iter()
+                .collect();
+            let (events, done) = sub.advance(now);
+            for e in &events {
+                (sub.callback)(e);
+            }
+            if done {
+                spent.push(sub.id);
+            }
+        }
+        self.subscriptions.retain(|s| !spent.contains(&s.id));
+        Ok(())
+    }
+
+    /// Retracts every fact whose memory profile has run out.
+    fn expire_due(&mut self) -> Result<(), KbError> {
+        let now = self.clock.now_ms();
+        let mut due: BTreeMap<usize, Vec<Fact>> = BTreeMap::new();
+        while let Some(Reverse((t, mi, f))) = self.expiry.peek().copied() {
+            if t > now {
+                break;
+            }
+            self.expiry.pop();
+            let current = self.models[mi].asserted.get(&f).and_then(Meta::expires_at);
+            if current == Some(t) {
+                due.entry(mi).or_default().push(f);
+            }
+        }
+        for (mi, facts) in due {
+            let delta = self.mutate(mi, facts, Vec::new(), Profile::LongTerm);
+            self.commit(mi, delta)?;
+        }
+        Ok(())
+    }
+
+    /// Runs `fleetkb_core::reason::infer` over a model and the ontology and
+    /// keeps what it adds beyond the incremental rules as the model's
+    /// "deep" facts.
+    fn deep_pass(&mut self, mi: usize) -> Result<(), KbError> {
+        self.models[mi].deep_dirty = false;
+        if !self.full_reasoning {
+            return Ok(());
+        }
+        let mut input = self.tbox.clone();
+        input.extend(self.models[mi].asserted.keys().filter_map(|f| self.terms.triple(*f)));
+        let found: HashSet<Fact> = fleetkb_core::reason::infer(&input)
+            .iter()
+            .map(|t| self.terms.fact_of(t))
+            .filter(|f| !self.base.contains(f))
+            .collect();
+        let m = &mut self.models[mi];
+        if found == m.deep {
+            return Ok(());
+        }
+        let stale: Vec<Fact> = m.deep.difference(&found).copied().collect();
+        let fresh: Vec<Fact> = found.difference(&m.deep).copied().collect();
+        m.deep = found;
+        let mut delta = Delta::default();
+        if !stale.is_empty() {
+            let (asserted, deep) = (&m.asserted, &m.deep);
+            let keeps = |f: &Fact| asserted.contains_key(f) || deep.contains(f);
+            delta.left = rules::retract(&self.base, &mut m.closure, stale, &keeps, &self.vocab, &self.terms);
+        }
+        delta.entered = rules::saturate(&self.base, &mut m.closure, fresh, &self.vocab, &self.terms);
+        self.commit(mi, delta)?;
+        self.models[mi].deep_dirty = false;
+        Ok(())
+    }
+
+    /// The first contradiction among `facts` in a model's closure.
+    fn contradiction(&self, mi: usize, facts: &[Fact]) -> Option<Contradiction> {
+        let v = &self.vocab;
+        let view = self.view(mi);
+        let term = |id: Id| self.terms.term(id).clone();
+        for &[s, p, o] in facts {
+            if view.contains(&[p, v.type_, v.functional]) {
+                let values: BTreeSet<Id> = view.objects(s, p).collect();
+                if values.len() > 1 {
+                    let mut values: Vec<Term> = values.into_iter().map(term).collect();
+                    values.sort_by_cached_key(ToString::to_string);
+                    return Some(Contradiction::Functional {
+                        subject: term(s),
+                        property: term(p),
+                        values,
+                    });
+                }
+            }
+            if p == v.type_ {
+                if o == v.nothing {
+                    return Some(Contradiction::Unsatisfiable { subject: term(s) });
+                }
+                for d in view.objects(s, v.type_) {
+                    if view.contains(&[o, v.disjoint_with, d]) || view.contains(&[d, v.disjoint_with, o]) {
+                        return Some(Contradiction::Disjoint {
+                            subject: term(s),
+                            class: term(o),
+                            other: term(d),
+                        });
+                    }
+                }
+            }
+            for r in view.objects(p, v.range) {
+                if !self.in_range(o, r) {
+                    return Some(Contradiction::Range {
+                        subject: term(s),
+                        property: term(p),
+                        value: term(o),
+                        range: term(r),
+                    });
+                }
+            }
+        }
+        None
+    }
+
+    /// Whether a value fits a declared range: datatypes (xsd:*, rdfs:Literal)
+    /// take literals of that type, classes take resources (their
+    /// membership is checked through disjointness).
+    fn in_range(&self, value: Id, range: Id) -> bool {
+        let Term::NamedNode(r) = self.terms.term(range) else {
+            return true;
+        };
+        let is_datatype = r.as_str().starts_with(xsd::NS) || r.as_str() == "http://www.w3.org/2000/01/rdf-schema#Literal";
+        match self.terms.term(value) {
+            Term::Literal(l) => {
+                if !is_datatype {
+                    return false;
+                }
+                r.as_str() == "http://www.w3.org/2000/01/rdf-schema#Literal" || l.datatype() == r.as_ref()
+            }
+            _ => !is_datatype,
+        }
+    }
+
+    /// One term in statement syntax (`<banana01>`, `kb:Banana`).
+    fn parse_term(&self, text: &str) -> Result<Term, KbError> {
+        match self.syntax.pattern(&format!("{text} <urn:p> <urn:o>"))? {
+            [Tok::Term(t), _, _] => Ok(t),
+            _ => Err(KbError::Statement {
+                statement: text.to_owned(),
+                column: 1,
+                message: "expected a term, not a variable".into(),
+            }),
+        }
+    }
+}
+
+fn write_config(path: &Path, config: &KbConfig) -> Result<(), KbError> {
+    fsio::write_atomic(path, config.to_toml().as_bytes())?;
+    // The file may hold the robot's token.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o600)).map_err(KbError::io(path))?;
+    }
+    Ok(())
+}
+
+/// Runs a SELECT over a dataset and collects its solutions.
+fn run_select(store: &Store, mut query: PreparedSparqlQuery, dataset: Vec<GraphName>, text: &str) -> Result<Vec<Binding>, KbError> {
+    query.dataset_mut().set_default_graph(dataset);
+    let failed = |e: &dyn fmt::Display| KbError::Query {
+        query: text.to_owned(),
+        message: e.to_string(),
+    };
+    match query.on_store(store).execute().map_err(|e| failed(&e))? {
+        QueryResults::Solutions(solutions) => {
+            let mut out = Vec::new();
+            for s in solutions {
+                let s = s.map_err(|e| failed(&e))?;
+                out.push(s.iter().map(|(v, t)| (v.as_str().to_owned(), t.clone())).collect());
+            }
+            Ok(out)
+        }
+        _ => Err(failed(&"expected a SELECT query")),
+    }
+}
