@@ -6,8 +6,11 @@
 //! that set and the new one (new bindings: became true; lost bindings:
 //! became false). A subscription is re-evaluated only when a change in its
 //! model touched one of its patterns' predicates (asserted or inferred), or
-//! always when a pattern has a variable predicate. Subscribing records the
-//! current state and fires nothing for it.
+//! always when a pattern has a variable predicate. A change that only adds
+//! facts is evaluated incrementally: each pattern is bound to each added
+//! fact it matches and only those instances are queried (patterns without
+//! filters are monotone, so additions can only add bindings). Subscribing
+//! records the current state and fires nothing for it.
 
 use super::ModelId;
 use super::terms::Id;
@@ -62,6 +65,8 @@ pub(crate) struct Subscription {
     pub(crate) id: SubscriptionId,
     pub(crate) model: ModelId,
     pub(crate) query: PreparedSparqlQuery,
+    /// The patterns, to evaluate only around the facts a change added.
+    pub(crate) patterns: Vec<[super::statements::Tok; 3]>,
     /// Predicate ids of the patterns; `None` when one is a variable.
     pub(crate) predicates: Option<HashSet<Id>>,
     pub(crate) kind: EventKind,
@@ -85,6 +90,22 @@ impl Subscription {
         let lost = sorted(self.state.difference(&new).cloned().collect());
         let gained = sorted(new.difference(&self.state).cloned().collect());
         self.state = new;
+        self.emit(lost, gained)
+    }
+
+    /// Adds bindings found around added facts (those already held are no
+    /// change); the events to fire and whether the subscription is spent.
+    pub(crate) fn gain(&mut self, found: Vec<Binding>) -> (Vec<Event>, bool) {
+        let mut gained = Vec::new();
+        for b in found {
+            if self.state.insert(b.clone()) {
+                gained.push(b);
+            }
+        }
+        self.emit(Vec::new(), sorted(gained))
+    }
+
+    fn emit(&mut self, lost: Vec<Binding>, gained: Vec<Binding>) -> (Vec<Event>, bool) {
         let mut events = Vec::new();
         let wants_false = matches!(self.kind, EventKind::BecomesFalse | EventKind::Toggles);
         let wants_true = matches!(self.kind, EventKind::BecomesTrue | EventKind::Toggles);

@@ -609,7 +609,7 @@ impl Kb {
         }
         tx.commit()?;
         self.models[mi].deep_dirty = true;
-        self.fire_events(mi, None)
+        self.fire_events(mi, None, None)
     }
 
     // ----- models and their files -----------------------------------------
@@ -790,7 +790,7 @@ impl Kb {
         let (text, parsed) = self.syntax.select(&[], patterns, &[])?;
         let query = self.prepare(&text)?;
         let mut predicates = Some(HashSet::new());
-        for [_, p, _] in &parsed {
+        for [_, p, _] in parsed.iter() {
             match (p, predicates.as_mut()) {
                 (Tok::Term(t), Some(set)) => {
                     set.insert(self.terms.intern(t));
@@ -808,6 +808,7 @@ impl Kb {
             id,
             model: model.clone(),
             query,
+            patterns: parsed,
             predicates,
             kind,
             trigger,
@@ -1069,7 +1070,9 @@ impl Kb {
             predicates.insert(f[1]);
         }
         self.models[mi].deep_dirty = true;
-        self.fire_events(mi, Some(&predicates))?;
+        let additions_only = delta.retracted.is_empty() && delta.left.is_empty();
+        let added: Vec<Fact> = delta.asserted.iter().chain(&delta.entered).copied().collect();
+        self.fire_events(mi, Some(&predicates), additions_only.then_some(added.as_slice()))?;
         Ok(change)
     }
 
@@ -1100,8 +1103,9 @@ impl Kb {
     }
 
     /// Re-evaluates a model's subscriptions touched by `predicates` (all of
-    /// them with `None`) and calls the subscribers.
-    fn fire_events(&mut self, mi: usize, predicates: Option<&HashSet<Id>>) -> Result<(), KbError> {
+    /// them with `None`) and calls the subscribers. With `added`, the change
+    /// only added these facts, and subscriptions are evaluated around them.
+    fn fire_events(&mut self, mi: usize, predicates: Option<&HashSet<Id>>, added: Option<&[Fact]>) -> Result<(), KbError> {
         if self.subscriptions.is_empty() {
             return Ok(());
         }
@@ -1112,10 +1116,33 @@ impl Kb {
             if sub.model != model || predicates.is_some_and(|p| !sub.touched_by(p)) {
                 continue;
             }
-            let now: HashSet<Binding> = run_select(&self.store, sub.query.clone(), dataset.clone(), "subscription")?
-                .into_iter()
-                .collect();
-            let (events, done) = sub.advance(now);
+            let (events, done) = match added {
+                Some(facts) => {
+                    let mut found = Vec::new();
+                    for pattern in &sub.patterns {
+                        for f in facts {
+                            let Some(bound) = unify(pattern, *f, &self.terms) else {
+                                continue;
+                            };
+                            let mut q = sub.query.clone();
+                            for (var, term) in &bound {
+                                q = q.substitute_variable(oxigraph::sparql::Variable::new_unchecked(var.as_str()), term.clone());
+                            }
+                            for mut b in run_select(&self.store, q, dataset.clone(), "subscription")? {
+                                b.extend(bound.iter().map(|(k, v)| (k.clone(), v.clone())));
+                                found.push(b);
+                            }
+                        }
+                    }
+                    sub.gain(found)
+                }
+                None => {
+                    let now: HashSet<Binding> = run_select(&self.store, sub.query.clone(), dataset.clone(), "subscription")?
+                        .into_iter()
+                        .collect();
+                    sub.advance(now)
+                }
+            };
             for e in &events {
                 (sub.callback)(e);
             }
@@ -1258,6 +1285,24 @@ impl Kb {
             }),
         }
     }
+}
+
+/// The variable bindings that make a pattern equal to a fact, if any.
+fn unify(pattern: &[Tok; 3], f: Fact, terms: &Interner) -> Option<Vec<(String, Term)>> {
+    let mut bound: Vec<(String, Term)> = Vec::new();
+    for (tok, id) in pattern.iter().zip(f) {
+        let term = terms.term(id);
+        match tok {
+            Tok::Term(t) if t == term => {}
+            Tok::Term(_) => return None,
+            Tok::Var(v) => match bound.iter().find(|(name, _)| name == v) {
+                Some((_, t)) if t != term => return None,
+                Some(_) => {}
+                None => bound.push((v.clone(), term.clone())),
+            },
+        }
+    }
+    Some(bound)
 }
 
 fn write_config(path: &Path, config: &KbConfig) -> Result<(), KbError> {
