@@ -19,7 +19,16 @@ use std::time::{Duration, Instant};
 
 const KB: &str = "https://w3id.org/fleetkb#";
 const BASE: &str = "https://kb.example.org/demo/";
-const CLASSES: [&str; 8] = ["Mug", "Cup", "Plate", "Banana", "Apple", "VideoTape", "Box", "Bottle"];
+const CLASSES: [&str; 8] = [
+    "Mug",
+    "Cup",
+    "Plate",
+    "Banana",
+    "Apple",
+    "VideoTape",
+    "Box",
+    "Bottle",
+];
 const COLOURS: [&str; 5] = ["red", "green", "blue", "yellow", "white"];
 
 fn tbox() -> String {
@@ -46,7 +55,10 @@ fn statements(objects: usize, tables: usize) -> Vec<String> {
         let o = format!("<obj{i}>");
         out.push(format!("{o} a kb:{}", CLASSES[i % CLASSES.len()]));
         out.push(format!("{o} kb:isOn <table{}>", i % tables));
-        out.push(format!("{o} kb:hasColor kb:{}", COLOURS[(i / 3) % COLOURS.len()]));
+        out.push(format!(
+            "{o} kb:hasColor kb:{}",
+            COLOURS[(i / 3) % COLOURS.len()]
+        ));
         out.push(format!("{o} kb:weight {}", 50 + (i * 37) % 400));
         out.push(format!("{o} kb:isVisible {}", i % 4 != 0));
         if i % 10 == 0 && i + 1 < objects {
@@ -68,7 +80,11 @@ fn us(d: Duration) -> f64 {
 
 fn report(name: &str, samples: Vec<Duration>, budget_ms: f64) -> Duration {
     let (p50, p90, p99) = percentiles(samples);
-    let verdict = if us(p50) < budget_ms * 1000.0 { "ok" } else { "OVER BUDGET" };
+    let verdict = if us(p50) < budget_ms * 1000.0 {
+        "ok"
+    } else {
+        "OVER BUDGET"
+    };
     println!(
         "{name:<48} p50 {:>9.1} us  p90 {:>9.1} us  p99 {:>9.1} us  (budget p50 < {budget_ms} ms: {verdict})",
         us(p50),
@@ -115,7 +131,10 @@ fn main() {
     let start = Instant::now();
     drop(kb);
     let mut kb = Kb::open(dir.path(), Arc::new(clock.clone())).expect("reopen");
-    println!("reopen (snapshot + journal, re-reasoning): {:.2} s", start.elapsed().as_secs_f64());
+    println!(
+        "reopen (snapshot + journal, re-reasoning): {:.2} s",
+        start.elapsed().as_secs_f64()
+    );
 
     // 1. find with two patterns.
     let mut samples = Vec::with_capacity(iterations);
@@ -129,7 +148,10 @@ fn main() {
         samples.push(start.elapsed());
         hits += found.len();
     }
-    println!("  (find returned {:.1} bindings on average; Tableware comes from inference)", hits as f64 / iterations as f64);
+    println!(
+        "  (find returned {:.1} bindings on average; Tableware comes from inference)",
+        hits as f64 / iterations as f64
+    );
     let find_p50 = report("find: ?x isOn <tableN> . ?x a Tableware", samples, 1.0);
 
     // 1b. find with a filter.
@@ -141,7 +163,11 @@ fn main() {
             .expect("find");
         samples.push(start.elapsed());
     }
-    report("find: ?x isOn <tableN> . ?x weight ?w, w < 150", samples, 1.0);
+    report(
+        "find: ?x isOn <tableN> . ?x weight ?w, w < 150",
+        samples,
+        1.0,
+    );
 
     // 2. SPARQL over the model.
     let mut samples = Vec::with_capacity(iterations);
@@ -182,9 +208,25 @@ fn main() {
     // 3. Add a fact, see its inferences and events. Ten subscriptions on
     // different patterns; the one on Tableware fires through inference.
     let fired = Arc::new(AtomicUsize::new(0));
-    for p in ["kb:looksAt", "kb:pointsAt", "kb:canReach", "kb:isIn", "kb:isNear", "kb:isFar", "kb:isBehind", "kb:isLeftOf", "kb:isRightOf"] {
-        kb.subscribe(&me, &[&format!("?a {p} ?b")], EventKind::BecomesTrue, Trigger::Repeat, Box::new(|_| {}))
-            .expect("subscribe");
+    for p in [
+        "kb:looksAt",
+        "kb:pointsAt",
+        "kb:canReach",
+        "kb:isIn",
+        "kb:isNear",
+        "kb:isFar",
+        "kb:isBehind",
+        "kb:isLeftOf",
+        "kb:isRightOf",
+    ] {
+        kb.subscribe(
+            &me,
+            &[&format!("?a {p} ?b")],
+            EventKind::BecomesTrue,
+            Trigger::Repeat,
+            Box::new(|_| {}),
+        )
+        .expect("subscribe");
     }
     let counter = Arc::clone(&fired);
     kb.subscribe(
@@ -201,9 +243,16 @@ fn main() {
     let mut inferred_seen = 0;
     for i in 0..iterations {
         let o = format!("<new{i}>");
-        kb.add(&me, &[&format!("{o} kb:isOn <newtable>")], Profile::ShortTerm).expect("add");
+        kb.add(
+            &me,
+            &[&format!("{o} kb:isOn <newtable>")],
+            Profile::ShortTerm,
+        )
+        .expect("add");
         let start = Instant::now();
-        let change = kb.add(&me, &[&format!("{o} a kb:Mug")], Profile::ShortTerm).expect("add");
+        let change = kb
+            .add(&me, &[&format!("{o} a kb:Mug")], Profile::ShortTerm)
+            .expect("add");
         samples.push(start.elapsed());
         inferred_seen += change.inferred.len();
     }
@@ -239,7 +288,9 @@ fn main() {
     let store = Store::new().expect("store");
     let g = GraphName::NamedNode(NamedNode::new_unchecked(format!("{BASE}bare")));
     let mut quads = Vec::new();
-    let closure = kb.query_model(&me, "CONSTRUCT { ?s ?p ?o } WHERE { ?s ?p ?o }").expect("construct");
+    let closure = kb
+        .query_model(&me, "CONSTRUCT { ?s ?p ?o } WHERE { ?s ?p ?o }")
+        .expect("construct");
     if let QueryResults::Graph(triples) = closure {
         for t in triples {
             let t = t.expect("triple");
@@ -264,7 +315,11 @@ fn main() {
         }
         samples.push(start.elapsed());
     }
-    let bare_p50 = report("baseline: same query on a bare oxigraph store", samples, 1.0);
+    let bare_p50 = report(
+        "baseline: same query on a bare oxigraph store",
+        samples,
+        1.0,
+    );
     println!(
         "ratios: find / bare query = {:.2}; add+events / find = {:.2}",
         us(find_p50) / us(bare_p50),

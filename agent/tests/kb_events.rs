@@ -30,7 +30,10 @@ fn recorder() -> (Log, fleetkb_agent::kb::Callback) {
         let mut vals: Vec<String> = e
             .bindings
             .iter()
-            .flat_map(|b| b.iter().map(|(k, v)| format!("{k}={}", short(&v.to_string()))))
+            .flat_map(|b| {
+                b.iter()
+                    .map(|(k, v)| format!("{k}={}", short(&v.to_string())))
+            })
             .collect();
         vals.sort();
         sink.lock().expect("log lock").push((e.became_true, vals));
@@ -64,27 +67,81 @@ fn events_fire_on_true_false_and_toggle_once_or_repeatedly() {
     let (f_log, f_cb) = recorder();
     let (g_log, g_cb) = recorder();
     let (o_log, o_cb) = recorder();
-    kb.subscribe(&me, &on_table, EventKind::BecomesTrue, Trigger::Repeat, t_cb).expect("sub");
-    kb.subscribe(&me, &on_table, EventKind::BecomesFalse, Trigger::Repeat, f_cb).expect("sub");
-    kb.subscribe(&me, &on_table, EventKind::Toggles, Trigger::Repeat, g_cb).expect("sub");
-    let once = kb.subscribe(&me, &on_table, EventKind::BecomesTrue, Trigger::Once, o_cb).expect("sub");
+    kb.subscribe(
+        &me,
+        &on_table,
+        EventKind::BecomesTrue,
+        Trigger::Repeat,
+        t_cb,
+    )
+    .expect("sub");
+    kb.subscribe(
+        &me,
+        &on_table,
+        EventKind::BecomesFalse,
+        Trigger::Repeat,
+        f_cb,
+    )
+    .expect("sub");
+    kb.subscribe(&me, &on_table, EventKind::Toggles, Trigger::Repeat, g_cb)
+        .expect("sub");
+    let once = kb
+        .subscribe(&me, &on_table, EventKind::BecomesTrue, Trigger::Once, o_cb)
+        .expect("sub");
 
     // (step, expected true-log, false-log, toggle-log, once-log)
     type Step<'a> = (&'a str, &'a [(bool, &'a [&'a str])]);
     let steps: &[(&str, Step, Step, Step, Step)] = &[
-        ("add box", ("t", &[(true, &["x=cardBoardBox"])]), ("f", &[]), ("g", &[(true, &["x=cardBoardBox"])]), ("o", &[(true, &["x=cardBoardBox"])])),
+        (
+            "add box",
+            ("t", &[(true, &["x=cardBoardBox"])]),
+            ("f", &[]),
+            ("g", &[(true, &["x=cardBoardBox"])]),
+            ("o", &[(true, &["x=cardBoardBox"])]),
+        ),
         ("add again", ("t", &[]), ("f", &[]), ("g", &[]), ("o", &[])),
-        ("add toolbox", ("t", &[(true, &["x=toolbox"])]), ("f", &[]), ("g", &[(true, &["x=toolbox"])]), ("o", &[])),
+        (
+            "add toolbox",
+            ("t", &[(true, &["x=toolbox"])]),
+            ("f", &[]),
+            ("g", &[(true, &["x=toolbox"])]),
+            ("o", &[]),
+        ),
         ("unrelated", ("t", &[]), ("f", &[]), ("g", &[]), ("o", &[])),
-        ("remove box", ("t", &[]), ("f", &[(false, &["x=cardBoardBox"])]), ("g", &[(false, &["x=cardBoardBox"])]), ("o", &[])),
+        (
+            "remove box",
+            ("t", &[]),
+            ("f", &[(false, &["x=cardBoardBox"])]),
+            ("g", &[(false, &["x=cardBoardBox"])]),
+            ("o", &[]),
+        ),
     ];
     for (step, t, f, g, o) in steps {
         match *step {
-            "add box" => { kb.add(&me, &["<cardBoardBox> kb:isOn <table>"], Profile::LongTerm).expect("add"); }
-            "add again" => { kb.add(&me, &["<cardBoardBox> kb:isOn <table>"], Profile::LongTerm).expect("add"); }
-            "add toolbox" => { kb.add(&me, &["<toolbox> kb:isOn <table>"], Profile::LongTerm).expect("add"); }
-            "unrelated" => { kb.add(&me, &["<toolbox> kb:isNextTo <videoTape1>"], Profile::LongTerm).expect("add"); }
-            "remove box" => { kb.remove(&me, &["<cardBoardBox> kb:isOn <table>"]).expect("remove"); }
+            "add box" => {
+                kb.add(&me, &["<cardBoardBox> kb:isOn <table>"], Profile::LongTerm)
+                    .expect("add");
+            }
+            "add again" => {
+                kb.add(&me, &["<cardBoardBox> kb:isOn <table>"], Profile::LongTerm)
+                    .expect("add");
+            }
+            "add toolbox" => {
+                kb.add(&me, &["<toolbox> kb:isOn <table>"], Profile::LongTerm)
+                    .expect("add");
+            }
+            "unrelated" => {
+                kb.add(
+                    &me,
+                    &["<toolbox> kb:isNextTo <videoTape1>"],
+                    Profile::LongTerm,
+                )
+                .expect("add");
+            }
+            "remove box" => {
+                kb.remove(&me, &["<cardBoardBox> kb:isOn <table>"])
+                    .expect("remove");
+            }
             other => unreachable!("{other}"),
         }
         for (log, (name, want)) in [(&t_log, t), (&f_log, f), (&g_log, g), (&o_log, o)] {
@@ -95,7 +152,12 @@ fn events_fire_on_true_false_and_toggle_once_or_repeatedly() {
     // The once-subscription is spent.
     assert!(!kb.unsubscribe(once));
     // Events of another model do not reach this one's subscribers.
-    kb.add(&ModelId::new("tom").expect("id"), &["<x> kb:isOn <table>"], Profile::LongTerm).expect("add");
+    kb.add(
+        &ModelId::new("tom").expect("id"),
+        &["<x> kb:isOn <table>"],
+        Profile::LongTerm,
+    )
+    .expect("add");
     assert!(take(&t_log).is_empty());
 }
 
@@ -106,12 +168,30 @@ fn events_fire_when_a_pattern_becomes_true_through_inference() {
     let jerry = ModelId::new("jerry").expect("id");
     // The seed 001 rule: pointsAt and looksAt give focusesOn.
     let (log, cb) = recorder();
-    kb.subscribe(&jerry, &["<jerry> kb:focusesOn ?obj"], EventKind::Toggles, Trigger::Repeat, cb).expect("sub");
-    kb.add(&jerry, &["<jerry> kb:pointsAt <cardBoardBox>"], Profile::LongTerm).expect("add");
+    kb.subscribe(
+        &jerry,
+        &["<jerry> kb:focusesOn ?obj"],
+        EventKind::Toggles,
+        Trigger::Repeat,
+        cb,
+    )
+    .expect("sub");
+    kb.add(
+        &jerry,
+        &["<jerry> kb:pointsAt <cardBoardBox>"],
+        Profile::LongTerm,
+    )
+    .expect("add");
     assert!(take(&log).is_empty(), "pointing alone is not focusing");
-    kb.add(&jerry, &["<jerry> kb:looksAt <cardBoardBox>"], Profile::LongTerm).expect("add");
+    kb.add(
+        &jerry,
+        &["<jerry> kb:looksAt <cardBoardBox>"],
+        Profile::LongTerm,
+    )
+    .expect("add");
     assert_eq!(take(&log), vec![ev(true, &["obj=cardBoardBox"])]);
-    kb.remove(&jerry, &["<jerry> kb:pointsAt <cardBoardBox>"]).expect("remove");
+    kb.remove(&jerry, &["<jerry> kb:pointsAt <cardBoardBox>"])
+        .expect("remove");
     assert_eq!(take(&log), vec![ev(false, &["obj=cardBoardBox"])]);
 
     // Class inheritance: an event on a superclass fires when the subclass
@@ -119,19 +199,49 @@ fn events_fire_when_a_pattern_becomes_true_through_inference() {
     let me = kb.me();
     let t = "<http://example.org/test#";
     let (log, cb) = recorder();
-    kb.subscribe(&me, &[&format!("?x a {t}Tableware>")], EventKind::BecomesTrue, Trigger::Once, cb).expect("sub");
-    kb.add(&me, &[&format!("<obj01> a {t}Mug>")], Profile::LongTerm).expect("add");
+    kb.subscribe(
+        &me,
+        &[&format!("?x a {t}Tableware>")],
+        EventKind::BecomesTrue,
+        Trigger::Once,
+        cb,
+    )
+    .expect("sub");
+    kb.add(&me, &[&format!("<obj01> a {t}Mug>")], Profile::LongTerm)
+        .expect("add");
     assert!(take(&log).is_empty());
-    kb.add(&me, &[&format!("{t}Mug> rdfs:subClassOf {t}Tableware>")], Profile::LongTerm).expect("add");
+    kb.add(
+        &me,
+        &[&format!("{t}Mug> rdfs:subClassOf {t}Tableware>")],
+        Profile::LongTerm,
+    )
+    .expect("add");
     assert_eq!(take(&log), vec![ev(true, &["x=obj01"])]);
 
     // Over the ontology: the event on kb:Tableware fires for a kb:Mug once
     // Mug is known to be Tableware, whichever way the KB learns it.
     let (log, cb) = recorder();
-    kb.subscribe(&me, &["?x a kb:Tableware"], EventKind::BecomesTrue, Trigger::Repeat, cb).expect("sub");
-    kb.add(&me, &["<obj02> a kb:Mug", "kb:Mug rdfs:subClassOf kb:Tableware"], Profile::LongTerm).expect("add");
+    kb.subscribe(
+        &me,
+        &["?x a kb:Tableware"],
+        EventKind::BecomesTrue,
+        Trigger::Repeat,
+        cb,
+    )
+    .expect("sub");
+    kb.add(
+        &me,
+        &["<obj02> a kb:Mug", "kb:Mug rdfs:subClassOf kb:Tableware"],
+        Profile::LongTerm,
+    )
+    .expect("add");
     let fired = take(&log);
-    assert!(fired.iter().any(|(t, v)| *t && v.contains(&"x=obj02".to_owned())), "{fired:?}");
+    assert!(
+        fired
+            .iter()
+            .any(|(t, v)| *t && v.contains(&"x=obj02".to_owned())),
+        "{fired:?}"
+    );
 }
 
 #[test]
@@ -139,12 +249,25 @@ fn memory_profiles_expire_on_the_injected_clock() {
     let clock = ManualClock::new(1_000_000);
     let (_dir, mut kb) = kb_with(&clock);
     let me = kb.me();
-    kb.add(&me, &["<tom> kb:looksAt <vt1>"], Profile::ShortTerm).expect("add");
-    kb.add(&me, &["<tom> kb:pointsAt <vt1>"], Profile::Episodic).expect("add");
-    kb.add(&me, &["<vt1> a kb:VideoTape"], Profile::LongTerm).expect("add");
+    kb.add(&me, &["<tom> kb:looksAt <vt1>"], Profile::ShortTerm)
+        .expect("add");
+    kb.add(&me, &["<tom> kb:pointsAt <vt1>"], Profile::Episodic)
+        .expect("add");
+    kb.add(&me, &["<vt1> a kb:VideoTape"], Profile::LongTerm)
+        .expect("add");
     let (log, cb) = recorder();
-    kb.subscribe(&me, &["<tom> kb:focusesOn ?o"], EventKind::BecomesFalse, Trigger::Repeat, cb).expect("sub");
-    assert!(kb.exists(&me, &["<tom> kb:focusesOn <vt1>"]).expect("exists"));
+    kb.subscribe(
+        &me,
+        &["<tom> kb:focusesOn ?o"],
+        EventKind::BecomesFalse,
+        Trigger::Repeat,
+        cb,
+    )
+    .expect("sub");
+    assert!(
+        kb.exists(&me, &["<tom> kb:focusesOn <vt1>"])
+            .expect("exists")
+    );
 
     // (advance by seconds, then: looksAt?, pointsAt?, type?, focus events)
     let steps: &[(u64, bool, bool, bool, usize)] = &[
@@ -157,9 +280,21 @@ fn memory_profiles_expire_on_the_injected_clock() {
     for (i, (secs, looks, points, typed, events)) in steps.iter().enumerate() {
         clock.advance(Duration::from_secs(*secs));
         kb.tick().expect("tick");
-        assert_eq!(kb.exists(&me, &["<tom> kb:looksAt <vt1>"]).expect("q"), *looks, "step {i}: looksAt");
-        assert_eq!(kb.exists(&me, &["<tom> kb:pointsAt <vt1>"]).expect("q"), *points, "step {i}: pointsAt");
-        assert_eq!(kb.exists(&me, &["<vt1> a kb:VideoTape"]).expect("q"), *typed, "step {i}: type");
+        assert_eq!(
+            kb.exists(&me, &["<tom> kb:looksAt <vt1>"]).expect("q"),
+            *looks,
+            "step {i}: looksAt"
+        );
+        assert_eq!(
+            kb.exists(&me, &["<tom> kb:pointsAt <vt1>"]).expect("q"),
+            *points,
+            "step {i}: pointsAt"
+        );
+        assert_eq!(
+            kb.exists(&me, &["<vt1> a kb:VideoTape"]).expect("q"),
+            *typed,
+            "step {i}: type"
+        );
         assert_eq!(take(&log).len(), *events, "step {i}: became-false events");
     }
 }
@@ -169,17 +304,30 @@ fn re_adding_a_fact_refreshes_it_and_never_shortens_it() {
     let clock = ManualClock::new(0);
     let (_dir, mut kb) = kb_with(&clock);
     let me = kb.me();
-    kb.add(&me, &["<tom> kb:isVisible true"], Profile::ShortTerm).expect("add");
+    kb.add(&me, &["<tom> kb:isVisible true"], Profile::ShortTerm)
+        .expect("add");
     clock.advance(Duration::from_secs(8));
-    kb.add(&me, &["<tom> kb:isVisible true"], Profile::ShortTerm).expect("refresh");
+    kb.add(&me, &["<tom> kb:isVisible true"], Profile::ShortTerm)
+        .expect("refresh");
     clock.advance(Duration::from_secs(8));
     // Expiry is lazy too: no tick needed.
-    assert!(kb.exists(&me, &["<tom> kb:isVisible true"]).expect("q"), "refreshed at 8 s");
+    assert!(
+        kb.exists(&me, &["<tom> kb:isVisible true"]).expect("q"),
+        "refreshed at 8 s"
+    );
     clock.advance(Duration::from_secs(3));
-    assert!(!kb.exists(&me, &["<tom> kb:isVisible true"]).expect("q"), "expired at 18 s");
+    assert!(
+        !kb.exists(&me, &["<tom> kb:isVisible true"]).expect("q"),
+        "expired at 18 s"
+    );
 
-    kb.add(&me, &["<table> a kb:Table"], Profile::LongTerm).expect("add");
-    kb.add(&me, &["<table> a kb:Table"], Profile::ShortTerm).expect("add short");
+    kb.add(&me, &["<table> a kb:Table"], Profile::LongTerm)
+        .expect("add");
+    kb.add(&me, &["<table> a kb:Table"], Profile::ShortTerm)
+        .expect("add short");
     clock.advance(Duration::from_secs(3600));
-    assert!(kb.exists(&me, &["<table> a kb:Table"]).expect("q"), "long term stays long term");
+    assert!(
+        kb.exists(&me, &["<table> a kb:Table"]).expect("q"),
+        "long term stays long term"
+    );
 }

@@ -90,6 +90,16 @@ fn local(t: &Term) -> String {
     }
 }
 
+fn contradiction<T>(r: &Result<T, KbError>) -> Option<&Contradiction> {
+    match r {
+        Err(KbError::Contradiction { contradiction, .. }) => Some(contradiction),
+        _ => None,
+    }
+}
+
+/// (label, language, expected (local name, kind) pairs)
+type LookupCase<'a> = (&'a str, Option<&'a str>, &'a [(&'a str, ResourceKind)]);
+
 fn locals(terms: &[Term]) -> Vec<String> {
     terms.iter().map(local).collect()
 }
@@ -144,12 +154,16 @@ fn the_banana_is_yellow_or_green_and_banane_finds_the_class() {
     assert_eq!(names(&found, "obj"), ["banana02"]);
 
     // Label lookup by language.
-    let cases: &[(&str, Option<&str>, &[(&str, ResourceKind)])] = &[
+    let cases: &[LookupCase] = &[
         ("banane", Some("fr"), &[("Banana", ResourceKind::Class)]),
         ("Banane", None, &[("Banana", ResourceKind::Class)]),
         ("plátano", Some("es"), &[("Banana", ResourceKind::Class)]),
         ("banane", Some("en"), &[]),
-        ("has colour", Some("en"), &[("hasColor", ResourceKind::Property)]),
+        (
+            "has colour",
+            Some("en"),
+            &[("hasColor", ResourceKind::Property)],
+        ),
     ];
     for (label, lang, expected) in cases {
         let got: Vec<(String, ResourceKind)> = kb
@@ -159,14 +173,22 @@ fn the_banana_is_yellow_or_green_and_banane_finds_the_class() {
             .map(|f| (local(&f.resource), f.kind))
             .filter(|(name, _)| expected.iter().any(|(e, _)| e == name) || expected.is_empty())
             .collect();
-        let want: Vec<(String, ResourceKind)> =
-            expected.iter().map(|(n, k)| ((*n).to_owned(), *k)).collect();
+        let want: Vec<(String, ResourceKind)> = expected
+            .iter()
+            .map(|(n, k)| ((*n).to_owned(), *k))
+            .collect();
         assert_eq!(got, want, "lookup {label:?} @{lang:?}");
     }
     // An instance found by its label is an instance.
-    kb.add(&me, &["<banana01> rdfs:label \"Rosie's banana\"@en"], Profile::LongTerm)
-        .expect("label");
-    let found = kb.lookup(&me, "rosie's banana", Some("en")).expect("lookup");
+    kb.add(
+        &me,
+        &["<banana01> rdfs:label \"Rosie's banana\"@en"],
+        Profile::LongTerm,
+    )
+    .expect("label");
+    let found = kb
+        .lookup(&me, "rosie's banana", Some("en"))
+        .expect("lookup");
     assert_eq!(found.len(), 1);
     assert_eq!(found[0].kind, ResourceKind::Instance);
 
@@ -179,7 +201,10 @@ fn the_banana_is_yellow_or_green_and_banane_finds_the_class() {
         .common_ancestors(&me, "<banana01>", "<banana02>")
         .expect("ancestors");
     assert!(ancestors.contains(&iri("kb:Banana")), "{ancestors:?}");
-    assert!(!ancestors.contains(&iri("kb:Food")), "only the most specific: {ancestors:?}");
+    assert!(
+        !ancestors.contains(&iri("kb:Food")),
+        "only the most specific: {ancestors:?}"
+    );
 }
 
 #[test]
@@ -204,14 +229,19 @@ fn moving_to_london_models_hold_contradictory_beliefs() {
         "<videoTape2> kb:isIn <cardBoardBox>",
     ];
     for m in [&me, &tom] {
-        kb.add(m, &shared, Profile::LongTerm).expect("initial situation");
+        kb.add(m, &shared, Profile::LongTerm)
+            .expect("initial situation");
         kb.add(m, &["<videoTape1> kb:isVisible true"], Profile::LongTerm)
             .expect("visible");
     }
     kb.add(&me, &["<videoTape2> kb:isVisible true"], Profile::LongTerm)
         .expect("robot sees tape 2");
-    kb.add(&tom, &["<videoTape2> kb:isVisible false"], Profile::LongTerm)
-        .expect("tom does not");
+    kb.add(
+        &tom,
+        &["<videoTape2> kb:isVisible false"],
+        Profile::LongTerm,
+    )
+    .expect("tom does not");
 
     // "Jido, can you give me the video tape": ambiguous for the robot...
     let tapes = ["?obj a kb:VideoTape", "?obj kb:isVisible true"];
@@ -249,12 +279,11 @@ fn moving_to_london_models_hold_contradictory_beliefs() {
 
     // A second isVisible value in one model is refused by safe_add...
     let refused = kb.safe_add(&tom, &["<videoTape2> kb:isVisible true"], Profile::LongTerm);
-    match refused {
-        Err(KbError::Contradiction {
-            contradiction: Contradiction::Functional { property, values, .. },
-            ..
+    match contradiction(&refused) {
+        Some(Contradiction::Functional {
+            property, values, ..
         }) => {
-            assert_eq!(property, iri("kb:isVisible"));
+            assert_eq!(*property, iri("kb:isVisible"));
             assert_eq!(values.len(), 2);
         }
         other => panic!("expected a functional-property refusal, got {other:?}"),
@@ -281,14 +310,22 @@ fn naming_dialogue_mug_is_a_tableware() {
     let (_dir, mut kb) = kb_with(&clock);
     let me = kb.me();
     // rosie: What is the name of the white cluster on the table?  human: "Rosie's mug"
-    kb.add(&me, &["<obj01> rdfs:label \"Rosie's mug\""], Profile::LongTerm)
-        .expect("label");
+    kb.add(
+        &me,
+        &["<obj01> rdfs:label \"Rosie's mug\""],
+        Profile::LongTerm,
+    )
+    .expect("label");
     // What kind of object is "Rosie's mug"?  human: Mug
     kb.add(&me, &["<obj01> a kb:Mug"], Profile::LongTerm)
         .expect("type");
     // What is a Mug?  human: Tableware
     let change = kb
-        .safe_add(&me, &["kb:Mug rdfs:subClassOf kb:Tableware"], Profile::LongTerm)
+        .safe_add(
+            &me,
+            &["kb:Mug rdfs:subClassOf kb:Tableware"],
+            Profile::LongTerm,
+        )
         .expect("Mug is a Tableware");
     assert_eq!(change.asserted.len(), 1);
     let instances = kb.instances_of(&me, "kb:Tableware").expect("instances");
@@ -322,7 +359,10 @@ fn naming_dialogue_mug_is_a_tableware() {
     let class_ancestors = kb
         .common_ancestors(&me, "kb:Mug", "kb:Computer")
         .expect("ancestors");
-    assert!(class_ancestors.contains(&iri("kb:Artifact")), "{class_ancestors:?}");
+    assert!(
+        class_ancestors.contains(&iri("kb:Artifact")),
+        "{class_ancestors:?}"
+    );
 }
 
 #[test]
@@ -347,8 +387,16 @@ fn find_takes_partial_statements_and_filters() {
         (&["?x kb:isOn <table>"], &[], &["a", "b"]),
         (&["?x kb:weight ?w"], &["w < 150"], &["a", "c"]),
         (&["?x kb:weight ?w"], &["?w < 150"], &["a", "c"]),
-        (&["?x kb:isOn <table>", "?x kb:weight ?w"], &["weight_ok(w)"], &[]),
-        (&["?x kb:isOn <table>", "?x kb:weight ?w"], &["w >= 150"], &["b"]),
+        (
+            &["?x kb:isOn <table>", "?x kb:weight ?w"],
+            &["weight_ok(w)"],
+            &[],
+        ),
+        (
+            &["?x kb:isOn <table>", "?x kb:weight ?w"],
+            &["w >= 150"],
+            &["b"],
+        ),
         (&["?x kb:isOn ?y"], &["?y = <shelf>"], &["c"]),
     ];
     for (patterns, filters, expected) in cases {
@@ -365,13 +413,18 @@ fn find_takes_partial_statements_and_filters() {
     // Bad statements are errors that say why, not empty results.
     for bad in ["?x isOn <table>", "?x kb:isOn", "?x unknown:p ?y"] {
         assert!(
-            matches!(kb.find(&me, &[], &[bad], &[]), Err(KbError::Statement { .. })),
+            matches!(
+                kb.find(&me, &[], &[bad], &[]),
+                Err(KbError::Statement { .. })
+            ),
             "{bad}"
         );
     }
     // Pattern removal: every asserted fact it matches.
     kb.remove(&me, &["?x kb:isOn <table>"]).expect("remove");
-    let left = kb.find(&me, &["?x"], &["?x kb:isOn ?y"], &[]).expect("find");
+    let left = kb
+        .find(&me, &["?x"], &["?x kb:isOn ?y"], &[])
+        .expect("find");
     assert_eq!(names(&left, "x"), ["c"]);
 }
 
@@ -390,36 +443,33 @@ fn safe_add_refuses_what_the_ontology_forbids() {
     );
     assert!(
         matches!(
-            refused,
-            Err(KbError::Contradiction {
-                contradiction: Contradiction::Disjoint { .. },
-                ..
-            })
+            contradiction(&refused),
+            Some(Contradiction::Disjoint { .. })
         ),
         "{refused:?}"
     );
     // isVisible ranges over booleans.
     let refused = kb.safe_add(&me, &["<banana01> kb:isVisible \"yes\""], Profile::LongTerm);
     assert!(
-        matches!(
-            refused,
-            Err(KbError::Contradiction {
-                contradiction: Contradiction::Range { .. },
-                ..
-            })
-        ),
+        matches!(contradiction(&refused), Some(Contradiction::Range { .. })),
         "{refused:?}"
     );
     // Nothing of the refused statements stayed, inferred or asserted.
     let classes = locals(&kb.classes_of(&me, "<banana01>").expect("classes"));
     assert!(!classes.contains(&"Vehicle".to_owned()), "{classes:?}");
-    assert!(kb.find(&me, &[], &["<banana01> kb:isVisible ?v"], &[]).expect("find").is_empty());
+    assert!(
+        kb.find(&me, &[], &["<banana01> kb:isVisible ?v"], &[])
+            .expect("find")
+            .is_empty()
+    );
     // A consistent safe add goes through; plain add does not check.
     kb.safe_add(&me, &["<banana01> kb:isVisible true"], Profile::LongTerm)
         .expect("consistent");
     kb.add(&me, &["<banana01> kb:isVisible false"], Profile::LongTerm)
         .expect("plain add stores contradictions");
-    let values = kb.find(&me, &["?v"], &["<banana01> kb:isVisible ?v"], &[]).expect("find");
+    let values = kb
+        .find(&me, &["?v"], &["<banana01> kb:isVisible ?v"], &[])
+        .expect("find");
     assert_eq!(values.len(), 2);
 }
 
@@ -442,17 +492,26 @@ fn removal_takes_away_inferences_that_no_longer_hold() {
     )
     .expect("add");
     let thing = format!("{t}Thing>");
-    assert_eq!(locals(&kb.instances_of(&me, &thing).expect("instances")), ["w1"]);
+    assert_eq!(
+        locals(&kb.instances_of(&me, &thing).expect("instances")),
+        ["w1"]
+    );
     // w1 is still a Gadget (asserted) after the Widget link goes, so still a Thing.
     kb.remove(&me, &[&format!("{t}Widget> rdfs:subClassOf {t}Gadget>")])
         .expect("remove");
-    assert_eq!(locals(&kb.instances_of(&me, &thing).expect("instances")), ["w1"]);
+    assert_eq!(
+        locals(&kb.instances_of(&me, &thing).expect("instances")),
+        ["w1"]
+    );
     let change = kb
         .remove(&me, &[&format!("<w1> a {t}Gadget>")])
         .expect("remove");
     assert!(kb.instances_of(&me, &thing).expect("instances").is_empty());
     assert_eq!(change.retracted.len(), 1);
-    assert!(change.lost.iter().any(|t| t.to_string().contains("Thing")), "{change:?}");
+    assert!(
+        change.lost.iter().any(|t| t.to_string().contains("Thing")),
+        "{change:?}"
+    );
     // Symmetric pairs go together.
     assert!(kb.exists(&me, &["<b> kb:isNextTo <a>"]).expect("exists"));
     kb.remove(&me, &["<a> kb:isNextTo <b>"]).expect("remove");
@@ -466,8 +525,12 @@ fn sparql_sees_every_model_and_each_one_apart() {
     let (_dir, mut kb) = kb_with(&clock);
     let me = kb.me();
     let tom = model("tom");
-    kb.add(&me, &["<vt2> kb:isVisible true", "<vt2> a kb:VideoTape"], Profile::LongTerm)
-        .expect("add");
+    kb.add(
+        &me,
+        &["<vt2> kb:isVisible true", "<vt2> a kb:VideoTape"],
+        Profile::LongTerm,
+    )
+    .expect("add");
     kb.add(&tom, &["<vt2> kb:isVisible false"], Profile::LongTerm)
         .expect("add");
     let count = |kb: &mut Kb, q: &str| -> usize {
@@ -476,7 +539,13 @@ fn sparql_sees_every_model_and_each_one_apart() {
             _ => panic!("select"),
         }
     };
-    assert_eq!(count(&mut kb, "SELECT ?v WHERE { <https://kb.example.org/demo/vt2> kb:isVisible ?v }"), 2);
+    assert_eq!(
+        count(
+            &mut kb,
+            "SELECT ?v WHERE { <https://kb.example.org/demo/vt2> kb:isVisible ?v }"
+        ),
+        2
+    );
     let in_tom = format!(
         "SELECT ?v WHERE {{ GRAPH {} {{ ?x kb:isVisible ?v }} }}",
         kb.model_graph(&tom)
@@ -487,10 +556,19 @@ fn sparql_sees_every_model_and_each_one_apart() {
         "ASK {{ GRAPH {} {{ <https://kb.example.org/demo/vt2> a kb:Artifact }} }}",
         kb.inferred_graph(&me)
     );
-    assert!(matches!(kb.query(&inferred).expect("ask"), oxigraph::sparql::QueryResults::Boolean(true)));
-    match kb.query_model(&tom, "SELECT ?v WHERE { ?x kb:isVisible ?v }").expect("query") {
+    assert!(matches!(
+        kb.query(&inferred).expect("ask"),
+        oxigraph::sparql::QueryResults::Boolean(true)
+    ));
+    match kb
+        .query_model(&tom, "SELECT ?v WHERE { ?x kb:isVisible ?v }")
+        .expect("query")
+    {
         oxigraph::sparql::QueryResults::Solutions(s) => assert_eq!(s.count(), 1),
         _ => panic!("select"),
     }
-    assert!(matches!(kb.query("SELECT ?x WHERE { ?x }"), Err(KbError::Query { .. })));
+    assert!(matches!(
+        kb.query("SELECT ?x WHERE { ?x }"),
+        Err(KbError::Query { .. })
+    ));
 }

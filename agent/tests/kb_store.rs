@@ -74,21 +74,42 @@ fn models_staged_changes_and_synced_items_survive_a_reopen() {
     let (dir, mut kb) = new_kb(&clock);
     let me = kb.me();
     let tom = ModelId::new("tom").expect("id");
-    kb.add(&me, &["<vt1> kb:isOn <table>", "<vt1> rdfs:label \"Lord of the Robots\"@en"], Profile::LongTerm).expect("add");
-    kb.add(&me, &["<tom> kb:looksAt <vt1>"], Profile::ShortTerm).expect("add");
-    kb.add(&tom, &["<vt2> kb:isVisible false"], Profile::Episodic).expect("add");
+    kb.add(
+        &me,
+        &[
+            "<vt1> kb:isOn <table>",
+            "<vt1> rdfs:label \"Lord of the Robots\"@en",
+        ],
+        Profile::LongTerm,
+    )
+    .expect("add");
+    kb.add(&me, &["<tom> kb:looksAt <vt1>"], Profile::ShortTerm)
+        .expect("add");
+    kb.add(&tom, &["<vt2> kb:isVisible false"], Profile::Episodic)
+        .expect("add");
     kb.remove(&me, &["<vt1> kb:isOn <table>"]).expect("remove");
-    kb.add(&me, &["<vt1> kb:isOn <shelf>"], Profile::LongTerm).expect("add");
+    kb.add(&me, &["<vt1> kb:isOn <shelf>"], Profile::LongTerm)
+        .expect("add");
     kb.extend_ontology("<http://example.org/t#Mug> <http://www.w3.org/2000/01/rdf-schema#subClassOf> <http://example.org/t#Tableware> .")
         .expect("extend");
-    kb.add(&me, &["<m> a <http://example.org/t#Mug>"], Profile::LongTerm).expect("add");
-    kb.stage_put(ItemKind::Actions, &id("put"), action("put")).expect("stage put");
+    kb.add(
+        &me,
+        &["<m> a <http://example.org/t#Mug>"],
+        Profile::LongTerm,
+    )
+    .expect("add");
+    kb.stage_put(ItemKind::Actions, &id("put"), action("put"))
+        .expect("stage put");
     kb.apply_pulled(
-        &[(item("actions", "grasp"), Some(action("grasp"))), (item("actions", "wave"), Some(action("wave")))],
+        &[
+            (item("actions", "grasp"), Some(action("grasp"))),
+            (item("actions", "wave"), Some(action("wave"))),
+        ],
         "0123456789abcdef0123456789abcdef01234567",
     )
     .expect("pull");
-    kb.stage_delete(ItemKind::Actions, &id("wave")).expect("stage delete");
+    kb.stage_delete(ItemKind::Actions, &id("wave"))
+        .expect("stage delete");
     drop(kb);
 
     let mut kb = open(dir.path(), &clock).expect("reopen");
@@ -97,13 +118,29 @@ fn models_staged_changes_and_synced_items_survive_a_reopen() {
     assert!(kb.exists(&me, &["<vt1> kb:isOn <shelf>"]).expect("q"));
     assert!(!kb.exists(&me, &["<vt1> kb:isOn <table>"]).expect("q"));
     assert!(kb.exists(&me, &["<tom> kb:looksAt <vt1>"]).expect("q"));
-    assert!(kb.exists(&me, &["<m> a <http://example.org/t#Tableware>"]).expect("q"), "ontology extension and its inference");
+    assert!(
+        kb.exists(&me, &["<m> a <http://example.org/t#Tableware>"])
+            .expect("q"),
+        "ontology extension and its inference"
+    );
     assert!(kb.exists(&tom, &["<vt2> kb:isVisible false"]).expect("q"));
-    assert_eq!(kb.config().base_commit.as_deref(), Some("0123456789abcdef0123456789abcdef01234567"));
-    assert_eq!(kb.staged().get(&item("actions", "put")), Some(&Staged::Put(action("put"))));
-    assert_eq!(kb.staged().get(&item("actions", "wave")), Some(&Staged::Delete));
+    assert_eq!(
+        kb.config().base_commit.as_deref(),
+        Some("0123456789abcdef0123456789abcdef01234567")
+    );
+    assert_eq!(
+        kb.staged().get(&item("actions", "put")),
+        Some(&Staged::Put(action("put")))
+    );
+    assert_eq!(
+        kb.staged().get(&item("actions", "wave")),
+        Some(&Staged::Delete)
+    );
     assert_eq!(kb.synced().len(), 2);
-    assert!(kb.item(&item("actions", "wave")).is_none(), "a staged delete hides the synced item");
+    assert!(
+        kb.item(&item("actions", "wave")).is_none(),
+        "a staged delete hides the synced item"
+    );
     // SPARQL sees the robot's view of the items: put and grasp, not wave.
     let labels = match kb
         .query("SELECT ?l WHERE { GRAPH ?g { ?a rdfs:label ?l } FILTER(STRSTARTS(STR(?g), \"https://kb.example.org/demo/actions/\")) }")
@@ -122,13 +159,20 @@ fn models_staged_changes_and_synced_items_survive_a_reopen() {
     clock.advance(Duration::from_secs(11));
     drop(kb);
     let mut kb = open(dir.path(), &clock).expect("reopen");
-    assert!(!kb.exists(&me, &["<tom> kb:looksAt <vt1>"]).expect("q"), "short-term fact expired across reopen");
-    assert!(kb.exists(&tom, &["<vt2> kb:isVisible false"]).expect("q"), "episodic fact still there");
+    assert!(
+        !kb.exists(&me, &["<tom> kb:looksAt <vt1>"]).expect("q"),
+        "short-term fact expired across reopen"
+    );
+    assert!(
+        kb.exists(&tom, &["<vt2> kb:isVisible false"]).expect("q"),
+        "episodic fact still there"
+    );
     clock.advance(Duration::from_secs(300));
     assert!(!kb.exists(&tom, &["<vt2> kb:isVisible false"]).expect("q"));
 
     // After a push the staged changes go; the synced versions show again.
-    kb.clear_staged(&[item("actions", "put"), item("actions", "wave")]).expect("clear");
+    kb.clear_staged(&[item("actions", "put"), item("actions", "wave")])
+        .expect("clear");
     assert!(kb.staged().is_empty());
     assert!(kb.item(&item("actions", "wave")).is_some());
     drop(kb);
@@ -140,8 +184,10 @@ fn models_staged_changes_and_synced_items_survive_a_reopen() {
 fn a_staged_put_of_an_item_never_synced_then_deleted_leaves_nothing_to_push() {
     let clock = ManualClock::new(0);
     let (_dir, mut kb) = new_kb(&clock);
-    kb.stage_put(ItemKind::Actions, &id("put"), action("put")).expect("stage");
-    kb.stage_delete(ItemKind::Actions, &id("put")).expect("delete");
+    kb.stage_put(ItemKind::Actions, &id("put"), action("put"))
+        .expect("stage");
+    kb.stage_delete(ItemKind::Actions, &id("put"))
+        .expect("delete");
     assert!(kb.staged().is_empty());
 }
 
@@ -149,7 +195,8 @@ fn a_staged_put_of_an_item_never_synced_then_deleted_leaves_nothing_to_push() {
 fn an_invalid_item_is_refused_and_the_staged_version_is_kept() {
     let clock = ManualClock::new(0);
     let (dir, mut kb) = new_kb(&clock);
-    kb.stage_put(ItemKind::Actions, &id("put"), action("put")).expect("stage");
+    kb.stage_put(ItemKind::Actions, &id("put"), action("put"))
+        .expect("stage");
     // An action without a root typed kb:Action breaks the one-root rule.
     let bad = CanonicalGraph::parse(
         b"<https://kb.example.org/demo/x> <http://www.w3.org/2000/01/rdf-schema#label> \"x\" .",
@@ -164,14 +211,20 @@ fn an_invalid_item_is_refused_and_the_staged_version_is_kept() {
     }
     let before = snapshot(dir.path());
     match kb.stage_put(ItemKind::Actions, &id("put"), bad) {
-        Err(KbError::InvalidItem { item: i, violations }) => {
+        Err(KbError::InvalidItem {
+            item: i,
+            violations,
+        }) => {
             assert_eq!(i, item("actions", "put"));
             assert!(!violations.is_empty());
         }
         other => panic!("expected an invalid-item error, got {other:?}"),
     }
     assert_eq!(snapshot(dir.path()), before, "nothing on disk changed");
-    assert_eq!(kb.staged().get(&item("actions", "put")), Some(&Staged::Put(action("put"))));
+    assert_eq!(
+        kb.staged().get(&item("actions", "put")),
+        Some(&Staged::Put(action("put")))
+    );
 }
 
 /// Damages a fresh KB folder, then checks that open fails with the error
@@ -180,17 +233,91 @@ fn an_invalid_item_is_refused_and_the_staged_version_is_kept() {
 fn bad_folders_and_corrupt_files_are_clear_errors_that_change_nothing() {
     type Damage = fn(&Path);
     let cases: &[(&str, Damage, &str)] = &[
-        ("corrupt synced item", |d| write(d, "synced/actions/grasp.nt", "<a> <b> .\n"), "synced/actions/grasp.nt, line 1, column"),
-        ("corrupt staged item", |d| write(d, "staged/actions/put.nt", "# fleetkb-staged put\n<http://a> <http://b> <http://c> .\n<http://a> <http://b> \"open\n"), "staged/actions/put.nt, line 3"),
-        ("staged without header", |d| write(d, "staged/actions/x.nt", "<http://a> <http://b> <http://c> .\n"), "staged/actions/x.nt, line 1, column 1"),
-        ("unknown kind folder", |d| write(d, "synced/widgets/a.nt", ""), "widgets"),
-        ("bad item file name", |d| write(d, "staged/actions/a..b.nt", "# fleetkb-staged delete\n"), "a..b.nt"),
-        ("corrupt model snapshot", |d| write(d, "models/tom.nt", "<http://a> <http://b> <http://c> . # long 5\n<http://a> <http://b> . # long 5\n"), "models/tom.nt, line 2"),
-        ("bad profile", |d| write(d, "models/tom.nt", "<http://a> <http://b> <http://c> . # forever 5\n"), "profile must be"),
-        ("corrupt journal", |d| write(d, "models/tom.journal", "A <http://a> <http://b> <http://c> . # long 5\nX nonsense\n"), "models/tom.journal, line 2"),
-        ("newer format", |d| edit_config(d, "format = 1", "format = 2"), "format version 2 is not supported"),
-        ("bad robot id", |d| edit_config(d, "robot = \"jido\"", "robot = \"Jido!\""), "kb.toml"),
-        ("broken toml", |d| edit_config(d, "format = 1", "format = = 1"), "kb.toml: line 1"),
+        (
+            "corrupt synced item",
+            |d| write(d, "synced/actions/grasp.nt", "<a> <b> .\n"),
+            "synced/actions/grasp.nt, line 1, column",
+        ),
+        (
+            "corrupt staged item",
+            |d| {
+                write(
+                    d,
+                    "staged/actions/put.nt",
+                    "# fleetkb-staged put\n<http://a> <http://b> <http://c> .\n<http://a> <http://b> \"open\n",
+                )
+            },
+            "staged/actions/put.nt, line 3",
+        ),
+        (
+            "staged without header",
+            |d| {
+                write(
+                    d,
+                    "staged/actions/x.nt",
+                    "<http://a> <http://b> <http://c> .\n",
+                )
+            },
+            "staged/actions/x.nt, line 1, column 1",
+        ),
+        (
+            "unknown kind folder",
+            |d| write(d, "synced/widgets/a.nt", ""),
+            "widgets",
+        ),
+        (
+            "bad item file name",
+            |d| write(d, "staged/actions/a..b.nt", "# fleetkb-staged delete\n"),
+            "a..b.nt",
+        ),
+        (
+            "corrupt model snapshot",
+            |d| {
+                write(
+                    d,
+                    "models/tom.nt",
+                    "<http://a> <http://b> <http://c> . # long 5\n<http://a> <http://b> . # long 5\n",
+                )
+            },
+            "models/tom.nt, line 2",
+        ),
+        (
+            "bad profile",
+            |d| {
+                write(
+                    d,
+                    "models/tom.nt",
+                    "<http://a> <http://b> <http://c> . # forever 5\n",
+                )
+            },
+            "profile must be",
+        ),
+        (
+            "corrupt journal",
+            |d| {
+                write(
+                    d,
+                    "models/tom.journal",
+                    "A <http://a> <http://b> <http://c> . # long 5\nX nonsense\n",
+                )
+            },
+            "models/tom.journal, line 2",
+        ),
+        (
+            "newer format",
+            |d| edit_config(d, "format = 1", "format = 2"),
+            "format version 2 is not supported",
+        ),
+        (
+            "bad robot id",
+            |d| edit_config(d, "robot = \"jido\"", "robot = \"Jido!\""),
+            "kb.toml",
+        ),
+        (
+            "broken toml",
+            |d| edit_config(d, "format = 1", "format = = 1"),
+            "kb.toml: line 1",
+        ),
     ];
     let clock = ManualClock::new(0);
     for (name, damage, expected) in cases {
@@ -198,12 +325,16 @@ fn bad_folders_and_corrupt_files_are_clear_errors_that_change_nothing() {
         Kb::create(dir.path(), &config()).expect("create");
         {
             let mut kb = open(dir.path(), &clock).expect("open");
-            kb.stage_put(ItemKind::Actions, &id("put"), action("put")).expect("stage");
+            kb.stage_put(ItemKind::Actions, &id("put"), action("put"))
+                .expect("stage");
         }
         damage(dir.path());
         let before = snapshot(dir.path());
         let err = open(dir.path(), &clock).expect_err(name).to_string();
-        assert!(err.contains(expected), "{name}: {err:?} should mention {expected:?}");
+        assert!(
+            err.contains(expected),
+            "{name}: {err:?} should mention {expected:?}"
+        );
         assert_eq!(snapshot(dir.path()), before, "{name}: files untouched");
     }
 }
@@ -213,7 +344,8 @@ fn a_torn_last_journal_line_is_dropped_and_the_rest_kept() {
     let clock = ManualClock::new(0);
     let (dir, mut kb) = new_kb(&clock);
     let me = kb.me();
-    kb.add(&me, &["<a> kb:isOn <table>"], Profile::LongTerm).expect("add");
+    kb.add(&me, &["<a> kb:isOn <table>"], Profile::LongTerm)
+        .expect("add");
     drop(kb);
     let journal = dir.path().join("models/jido.journal");
     let mut text = std::fs::read_to_string(&journal).unwrap_or_default();
@@ -222,7 +354,9 @@ fn a_torn_last_journal_line_is_dropped_and_the_rest_kept() {
         text = String::new();
     }
     text.push_str("A <https://kb.example.org/demo/b> <https://w3id.org/fleetkb#isOn> <https://kb.example.org/demo/table> . # long 0\n");
-    text.push_str("A <https://kb.example.org/demo/c> <https://w3id.org/fleetkb#isOn> <https://kb.exa");
+    text.push_str(
+        "A <https://kb.example.org/demo/c> <https://w3id.org/fleetkb#isOn> <https://kb.exa",
+    );
     std::fs::write(&journal, text).expect("write journal");
     let mut kb = open(dir.path(), &clock).expect("open with a torn journal");
     assert!(kb.exists(&me, &["<a> kb:isOn <table>"]).expect("q"));
@@ -241,7 +375,10 @@ fn folders_that_are_not_knowledge_bases_are_named_in_the_error() {
     let err = open(dir.path(), &clock).expect_err("empty folder");
     assert!(matches!(err, KbError::NotAKb { .. }), "{err:?}");
     Kb::create(dir.path(), &config()).expect("create");
-    assert!(matches!(Kb::create(dir.path(), &config()), Err(KbError::AlreadyExists { .. })));
+    assert!(matches!(
+        Kb::create(dir.path(), &config()),
+        Err(KbError::AlreadyExists { .. })
+    ));
     let err = open(&dir.path().join("kb.toml"), &clock).expect_err("a file, not a folder");
     assert!(err.to_string().contains("kb.toml"), "{err}");
 }

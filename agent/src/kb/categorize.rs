@@ -39,6 +39,11 @@ pub struct Discriminant {
     pub complete: bool,
 }
 
+/// How well a property splits candidates, best first when compared:
+/// (tells all apart, no shared values, groups, candidates with a value,
+/// not rdf:type, asserted values).
+type Score = (bool, bool, usize, usize, bool, usize);
+
 const IGNORED_FOR_DISCRIMINATION: [&str; 4] = [
     "http://www.w3.org/2000/01/rdf-schema#comment",
     "http://www.w3.org/2002/07/owl#sameAs",
@@ -49,7 +54,12 @@ const IGNORED_FOR_DISCRIMINATION: [&str; 4] = [
 impl Kb {
     /// Resources with a label equal (ignoring case) to `label`, in `lang`
     /// when given: `lookup(&me, "banane", Some("fr"))` finds `kb:Banana`.
-    pub fn lookup(&mut self, model: &ModelId, label: &str, lang: Option<&str>) -> Result<Vec<Found>, KbError> {
+    pub fn lookup(
+        &mut self,
+        model: &ModelId,
+        label: &str,
+        lang: Option<&str>,
+    ) -> Result<Vec<Found>, KbError> {
         self.expire_due()?;
         let Some(mi) = self.model_for_read(model) else {
             return Ok(Vec::new());
@@ -66,9 +76,12 @@ impl Kb {
             }
             let lang_ok = match lang {
                 None => true,
-                Some(want) => lit
-                    .language()
-                    .is_some_and(|have| have.eq_ignore_ascii_case(want) || have.to_ascii_lowercase().starts_with(&format!("{}-", want.to_ascii_lowercase()))),
+                Some(want) => lit.language().is_some_and(|have| {
+                    have.eq_ignore_ascii_case(want)
+                        || have
+                            .to_ascii_lowercase()
+                            .starts_with(&format!("{}-", want.to_ascii_lowercase()))
+                }),
             };
             if lang_ok {
                 found.insert(Found {
@@ -106,19 +119,36 @@ impl Kb {
 
     /// The most specific classes both `a` and `b` belong to (for
     /// instances) or are subclasses of (for classes).
-    pub fn common_ancestors(&mut self, model: &ModelId, a: &str, b: &str) -> Result<Vec<Term>, KbError> {
+    pub fn common_ancestors(
+        &mut self,
+        model: &ModelId,
+        a: &str,
+        b: &str,
+    ) -> Result<Vec<Term>, KbError> {
         let (a, b) = (self.parse_term(a)?, self.parse_term(b)?);
         self.expire_due()?;
-        let (Some(mi), Some(a), Some(b)) = (self.model_for_read(model), self.terms.get(&a), self.terms.get(&b)) else {
+        let (Some(mi), Some(a), Some(b)) = (
+            self.model_for_read(model),
+            self.terms.get(&a),
+            self.terms.get(&b),
+        ) else {
             return Ok(Vec::new());
         };
-        let common: BTreeSet<Id> = self.ancestors(mi, a).intersection(&self.ancestors(mi, b)).copied().collect();
+        let common: BTreeSet<Id> = self
+            .ancestors(mi, a)
+            .intersection(&self.ancestors(mi, b))
+            .copied()
+            .collect();
         let view = self.view(mi);
         let sc = self.vocab.sub_class_of;
         let lowest: BTreeSet<Id> = common
             .iter()
             .copied()
-            .filter(|c| !common.iter().any(|d| d != c && view.contains(&[*d, sc, *c]) && !view.contains(&[*c, sc, *d])))
+            .filter(|c| {
+                !common.iter().any(|d| {
+                    d != c && view.contains(&[*d, sc, *c]) && !view.contains(&[*c, sc, *d])
+                })
+            })
             .collect();
         Ok(self.sorted_terms(lowest))
     }
@@ -127,8 +157,15 @@ impl Kb {
     /// first one that tells every candidate apart with values no two share
     /// (hasColor yellow / green), then the one making the most groups.
     /// `None` when no property separates any two candidates.
-    pub fn best_discriminant(&mut self, model: &ModelId, candidates: &[&str]) -> Result<Option<Discriminant>, KbError> {
-        let terms: Vec<Term> = candidates.iter().map(|c| self.parse_term(c)).collect::<Result<_, _>>()?;
+    pub fn best_discriminant(
+        &mut self,
+        model: &ModelId,
+        candidates: &[&str],
+    ) -> Result<Option<Discriminant>, KbError> {
+        let terms: Vec<Term> = candidates
+            .iter()
+            .map(|c| self.parse_term(c))
+            .collect::<Result<_, _>>()?;
         self.expire_due()?;
         let Some(mi) = self.model_for_read(model) else {
             return Ok(None);
@@ -143,14 +180,22 @@ impl Kb {
         let mut asserted_count: BTreeMap<Id, usize> = BTreeMap::new();
         for (i, id) in ids.iter().enumerate() {
             let Some(id) = id else { continue };
-            for f in m.closure.iter().chain(self.base.iter()).filter(|f| f[0] == *id) {
-                table.entry(f[1]).or_insert_with(|| vec![BTreeSet::new(); ids.len()])[i].insert(f[2]);
+            for f in m
+                .closure
+                .iter()
+                .chain(self.base.iter())
+                .filter(|f| f[0] == *id)
+            {
+                table
+                    .entry(f[1])
+                    .or_insert_with(|| vec![BTreeSet::new(); ids.len()])[i]
+                    .insert(f[2]);
                 if m.asserted.contains_key(f) {
                     *asserted_count.entry(f[1]).or_default() += 1;
                 }
             }
         }
-        let mut best: Option<((bool, bool, usize, usize, bool, usize), Id)> = None;
+        let mut best: Option<(Score, Id)> = None;
         for (p, sets) in &table {
             let name = match self.terms.term(*p) {
                 Term::NamedNode(n) => n.as_str().to_owned(),
@@ -189,14 +234,18 @@ impl Kb {
             return Ok(None);
         };
         let sets = &table[&p];
-        let shared: BTreeSet<Id> = sets
-            .iter()
-            .skip(1)
-            .fold(sets[0].clone(), |acc, s| acc.intersection(s).copied().collect());
+        let shared: BTreeSet<Id> = sets.iter().skip(1).fold(sets[0].clone(), |acc, s| {
+            acc.intersection(s).copied().collect()
+        });
         let values = terms
             .iter()
             .zip(sets)
-            .map(|(t, s)| (t.clone(), self.sorted_terms(s.difference(&shared).copied().collect())))
+            .map(|(t, s)| {
+                (
+                    t.clone(),
+                    self.sorted_terms(s.difference(&shared).copied().collect()),
+                )
+            })
             .collect();
         Ok(Some(Discriminant {
             property: self.terms.term(p).clone(),
@@ -210,7 +259,10 @@ impl Kb {
     }
 
     fn sorted_terms(&self, ids: BTreeSet<Id>) -> Vec<Term> {
-        let mut out: Vec<Term> = ids.into_iter().map(|i| self.terms.term(i).clone()).collect();
+        let mut out: Vec<Term> = ids
+            .into_iter()
+            .map(|i| self.terms.term(i).clone())
+            .collect();
         out.sort_by_cached_key(ToString::to_string);
         out
     }

@@ -111,10 +111,12 @@ impl KbConfig {
         }
         let f: ConfigFile = toml::from_str(text).map_err(|e| bad(toml_message(&e, text)))?;
         let graph_base = GraphBase::new(&f.graph_base).map_err(|e| bad(e.to_string()))?;
-        if let Some(c) = &f.base_commit {
-            if c.len() != 40 || !c.bytes().all(|b| b.is_ascii_hexdigit()) {
-                return Err(bad(format!("base_commit {c:?} is not a 40-hex git commit id")));
-            }
+        if let Some(c) = &f.base_commit
+            && (c.len() != 40 || !c.bytes().all(|b| b.is_ascii_hexdigit()))
+        {
+            return Err(bad(format!(
+                "base_commit {c:?} is not a 40-hex git commit id"
+            )));
         }
         Ok(Self {
             hub_url: f.hub_url,

@@ -55,7 +55,7 @@ pub enum KbError {
     #[error("model {model}: refused, {contradiction}")]
     Contradiction {
         model: String,
-        contradiction: super::Contradiction,
+        contradiction: Box<super::Contradiction>,
     },
     #[error(transparent)]
     Id(#[from] IdError),

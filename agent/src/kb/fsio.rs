@@ -84,7 +84,10 @@ pub(crate) fn list(dir: &Path) -> Result<Vec<(PathBuf, String, bool)>, KbError> 
         if name.starts_with('.') {
             continue;
         }
-        let is_dir = entry.file_type().map_err(KbError::io(entry.path()))?.is_dir();
+        let is_dir = entry
+            .file_type()
+            .map_err(KbError::io(entry.path()))?
+            .is_dir();
         out.push((entry.path(), name, is_dir));
     }
     out.sort_by(|a, b| a.1.cmp(&b.1));

@@ -29,7 +29,8 @@ pub enum Staged {
 
 /// The file of an item under `root` (`synced` or `staged`).
 pub(crate) fn item_path(root: &Path, item: &ItemRef) -> PathBuf {
-    root.join(item.kind.as_str()).join(format!("{}.nt", item.id))
+    root.join(item.kind.as_str())
+        .join(format!("{}.nt", item.id))
 }
 
 /// Walks `root/{kind}/{id}.nt`, refusing anything else.
@@ -64,7 +65,12 @@ fn walk(root: &Path) -> Result<Vec<(ItemRef, PathBuf)>, KbError> {
     Ok(out)
 }
 
-fn parse_nt(path: &Path, text: &[u8], line_offset: u64, genid: &str) -> Result<CanonicalGraph, KbError> {
+fn parse_nt(
+    path: &Path,
+    text: &[u8],
+    line_offset: u64,
+    genid: &str,
+) -> Result<CanonicalGraph, KbError> {
     CanonicalGraph::parse(text, RdfSyntax::NTriples, genid).map_err(|e| {
         let (line, column) = e.position.unwrap_or((1, 1));
         KbError::Corrupt {
@@ -77,7 +83,10 @@ fn parse_nt(path: &Path, text: &[u8], line_offset: u64, genid: &str) -> Result<C
 }
 
 /// Every synced item.
-pub(crate) fn load_synced(root: &Path, genid: &str) -> Result<BTreeMap<ItemRef, CanonicalGraph>, KbError> {
+pub(crate) fn load_synced(
+    root: &Path,
+    genid: &str,
+) -> Result<BTreeMap<ItemRef, CanonicalGraph>, KbError> {
     let mut out = BTreeMap::new();
     for (item, path) in walk(root)? {
         let data = fsio::read(&path)?;
@@ -122,7 +131,11 @@ pub(crate) fn load_staged(root: &Path, genid: &str) -> Result<BTreeMap<ItemRef, 
 }
 
 /// Writes (or, with `None`, removes) a synced item's file.
-pub(crate) fn write_synced(root: &Path, item: &ItemRef, graph: Option<&CanonicalGraph>) -> Result<(), KbError> {
+pub(crate) fn write_synced(
+    root: &Path,
+    item: &ItemRef,
+    graph: Option<&CanonicalGraph>,
+) -> Result<(), KbError> {
     let path = item_path(root, item);
     match graph {
         Some(g) => fsio::write_atomic(&path, g.to_ntriples().as_bytes()),

@@ -126,14 +126,22 @@ impl fmt::Display for Contradiction {
                 subject,
                 class,
                 other,
-            } => write!(f, "{subject} would be both a {class} and a {other}, which are disjoint"),
+            } => write!(
+                f,
+                "{subject} would be both a {class} and a {other}, which are disjoint"
+            ),
             Contradiction::Range {
                 subject,
                 property,
                 value,
                 range,
-            } => write!(f, "{subject} {property} {value}: the value is not a {range}, the range of {property}"),
-            Contradiction::Unsatisfiable { subject } => write!(f, "{subject} would be an owl:Nothing"),
+            } => write!(
+                f,
+                "{subject} {property} {value}: the value is not a {range}, the range of {property}"
+            ),
+            Contradiction::Unsatisfiable { subject } => {
+                write!(f, "{subject} would be an owl:Nothing")
+            }
         }
     }
 }
@@ -194,7 +202,9 @@ impl Kb {
     pub fn create(dir: &Path, config: &KbConfig) -> Result<(), KbError> {
         let config_path = dir.join(CONFIG_FILE);
         if config_path.exists() {
-            return Err(KbError::AlreadyExists { path: dir.to_owned() });
+            return Err(KbError::AlreadyExists {
+                path: dir.to_owned(),
+            });
         }
         for sub in [SYNCED, STAGED, MODELS, "local"] {
             let d = dir.join(sub);
@@ -209,7 +219,9 @@ impl Kb {
         std::fs::read_dir(dir).map_err(KbError::io(dir))?;
         let config_path = dir.join(CONFIG_FILE);
         if !config_path.exists() {
-            return Err(KbError::NotAKb { path: dir.to_owned() });
+            return Err(KbError::NotAKb {
+                path: dir.to_owned(),
+            });
         }
         let text = fsio::read(&config_path)?;
         let text = String::from_utf8(text).map_err(|_| KbError::Config {
@@ -242,7 +254,9 @@ impl Kb {
         let models_dir = dir.join(MODELS);
         let mut ids = BTreeSet::new();
         for (path, name, is_dir) in fsio::list(&models_dir)? {
-            let stem = name.strip_suffix(".nt").or_else(|| name.strip_suffix(".journal"));
+            let stem = name
+                .strip_suffix(".nt")
+                .or_else(|| name.strip_suffix(".journal"));
             match stem.filter(|_| !is_dir).and_then(|s| ModelId::new(s).ok()) {
                 Some(id) => {
                     ids.insert(id);
@@ -394,7 +408,12 @@ impl Kb {
     /// Stages a new version of an item, validated at once against its
     /// shapes; an invalid item is refused and nothing is staged. Durable
     /// when this returns.
-    pub fn stage_put(&mut self, kind: ItemKind, id: &ItemId, graph: CanonicalGraph) -> Result<(), KbError> {
+    pub fn stage_put(
+        &mut self,
+        kind: ItemKind,
+        id: &ItemId,
+        graph: CanonicalGraph,
+    ) -> Result<(), KbError> {
         let item = ItemRef::new(kind, id.clone());
         let violations = fleetkb_core::validate::validate_item(kind, &graph);
         if !violations.is_empty() {
@@ -434,7 +453,11 @@ impl Kb {
     /// they were pulled at. Item files are written first and the base
     /// commit last, so a crash in between makes the next pull repeat the
     /// same changes rather than skip them.
-    pub fn apply_pulled(&mut self, changes: &[(ItemRef, Option<CanonicalGraph>)], head: &str) -> Result<(), KbError> {
+    pub fn apply_pulled(
+        &mut self,
+        changes: &[(ItemRef, Option<CanonicalGraph>)],
+        head: &str,
+    ) -> Result<(), KbError> {
         let root = self.dir.join(SYNCED);
         for (item, graph) in changes {
             items::write_synced(&root, item, graph.as_ref())?;
@@ -506,12 +529,16 @@ impl Kb {
     /// `local/ontology.nt`, reasoned with like the fleet's ontology, and
     /// apply to every model. Returns the number of new triples.
     pub fn extend_ontology(&mut self, turtle: &str) -> Result<usize, KbError> {
-        let triples = parse_triples(turtle.as_bytes(), RdfSyntax::Turtle, Some(&self.config.entity_base))
-            .map_err(|e| KbError::Statement {
-                statement: "ontology extension".into(),
-                column: e.position.map_or(1, |p| p.1 as usize),
-                message: e.to_string(),
-            })?;
+        let triples = parse_triples(
+            turtle.as_bytes(),
+            RdfSyntax::Turtle,
+            Some(&self.config.entity_base),
+        )
+        .map_err(|e| KbError::Statement {
+            statement: "ontology extension".into(),
+            column: e.position.map_or(1, |p| p.1 as usize),
+            message: e.to_string(),
+        })?;
         let mut all = self.local_ontology.triples();
         let before = all.len();
         all.extend(triples);
@@ -520,7 +547,10 @@ impl Kb {
         if added == 0 {
             return Ok(0);
         }
-        fsio::write_atomic(&self.dir.join(LOCAL_ONTOLOGY), graph.to_ntriples().as_bytes())?;
+        fsio::write_atomic(
+            &self.dir.join(LOCAL_ONTOLOGY),
+            graph.to_ntriples().as_bytes(),
+        )?;
         self.local_ontology = graph;
         self.rebuild_tbox()?;
         Ok(added)
@@ -544,18 +574,23 @@ impl Kb {
             self.refresh_item_graph(item)?;
             if let Some(g) = self.item_content(item) {
                 tbox.extend(g.triples());
-                graphs.push(NamedNode::new_unchecked(self.config.graph_base.item_graph(item)));
+                graphs.push(NamedNode::new_unchecked(
+                    self.config.graph_base.item_graph(item),
+                ));
             }
         }
         let local_graph = self.graph("local/ontology");
         let local_inferred = self.graph("local/ontology-inferred");
         self.store.clear_graph(local_graph.as_ref())?;
         let local = self.local_ontology.triples();
-        self.store.extend(
-            local
-                .iter()
-                .map(|t| Quad::new(t.subject.clone(), t.predicate.clone(), t.object.clone(), local_graph.clone())),
-        )?;
+        self.store.extend(local.iter().map(|t| {
+            Quad::new(
+                t.subject.clone(),
+                t.predicate.clone(),
+                t.object.clone(),
+                local_graph.clone(),
+            )
+        }))?;
         tbox.extend(local);
         graphs.push(local_graph);
         graphs.push(local_inferred.clone());
@@ -570,14 +605,20 @@ impl Kb {
             seeds.push(self.terms.fact_of(&t));
         }
         let mut base = FactIndex::default();
-        rules::saturate(&FactIndex::default(), &mut base, seeds, &self.vocab, &self.terms);
+        rules::saturate(
+            &FactIndex::default(),
+            &mut base,
+            seeds,
+            &self.vocab,
+            &self.terms,
+        );
         self.store.clear_graph(local_inferred.as_ref())?;
         let mut tx = self.store.start_transaction()?;
         for f in base.iter() {
-            if !asserted.contains(f) {
-                if let Some(q) = self.terms.quad(*f, local_inferred.as_ref()) {
-                    tx.insert(q);
-                }
+            if !asserted.contains(f)
+                && let Some(q) = self.terms.quad(*f, local_inferred.as_ref())
+            {
+                tx.insert(q);
             }
         }
         tx.commit()?;
@@ -602,7 +643,11 @@ impl Kb {
         self.store.clear_graph(m.inferred.as_ref())?;
         let mut tx = self.store.start_transaction()?;
         for f in m.closure.iter() {
-            let g = if m.asserted.contains_key(f) { &m.graph } else { &m.inferred };
+            let g = if m.asserted.contains_key(f) {
+                &m.graph
+            } else {
+                &m.inferred
+            };
             if let Some(q) = self.terms.quad(*f, g.as_ref()) {
                 tx.insert(q);
             }
@@ -652,7 +697,8 @@ impl Kb {
         let dir = self.dir.join(MODELS);
         for m in &mut self.models {
             if let Some(j) = &m.journal {
-                j.sync_all().map_err(KbError::io(model::paths(&dir, &m.id).1))?;
+                j.sync_all()
+                    .map_err(KbError::io(model::paths(&dir, &m.id).1))?;
             }
         }
         Ok(())
@@ -662,13 +708,23 @@ impl Kb {
 
     /// Adds statements to a model in a memory profile; re-adding a fact
     /// never shortens its life.
-    pub fn add(&mut self, model: &ModelId, statements: &[&str], profile: Profile) -> Result<Change, KbError> {
+    pub fn add(
+        &mut self,
+        model: &ModelId,
+        statements: &[&str],
+        profile: Profile,
+    ) -> Result<Change, KbError> {
         let triples = self.parse_ground(statements)?;
         self.add_triples(model, &triples, profile)
     }
 
     /// [`Kb::add`] for triples already parsed.
-    pub fn add_triples(&mut self, model: &ModelId, triples: &[Triple], profile: Profile) -> Result<Change, KbError> {
+    pub fn add_triples(
+        &mut self,
+        model: &ModelId,
+        triples: &[Triple],
+        profile: Profile,
+    ) -> Result<Change, KbError> {
         self.expire_due()?;
         let mi = self.model_slot(model);
         let facts: Vec<Fact> = triples.iter().map(|t| self.terms.fact_of(t)).collect();
@@ -679,7 +735,12 @@ impl Kb {
     /// Adds statements unless they would contradict a functional property
     /// or the ontology (disjoint classes, a property's range) in that model;
     /// a refused call changes nothing.
-    pub fn safe_add(&mut self, model: &ModelId, statements: &[&str], profile: Profile) -> Result<Change, KbError> {
+    pub fn safe_add(
+        &mut self,
+        model: &ModelId,
+        statements: &[&str],
+        profile: Profile,
+    ) -> Result<Change, KbError> {
         let triples = self.parse_ground(statements)?;
         self.expire_due()?;
         let mi = self.model_slot(model);
@@ -691,7 +752,7 @@ impl Kb {
             self.rollback(mi, delta);
             return Err(KbError::Contradiction {
                 model: model.to_string(),
-                contradiction,
+                contradiction: Box::new(contradiction),
             });
         }
         self.commit(mi, delta)
@@ -718,7 +779,12 @@ impl Kb {
 
     /// Replaces the values of a functional property: for each statement
     /// `s p o`, every asserted `s p ?` goes and `s p o` is added.
-    pub fn update(&mut self, model: &ModelId, statements: &[&str], profile: Profile) -> Result<Change, KbError> {
+    pub fn update(
+        &mut self,
+        model: &ModelId,
+        statements: &[&str],
+        profile: Profile,
+    ) -> Result<Change, KbError> {
         let triples = self.parse_ground(statements)?;
         self.expire_due()?;
         let mi = self.model_slot(model);
@@ -726,7 +792,11 @@ impl Kb {
         let mut gone = Vec::new();
         for f in &facts {
             let pattern = [Some(f[0]), Some(f[1]), None];
-            gone.extend(self.matching_ids(mi, pattern).into_iter().filter(|g| !facts.contains(g)));
+            gone.extend(
+                self.matching_ids(mi, pattern)
+                    .into_iter()
+                    .filter(|g| !facts.contains(g)),
+            );
         }
         let delta = self.mutate(mi, gone, facts, profile);
         self.commit(mi, delta)
@@ -736,7 +806,13 @@ impl Kb {
     /// every pattern and filter in a model, with its inferences and the
     /// ontology: `find(&me, &["?x"], &["?x kb:isOn <table>"], &[])`,
     /// filters such as `weight < 150`.
-    pub fn find(&mut self, model: &ModelId, vars: &[&str], patterns: &[&str], filters: &[&str]) -> Result<Vec<Binding>, KbError> {
+    pub fn find(
+        &mut self,
+        model: &ModelId,
+        vars: &[&str],
+        patterns: &[&str],
+        filters: &[&str],
+    ) -> Result<Vec<Binding>, KbError> {
         self.expire_due()?;
         let (text, _) = self.syntax.select(vars, patterns, filters)?;
         let query = self.prepare(&text)?;
@@ -757,22 +833,30 @@ impl Kb {
         self.expire_due()?;
         let mut q = self.prepare(sparql)?;
         q.dataset_mut().set_default_graph_as_union();
-        q.on_store(&self.store).execute().map_err(|e| KbError::Query {
-            query: sparql.to_owned(),
-            message: e.to_string(),
-        })
+        q.on_store(&self.store)
+            .execute()
+            .map_err(|e| KbError::Query {
+                query: sparql.to_owned(),
+                message: e.to_string(),
+            })
     }
 
     /// A SPARQL query whose default graph is one model: its facts, its
     /// inferences and the ontology.
-    pub fn query_model(&mut self, model: &ModelId, sparql: &str) -> Result<QueryResults<'static>, KbError> {
+    pub fn query_model(
+        &mut self,
+        model: &ModelId,
+        sparql: &str,
+    ) -> Result<QueryResults<'static>, KbError> {
         self.expire_due()?;
         let mut q = self.prepare(sparql)?;
         q.dataset_mut().set_default_graph(self.dataset(model));
-        q.on_store(&self.store).execute().map_err(|e| KbError::Query {
-            query: sparql.to_owned(),
-            message: e.to_string(),
-        })
+        q.on_store(&self.store)
+            .execute()
+            .map_err(|e| KbError::Query {
+                query: sparql.to_owned(),
+                message: e.to_string(),
+            })
     }
 
     /// Calls `callback` when `patterns` become true, false, or either in a
@@ -853,7 +937,14 @@ impl Kb {
     pub fn model_size(&self, model: &ModelId) -> (usize, usize) {
         self.model_index.get(model).map_or((0, 0), |&mi| {
             let m = &self.models[mi];
-            (m.asserted.len(), m.closure.len() - m.closure.iter().filter(|f| m.asserted.contains_key(*f)).count())
+            (
+                m.asserted.len(),
+                m.closure.len()
+                    - m.closure
+                        .iter()
+                        .filter(|f| m.asserted.contains_key(*f))
+                        .count(),
+            )
         })
     }
 
@@ -869,16 +960,20 @@ impl Kb {
             e = with_base;
         }
         for (p, ns) in PREFIXES {
-            e = e.with_prefix(p, ns).expect("the predeclared prefixes are valid IRIs");
+            e = e
+                .with_prefix(p, ns)
+                .expect("the predeclared prefixes are valid IRIs");
         }
         e
     }
 
     fn prepare(&self, text: &str) -> Result<PreparedSparqlQuery, KbError> {
-        self.evaluator().parse_query(text).map_err(|e| KbError::Query {
-            query: text.to_owned(),
-            message: e.to_string(),
-        })
+        self.evaluator()
+            .parse_query(text)
+            .map_err(|e| KbError::Query {
+                query: text.to_owned(),
+                message: e.to_string(),
+            })
     }
 
     /// The default graph of a model's queries.
@@ -916,14 +1011,24 @@ impl Kb {
         let m = &self.models[mi];
         m.asserted
             .keys()
-            .filter(|f| s.is_none_or(|x| f[0] == x) && p.is_none_or(|x| f[1] == x) && o.is_none_or(|x| f[2] == x))
+            .filter(|f| {
+                s.is_none_or(|x| f[0] == x)
+                    && p.is_none_or(|x| f[1] == x)
+                    && o.is_none_or(|x| f[2] == x)
+            })
             .copied()
             .collect()
     }
 
     /// Applies retractions then assertions to a model's memory (not the
     /// store, files or subscribers): reversible with [`Kb::rollback`].
-    fn mutate(&mut self, mi: usize, retract: Vec<Fact>, assert: Vec<Fact>, profile: Profile) -> Delta {
+    fn mutate(
+        &mut self,
+        mi: usize,
+        retract: Vec<Fact>,
+        assert: Vec<Fact>,
+        profile: Profile,
+    ) -> Delta {
         let now = self.clock.now_ms();
         let mut delta = Delta::default();
         let m = &mut self.models[mi];
@@ -944,7 +1049,10 @@ impl Kb {
                 &self.terms,
             );
         }
-        let new_meta = Meta { profile, added_ms: now };
+        let new_meta = Meta {
+            profile,
+            added_ms: now,
+        };
         let mut fresh = Vec::new();
         for f in assert {
             match m.asserted.get(&f).copied() {
@@ -969,7 +1077,8 @@ impl Kb {
             }
         }
         if !fresh.is_empty() {
-            delta.entered = rules::saturate(&self.base, &mut m.closure, fresh, &self.vocab, &self.terms);
+            delta.entered =
+                rules::saturate(&self.base, &mut m.closure, fresh, &self.vocab, &self.terms);
         }
         delta
     }
@@ -1050,7 +1159,11 @@ impl Kb {
                 ));
             }
         }
-        for f in delta.asserted.iter().chain(delta.refreshed.iter().map(|(f, _)| f)) {
+        for f in delta
+            .asserted
+            .iter()
+            .chain(delta.refreshed.iter().map(|(f, _)| f))
+        {
             if let Some(meta) = m.asserted.get(f) {
                 records.push_str("A ");
                 records.push_str(&model::fact_line(&self.terms, *f, *meta));
@@ -1058,9 +1171,25 @@ impl Kb {
             }
         }
         let change = Change {
-            asserted: self.triples(delta.asserted.iter().filter(|f| m.asserted.contains_key(*f))),
-            retracted: self.triples(delta.retracted.iter().map(|(f, _)| f).filter(|f| !m.asserted.contains_key(*f))),
-            inferred: self.triples(delta.entered.iter().filter(|f| !m.asserted.contains_key(*f))),
+            asserted: self.triples(
+                delta
+                    .asserted
+                    .iter()
+                    .filter(|f| m.asserted.contains_key(*f)),
+            ),
+            retracted: self.triples(
+                delta
+                    .retracted
+                    .iter()
+                    .map(|(f, _)| f)
+                    .filter(|f| !m.asserted.contains_key(*f)),
+            ),
+            inferred: self.triples(
+                delta
+                    .entered
+                    .iter()
+                    .filter(|f| !m.asserted.contains_key(*f)),
+            ),
             lost: self.triples(delta.left.iter()),
         };
         let lines = records.lines().count();
@@ -1071,8 +1200,17 @@ impl Kb {
         }
         self.models[mi].deep_dirty = true;
         let additions_only = delta.retracted.is_empty() && delta.left.is_empty();
-        let added: Vec<Fact> = delta.asserted.iter().chain(&delta.entered).copied().collect();
-        self.fire_events(mi, Some(&predicates), additions_only.then_some(added.as_slice()))?;
+        let added: Vec<Fact> = delta
+            .asserted
+            .iter()
+            .chain(&delta.entered)
+            .copied()
+            .collect();
+        self.fire_events(
+            mi,
+            Some(&predicates),
+            additions_only.then_some(added.as_slice()),
+        )?;
         Ok(change)
     }
 
@@ -1105,7 +1243,12 @@ impl Kb {
     /// Re-evaluates a model's subscriptions touched by `predicates` (all of
     /// them with `None`) and calls the subscribers. With `added`, the change
     /// only added these facts, and subscriptions are evaluated around them.
-    fn fire_events(&mut self, mi: usize, predicates: Option<&HashSet<Id>>, added: Option<&[Fact]>) -> Result<(), KbError> {
+    fn fire_events(
+        &mut self,
+        mi: usize,
+        predicates: Option<&HashSet<Id>>,
+        added: Option<&[Fact]>,
+    ) -> Result<(), KbError> {
         if self.subscriptions.is_empty() {
             return Ok(());
         }
@@ -1126,9 +1269,14 @@ impl Kb {
                             };
                             let mut q = sub.query.clone();
                             for (var, term) in &bound {
-                                q = q.substitute_variable(oxigraph::sparql::Variable::new_unchecked(var.as_str()), term.clone());
+                                q = q.substitute_variable(
+                                    oxigraph::sparql::Variable::new_unchecked(var.as_str()),
+                                    term.clone(),
+                                );
                             }
-                            for mut b in run_select(&self.store, q, dataset.clone(), "subscription")? {
+                            for mut b in
+                                run_select(&self.store, q, dataset.clone(), "subscription")?
+                            {
                                 b.extend(bound.iter().map(|(k, v)| (k.clone(), v.clone())));
                                 found.push(b);
                             }
@@ -1137,9 +1285,14 @@ impl Kb {
                     sub.gain(found)
                 }
                 None => {
-                    let now: HashSet<Binding> = run_select(&self.store, sub.query.clone(), dataset.clone(), "subscription")?
-                        .into_iter()
-                        .collect();
+                    let now: HashSet<Binding> = run_select(
+                        &self.store,
+                        sub.query.clone(),
+                        dataset.clone(),
+                        "subscription",
+                    )?
+                    .into_iter()
+                    .collect();
                     sub.advance(now)
                 }
             };
@@ -1184,7 +1337,12 @@ impl Kb {
             return Ok(());
         }
         let mut input = self.tbox.clone();
-        input.extend(self.models[mi].asserted.keys().filter_map(|f| self.terms.triple(*f)));
+        input.extend(
+            self.models[mi]
+                .asserted
+                .keys()
+                .filter_map(|f| self.terms.triple(*f)),
+        );
         let found: HashSet<Fact> = fleetkb_core::reason::infer(&input)
             .iter()
             .map(|t| self.terms.fact_of(t))
@@ -1201,9 +1359,17 @@ impl Kb {
         if !stale.is_empty() {
             let (asserted, deep) = (&m.asserted, &m.deep);
             let keeps = |f: &Fact| asserted.contains_key(f) || deep.contains(f);
-            delta.left = rules::retract(&self.base, &mut m.closure, stale, &keeps, &self.vocab, &self.terms);
+            delta.left = rules::retract(
+                &self.base,
+                &mut m.closure,
+                stale,
+                &keeps,
+                &self.vocab,
+                &self.terms,
+            );
         }
-        delta.entered = rules::saturate(&self.base, &mut m.closure, fresh, &self.vocab, &self.terms);
+        delta.entered =
+            rules::saturate(&self.base, &mut m.closure, fresh, &self.vocab, &self.terms);
         self.commit(mi, delta)?;
         self.models[mi].deep_dirty = false;
         Ok(())
@@ -1232,7 +1398,9 @@ impl Kb {
                     return Some(Contradiction::Unsatisfiable { subject: term(s) });
                 }
                 for d in view.objects(s, v.type_) {
-                    if view.contains(&[o, v.disjoint_with, d]) || view.contains(&[d, v.disjoint_with, o]) {
+                    if view.contains(&[o, v.disjoint_with, d])
+                        || view.contains(&[d, v.disjoint_with, o])
+                    {
                         return Some(Contradiction::Disjoint {
                             subject: term(s),
                             class: term(o),
@@ -1262,13 +1430,15 @@ impl Kb {
         let Term::NamedNode(r) = self.terms.term(range) else {
             return true;
         };
-        let is_datatype = r.as_str().starts_with(xsd::NS) || r.as_str() == "http://www.w3.org/2000/01/rdf-schema#Literal";
+        let is_datatype = r.as_str().starts_with(xsd::NS)
+            || r.as_str() == "http://www.w3.org/2000/01/rdf-schema#Literal";
         match self.terms.term(value) {
             Term::Literal(l) => {
                 if !is_datatype {
                     return false;
                 }
-                r.as_str() == "http://www.w3.org/2000/01/rdf-schema#Literal" || l.datatype() == r.as_ref()
+                r.as_str() == "http://www.w3.org/2000/01/rdf-schema#Literal"
+                    || l.datatype() == r.as_ref()
             }
             _ => !is_datatype,
         }
@@ -1311,13 +1481,19 @@ fn write_config(path: &Path, config: &KbConfig) -> Result<(), KbError> {
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o600)).map_err(KbError::io(path))?;
+        std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o600))
+            .map_err(KbError::io(path))?;
     }
     Ok(())
 }
 
 /// Runs a SELECT over a dataset and collects its solutions.
-fn run_select(store: &Store, mut query: PreparedSparqlQuery, dataset: Vec<GraphName>, text: &str) -> Result<Vec<Binding>, KbError> {
+fn run_select(
+    store: &Store,
+    mut query: PreparedSparqlQuery,
+    dataset: Vec<GraphName>,
+    text: &str,
+) -> Result<Vec<Binding>, KbError> {
     query.dataset_mut().set_default_graph(dataset);
     let failed = |e: &dyn fmt::Display| KbError::Query {
         query: text.to_owned(),
@@ -1328,7 +1504,11 @@ fn run_select(store: &Store, mut query: PreparedSparqlQuery, dataset: Vec<GraphN
             let mut out = Vec::new();
             for s in solutions {
                 let s = s.map_err(|e| failed(&e))?;
-                out.push(s.iter().map(|(v, t)| (v.as_str().to_owned(), t.clone())).collect());
+                out.push(
+                    s.iter()
+                        .map(|(v, t)| (v.as_str().to_owned(), t.clone()))
+                        .collect(),
+                );
             }
             Ok(out)
         }

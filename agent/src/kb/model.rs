@@ -135,8 +135,15 @@ pub(crate) fn fact_line(terms: &Interner, f: Fact, meta: Meta) -> String {
 }
 
 /// Writes the snapshot atomically, sorted so that the file is stable.
-pub(crate) fn write_snapshot(path: &Path, terms: &Interner, asserted: &HashMap<Fact, Meta>) -> Result<(), KbError> {
-    let mut lines: Vec<String> = asserted.iter().map(|(f, m)| fact_line(terms, *f, *m)).collect();
+pub(crate) fn write_snapshot(
+    path: &Path,
+    terms: &Interner,
+    asserted: &HashMap<Fact, Meta>,
+) -> Result<(), KbError> {
+    let mut lines: Vec<String> = asserted
+        .iter()
+        .map(|(f, m)| fact_line(terms, *f, *m))
+        .collect();
     lines.sort_unstable();
     let mut text = String::with_capacity(lines.iter().map(|l| l.len() + 1).sum());
     for l in lines {
@@ -148,7 +155,9 @@ pub(crate) fn write_snapshot(path: &Path, terms: &Interner, asserted: &HashMap<F
 
 /// Appends journal records and flushes them to the operating system.
 pub(crate) fn append(journal: &mut File, path: &Path, records: &str) -> Result<(), KbError> {
-    journal.write_all(records.as_bytes()).map_err(KbError::io(path))?;
+    journal
+        .write_all(records.as_bytes())
+        .map_err(KbError::io(path))?;
     journal.flush().map_err(KbError::io(path))
 }
 
@@ -239,13 +248,23 @@ fn parse_fact_line(
         .trim()
         .split_once(' ')
         .ok_or_else(|| bad("expected a profile and a time after `#`"))?;
-    let profile = Profile::parse(profile).ok_or_else(|| bad("the profile must be short, episodic or long"))?;
-    let added_ms = added.trim().parse().map_err(|_| bad("the time must be milliseconds since the epoch"))?;
+    let profile = Profile::parse(profile)
+        .ok_or_else(|| bad("the profile must be short, episodic or long"))?;
+    let added_ms = added
+        .trim()
+        .parse()
+        .map_err(|_| bad("the time must be milliseconds since the epoch"))?;
     let f = parse_triple(&format!("{triple} ."), path, line_no, offset, terms)?;
     Ok((f, Meta { profile, added_ms }))
 }
 
-fn parse_triple(text: &str, path: &Path, line_no: u64, offset: u64, terms: &mut Interner) -> Result<Fact, KbError> {
+fn parse_triple(
+    text: &str,
+    path: &Path,
+    line_no: u64,
+    offset: u64,
+    terms: &mut Interner,
+) -> Result<Fact, KbError> {
     let mut quads = RdfParser::from_format(RdfFormat::NTriples).for_slice(text.as_bytes());
     let quad = match quads.next() {
         Some(Ok(q)) => q,
@@ -269,5 +288,9 @@ fn parse_triple(text: &str, path: &Path, line_no: u64, offset: u64, terms: &mut 
     };
     let s: Term = quad.subject.into();
     let p: Term = quad.predicate.into();
-    Ok([terms.intern(&s), terms.intern(&p), terms.intern(&quad.object)])
+    Ok([
+        terms.intern(&s),
+        terms.intern(&p),
+        terms.intern(&quad.object),
+    ])
 }

@@ -124,7 +124,13 @@ impl<'a> View<'a> {
 
 /// Every fact one step of the rules derives from `f` together with `view`
 /// (which already holds `f`), appended to `out`.
-pub(crate) fn consequences(f: Fact, view: View<'_>, v: &Vocab, terms: &Interner, out: &mut Vec<Fact>) {
+pub(crate) fn consequences(
+    f: Fact,
+    view: View<'_>,
+    v: &Vocab,
+    terms: &Interner,
+    out: &mut Vec<Fact>,
+) {
     let [s, p, o] = f;
     let res = |x: Id| terms.is_resource(x);
     let iri = |x: Id| terms.is_iri(x);
@@ -218,7 +224,10 @@ pub(crate) fn consequences(f: Fact, view: View<'_>, v: &Vocab, terms: &Interner,
                 out.push([o, v.type_, c]);
             }
         }
-        for q in view.objects(p, v.inverse_of).chain(view.subjects(v.inverse_of, p)) {
+        for q in view
+            .objects(p, v.inverse_of)
+            .chain(view.subjects(v.inverse_of, p))
+        {
             if iri(q) {
                 out.push([o, q, s]);
             }
@@ -248,21 +257,34 @@ pub(crate) fn consequences(f: Fact, view: View<'_>, v: &Vocab, terms: &Interner,
 pub(crate) fn derivable(h: Fact, view: View<'_>, v: &Vocab, terms: &Interner) -> bool {
     let [s, p, o] = h;
     if p == v.type_ {
-        if view.objects(s, v.type_).any(|c| view.contains(&[c, v.sub_class_of, o])) {
+        if view
+            .objects(s, v.type_)
+            .any(|c| view.contains(&[c, v.sub_class_of, o]))
+        {
             return true;
         }
-        if view.subjects(v.domain, o).any(|q| view.has_any_object(s, q)) {
+        if view
+            .subjects(v.domain, o)
+            .any(|q| view.has_any_object(s, q))
+        {
             return true;
         }
-        if view.subjects(v.range, o).any(|q| view.has_any_subject(q, s)) {
+        if view
+            .subjects(v.range, o)
+            .any(|q| view.has_any_subject(q, s))
+        {
             return true;
         }
     }
     if p == v.sub_class_of {
-        if view.contains(&[s, v.equivalent_class, o]) || view.contains(&[o, v.equivalent_class, s]) {
+        if view.contains(&[s, v.equivalent_class, o]) || view.contains(&[o, v.equivalent_class, s])
+        {
             return true;
         }
-        if view.objects(s, v.sub_class_of).any(|d| view.contains(&[d, v.sub_class_of, o])) {
+        if view
+            .objects(s, v.sub_class_of)
+            .any(|d| view.contains(&[d, v.sub_class_of, o]))
+        {
             return true;
         }
     }
@@ -272,11 +294,17 @@ pub(crate) fn derivable(h: Fact, view: View<'_>, v: &Vocab, terms: &Interner) ->
         {
             return true;
         }
-        if view.objects(s, v.sub_property_of).any(|q| view.contains(&[q, v.sub_property_of, o])) {
+        if view
+            .objects(s, v.sub_property_of)
+            .any(|q| view.contains(&[q, v.sub_property_of, o]))
+        {
             return true;
         }
     }
-    if view.subjects(v.sub_property_of, p).any(|q| view.contains(&[s, q, o])) {
+    if view
+        .subjects(v.sub_property_of, p)
+        .any(|q| view.contains(&[s, q, o]))
+    {
         return true;
     }
     if terms.is_resource(o) {

@@ -45,7 +45,10 @@ struct Cursor<'a> {
 impl Syntax {
     /// A statement's three positions.
     pub(crate) fn pattern(&self, statement: &str) -> Result<[Tok; 3], KbError> {
-        let mut c = Cursor { text: statement, pos: 0 };
+        let mut c = Cursor {
+            text: statement,
+            pos: 0,
+        };
         let mut toks = Vec::with_capacity(3);
         loop {
             c.skip_ws();
@@ -56,22 +59,28 @@ impl Syntax {
                 break;
             }
             if toks.len() == 3 {
-                return Err(err(statement, c.pos, "a statement has exactly three terms (subject, predicate, object)"));
+                return Err(err(
+                    statement,
+                    c.pos,
+                    "a statement has exactly three terms (subject, predicate, object)",
+                ));
             }
             toks.push(self.token(&mut c)?);
         }
-        let [s, p, o]: [Tok; 3] = toks
-            .try_into()
-            .map_err(|_| err(statement, statement.len(), "a statement has exactly three terms (subject, predicate, object)"))?;
-        if let Tok::Term(t) = &s {
-            if matches!(t, Term::Literal(_)) {
-                return Err(err(statement, 0, "a literal cannot be a subject"));
-            }
+        let [s, p, o]: [Tok; 3] = toks.try_into().map_err(|_| {
+            err(
+                statement,
+                statement.len(),
+                "a statement has exactly three terms (subject, predicate, object)",
+            )
+        })?;
+        if let Tok::Term(Term::Literal(_)) = &s {
+            return Err(err(statement, 0, "a literal cannot be a subject"));
         }
-        if let Tok::Term(t) = &p {
-            if !matches!(t, Term::NamedNode(_)) {
-                return Err(err(statement, 0, "the predicate must be an IRI"));
-            }
+        if let Tok::Term(t) = &p
+            && !matches!(t, Term::NamedNode(_))
+        {
+            return Err(err(statement, 0, "the predicate must be an IRI"));
         }
         Ok([s, p, o])
     }
@@ -88,7 +97,11 @@ impl Syntax {
                 };
                 Ok(Triple::new(s, p, o))
             }
-            _ => Err(err(statement, 0, "this operation needs a statement without variables")),
+            _ => Err(err(
+                statement,
+                0,
+                "this operation needs a statement without variables",
+            )),
         }
     }
 
@@ -111,7 +124,9 @@ impl Syntax {
                 if !c.eat('>') {
                     return Err(err(text, start, "unterminated <iri>"));
                 }
-                Ok(Tok::Term(Term::NamedNode(self.iri(iri).map_err(|m| err(text, start, &m))?)))
+                Ok(Tok::Term(Term::NamedNode(
+                    self.iri(iri).map_err(|m| err(text, start, &m))?,
+                )))
             }
             '"' | '\'' => {
                 let value = c.string(first).map_err(|m| err(text, start, &m))?;
@@ -128,19 +143,25 @@ impl Syntax {
                         Tok::Term(Term::NamedNode(n)) => n,
                         _ => return Err(err(text, dt_start, "a datatype must be an IRI")),
                     };
-                    return Ok(Tok::Term(Term::Literal(Literal::new_typed_literal(value, dt))));
+                    return Ok(Tok::Term(Term::Literal(Literal::new_typed_literal(
+                        value, dt,
+                    ))));
                 }
                 Ok(Tok::Term(Term::Literal(Literal::new_simple_literal(value))))
             }
             '_' if c.rest().starts_with("_:") => {
                 c.pos += 2;
                 let label = c.take_while(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-');
-                let b = BlankNode::new(label).map_err(|e| err(text, start, &format!("bad blank node: {e}")))?;
+                let b = BlankNode::new(label)
+                    .map_err(|e| err(text, start, &format!("bad blank node: {e}")))?;
                 Ok(Tok::Term(Term::BlankNode(b)))
             }
             ch if ch.is_ascii_digit() || ch == '-' || ch == '+' => {
                 let num = c.take_while(|ch| !ch.is_whitespace());
-                let num = match num.strip_suffix('.').filter(|n| !n.contains(['.', 'e', 'E'])) {
+                let num = match num
+                    .strip_suffix('.')
+                    .filter(|n| !n.contains(['.', 'e', 'E']))
+                {
                     Some(n) => {
                         c.pos -= 1;
                         n
@@ -172,7 +193,11 @@ impl Syntax {
                     _ => word,
                 };
                 match word {
-                    "a" => return Ok(Tok::Term(Term::NamedNode(NamedNode::new_unchecked(rdf::TYPE)))),
+                    "a" => {
+                        return Ok(Tok::Term(Term::NamedNode(NamedNode::new_unchecked(
+                            rdf::TYPE,
+                        ))));
+                    }
                     "true" | "false" => {
                         return Ok(Tok::Term(Term::Literal(Literal::new_typed_literal(
                             word,
@@ -185,11 +210,17 @@ impl Syntax {
                     return Err(err(
                         text,
                         start,
-                        &format!("{word:?} is not a term; write <{word}> for an entity or kb:{word} for a vocabulary term"),
+                        &format!(
+                            "{word:?} is not a term; write <{word}> for an entity or kb:{word} for a vocabulary term"
+                        ),
                     ));
                 };
                 let Some((_, ns)) = PREFIXES.iter().find(|(p, _)| *p == prefix) else {
-                    return Err(err(text, start, &format!("unknown prefix {prefix:?}; known: kb, rdf, rdfs, owl, xsd, prov")));
+                    return Err(err(
+                        text,
+                        start,
+                        &format!("unknown prefix {prefix:?}; known: kb, rdf, rdfs, owl, xsd, prov"),
+                    ));
                 };
                 let n = NamedNode::new(format!("{ns}{local}"))
                     .map_err(|e| err(text, start, &format!("{word:?} is not a valid IRI: {e}")))?;
@@ -203,11 +234,17 @@ impl Syntax {
         if let Ok(n) = NamedNode::new(iri) {
             return Ok(n);
         }
-        NamedNode::new(format!("{}{iri}", self.base)).map_err(|e| format!("<{iri}> is not a valid IRI: {e}"))
+        NamedNode::new(format!("{}{iri}", self.base))
+            .map_err(|e| format!("<{iri}> is not a valid IRI: {e}"))
     }
 
     /// A SPARQL `SELECT DISTINCT` for patterns and filters.
-    pub(crate) fn select(&self, vars: &[&str], patterns: &[&str], filters: &[&str]) -> Result<(String, Vec<[Tok; 3]>), KbError> {
+    pub(crate) fn select(
+        &self,
+        vars: &[&str],
+        patterns: &[&str],
+        filters: &[&str],
+    ) -> Result<(String, Vec<[Tok; 3]>), KbError> {
         let mut parsed = Vec::with_capacity(patterns.len());
         for p in patterns {
             parsed.push(self.pattern(p)?);
@@ -217,13 +254,17 @@ impl Syntax {
 }
 
 /// The query text of parsed patterns.
-pub(crate) fn select_text(vars: &[&str], patterns: &[[Tok; 3]], filters: &[&str]) -> Result<String, KbError> {
+pub(crate) fn select_text(
+    vars: &[&str],
+    patterns: &[[Tok; 3]],
+    filters: &[&str],
+) -> Result<String, KbError> {
     let mut names: Vec<&str> = Vec::new();
     for t in patterns.iter().flatten() {
-        if let Tok::Var(v) = t {
-            if !names.contains(&v.as_str()) {
-                names.push(v);
-            }
+        if let Tok::Var(v) = t
+            && !names.contains(&v.as_str())
+        {
+            names.push(v);
         }
     }
     let mut q = String::from("SELECT DISTINCT");
@@ -306,8 +347,12 @@ fn fix_filter(filter: &str, vars: &[&str]) -> String {
             let word: String = chars[start..i].iter().collect();
             let before = start.checked_sub(1).map(|j| chars[j]);
             let after = chars[i..].iter().find(|c| !c.is_whitespace()).copied();
-            let attached = before.is_some_and(|b| b.is_ascii_alphanumeric() || "?$:@^/.#_-".contains(b));
-            let is_var = vars.contains(&word.as_str()) && !attached && after != Some('(') && chars.get(i) != Some(&':');
+            let attached =
+                before.is_some_and(|b| b.is_ascii_alphanumeric() || "?$:@^/.#_-".contains(b));
+            let is_var = vars.contains(&word.as_str())
+                && !attached
+                && after != Some('(')
+                && chars.get(i) != Some(&':');
             if is_var {
                 out.push('?');
             }
@@ -414,12 +459,30 @@ mod tests {
     #[test]
     fn statements_read_as_turtle_terms() {
         let cases: &[(&str, &str)] = &[
-            ("<table> a kb:Table", "<http://example.org/scene/table> <http://www.w3.org/1999/02/22-rdf-syntax-ns#type> <https://w3id.org/fleetkb#Table>"),
-            ("<vt1> rdfs:label \"Lord of the Robots\"", "<http://example.org/scene/vt1> <http://www.w3.org/2000/01/rdf-schema#label> \"Lord of the Robots\""),
-            ("<x> kb:weight 150 .", "<http://example.org/scene/x> <https://w3id.org/fleetkb#weight> \"150\"^^<http://www.w3.org/2001/XMLSchema#integer>"),
-            ("<x> kb:isVisible false", "<http://example.org/scene/x> <https://w3id.org/fleetkb#isVisible> \"false\"^^<http://www.w3.org/2001/XMLSchema#boolean>"),
-            ("<http://o/x> rdfs:label \"banane\"@fr", "<http://o/x> <http://www.w3.org/2000/01/rdf-schema#label> \"banane\"@fr"),
-            ("<x> kb:size 1.5", "<http://example.org/scene/x> <https://w3id.org/fleetkb#size> \"1.5\"^^<http://www.w3.org/2001/XMLSchema#decimal>"),
+            (
+                "<table> a kb:Table",
+                "<http://example.org/scene/table> <http://www.w3.org/1999/02/22-rdf-syntax-ns#type> <https://w3id.org/fleetkb#Table>",
+            ),
+            (
+                "<vt1> rdfs:label \"Lord of the Robots\"",
+                "<http://example.org/scene/vt1> <http://www.w3.org/2000/01/rdf-schema#label> \"Lord of the Robots\"",
+            ),
+            (
+                "<x> kb:weight 150 .",
+                "<http://example.org/scene/x> <https://w3id.org/fleetkb#weight> \"150\"^^<http://www.w3.org/2001/XMLSchema#integer>",
+            ),
+            (
+                "<x> kb:isVisible false",
+                "<http://example.org/scene/x> <https://w3id.org/fleetkb#isVisible> \"false\"^^<http://www.w3.org/2001/XMLSchema#boolean>",
+            ),
+            (
+                "<http://o/x> rdfs:label \"banane\"@fr",
+                "<http://o/x> <http://www.w3.org/2000/01/rdf-schema#label> \"banane\"@fr",
+            ),
+            (
+                "<x> kb:size 1.5",
+                "<http://example.org/scene/x> <https://w3id.org/fleetkb#size> \"1.5\"^^<http://www.w3.org/2001/XMLSchema#decimal>",
+            ),
         ];
         for (input, expected) in cases {
             let t = syntax().triple(input).expect(input);
@@ -439,7 +502,9 @@ mod tests {
         ];
         for (input, column, fragment) in cases {
             match syntax().triple(input) {
-                Err(KbError::Statement { column: c, message, .. }) => {
+                Err(KbError::Statement {
+                    column: c, message, ..
+                }) => {
                     assert_eq!(c, *column, "{input}: {message}");
                     assert!(message.contains(fragment), "{input}: {message}");
                 }
@@ -453,7 +518,10 @@ mod tests {
         let cases: &[(&str, &str)] = &[
             ("weight < 150", "?weight < 150"),
             ("?weight < 150", "?weight < 150"),
-            ("weight < 150 && str(name) = \"weight\"", "?weight < 150 && str(?name) = \"weight\""),
+            (
+                "weight < 150 && str(name) = \"weight\"",
+                "?weight < 150 && str(?name) = \"weight\"",
+            ),
             ("weight < kb:weight", "?weight < kb:weight"),
         ];
         for (input, expected) in cases {
