@@ -417,3 +417,94 @@ pub(crate) fn retract(
     propagate(base, local, restored, &mut more, v, terms);
     doomed.into_iter().filter(|f| !local.contains(f)).collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use oxigraph::model::{Literal, Term};
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+
+    /// Random adds and removes, each followed by a comparison of the
+    /// incrementally maintained closure with one computed from scratch:
+    /// the DRed removal and the semi-naive addition must agree with the
+    /// rules applied to the asserted facts alone.
+    #[test]
+    fn incremental_closure_equals_closure_from_scratch() {
+        let mut terms = Interner::default();
+        let v = Vocab::new(&mut terms);
+        let entities: Vec<Id> = (0..5)
+            .map(|i| terms.intern_iri(&format!("http://x/e{i}")))
+            .collect();
+        let classes: Vec<Id> = (0..4)
+            .map(|i| terms.intern_iri(&format!("http://x/C{i}")))
+            .collect();
+        let props: Vec<Id> = (0..3)
+            .map(|i| terms.intern_iri(&format!("http://x/p{i}")))
+            .collect();
+        let literal = terms.intern(&Term::Literal(Literal::new_simple_literal("lit")));
+        let base = FactIndex::default();
+        for seed in 0..12u64 {
+            let mut rng = StdRng::seed_from_u64(seed);
+            let mut asserted: HashSet<Fact> = HashSet::new();
+            let mut local = FactIndex::default();
+            for _ in 0..120 {
+                let pick = |rng: &mut StdRng, xs: &[Id]| xs[rng.random_range(0..xs.len())];
+                let f: Fact = match rng.random_range(0..10) {
+                    0 => [pick(&mut rng, &entities), v.type_, pick(&mut rng, &classes)],
+                    1 => [
+                        pick(&mut rng, &classes),
+                        v.sub_class_of,
+                        pick(&mut rng, &classes),
+                    ],
+                    2 => [
+                        pick(&mut rng, &props),
+                        v.sub_property_of,
+                        pick(&mut rng, &props),
+                    ],
+                    3 => {
+                        let c = [v.symmetric, v.transitive][rng.random_range(0..2)];
+                        [pick(&mut rng, &props), v.type_, c]
+                    }
+                    4 => [pick(&mut rng, &props), v.inverse_of, pick(&mut rng, &props)],
+                    5 => {
+                        let d = [v.domain, v.range][rng.random_range(0..2)];
+                        [pick(&mut rng, &props), d, pick(&mut rng, &classes)]
+                    }
+                    6 => [pick(&mut rng, &entities), pick(&mut rng, &props), literal],
+                    7 => [
+                        pick(&mut rng, &entities),
+                        [v.looks_at, v.points_at][rng.random_range(0..2)],
+                        pick(&mut rng, &entities),
+                    ],
+                    _ => [
+                        pick(&mut rng, &entities),
+                        pick(&mut rng, &props),
+                        pick(&mut rng, &entities),
+                    ],
+                };
+                let remove = !asserted.is_empty() && rng.random_range(0..3) == 0;
+                if remove {
+                    let mut all: Vec<Fact> = asserted.iter().copied().collect();
+                    all.sort_unstable();
+                    let gone = all[rng.random_range(0..all.len())];
+                    asserted.remove(&gone);
+                    let keep = asserted.clone();
+                    retract(&base, &mut local, [gone], &|f| keep.contains(f), &v, &terms);
+                } else if asserted.insert(f) {
+                    saturate(&base, &mut local, [f], &v, &terms);
+                }
+                let mut fresh = FactIndex::default();
+                saturate(&base, &mut fresh, asserted.iter().copied(), &v, &terms);
+                let mut got: Vec<Fact> = local.iter().copied().collect();
+                let mut want: Vec<Fact> = fresh.iter().copied().collect();
+                got.sort_unstable();
+                want.sort_unstable();
+                assert_eq!(
+                    got, want,
+                    "seed {seed}: incremental and fresh closures differ"
+                );
+            }
+        }
+    }
+}
