@@ -36,7 +36,7 @@ fn action(label: &str) -> CanonicalGraph {
     let ttl = format!(
         "@prefix kb: <https://w3id.org/fleetkb#> .
          @prefix rdfs: <http://www.w3.org/2000/01/rdf-schema#> .
-         <https://kb.example.org/demo/actions/put#root> a kb:CompositeAction ; rdfs:label \"{label}\"@en ."
+         <https://kb.example.org/demo/actions/put> a kb:Action ; rdfs:label \"{label}\"@en ."
     );
     CanonicalGraph::parse(ttl.as_bytes(), RdfSyntax::Turtle, GENID).expect("valid turtle")
 }

@@ -67,6 +67,10 @@ const STAGED: &str = "staged";
 const MODELS: &str = "models";
 const LOCAL_ONTOLOGY: &str = "local/ontology.nt";
 
+/// The least time between two full reasoning passes over one model on
+/// [`Kb::tick`]; the incremental rules run on every change regardless.
+pub const FULL_REASONING_INTERVAL_MS: u64 = 2_000;
+
 /// What a change did to a model, as triples.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct Change {
@@ -159,6 +163,8 @@ struct Delta {
     entered: Vec<Fact>,
     /// Facts that left the closure.
     left: Vec<Fact>,
+    /// Facts of the full reasoner dropped by a retraction.
+    deep_dropped: Vec<Fact>,
 }
 
 /// A robot's local knowledge base, open on its folder.
@@ -911,12 +917,18 @@ impl Kb {
 
     /// Expires facts whose memory profile ran out (their consequences and
     /// "became false" events follow) and runs the full reasoner over models
-    /// changed since the last pass. Call it periodically (e.g. at 10 Hz);
+    /// changed since the last pass, at most once per model every
+    /// [`FULL_REASONING_INTERVAL_MS`]. Call it periodically (e.g. at 10 Hz);
     /// every other operation expires facts lazily too.
     pub fn tick(&mut self) -> Result<(), KbError> {
         self.expire_due()?;
+        let now = self.clock.now_ms();
         for mi in 0..self.models.len() {
-            if self.models[mi].deep_dirty {
+            let m = &self.models[mi];
+            let due = m
+                .deep_at_ms
+                .is_none_or(|t| now.saturating_sub(t) >= FULL_REASONING_INTERVAL_MS);
+            if m.deep_dirty && due {
                 self.deep_pass(mi)?;
             }
         }
@@ -1038,12 +1050,17 @@ impl Kb {
             }
         }
         if !delta.retracted.is_empty() {
+            // The full reasoner's facts may rest on what went; drop them
+            // rather than keep a stale one (the next pass brings back those
+            // that still hold).
+            let deep_gone: Vec<Fact> = m.deep.drain().collect();
+            delta.deep_dropped = deep_gone.clone();
             let (asserted, deep) = (&m.asserted, &m.deep);
             let keeps = |f: &Fact| asserted.contains_key(f) || deep.contains(f);
             delta.left = rules::retract(
                 &self.base,
                 &mut m.closure,
-                delta.retracted.iter().map(|(f, _)| *f),
+                delta.retracted.iter().map(|(f, _)| *f).chain(deep_gone),
                 &keeps,
                 &self.vocab,
                 &self.terms,
@@ -1086,6 +1103,7 @@ impl Kb {
     /// Undoes a [`Kb::mutate`] that has not been committed.
     fn rollback(&mut self, mi: usize, delta: Delta) {
         let m = &mut self.models[mi];
+        m.deep.extend(delta.deep_dropped.iter().copied());
         for (f, old) in &delta.refreshed {
             m.asserted.insert(*f, *old);
         }
@@ -1109,6 +1127,7 @@ impl Kb {
                 m.asserted.insert(*f, *meta);
                 *f
             })
+            .chain(delta.deep_dropped.iter().copied())
             .collect();
         rules::saturate(&self.base, &mut m.closure, back, &self.vocab, &self.terms);
     }
@@ -1333,6 +1352,7 @@ impl Kb {
     /// "deep" facts.
     fn deep_pass(&mut self, mi: usize) -> Result<(), KbError> {
         self.models[mi].deep_dirty = false;
+        self.models[mi].deep_at_ms = Some(self.clock.now_ms());
         if !self.full_reasoning {
             return Ok(());
         }
@@ -1343,12 +1363,17 @@ impl Kb {
                 .keys()
                 .filter_map(|f| self.terms.triple(*f)),
         );
-        let found: HashSet<Fact> = fleetkb_core::reason::infer(&input)
+        let inferred: Vec<Fact> = fleetkb_core::reason::infer(&input)
             .iter()
             .map(|t| self.terms.fact_of(t))
-            .filter(|f| !self.base.contains(f))
             .collect();
         let m = &mut self.models[mi];
+        // Keep only what the incremental rules do not already give, so that
+        // removals stay exact for everything the rules cover.
+        let found: HashSet<Fact> = inferred
+            .into_iter()
+            .filter(|f| !self.base.contains(f) && (m.deep.contains(f) || !m.closure.contains(f)))
+            .collect();
         if found == m.deep {
             return Ok(());
         }

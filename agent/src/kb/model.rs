@@ -96,6 +96,8 @@ pub(crate) struct Model {
     pub(crate) journal_lines: usize,
     /// Changed since the last full reasoning pass.
     pub(crate) deep_dirty: bool,
+    /// When the last full reasoning pass ran (clock milliseconds).
+    pub(crate) deep_at_ms: Option<u64>,
 }
 
 impl Model {
@@ -110,6 +112,7 @@ impl Model {
             journal: None,
             journal_lines: 0,
             deep_dirty: true,
+            deep_at_ms: None,
         }
     }
 }
