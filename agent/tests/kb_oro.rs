@@ -572,3 +572,18 @@ fn sparql_sees_every_model_and_each_one_apart() {
         Err(KbError::Query { .. })
     ));
 }
+
+#[test]
+fn a_knowledge_base_can_move_to_another_thread() {
+    fn assert_send<T: Send>() {}
+    assert_send::<Kb>();
+    let clock = ManualClock::new(0);
+    let (_dir, mut kb) = kb_with(&clock);
+    let handle = std::thread::spawn(move || {
+        let me = kb.me();
+        kb.add(&me, &["<a> kb:isOn <table>"], Profile::LongTerm)
+            .expect("add");
+        kb.exists(&me, &["<a> kb:isOn <table>"]).expect("exists")
+    });
+    assert!(handle.join().expect("thread"));
+}
