@@ -1,11 +1,14 @@
-//! The robot-side fleetkb agent: robot platforms (URDF plus profile), situation
-//! assessment of world snapshots into per-agent symbolic models, and (in
-//! their own modules) the local knowledge base and the sync client.
+//! The robot-side fleetkb agent: the local knowledge base with per-agent
+//! models (`kb`), robot platforms from URDF plus profile (`platform`), and
+//! situation assessment of world snapshots into per-agent symbolic models
+//! (`assess`).
 //!
 //! Assessment and platforms are pure computation over values the caller
 //! passes in (a parsed world, a platform folder path); they do no network
-//! I/O and never touch the agent's store, so they can be tested and
-//! benchmarked in isolation.
+//! I/O and never touch the knowledge base, so they can be tested and
+//! benchmarked in isolation. The knowledge base owns the robot's KB folder:
+//! nothing else writes there.
 
 pub mod assess;
+pub mod kb;
 pub mod platform;
