@@ -40,6 +40,8 @@ pub struct Hub {
     pub tokens: Tokens,
     pub max_body: usize,
     pub metrics: Arc<Metrics>,
+    /// SPARQL limits, past-commit stores and reasoning state.
+    pub sparql: crate::sparql::SparqlState,
 }
 
 impl Hub {
@@ -69,6 +71,7 @@ impl Hub {
             tokens,
             max_body,
             metrics,
+            sparql: crate::sparql::SparqlState::default(),
         })
     }
 
@@ -345,6 +348,7 @@ pub fn app(state: AppState) -> Router {
         .route("/fleets/{fleet}/conflicts/{id}/resolve", post(resolve))
         .route("/fleets/{fleet}/live/{robot}", put(put_live))
         .route("/fleets/{fleet}/events", get(events))
+        .merge(crate::sparql::routes())
         .fallback(|| async { ApiError::not_found("no such endpoint") })
         .method_not_allowed_fallback(|method: Method| async move {
             ApiError::bad_request(format!("method {method} is not allowed on this path"))

@@ -15,3 +15,4 @@ pub mod index;
 pub mod metrics;
 pub mod writer;
 pub mod http;
+pub mod sparql;

@@ -24,6 +24,12 @@ pub struct ServeArgs {
     /// Largest request body accepted, in bytes.
     #[arg(long, default_value_t = 16 * 1024 * 1024)]
     pub max_body: usize,
+    /// Longest a SPARQL query or update may run, in seconds (then 503 query_timeout).
+    #[arg(long, default_value_t = 30)]
+    pub query_timeout: u64,
+    /// Most rows or triples a SPARQL result may hold (more: 400 bad_request).
+    #[arg(long, default_value_t = 100_000)]
+    pub max_results: usize,
 }
 
 pub fn run(command: HubCommand) -> ExitCode {

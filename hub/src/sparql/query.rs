@@ -1,0 +1,293 @@
+//! `GET`/`POST /fleets/{f}/sparql`: the SPARQL 1.1 Protocol query
+//! operation, for any member of the fleet.
+//!
+//! The result is serialized in full on the blocking thread before the
+//! response starts, so that an over-limit result or a timeout is a proper
+//! JSON error with its status, never a truncated 200.
+
+use super::protocol::{self, Deadline, Params};
+use super::{SparqlLimits, reasoning};
+use crate::http::{ApiError, AppState, Need, authorize, read_body};
+use axum::body::Body;
+use axum::extract::{Path, RawQuery, State};
+use axum::http::{HeaderMap, HeaderValue, header};
+use axum::response::Response;
+use fleetkb_core::ids::commit_of_iri;
+use oxigraph::io::{RdfFormat, RdfSerializer};
+use oxigraph::model::{GraphName, NamedNode, NamedOrBlankNode};
+use oxigraph::sparql::results::{QueryResultsFormat, QueryResultsSerializer};
+use oxigraph::sparql::{QueryEvaluationError, QueryResults, SparqlEvaluator};
+use oxigraph::store::Store;
+use std::time::Instant;
+
+/// A query request once read from the URL and body.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct QueryRequest {
+    pub query: String,
+    pub default_graphs: Vec<String>,
+    pub named_graphs: Vec<String>,
+    pub commit: Option<String>,
+}
+
+const QUERY_PARAMS: [&str; 4] = ["query", "default-graph-uri", "named-graph-uri", "commit"];
+
+fn from_params(params: &Params, body_query: Option<String>) -> Result<QueryRequest, ApiError> {
+    if !protocol::all(params, "update").is_empty() {
+        return Err(ApiError::bad_request(
+            "this is the query endpoint; send SPARQL Update to POST /fleets/{fleet}/update",
+        ));
+    }
+    protocol::only(params, &QUERY_PARAMS)?;
+    let in_params = protocol::single(params, "query")?.map(str::to_owned);
+    let query = match (body_query, in_params) {
+        (Some(_), Some(_)) => {
+            return Err(ApiError::bad_request(
+                "the query is given both in the body and as a parameter; give it once",
+            ));
+        }
+        (Some(q), None) | (None, Some(q)) => q,
+        (None, None) => {
+            return Err(ApiError::bad_request(
+                "no query: give it as ?query=, as a form field or as an application/sparql-query body",
+            ));
+        }
+    };
+    Ok(QueryRequest {
+        query,
+        default_graphs: protocol::all(params, "default-graph-uri")
+            .into_iter()
+            .map(str::to_owned)
+            .collect(),
+        named_graphs: protocol::all(params, "named-graph-uri")
+            .into_iter()
+            .map(str::to_owned)
+            .collect(),
+        commit: protocol::single(params, "commit")?.map(str::to_owned),
+    })
+}
+
+/// `GET /fleets/{f}/sparql?query=...`.
+pub async fn query_get(
+    State(hub): State<AppState>,
+    Path(fleet): Path<String>,
+    RawQuery(raw): RawQuery,
+    headers: HeaderMap,
+) -> Result<Response, ApiError> {
+    authorize(&hub, &headers, &fleet, Need::Read)?;
+    let params = protocol::parse_params(raw.as_deref().unwrap_or(""))?;
+    let request = from_params(&params, None)?;
+    answer(hub, fleet, request, headers).await
+}
+
+/// `POST /fleets/{f}/sparql` with a form or an `application/sparql-query` body.
+pub async fn query_post(
+    State(hub): State<AppState>,
+    Path(fleet): Path<String>,
+    RawQuery(raw): RawQuery,
+    headers: HeaderMap,
+    body: Body,
+) -> Result<Response, ApiError> {
+    authorize(&hub, &headers, &fleet, Need::Read)?;
+    let mut params = protocol::parse_params(raw.as_deref().unwrap_or(""))?;
+    let (mime, charset) = protocol::content_type(&headers).ok_or_else(|| {
+        ApiError::media_type(
+            "Content-Type is missing; send application/sparql-query or application/x-www-form-urlencoded",
+        )
+    })?;
+    let body_query = match mime.as_str() {
+        "application/sparql-query" => {
+            protocol::require_utf8(charset.as_deref())?;
+            let bytes = read_body(&headers, body, hub.max_body).await?;
+            Some(protocol::utf8_body(bytes)?)
+        }
+        "application/x-www-form-urlencoded" => {
+            protocol::require_utf8(charset.as_deref())?;
+            let bytes = read_body(&headers, body, hub.max_body).await?;
+            params.extend(protocol::parse_params(&protocol::utf8_body(bytes)?)?);
+            None
+        }
+        other => {
+            return Err(ApiError::media_type(format!(
+                "{other} is not a query; send application/sparql-query or application/x-www-form-urlencoded"
+            )));
+        }
+    };
+    let request = from_params(&params, body_query)?;
+    answer(hub, fleet, request, headers).await
+}
+
+fn graph_iri(iri: &str, what: &str) -> Result<NamedNode, ApiError> {
+    NamedNode::new(iri).map_err(|e| ApiError::bad_request(format!("{what} <{iri}> is not an IRI: {e}")))
+}
+
+async fn answer(
+    hub: AppState,
+    fleet: String,
+    request: QueryRequest,
+    headers: HeaderMap,
+) -> Result<Response, ApiError> {
+    let started = Instant::now();
+    let f = hub
+        .fleets
+        .get(&fleet)
+        .cloned()
+        .ok_or_else(|| ApiError::not_found(format!("no fleet {fleet:?}")))?;
+    let commit = match &request.commit {
+        Some(c) => {
+            let id = c.strip_prefix('<').and_then(|v| v.strip_suffix('>')).unwrap_or(c);
+            Some(f.known_commit(commit_of_iri(id).unwrap_or(id))?)
+        }
+        None => None,
+    };
+    let limits = hub.sparql.limits;
+    let deadline = Deadline::after(limits.query_timeout);
+    let mut prepared = SparqlEvaluator::new()
+        .with_cancellation_token(deadline.token.clone())
+        .with_base_iri(f.config.graph_base.as_str())
+        .map_err(ApiError::internal)?
+        .parse_query(&request.query)
+        .map_err(|e| protocol::syntax_error(&e))?;
+    let defaults = request
+        .default_graphs
+        .iter()
+        .map(|g| graph_iri(g, "default-graph-uri").map(GraphName::NamedNode))
+        .collect::<Result<Vec<_>, _>>()?;
+    let named = request
+        .named_graphs
+        .iter()
+        .map(|g| graph_iri(g, "named-graph-uri").map(NamedOrBlankNode::NamedNode))
+        .collect::<Result<Vec<_>, _>>()?;
+    let dataset = prepared.dataset_mut();
+    if !defaults.is_empty() || !named.is_empty() {
+        // The protocol's dataset replaces the query's FROM / FROM NAMED.
+        dataset.set_default_graph(defaults);
+        dataset.set_available_named_graphs(named);
+    } else if dataset.is_default_dataset() {
+        dataset.set_default_graph_as_union();
+    }
+    let work_deadline = deadline.clone();
+    let work_hub = hub.clone();
+    let (results_mime, results_format) = protocol::results_format(&headers);
+    let (_, graph_format) = protocol::graph_format(&headers);
+    let (body, mime) = protocol::run_limited(&deadline, move || {
+        let store = match commit {
+            Some(c) => work_hub.sparql.snapshots.store_at(&f, c)?,
+            None => {
+                reasoning::ensure_current(&work_hub.sparql.reasoned, &f)?;
+                f.store().clone()
+            }
+        };
+        evaluate(
+            &store,
+            prepared,
+            limits,
+            &work_deadline,
+            (results_mime, results_format),
+            graph_format,
+        )
+    })
+    .await?;
+    hub.metrics.observe_query(started.elapsed());
+    let mut response = Response::new(Body::from(body));
+    let h = response.headers_mut();
+    h.insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_str(mime).expect("media types are valid header values"),
+    );
+    h.insert(header::VARY, HeaderValue::from_static("Accept"));
+    Ok(response)
+}
+
+fn eval_error(e: QueryEvaluationError, deadline: &Deadline) -> ApiError {
+    match e {
+        QueryEvaluationError::Cancelled => protocol::timeout_error(deadline.limit),
+        QueryEvaluationError::Service(_)
+        | QueryEvaluationError::UnsupportedService(_)
+        | QueryEvaluationError::UnboundService
+        | QueryEvaluationError::InvalidServiceName(_) => ApiError::bad_request(format!(
+            "SERVICE is not supported: the hub does not query other endpoints ({e})"
+        )),
+        QueryEvaluationError::Dataset(e) => ApiError::internal(e),
+        other => ApiError::bad_request(format!("the query cannot be evaluated: {other}")),
+    }
+}
+
+/// Runs a query on `store` and serializes its results in the negotiated
+/// format, within the limits.
+fn evaluate(
+    store: &Store,
+    query: oxigraph::sparql::PreparedSparqlQuery,
+    limits: SparqlLimits,
+    deadline: &Deadline,
+    results: (&'static str, QueryResultsFormat),
+    graph_format: RdfFormat,
+) -> Result<(Vec<u8>, &'static str), ApiError> {
+    let results_iter = query
+        .on_store(store)
+        .execute()
+        .map_err(|e| eval_error(e, deadline))?;
+    let io = |e: std::io::Error| ApiError::internal(format!("serializing results: {e}"));
+    match results_iter {
+        QueryResults::Boolean(value) => {
+            let out = QueryResultsSerializer::from_format(results.1)
+                .serialize_boolean_to_writer(Vec::new(), value)
+                .map_err(io)?;
+            Ok((out, protocol::results_media_type(results.1)))
+        }
+        QueryResults::Solutions(solutions) => {
+            let mut writer = QueryResultsSerializer::from_format(results.1)
+                .serialize_solutions_to_writer(Vec::new(), solutions.variables().to_vec())
+                .map_err(io)?;
+            for (n, solution) in solutions.enumerate() {
+                let solution = solution.map_err(|e| eval_error(e, deadline))?;
+                if n >= limits.max_results {
+                    return Err(protocol::too_many_results(limits.max_results));
+                }
+                if n % 1024 == 0 {
+                    deadline.check()?;
+                }
+                writer.serialize(&solution).map_err(io)?;
+            }
+            Ok((writer.finish().map_err(io)?, protocol::results_media_type(results.1)))
+        }
+        QueryResults::Graph(triples) => {
+            let mut serializer = RdfSerializer::from_format(graph_format);
+            if graph_format == RdfFormat::Turtle {
+                serializer = with_prefixes(serializer)?;
+            }
+            let mut writer = serializer.for_writer(Vec::new());
+            for (n, triple) in triples.enumerate() {
+                let triple = triple.map_err(|e| eval_error(e, deadline))?;
+                if n >= limits.max_results {
+                    return Err(protocol::too_many_results(limits.max_results));
+                }
+                if n % 1024 == 0 {
+                    deadline.check()?;
+                }
+                writer.serialize_triple(&triple).map_err(io)?;
+            }
+            Ok((
+                writer.finish().map_err(io)?,
+                protocol::canonical_media_type(graph_format),
+            ))
+        }
+    }
+}
+
+/// The fleet vocabulary's prefixes, for readable Turtle.
+pub fn with_prefixes(mut serializer: RdfSerializer) -> Result<RdfSerializer, ApiError> {
+    use fleetkb_core::vocab;
+    for (prefix, ns) in [
+        ("kb", vocab::kb::NS),
+        ("rdf", vocab::rdf::NS),
+        ("rdfs", vocab::rdfs::NS),
+        ("owl", vocab::owl::NS),
+        ("xsd", vocab::xsd::NS),
+        ("prov", vocab::prov::NS),
+    ] {
+        serializer = serializer
+            .with_prefix(prefix, ns)
+            .map_err(ApiError::internal)?;
+    }
+    Ok(serializer)
+}
