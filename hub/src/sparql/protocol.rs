@@ -144,7 +144,7 @@ pub fn syntax_error(e: &impl std::fmt::Display) -> ApiError {
     let position = message.find("error at ").and_then(|at| {
         let rest = &message[at + "error at ".len()..];
         let end = rest.find(|c: char| !(c.is_ascii_digit() || c == ':'))?;
-        let (line, column) = rest[..end].split_once(':')?;
+        let (line, column) = rest[..end].trim_end_matches(':').split_once(':')?;
         Some((line.parse::<u64>().ok()?, column.parse::<u64>().ok()?))
     });
     ApiError::parse(
@@ -361,7 +361,10 @@ mod tests {
 
     fn accept(value: &str) -> HeaderMap {
         let mut h = HeaderMap::new();
-        h.insert(header::ACCEPT, HeaderValue::from_str(value).expect("header"));
+        h.insert(
+            header::ACCEPT,
+            HeaderValue::from_str(value).expect("header"),
+        );
         h
     }
 
@@ -376,11 +379,27 @@ mod tests {
                 "text/tab-separated-values",
                 "text/turtle",
             ),
-            ("application/n-triples", "application/sparql-results+json", "application/n-triples"),
-            ("application/ld+json", "application/sparql-results+json", "application/ld+json"),
-            ("application/rdf+xml, text/turtle;q=0.5", "application/sparql-results+json", "application/rdf+xml"),
+            (
+                "application/n-triples",
+                "application/sparql-results+json",
+                "application/n-triples",
+            ),
+            (
+                "application/ld+json",
+                "application/sparql-results+json",
+                "application/ld+json",
+            ),
+            (
+                "application/rdf+xml, text/turtle;q=0.5",
+                "application/sparql-results+json",
+                "application/rdf+xml",
+            ),
             ("text/*", "text/xml", "text/turtle"),
-            ("image/png", "application/sparql-results+json", "text/turtle"),
+            (
+                "image/png",
+                "application/sparql-results+json",
+                "text/turtle",
+            ),
         ];
         for (value, results, graph) in cases {
             let h = accept(value);

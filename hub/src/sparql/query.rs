@@ -117,7 +117,8 @@ pub async fn query_post(
 }
 
 fn graph_iri(iri: &str, what: &str) -> Result<NamedNode, ApiError> {
-    NamedNode::new(iri).map_err(|e| ApiError::bad_request(format!("{what} <{iri}> is not an IRI: {e}")))
+    NamedNode::new(iri)
+        .map_err(|e| ApiError::bad_request(format!("{what} <{iri}> is not an IRI: {e}")))
 }
 
 async fn answer(
@@ -134,7 +135,10 @@ async fn answer(
         .ok_or_else(|| ApiError::not_found(format!("no fleet {fleet:?}")))?;
     let commit = match &request.commit {
         Some(c) => {
-            let id = c.strip_prefix('<').and_then(|v| v.strip_suffix('>')).unwrap_or(c);
+            let id = c
+                .strip_prefix('<')
+                .and_then(|v| v.strip_suffix('>'))
+                .unwrap_or(c);
             Some(f.known_commit(commit_of_iri(id).unwrap_or(id))?)
         }
         None => None,
@@ -248,7 +252,10 @@ fn evaluate(
                 }
                 writer.serialize(&solution).map_err(io)?;
             }
-            Ok((writer.finish().map_err(io)?, protocol::results_media_type(results.1)))
+            Ok((
+                writer.finish().map_err(io)?,
+                protocol::results_media_type(results.1),
+            ))
         }
         QueryResults::Graph(triples) => {
             let mut serializer = RdfSerializer::from_format(graph_format);

@@ -41,7 +41,8 @@ pub fn asserted_triples(store: &Store, fleet: &Fleet) -> Result<Vec<Triple>, Fle
         .collect::<Result<_, _>>()
         .map_err(store_err)?;
     for g in graphs {
-        for q in store.quads_for_pattern(None, None, None, Some(GraphNameRef::NamedNode(g.as_ref())))
+        for q in
+            store.quads_for_pattern(None, None, None, Some(GraphNameRef::NamedNode(g.as_ref())))
         {
             let q = q.map_err(store_err)?;
             out.push(Triple::new(q.subject, q.predicate, q.object));

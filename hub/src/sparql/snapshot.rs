@@ -78,10 +78,6 @@ fn build(fleet: &Fleet, commit: Oid) -> Result<Store, FleetError> {
         }
         tx.commit().map_err(store_err)?;
     }
-    reasoning::write_inferred(
-        &store,
-        &fleet.config.graph_base.inferred_graph(),
-        &asserted,
-    )?;
+    reasoning::write_inferred(&store, &fleet.config.graph_base.inferred_graph(), &asserted)?;
     Ok(store)
 }

@@ -176,7 +176,10 @@ fn protocol_dataset(params: &Params, update: &Update) -> Result<Option<QueryData
         return Ok(None);
     }
     let own = update.operations.iter().any(|op| {
-        matches!(op, GraphUpdateOperation::DeleteInsert { using: Some(_), .. })
+        matches!(
+            op,
+            GraphUpdateOperation::DeleteInsert { using: Some(_), .. }
+        )
     });
     if own {
         return Err(ApiError::bad_request(
@@ -253,17 +256,16 @@ fn check_static(update: &Update, base: &GraphBase) -> Result<(), ApiError> {
                     "LOAD is not supported: the hub fetches no documents; PUT the item or use INSERT DATA",
                 ));
             }
-            GraphUpdateOperation::Clear { graph, .. } | GraphUpdateOperation::Drop { graph, .. } => {
-                match graph {
-                    GraphTarget::NamedNode(n) => {
-                        item_of(base, n)?;
-                    }
-                    GraphTarget::DefaultGraph => {
-                        return Err(default_graph_refused("CLEAR/DROP DEFAULT"));
-                    }
-                    GraphTarget::NamedGraphs | GraphTarget::AllGraphs => {}
+            GraphUpdateOperation::Clear { graph, .. }
+            | GraphUpdateOperation::Drop { graph, .. } => match graph {
+                GraphTarget::NamedNode(n) => {
+                    item_of(base, n)?;
                 }
-            }
+                GraphTarget::DefaultGraph => {
+                    return Err(default_graph_refused("CLEAR/DROP DEFAULT"));
+                }
+                GraphTarget::NamedGraphs | GraphTarget::AllGraphs => {}
+            },
             GraphUpdateOperation::Create { graph, .. } => {
                 item_of(base, graph)?;
             }
@@ -322,7 +324,12 @@ pub fn plan(
                         Term::BlankNode(b) => fresh(b, &mut bnodes).into(),
                         o => o.clone(),
                     };
-                    tx.insert(&Quad::new(subject, q.predicate.clone(), object, graph.clone()));
+                    tx.insert(&Quad::new(
+                        subject,
+                        q.predicate.clone(),
+                        object,
+                        graph.clone(),
+                    ));
                     touched.insert(graph);
                 }
             }
@@ -485,7 +492,12 @@ fn graph_triples_tx(tx: &Transaction<'_>, graph: &NamedNode) -> Result<Vec<Tripl
 
 fn graph_triples(store: &Store, graph: &NamedNode) -> Result<Vec<Triple>, ApiError> {
     store
-        .quads_for_pattern(None, None, None, Some(GraphNameRef::NamedNode(graph.as_ref())))
+        .quads_for_pattern(
+            None,
+            None,
+            None,
+            Some(GraphNameRef::NamedNode(graph.as_ref())),
+        )
         .map(|q| {
             q.map(|q| Triple::new(q.subject, q.predicate, q.object))
                 .map_err(store_err)
@@ -515,7 +527,9 @@ fn solutions(
         .for_query(query);
     *prepared.dataset_mut() = spec;
     let results = prepared.on_transaction(tx).execute().map_err(|e| match e {
-        oxigraph::sparql::QueryEvaluationError::Cancelled => protocol::timeout_error(deadline.limit),
+        oxigraph::sparql::QueryEvaluationError::Cancelled => {
+            protocol::timeout_error(deadline.limit)
+        }
         other => ApiError::bad_request(format!("the update's WHERE cannot be evaluated: {other}")),
     })?;
     let QueryResults::Solutions(iter) = results else {
