@@ -93,9 +93,7 @@ pub enum ConfigError {
     Invalid { path: PathBuf, message: String },
     #[error("{path}: {source}")]
     Id { path: PathBuf, source: IdError },
-    #[error(
-        "token {member:?} of fleet {fleet:?} is also used by {other}; a token belongs to one member"
-    )]
+    #[error("token {member:?} of fleet {fleet:?} is also used by {other}; a token belongs to one member")]
     SharedToken {
         fleet: String,
         member: String,
@@ -196,7 +194,9 @@ pub fn parse_fleet(path: &Path, text: &str) -> Result<FleetConfig, ConfigError> 
             ))
         })?;
         if m.platform.is_some() && role != Role::Robot {
-            return Err(invalid(format!("member {id}: only robots have a platform")));
+            return Err(invalid(format!(
+                "member {id}: only robots have a platform"
+            )));
         }
         let token_sha256 = parse_digest(&m.token_sha256.to_ascii_lowercase()).ok_or_else(|| {
             invalid(format!(
@@ -373,10 +373,7 @@ mod tests {
         match (got, expected) {
             (Ok(f), Ok(n)) => assert_eq!(f.members.len(), n, "{text}"),
             (Err(e), Err(needle)) => {
-                assert!(
-                    e.to_string().contains(needle),
-                    "{e} should mention {needle}"
-                )
+                assert!(e.to_string().contains(needle), "{e} should mention {needle}")
             }
             (got, expected) => panic!("{text}: got {got:?}, expected {expected:?}"),
         }
@@ -387,20 +384,13 @@ mod tests {
         let digest = "a".repeat(64);
         check("name = \"demo\"\n", Ok(0));
         check(
-            &format!(
-                "name = \"demo\"\n[[members]]\nid = \"r1\"\nrole = \"robot\"\nplatform = \"panda\"\ntoken_sha256 = \"{digest}\"\n"
-            ),
+            &format!("name = \"demo\"\n[[members]]\nid = \"r1\"\nrole = \"robot\"\nplatform = \"panda\"\ntoken_sha256 = \"{digest}\"\n"),
             Ok(1),
         );
         check("name = \"other\"\n", Err("stem"));
+        check("name = \"demo\"\ngraph_base = \"nope\"\n", Err("graph base"));
         check(
-            "name = \"demo\"\ngraph_base = \"nope\"\n",
-            Err("graph base"),
-        );
-        check(
-            &format!(
-                "name = \"demo\"\n[[members]]\nid = \"r1\"\nrole = \"king\"\ntoken_sha256 = \"{digest}\"\n"
-            ),
+            &format!("name = \"demo\"\n[[members]]\nid = \"r1\"\nrole = \"king\"\ntoken_sha256 = \"{digest}\"\n"),
             Err("unknown role"),
         );
         check(
@@ -408,9 +398,7 @@ mod tests {
             Err("64 hex"),
         );
         check(
-            &format!(
-                "name = \"demo\"\n[[members]]\nid = \"R1\"\nrole = \"robot\"\ntoken_sha256 = \"{digest}\"\n"
-            ),
+            &format!("name = \"demo\"\n[[members]]\nid = \"R1\"\nrole = \"robot\"\ntoken_sha256 = \"{digest}\"\n"),
             Err("member id"),
         );
         check("name = \"demo\"\ncolour = 1\n", Err("TOML"));

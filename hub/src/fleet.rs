@@ -275,7 +275,11 @@ impl Fleet {
     }
 
     /// An item's blob id and canonical N-Triples, on main or at `commit`.
-    pub fn item(&self, item: &ItemRef, commit: Option<Oid>) -> Result<(Oid, Vec<u8>), FleetError> {
+    pub fn item(
+        &self,
+        item: &ItemRef,
+        commit: Option<Oid>,
+    ) -> Result<(Oid, Vec<u8>), FleetError> {
         let blob = {
             let ix = self.index();
             match commit {
@@ -448,11 +452,7 @@ impl Fleet {
                     None => Ok(String::new()),
                 }
             };
-            Ok([
-                read(entry.sides[0])?,
-                read(entry.sides[1])?,
-                read(entry.sides[2])?,
-            ])
+            Ok([read(entry.sides[0])?, read(entry.sides[1])?, read(entry.sides[2])?])
         })?;
         Ok((entry, sides))
     }
@@ -490,8 +490,7 @@ impl Fleet {
             reply,
         }))?;
         let out = wait.await.map_err(|_| FleetError::ShuttingDown)?;
-        self.metrics
-            .observe_push(started.elapsed(), out.as_ref().ok());
+        self.metrics.observe_push(started.elapsed(), out.as_ref().ok());
         out
     }
 
@@ -511,11 +510,7 @@ impl Fleet {
                     return Err(FleetError::BadRequest(format!(
                         "change {}: every quad must name its item graph ({base}{{kind}}/{{id}}), not {}",
                         n + 1,
-                        if other.is_default_graph() {
-                            "the default graph".to_owned()
-                        } else {
-                            other.to_string()
-                        }
+                        if other.is_default_graph() { "the default graph".to_owned() } else { other.to_string() }
                     )));
                 }
             };
@@ -817,10 +812,9 @@ fn build_index(repo: &Repository, refs: &BTreeMap<String, Oid>) -> Result<Index,
         let Some(id) = folder.strip_suffix('/') else {
             continue;
         };
-        let files: HashMap<String, Oid> =
-            repo::list_folder(repo, tree, &format!("conflicts/{id}"))?
-                .into_iter()
-                .collect();
+        let files: HashMap<String, Oid> = repo::list_folder(repo, tree, &format!("conflicts/{id}"))?
+            .into_iter()
+            .collect();
         let Some(record) = files.get("record.json") else {
             continue;
         };
@@ -907,15 +901,7 @@ mod tests {
     #[test]
     fn rows_keep_the_triple_and_name_the_graph() {
         let mut out = String::new();
-        push_row(
-            &mut out,
-            'A',
-            "<http://x/s> <http://x/p> \"a .\" .",
-            "http://g/actions/a",
-        );
-        assert_eq!(
-            out,
-            "A <http://x/s> <http://x/p> \"a .\" <http://g/actions/a> .\n"
-        );
+        push_row(&mut out, 'A', "<http://x/s> <http://x/p> \"a .\" .", "http://g/actions/a");
+        assert_eq!(out, "A <http://x/s> <http://x/p> \"a .\" <http://g/actions/a> .\n");
     }
 }

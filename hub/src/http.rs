@@ -296,10 +296,7 @@ pub async fn read_body(headers: &HeaderMap, body: Body, limit: usize) -> ApiResu
     let limited = http_body_util::Limited::new(body, limit);
     match http_body_util::BodyExt::collect(limited).await {
         Ok(c) => Ok(c.to_bytes().to_vec()),
-        Err(e)
-            if e.downcast_ref::<http_body_util::LengthLimitError>()
-                .is_some() =>
-        {
+        Err(e) if e.downcast_ref::<http_body_util::LengthLimitError>().is_some() => {
             Err(too_large())
         }
         Err(e) => Err(ApiError::bad_request(format!("cannot read the body: {e}"))),
@@ -438,11 +435,7 @@ fn query_map(q: &HashMap<String, String>, allowed: &[&str]) -> ApiResult<()> {
         if !allowed.contains(&k.as_str()) {
             return Err(ApiError::bad_request(format!(
                 "unknown query parameter {k:?}; this endpoint takes {}",
-                if allowed.is_empty() {
-                    "none".to_owned()
-                } else {
-                    allowed.join(", ")
-                }
+                if allowed.is_empty() { "none".to_owned() } else { allowed.join(", ") }
             )));
         }
     }
@@ -505,10 +498,7 @@ fn item_ref(kind: &str, id: &str) -> ApiResult<ItemRef> {
 
 /// A commit id given as 40 hex digits or as `urn:fleetkb:commit:{id}`.
 fn commit_param(f: &Fleet, value: &str) -> ApiResult<Oid> {
-    let id = value
-        .strip_prefix('<')
-        .and_then(|v| v.strip_suffix('>'))
-        .unwrap_or(value);
+    let id = value.strip_prefix('<').and_then(|v| v.strip_suffix('>')).unwrap_or(value);
     let id = commit_of_iri(id).unwrap_or(id);
     Ok(f.known_commit(id)?)
 }
@@ -578,9 +568,7 @@ fn serialize(nt: &[u8], format: RdfFormat) -> Result<Vec<u8>, FleetError> {
             .serialize_quad(&quad)
             .map_err(|e| FleetError::Store(e.to_string()))?;
     }
-    writer
-        .finish()
-        .map_err(|e| FleetError::Store(e.to_string()))
+    writer.finish().map_err(|e| FleetError::Store(e.to_string()))
 }
 
 async fn get_item(
@@ -632,7 +620,11 @@ fn if_match(headers: &HeaderMap) -> ApiResult<Option<Expect>> {
 
 /// Reads an RDF body (Turtle, N-Triples, JSON-LD, RDF/XML by Content-Type)
 /// into canonical form.
-fn parse_rdf_body(headers: &HeaderMap, body: &[u8], genid: &str) -> ApiResult<CanonicalGraph> {
+fn parse_rdf_body(
+    headers: &HeaderMap,
+    body: &[u8],
+    genid: &str,
+) -> ApiResult<CanonicalGraph> {
     let mime = media_type(headers).ok_or_else(|| {
         ApiError::media_type("Content-Type is missing; send text/turtle, application/n-triples, application/ld+json or application/rdf+xml")
     })?;
@@ -717,9 +709,7 @@ async fn get_changes(
 
 fn iri_value(v: &str) -> &str {
     let v = v.trim();
-    v.strip_prefix('<')
-        .and_then(|x| x.strip_suffix('>'))
-        .unwrap_or(v)
+    v.strip_prefix('<').and_then(|x| x.strip_suffix('>')).unwrap_or(v)
 }
 
 async fn post_changes(
@@ -847,9 +837,7 @@ async fn resolve(
         return Err(FleetError::AlreadyResolved(id).into());
     }
     if media_type(&headers).as_deref() != Some("application/json") {
-        return Err(ApiError::media_type(
-            "send the resolution as application/json",
-        ));
+        return Err(ApiError::media_type("send the resolution as application/json"));
     }
     let bytes = read_body(&headers, body, hub.max_body).await?;
     let req: ResolveBody = serde_json::from_slice(&bytes).map_err(|e| {
@@ -864,11 +852,7 @@ async fn resolve(
         (None, Some(ttl)) => {
             let kind = parse_kind(&kind)?;
             let triples = parse_triples(ttl.as_bytes(), RdfSyntax::Turtle, None).map_err(|e| {
-                ApiError::parse(
-                    e.message.clone(),
-                    e.position.map(|p| p.0),
-                    e.position.map(|p| p.1),
-                )
+                ApiError::parse(e.message.clone(), e.position.map(|p| p.0), e.position.map(|p| p.1))
             })?;
             let graph = CanonicalGraph::from_triples(triples, &f.config.graph_base.genid_prefix());
             if !graph.is_empty() {

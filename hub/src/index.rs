@@ -321,14 +321,11 @@ impl Index {
         for (item, blob) in items {
             delta.insert(item.clone(), *blob);
         }
-        self.side.insert(
-            id,
-            SideEntry {
-                tree,
-                anchor,
-                delta,
-            },
-        );
+        self.side.insert(id, SideEntry {
+            tree,
+            anchor,
+            delta,
+        });
         true
     }
 
@@ -383,33 +380,13 @@ mod tests {
     #[test]
     fn changed_since_lists_only_what_moved_after_the_commit() {
         let mut ix = Index::default();
-        ix.push_main(MainEntry {
-            id: oid(1),
-            tree: oid(101),
-            items: vec![(item("a"), Some(oid(11)))],
-        });
-        ix.push_main(MainEntry {
-            id: oid(2),
-            tree: oid(102),
-            items: vec![(item("b"), Some(oid(12)))],
-        });
+        ix.push_main(MainEntry { id: oid(1), tree: oid(101), items: vec![(item("a"), Some(oid(11)))] });
+        ix.push_main(MainEntry { id: oid(2), tree: oid(102), items: vec![(item("b"), Some(oid(12)))] });
         assert!(ix.push_side(oid(9), oid(109), oid(1), &[(item("c"), Some(oid(13)))]));
-        ix.push_main(MainEntry {
-            id: oid(3),
-            tree: oid(103),
-            items: vec![(item("a"), None)],
-        });
-        let since1: Vec<_> = ix
-            .changed_since(oid(1))
-            .expect("known")
-            .into_iter()
-            .collect();
+        ix.push_main(MainEntry { id: oid(3), tree: oid(103), items: vec![(item("a"), None)] });
+        let since1: Vec<_> = ix.changed_since(oid(1)).expect("known").into_iter().collect();
         assert_eq!(since1, vec![item("a"), item("b")]);
-        let since_side: Vec<_> = ix
-            .changed_since(oid(9))
-            .expect("known")
-            .into_iter()
-            .collect();
+        let since_side: Vec<_> = ix.changed_since(oid(9)).expect("known").into_iter().collect();
         assert_eq!(since_side, vec![item("a"), item("b"), item("c")]);
         assert_eq!(ix.item_at(oid(9), &item("a")), Some(oid(11)));
         assert_eq!(ix.item_at(oid(9), &item("c")), Some(oid(13)));

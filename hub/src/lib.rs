@@ -9,10 +9,10 @@
 
 pub mod auth;
 pub mod config;
+pub mod repo;
 pub mod fleet;
-pub mod http;
 pub mod index;
 pub mod metrics;
-pub mod repo;
-pub mod sparql;
 pub mod writer;
+pub mod http;
+pub mod sparql;

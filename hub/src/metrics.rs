@@ -110,16 +110,8 @@ impl Metrics {
         }
         for (name, help, v) in [
             ("fleetkb_pushes_total", "Pushes accepted.", &self.pushes),
-            (
-                "fleetkb_pushes_merged_total",
-                "Pushes that needed a three-way merge.",
-                &self.pushes_merged,
-            ),
-            (
-                "fleetkb_merge_conflicts_total",
-                "Conflict records created by merges.",
-                &self.conflicts,
-            ),
+            ("fleetkb_pushes_merged_total", "Pushes that needed a three-way merge.", &self.pushes_merged),
+            ("fleetkb_merge_conflicts_total", "Conflict records created by merges.", &self.conflicts),
         ] {
             out.push_str(&format!(
                 "# HELP {name} {help}\n# TYPE {name} counter\n{name} {}\n",

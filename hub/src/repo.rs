@@ -245,11 +245,7 @@ impl<'r> RepoWriter<'r> {
         message: &str,
     ) -> Result<Oid, RepoError> {
         let sig = Signature::new(&author.name, &author.email, &Time::new(author.time, 0))?;
-        let committer = Signature::new(
-            "fleetkb-hub",
-            "hub@fleetkb.invalid",
-            &Time::new(author.time, 0),
-        )?;
+        let committer = Signature::new("fleetkb-hub", "hub@fleetkb.invalid", &Time::new(author.time, 0))?;
         let tree = self.repo.find_tree(tree)?;
         let parents: Vec<git2::Commit<'_>> = parents
             .iter()
@@ -345,9 +341,7 @@ mod tests {
         let odb = repo.odb().expect("odb");
         let mut w = RepoWriter::new(&repo, &odb).expect("writer");
         let empty = w.empty_tree().expect("tree");
-        let blob = w
-            .blob(b"<http://x/a> <http://x/p> <http://x/b> .\n")
-            .expect("blob");
+        let blob = w.blob(b"<http://x/a> <http://x/p> <http://x/b> .\n").expect("blob");
         let tree = w
             .update_tree(empty, &[("actions/a.nt".into(), Some(blob))])
             .expect("tree");
@@ -362,13 +356,7 @@ mod tests {
         w.flush(&refs).expect("flush");
         let blob2 = w.blob(b"x\n").expect("blob");
         let tree2 = w
-            .update_tree(
-                tree,
-                &[
-                    ("actions/b.nt".into(), Some(blob2)),
-                    ("actions/a.nt".into(), None),
-                ],
-            )
+            .update_tree(tree, &[("actions/b.nt".into(), Some(blob2)), ("actions/a.nt".into(), None)])
             .expect("tree");
         let c2 = w.commit(tree2, &[c1], &author, "second").expect("commit");
         refs.insert(MAIN_REF.to_owned(), c2);
@@ -379,14 +367,8 @@ mod tests {
         assert_eq!(read_refs(&other).expect("refs"), refs);
         let hist = history(&other, &[c2]).expect("history");
         assert_eq!(hist.iter().map(|c| c.id).collect::<Vec<_>>(), vec![c1, c2]);
-        assert_eq!(
-            blob_at(&other, tree2, "actions/b.nt").expect("lookup"),
-            Some(blob2)
-        );
-        assert_eq!(
-            blob_at(&other, tree2, "actions/a.nt").expect("lookup"),
-            None
-        );
+        assert_eq!(blob_at(&other, tree2, "actions/b.nt").expect("lookup"), Some(blob2));
+        assert_eq!(blob_at(&other, tree2, "actions/a.nt").expect("lookup"), None);
         assert!(!path.join("refs/heads/main").exists(), "refs stay packed");
         if let Ok(out) = std::process::Command::new("git")
             .args(["fsck", "--strict"])
@@ -395,11 +377,7 @@ mod tests {
             .current_dir(&path)
             .output()
         {
-            assert!(
-                out.status.success(),
-                "{}",
-                String::from_utf8_lossy(&out.stderr)
-            );
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         }
     }
 }

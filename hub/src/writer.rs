@@ -286,34 +286,21 @@ fn process(fleet: &Fleet, w: &mut RepoWriter<'_>, ix: &mut Index, batch: &mut Ba
         Job::Push(j) => {
             let reply = j.reply;
             let mut local = Batch::default();
-            let res = push(
-                fleet,
-                w,
-                ix,
-                &mut local,
-                &j.caller,
-                &j.patch_id,
-                j.prev,
-                j.items,
-            );
+            let res = push(fleet, w, ix, &mut local, &j.caller, &j.patch_id, j.prev, j.items);
             finish(ix, batch, local, res.is_ok());
             batch.replies.push(Reply::Push(reply, res));
         }
         Job::Edit(j) => {
             let reply = j.reply;
             let mut local = Batch::default();
-            let res = edit(
-                fleet, w, ix, &mut local, &j.caller, j.items, &j.expect, &j.message,
-            );
+            let res = edit(fleet, w, ix, &mut local, &j.caller, j.items, &j.expect, &j.message);
             finish(ix, batch, local, res.is_ok());
             batch.replies.push(Reply::Commit(reply, res));
         }
         Job::Resolve(j) => {
             let reply = j.reply;
             let mut local = Batch::default();
-            let res = resolve(
-                fleet, w, ix, &mut local, &j.caller, &j.id, j.take, j.message,
-            );
+            let res = resolve(fleet, w, ix, &mut local, &j.caller, &j.id, j.take, j.message);
             finish(ix, batch, local, res.is_ok());
             batch.replies.push(Reply::Commit(reply, res));
         }
@@ -342,11 +329,7 @@ fn author_of(fleet: &Fleet, caller: &Caller) -> Author {
     }
 }
 
-fn read_graph(
-    fleet: &Fleet,
-    repo: &Repository,
-    blob: Option<Oid>,
-) -> Result<Option<CanonicalGraph>, FleetError> {
+fn read_graph(fleet: &Fleet, repo: &Repository, blob: Option<Oid>) -> Result<Option<CanonicalGraph>, FleetError> {
     let Some(b) = blob else { return Ok(None) };
     let bytes = repo::read_blob(repo, b)?;
     let genid = fleet.config.graph_base.genid_prefix();
@@ -355,14 +338,7 @@ fn read_graph(
         .map_err(|e| FleetError::Store(format!("stored blob {b} is not N-Triples: {e}")))
 }
 
-fn commit_event(
-    fleet: &Fleet,
-    commit: Oid,
-    parents: &[Oid],
-    author: &str,
-    summary: &str,
-    items: &[(ItemRef, Option<Oid>)],
-) -> Event {
+fn commit_event(fleet: &Fleet, commit: Oid, parents: &[Oid], author: &str, summary: &str, items: &[(ItemRef, Option<Oid>)]) -> Event {
     Event {
         kind: "commit",
         data: serde_json::json!({
@@ -433,14 +409,8 @@ fn push(
         removed,
         ..Trailers::default()
     };
-    let own = w.commit(
-        own_tree,
-        &[prev],
-        &author,
-        &format!("{summary}\n\n{}", own_trailers.render()),
-    )?;
-    out.updates
-        .push(Update::Robot(caller.member.to_string(), own));
+    let own = w.commit(own_tree, &[prev], &author, &format!("{summary}\n\n{}", own_trailers.render()))?;
+    out.updates.push(Update::Robot(caller.member.to_string(), own));
     if ff {
         for (p, blob) in items.iter().zip(&theirs_blobs) {
             if *blob != p.base {
@@ -450,14 +420,7 @@ fn push(
                 ));
             }
         }
-        out.events.push(commit_event(
-            fleet,
-            own,
-            &[prev],
-            caller.member.as_str(),
-            &summary,
-            &own_items,
-        ));
+        out.events.push(commit_event(fleet, own, &[prev], caller.member.as_str(), &summary, &own_items));
         out.updates.push(Update::Main(MainEntry {
             id: own,
             tree: own_tree,
@@ -469,8 +432,7 @@ fn push(
             merged: false,
             conflicts: Vec::new(),
         };
-        out.updates
-            .push(Update::Patch(patch_id.to_owned(), outcome.clone()));
+        out.updates.push(Update::Patch(patch_id.to_owned(), outcome.clone()));
         return Ok(outcome);
     }
     own_trailers.patch_id = None;
@@ -500,21 +462,14 @@ fn push(
         if ours_blob == p.base {
             main_changes.push((p.item.repo_path(), *theirs_blob));
             main_items.push((p.item.clone(), *theirs_blob));
-            out.store
-                .push((graph, p.theirs.as_ref().map(|g| g.to_ntriples())));
+            out.store.push((graph, p.theirs.as_ref().map(|g| g.to_ntriples())));
             m_added += p.added;
             m_removed += p.removed;
             continue;
         }
         let base_g = read_graph(fleet, w.repo(), p.base)?;
         let ours_g = read_graph(fleet, w.repo(), ours_blob)?;
-        match merge_item(
-            Some(p.item.kind),
-            base_g.as_ref(),
-            ours_g.as_ref(),
-            p.theirs.as_ref(),
-            &rules,
-        ) {
+        match merge_item(Some(p.item.kind), base_g.as_ref(), ours_g.as_ref(), p.theirs.as_ref(), &rules) {
             ItemMerge::Clean(merged) => {
                 let blob = match &merged {
                     Some(g) => Some(w.blob(g.to_ntriples().as_bytes())?),
@@ -558,11 +513,7 @@ fn push(
                 let record_blob = w.blob(&json)?;
                 let dir = format!("conflicts/{id}");
                 main_changes.push((format!("{dir}/record.json"), Some(record_blob)));
-                for (name, blob) in [
-                    ("base.nt", p.base),
-                    ("ours.nt", ours_blob),
-                    ("theirs.nt", *theirs_blob),
-                ] {
+                for (name, blob) in [("base.nt", p.base), ("ours.nt", ours_blob), ("theirs.nt", *theirs_blob)] {
                     if let Some(b) = blob {
                         main_changes.push((format!("{dir}/{name}"), Some(b)));
                     }
@@ -600,27 +551,11 @@ fn push(
     let merge_summary = if conflict_ids.is_empty() {
         format!("merge push from {}", caller.member)
     } else {
-        format!(
-            "merge push from {} with {} conflict(s)",
-            caller.member,
-            conflict_ids.len()
-        )
+        format!("merge push from {} with {} conflict(s)", caller.member, conflict_ids.len())
     };
     let parents = [head.id, own];
-    let merge = w.commit(
-        merge_tree,
-        &parents,
-        &author,
-        &format!("{merge_summary}\n\n{}", trailers.render()),
-    )?;
-    out.events.push(commit_event(
-        fleet,
-        merge,
-        &parents,
-        caller.member.as_str(),
-        &merge_summary,
-        &main_items,
-    ));
+    let merge = w.commit(merge_tree, &parents, &author, &format!("{merge_summary}\n\n{}", trailers.render()))?;
+    out.events.push(commit_event(fleet, merge, &parents, caller.member.as_str(), &merge_summary, &main_items));
     out.updates.push(Update::Main(MainEntry {
         id: merge,
         tree: merge_tree,
@@ -633,8 +568,7 @@ fn push(
         merged: true,
         conflicts: conflict_ids,
     };
-    out.updates
-        .push(Update::Patch(patch_id.to_owned(), outcome.clone()));
+    out.updates.push(Update::Patch(patch_id.to_owned(), outcome.clone()));
     Ok(outcome)
 }
 
@@ -657,15 +591,9 @@ fn edit(
         let current = ix.item_at_head(item);
         match (e, current) {
             (Expect::Blob(b), Some(c)) if c == *b => {}
-            (Expect::Blob(_), Some(c)) => {
-                return Err(FleetError::Stale {
-                    current: c.to_string(),
-                });
-            }
+            (Expect::Blob(_), Some(c)) => return Err(FleetError::Stale { current: c.to_string() }),
             (Expect::Blob(_), None) | (Expect::Any, None) => {
-                return Err(FleetError::Stale {
-                    current: "absent".into(),
-                });
+                return Err(FleetError::Stale { current: "absent".into() });
             }
             (Expect::Any, Some(_)) => {}
             (Expect::Exists, Some(_)) => {}
@@ -691,10 +619,7 @@ fn edit(
         removed += r;
         changes.push((item.repo_path(), blob));
         changed.push((item.clone(), blob));
-        out.store.push((
-            fleet.config.graph_base.item_graph(item),
-            graph.map(|g| g.to_ntriples()),
-        ));
+        out.store.push((fleet.config.graph_base.item_graph(item), graph.map(|g| g.to_ntriples())));
     }
     if changes.is_empty() {
         return Ok(CommitOutcome {
@@ -711,29 +636,12 @@ fn edit(
         ..Trailers::default()
     };
     let author = author_of(fleet, caller);
-    let commit = w.commit(
-        tree,
-        &[head.id],
-        &author,
-        &format!("{message}\n\n{}", trailers.render()),
-    )?;
+    let commit = w.commit(tree, &[head.id], &author, &format!("{message}\n\n{}", trailers.render()))?;
     if caller.role == Role::Robot {
-        out.updates
-            .push(Update::Robot(caller.member.to_string(), commit));
+        out.updates.push(Update::Robot(caller.member.to_string(), commit));
     }
-    out.events.push(commit_event(
-        fleet,
-        commit,
-        &[head.id],
-        caller.member.as_str(),
-        message,
-        &changed,
-    ));
-    out.updates.push(Update::Main(MainEntry {
-        id: commit,
-        tree,
-        items: changed,
-    }));
+    out.events.push(commit_event(fleet, commit, &[head.id], caller.member.as_str(), message, &changed));
+    out.updates.push(Update::Main(MainEntry { id: commit, tree, items: changed }));
     Ok(CommitOutcome {
         commit: commit.to_string(),
         head: commit.to_string(),
@@ -804,10 +712,7 @@ fn resolve(
         removed += r;
         changes.push((item.repo_path(), blob));
         items.push((item.clone(), blob));
-        out.store.push((
-            fleet.config.graph_base.item_graph(&item),
-            content.as_ref().map(|g| g.to_ntriples()),
-        ));
+        out.store.push((fleet.config.graph_base.item_graph(&item), content.as_ref().map(|g| g.to_ntriples())));
     }
     let tree = w.update_tree(head.tree, &changes)?;
     let summary = format!("resolve conflict {id} on {item}: take {}", take.name());
@@ -820,20 +725,8 @@ fn resolve(
         ..Trailers::default()
     };
     let author = author_of(fleet, caller);
-    let commit = w.commit(
-        tree,
-        &[head.id],
-        &author,
-        &format!("{summary}{body}\n\n{}", trailers.render()),
-    )?;
-    out.events.push(commit_event(
-        fleet,
-        commit,
-        &[head.id],
-        caller.member.as_str(),
-        &summary,
-        &items,
-    ));
+    let commit = w.commit(tree, &[head.id], &author, &format!("{summary}{body}\n\n{}", trailers.render()))?;
+    out.events.push(commit_event(fleet, commit, &[head.id], caller.member.as_str(), &summary, &items));
     out.events.push(Event {
         kind: "resolved",
         data: serde_json::json!({
@@ -844,11 +737,7 @@ fn resolve(
             "by": caller.member.as_str(),
         }),
     });
-    out.updates.push(Update::Main(MainEntry {
-        id: commit,
-        tree,
-        items,
-    }));
+    out.updates.push(Update::Main(MainEntry { id: commit, tree, items }));
     out.updates.push(Update::Conflict(Box::new(ConflictEntry {
         record,
         sides: entry.sides,
