@@ -595,7 +595,8 @@ async fn the_graph_store_reads_and_writes_item_graphs_as_commits() {
     let hub = TestHub::new(SparqlLimits::default());
     let graph = format!("{BASE}ontology/person");
     let ttl = "text/turtle; charset=utf-8";
-    let steps: Vec<(&str, &str, Option<(&str, &str)>, StatusCode)> = vec![
+    type Step<'a> = (&'a str, &'a str, Option<(&'a str, &'a str)>, StatusCode);
+    let steps: Vec<Step> = vec![
         ("GET", READER, None, StatusCode::NOT_FOUND),
         (
             "PUT",

@@ -71,7 +71,7 @@ struct Manifest {
 }
 
 impl Manifest {
-    fn load(path: &PathBuf) -> Manifest {
+    fn load(path: &std::path::Path) -> Manifest {
         let text = std::fs::read(path).expect("manifest readable");
         let base = format!("file://{}", path.display());
         let mut graph = Graph::new();
@@ -156,7 +156,7 @@ struct Test {
     data: Vec<(PathBuf, String)>,
 }
 
-fn read_tests(m: &Manifest, folder: &PathBuf) -> Vec<Test> {
+fn read_tests(m: &Manifest, folder: &std::path::Path) -> Vec<Test> {
     let mut out = Vec::new();
     for entry in m.entries() {
         let name = match &entry {
@@ -368,11 +368,11 @@ fn rewrite(r: &HttpRequest, location: Option<&str>) -> (String, Option<String>) 
                 (k, v)
             })
             .collect();
-        if let Some(direct) = rest.strip_prefix('/') {
-            if !direct.is_empty() {
-                let graph = format!("http://www.example/gsp/{}", decode(direct));
-                pairs.push(("graph".into(), map_graph(&graph).unwrap_or(graph)));
-            }
+        if let Some(direct) = rest.strip_prefix('/')
+            && !direct.is_empty()
+        {
+            let graph = format!("http://www.example/gsp/{}", decode(direct));
+            pairs.push(("graph".into(), map_graph(&graph).unwrap_or(graph)));
         }
         let q = encode_pairs(&pairs);
         let path = if q.is_empty() {
@@ -567,11 +567,11 @@ async fn run_test(test: &Test) -> Result<(), String> {
             ));
             break;
         }
-        if let Some(f) = &r.format {
-            if let Err(e) = check_format(f, &content_type, &text, r.boolean) {
-                result = Err(format!("{what}: {e}"));
-                break;
-            }
+        if let Some(f) = &r.format
+            && let Err(e) = check_format(f, &content_type, &text, r.boolean)
+        {
+            result = Err(format!("{what}: {e}"));
+            break;
         }
         if let Some(expected) = &r.expected_body {
             let want = normalized(expected, RdfFormat::Turtle)

@@ -140,21 +140,19 @@ async fn write(
     let mut graph = read_graph(&f, &headers, &bytes)?;
     let existing = f.index().item_at_head(&item);
     let mut expect = Vec::new();
-    if merge {
-        if let Some(blob) = existing {
-            let (f2, item2) = (Arc::clone(&f), item.clone());
-            let (_, nt) = tokio::task::spawn_blocking(move || f2.item(&item2, None))
-                .await
-                .map_err(ApiError::internal)??;
-            let genid = f.config.graph_base.genid_prefix();
-            let old = CanonicalGraph::parse(&nt, RdfSyntax::NTriples, &genid)
-                .map_err(ApiError::internal)?;
-            let mut triples = old.triples();
-            triples.extend(graph.triples());
-            graph = CanonicalGraph::from_triples(triples, &genid);
-            // The merge read this version; a concurrent change must not be lost.
-            expect.push((item.clone(), Expect::Blob(blob)));
-        }
+    if merge && let Some(blob) = existing {
+        let (f2, item2) = (Arc::clone(&f), item.clone());
+        let (_, nt) = tokio::task::spawn_blocking(move || f2.item(&item2, None))
+            .await
+            .map_err(ApiError::internal)??;
+        let genid = f.config.graph_base.genid_prefix();
+        let old =
+            CanonicalGraph::parse(&nt, RdfSyntax::NTriples, &genid).map_err(ApiError::internal)?;
+        let mut triples = old.triples();
+        triples.extend(graph.triples());
+        graph = CanonicalGraph::from_triples(triples, &genid);
+        // The merge read this version; a concurrent change must not be lost.
+        expect.push((item.clone(), Expect::Blob(blob)));
     }
     let verb = if merge { "POST" } else { "PUT" };
     let content = if graph.is_empty() { None } else { Some(graph) };

@@ -287,10 +287,11 @@ fn has_quads(tx: &Transaction<'_>, graph: &NamedNode) -> bool {
 fn item_graphs(tx: &Transaction<'_>, base: &GraphBase) -> Result<Vec<NamedNode>, ApiError> {
     let mut out = Vec::new();
     for g in tx.named_graphs() {
-        if let NamedOrBlankNode::NamedNode(n) = g.map_err(store_err)? {
-            if base.item_of_graph(n.as_str()).is_ok() && has_quads(tx, &n) {
-                out.push(n);
-            }
+        if let NamedOrBlankNode::NamedNode(n) = g.map_err(store_err)?
+            && base.item_of_graph(n.as_str()).is_ok()
+            && has_quads(tx, &n)
+        {
+            out.push(n);
         }
     }
     Ok(out)
