@@ -42,6 +42,8 @@ pub struct Hub {
     pub metrics: Arc<Metrics>,
     /// Flips to true when the hub stops; long-lived responses (events) end.
     pub stopping: tokio::sync::watch::Sender<bool>,
+    /// SPARQL limits, past-commit stores and reasoning state.
+    pub sparql: crate::sparql::SparqlState,
 }
 
 impl Hub {
@@ -72,6 +74,7 @@ impl Hub {
             max_body,
             metrics,
             stopping: tokio::sync::watch::Sender::new(false),
+            sparql: crate::sparql::SparqlState::default(),
         })
     }
 
@@ -350,6 +353,7 @@ pub fn app(state: AppState) -> Router {
         .route("/fleets/{fleet}/conflicts/{id}/resolve", post(resolve))
         .route("/fleets/{fleet}/live/{robot}", put(put_live))
         .route("/fleets/{fleet}/events", get(events))
+        .merge(crate::sparql::routes())
         .fallback(|| async { ApiError::not_found("no such endpoint") })
         .method_not_allowed_fallback(|method: Method| async move {
             ApiError::bad_request(format!("method {method} is not allowed on this path"))

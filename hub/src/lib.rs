@@ -15,4 +15,5 @@ pub mod index;
 pub mod metrics;
 pub mod repo;
 pub mod server;
+pub mod sparql;
 pub mod writer;

@@ -21,6 +21,8 @@ pub struct ServeOptions {
     pub data: PathBuf,
     pub fleets: PathBuf,
     pub max_body: usize,
+    /// Time and size limits of SPARQL queries and updates.
+    pub sparql: crate::sparql::SparqlLimits,
 }
 
 /// Why the hub could not start or run.
@@ -88,11 +90,12 @@ pub async fn serve(
         .collect();
     let data = options.data.clone();
     let max_body = options.max_body;
-    let hub = tokio::task::spawn_blocking(move || {
+    let mut hub = tokio::task::spawn_blocking(move || {
         Hub::open(configs, &data, max_body, FleetOptions::default())
     })
     .await
     .map_err(|e| ServeError::Serve(std::io::Error::other(e)))??;
+    hub.sparql.limits = options.sparql;
     let hub = Arc::new(hub);
     ready(addr);
     if !addr.ip().is_loopback() && !demo.is_empty() {

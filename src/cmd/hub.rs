@@ -31,6 +31,12 @@ pub struct ServeArgs {
     /// Largest request body accepted, in bytes.
     #[arg(long, default_value_t = 16 * 1024 * 1024)]
     pub max_body: usize,
+    /// Longest a SPARQL query or update may run, in seconds (then 503 query_timeout).
+    #[arg(long, default_value_t = 30)]
+    pub query_timeout: u64,
+    /// Most rows or triples a SPARQL result may hold (more: 400 bad_request).
+    #[arg(long, default_value_t = 100_000)]
+    pub max_results: usize,
 }
 
 fn init_logging() {
@@ -59,6 +65,10 @@ pub fn run(command: HubCommand) -> ExitCode {
                 data: args.data,
                 fleets: args.fleets,
                 max_body: args.max_body,
+                sparql: fleetkb_hub::sparql::SparqlLimits {
+                    query_timeout: std::time::Duration::from_secs(args.query_timeout),
+                    max_results: args.max_results,
+                },
             };
             let ready = |addr| {
                 let mut out = std::io::stdout();
