@@ -32,6 +32,9 @@ use crate::vocab::{owl, rdf, rdfs};
 use oxigraph::model::{NamedNode, NamedOrBlankNode, Term, Triple};
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::{Arc, OnceLock};
+
+mod engine;
 
 /// `kb:propertyConjunctionOf`.
 pub const PROPERTY_CONJUNCTION_OF: &str = "https://w3id.org/fleetkb#propertyConjunctionOf";
@@ -70,15 +73,23 @@ pub struct Inference {
 }
 
 /// A reasoner holding an ontology (the TBox) to reason over data with.
+///
+/// The ontology is closed with `reasonable` and compiled into lookup tables
+/// the first time data is reasoned over (see [`Reasoner::infer`]); clones
+/// share that work.
 #[derive(Debug, Clone, Default)]
 pub struct Reasoner {
     tbox: Vec<Triple>,
+    compiled: OnceLock<Arc<engine::Compiled>>,
 }
 
 impl Reasoner {
     /// A reasoner over these ontology triples.
     pub fn new(tbox: Vec<Triple>) -> Self {
-        Self { tbox }
+        Self {
+            tbox,
+            compiled: OnceLock::new(),
+        }
     }
 
     /// A reasoner over the bundled ontology, built once.
@@ -93,14 +104,191 @@ impl Reasoner {
         &self.tbox
     }
 
+    fn compiled(&self) -> &engine::Compiled {
+        self.compiled
+            .get_or_init(|| Arc::new(engine::Compiled::build(&self.tbox)))
+    }
+
     /// Reasons over the ontology and `data` together: the triples entailed
     /// that neither states, and the inconsistencies found.
+    ///
+    /// Instance data is materialized over the compiled ontology
+    /// ([`Reasoner::infer_fast`]); data that changes the ontology itself
+    /// (`rdfs:subClassOf`, `owl:inverseOf`, ... triples) is reasoned over
+    /// with one full `reasonable` pass ([`Reasoner::infer_full`]). Both give
+    /// the same answer.
     pub fn infer(&self, data: &[Triple]) -> Inference {
+        self.infer_fast(data)
+            .unwrap_or_else(|| self.infer_full(data))
+    }
+
+    /// [`Reasoner::infer`] on the compiled ontology only: `None` when the
+    /// data (or what it entails) changes the ontology, or when the ontology
+    /// uses something the compiled tables do not cover (`owl:sameAs`
+    /// between its terms, irregular RDF lists).
+    pub fn infer_fast(&self, data: &[Triple]) -> Option<Inference> {
+        self.fast_layer(data).map(|layer| layer.inference())
+    }
+
+    /// [`Reasoner::infer`] by one `reasonable` pass over the ontology and
+    /// the data together (then the conjunction rules, to a fixpoint): the
+    /// reference the fast path is tested against.
+    pub fn infer_full(&self, data: &[Triple]) -> Inference {
         let mut asserted: HashSet<&Triple> = HashSet::with_capacity(self.tbox.len() + data.len());
         asserted.extend(self.tbox.iter());
         asserted.extend(data.iter());
         let asserted: Vec<&Triple> = asserted.into_iter().collect();
         closure_of(&asserted)
+    }
+
+    /// A materialization of `data` to add facts to: each
+    /// [`Materialization::add`] returns only what the added facts entail,
+    /// at a cost that depends on them rather than on the data already in.
+    pub fn materialize(&self, data: &[Triple]) -> Materialization<'_> {
+        let mut m = Materialization {
+            reasoner: self,
+            data: Vec::new(),
+            state: State::Full(Inference::default()),
+        };
+        m.data = data.to_vec();
+        m.state = match self.fast_layer(data) {
+            Some(layer) => State::Fast(Box::new(layer)),
+            None => State::Full(self.infer_full(data)),
+        };
+        m
+    }
+
+    fn fast_layer(&self, data: &[Triple]) -> Option<engine::Layer<'_>> {
+        let compiled = self.compiled();
+        if !compiled.supported() {
+            return None;
+        }
+        let mut layer = engine::Layer::new(compiled, true);
+        let fresh = layer.assert_triples(data);
+        layer.queue_asserted(&fresh);
+        layer.saturate().ok()?;
+        layer.refresh_clashes();
+        Some(layer)
+    }
+}
+
+/// What adding facts to a [`Materialization`] changed.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Delta {
+    /// Triples inferred now that were not before, sorted by N-Triples line.
+    pub inferred: Vec<Triple>,
+    /// Added triples that were inferred before: they are asserted now, so
+    /// [`Materialization::inference`] no longer lists them. Sorted.
+    pub now_asserted: Vec<Triple>,
+    /// Diagnostics found now that were not before (a functional property
+    /// clash that gained a value is reported again, with every value).
+    pub diagnostics: Vec<Diagnostic>,
+    /// True when the added facts changed the ontology and everything was
+    /// reasoned over again (the answer is the same, only slower).
+    pub recomputed: bool,
+}
+
+/// Data materialized over a [`Reasoner`]'s ontology, kept to add facts to
+/// (monotone additions; to remove facts, materialize again).
+pub struct Materialization<'r> {
+    reasoner: &'r Reasoner,
+    /// Everything asserted so far, for a full pass when one is needed.
+    data: Vec<Triple>,
+    state: State<'r>,
+}
+
+enum State<'r> {
+    /// Instance data over the compiled ontology.
+    Fast(Box<engine::Layer<'r>>),
+    /// The data changed the ontology: every addition is a full pass.
+    Full(Inference),
+}
+
+impl std::fmt::Debug for Materialization<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Materialization")
+            .field("asserted", &self.data.len())
+            .field("incremental", &self.is_incremental())
+            .finish_non_exhaustive()
+    }
+}
+
+impl Materialization<'_> {
+    /// Whether additions are incremental (false once data changed the
+    /// ontology: each addition is then a full pass).
+    pub fn is_incremental(&self) -> bool {
+        matches!(self.state, State::Fast(_))
+    }
+
+    /// Everything inferred so far: what [`Reasoner::infer`] returns for all
+    /// the data added.
+    pub fn inference(&self) -> Inference {
+        match &self.state {
+            State::Fast(layer) => layer.inference(),
+            State::Full(inference) => inference.clone(),
+        }
+    }
+
+    /// Adds facts; returns what they entail that was not entailed before.
+    pub fn add(&mut self, added: &[Triple]) -> Delta {
+        self.data.extend_from_slice(added);
+        if let State::Fast(layer) = &mut self.state {
+            let mark = layer.mark();
+            let fresh = layer.assert_triples(added);
+            let now_asserted = layer.previously_inferred(&fresh);
+            layer.queue_asserted(&fresh);
+            if layer.saturate().is_ok() {
+                let clashes = layer.refresh_clashes();
+                let (inferred, diagnostics) = layer.delta_since(mark, clashes);
+                return Delta {
+                    inferred,
+                    now_asserted,
+                    diagnostics,
+                    recomputed: false,
+                };
+            }
+        }
+        // A full pass over everything; the delta is the difference.
+        let before = match &self.state {
+            State::Full(inference) => inference.clone(),
+            State::Fast(_) => {
+                let old = &self.data[..self.data.len() - added.len()];
+                self.reasoner.infer(old)
+            }
+        };
+        let after = self.reasoner.infer_full(&self.data);
+        let delta = difference(&before, &after, added);
+        self.state = State::Full(after);
+        delta
+    }
+}
+
+fn difference(before: &Inference, after: &Inference, added: &[Triple]) -> Delta {
+    let old: HashSet<&Triple> = before.triples.iter().collect();
+    let new: HashSet<&Triple> = after.triples.iter().collect();
+    let old_diagnostics: BTreeSet<&Diagnostic> = before.diagnostics.iter().collect();
+    let mut now_asserted: Vec<Triple> = added
+        .iter()
+        .filter(|t| old.contains(t) && !new.contains(t))
+        .cloned()
+        .collect();
+    now_asserted.sort_by_cached_key(line_of);
+    now_asserted.dedup();
+    Delta {
+        inferred: after
+            .triples
+            .iter()
+            .filter(|t| !old.contains(t))
+            .cloned()
+            .collect(),
+        now_asserted,
+        diagnostics: after
+            .diagnostics
+            .iter()
+            .filter(|d| !old_diagnostics.contains(d))
+            .cloned()
+            .collect(),
+        recomputed: true,
     }
 }
 
@@ -117,9 +305,23 @@ struct ConjunctionRule {
     body: Vec<NamedNode>,
 }
 
-fn closure_of(asserted: &[&Triple]) -> Inference {
-    let mut functional: BTreeSet<&str> = BTreeSet::new();
-    let mut inverse_functional: BTreeSet<&str> = BTreeSet::new();
+/// What one full `reasonable` pass produced.
+struct FullRun {
+    /// The whole closure (asserted triples included, functional property
+    /// declarations withheld).
+    closure: Vec<Triple>,
+    /// Diagnostics of `reasonable`, spurious range clashes dropped.
+    engine_diagnostics: Vec<Diagnostic>,
+    functional: BTreeSet<String>,
+    inverse_functional: BTreeSet<String>,
+    rules: Vec<ConjunctionRule>,
+}
+
+/// Closes `asserted` with `reasonable` and the conjunction rules; `None`
+/// when `reasonable` panics.
+fn run_full(asserted: &[&Triple]) -> Option<FullRun> {
+    let mut functional: BTreeSet<String> = BTreeSet::new();
+    let mut inverse_functional: BTreeSet<String> = BTreeSet::new();
     let mut rules: BTreeMap<NamedNode, Vec<NamedNode>> = BTreeMap::new();
     let mut input: Vec<Triple> = Vec::with_capacity(asserted.len());
     for t in asserted {
@@ -127,11 +329,11 @@ fn closure_of(asserted: &[&Triple]) -> Inference {
         if let (NamedOrBlankNode::NamedNode(s), Term::NamedNode(o)) = (&t.subject, &t.object) {
             match (p, o.as_str()) {
                 (rdf::TYPE, owl::FUNCTIONAL_PROPERTY) => {
-                    functional.insert(s.as_str());
+                    functional.insert(s.as_str().to_owned());
                     continue;
                 }
                 (rdf::TYPE, OWL_INVERSE_FUNCTIONAL) => {
-                    inverse_functional.insert(s.as_str());
+                    inverse_functional.insert(s.as_str().to_owned());
                     continue;
                 }
                 (PROPERTY_CONJUNCTION_OF, _) => {
@@ -149,39 +351,52 @@ fn closure_of(asserted: &[&Triple]) -> Inference {
             ConjunctionRule { head, body }
         })
         .collect();
+    let (reasoner, engine_diagnostics) =
+        catch_unwind(AssertUnwindSafe(|| materialize(input, &rules))).ok()?;
+    Some(FullRun {
+        closure: reasoner.view_output().to_vec(),
+        engine_diagnostics,
+        functional,
+        inverse_functional,
+        rules,
+    })
+}
 
-    let run = catch_unwind(AssertUnwindSafe(|| materialize(input, &rules)));
-    let (reasoner, mut diagnostics) = match run {
-        Ok(result) => result,
-        Err(_) => {
-            return Inference {
-                triples: Vec::new(),
-                diagnostics: vec![Diagnostic {
-                    rule: "reasoner".to_owned(),
-                    message: "the OWL 2 RL reasoner failed on this input; no triples were inferred"
-                        .to_owned(),
-                }],
-            };
-        }
-    };
-
-    let closure = reasoner.view_output();
-    diagnostics.extend(functional_clashes(closure, &functional, false));
-    diagnostics.extend(functional_clashes(closure, &inverse_functional, true));
+/// The inference of a full run: the closure without what was asserted and
+/// without noise, sorted, and every diagnostic.
+fn inference_of(run: &FullRun, asserted: &[&Triple]) -> Inference {
+    let closure = &run.closure;
+    let mut diagnostics = run.engine_diagnostics.clone();
+    diagnostics.extend(functional_clashes(closure, &run.functional, false));
+    diagnostics.extend(functional_clashes(closure, &run.inverse_functional, true));
     diagnostics.sort();
     diagnostics.dedup();
 
     let asserted: HashSet<&Triple> = asserted.iter().copied().collect();
-    let mut lines: Vec<(String, Triple)> = closure
+    let mut lines: Vec<(String, &Triple)> = closure
         .iter()
         .filter(|t| !is_noise(t) && !asserted.contains(t))
-        .map(|t| (line_of(t), t.clone()))
+        .map(|t| (line_of(t), t))
         .collect();
     lines.sort_unstable_by(|a, b| a.0.cmp(&b.0));
     lines.dedup_by(|a, b| a.0 == b.0);
     Inference {
-        triples: lines.into_iter().map(|(_, t)| t).collect(),
+        triples: lines.into_iter().map(|(_, t)| t.clone()).collect(),
         diagnostics,
+    }
+}
+
+fn closure_of(asserted: &[&Triple]) -> Inference {
+    match run_full(asserted) {
+        Some(run) => inference_of(&run, asserted),
+        None => Inference {
+            triples: Vec::new(),
+            diagnostics: vec![Diagnostic {
+                rule: "reasoner".to_owned(),
+                message: "the OWL 2 RL reasoner failed on this input; no triples were inferred"
+                    .to_owned(),
+            }],
+        },
     }
 }
 
@@ -442,7 +657,7 @@ fn apply_rules(closure: &[Triple], rules: &[ConjunctionRule]) -> Vec<Triple> {
 /// values of a property declared to allow one.
 fn functional_clashes(
     closure: &[Triple],
-    props: &BTreeSet<&str>,
+    props: &BTreeSet<String>,
     inverse: bool,
 ) -> Vec<Diagnostic> {
     if props.is_empty() {
@@ -463,27 +678,36 @@ fn functional_clashes(
     values
         .into_iter()
         .filter(|(_, v)| v.len() > 1)
-        .map(|((node, p), v)| {
-            let list: Vec<String> = v.into_iter().collect();
-            let message = if inverse {
-                format!(
-                    "{node} is the value of <{p}> for {} subjects ({}), but the property is declared inverse functional (one subject per value)",
-                    list.len(),
-                    list.join(", ")
-                )
-            } else {
-                format!(
-                    "{node} has {} values for <{p}> ({}), but the property is declared functional (one value); fleetkb does not conclude they are the same thing",
-                    list.len(),
-                    list.join(", ")
-                )
-            };
-            Diagnostic {
-                rule: if inverse { "prp-ifp" } else { "prp-fp" }.to_owned(),
-                message,
-            }
-        })
+        .map(|((node, p), v)| functional_diagnostic(inverse, &node, p, v))
         .collect()
+}
+
+/// The diagnostic for `node` (N-Triples) having several `values` of the
+/// (inverse) functional property `p`.
+fn functional_diagnostic(
+    inverse: bool,
+    node: &str,
+    p: &str,
+    values: BTreeSet<String>,
+) -> Diagnostic {
+    let list: Vec<String> = values.into_iter().collect();
+    let message = if inverse {
+        format!(
+            "{node} is the value of <{p}> for {} subjects ({}), but the property is declared inverse functional (one subject per value)",
+            list.len(),
+            list.join(", ")
+        )
+    } else {
+        format!(
+            "{node} has {} values for <{p}> ({}), but the property is declared functional (one value); fleetkb does not conclude they are the same thing",
+            list.len(),
+            list.join(", ")
+        )
+    };
+    Diagnostic {
+        rule: if inverse { "prp-ifp" } else { "prp-fp" }.to_owned(),
+        message,
+    }
 }
 
 /// Entailments every OWL closure carries that tell a robot nothing, and

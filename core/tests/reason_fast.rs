@@ -1,0 +1,366 @@
+//! The reasoner's fast path (instance data over the compiled ontology)
+//! against the full `reasonable` pass: the same inferred triples and the
+//! same diagnostics, on the bundled ontology and on ORO + SOMA + DUL, on
+//! generated scenes and on data touching every class and property of the
+//! ontology; and the incremental materialization against reasoning from
+//! scratch.
+
+use fleetkb_core::ontology::Ontology;
+use fleetkb_core::rdf_input::{RdfSyntax, parse_triples};
+use fleetkb_core::reason::{Inference, Reasoner};
+use oxigraph::model::{Literal, NamedNode, NamedOrBlankNode, Term, Triple};
+use std::collections::{BTreeSet, HashSet};
+
+const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data/ontologies");
+const FILES: [&str; 5] = [
+    "oro/commonsense.oro.owl",
+    "oro/oro-2.5.0.owl",
+    "soma/SOMA.owl",
+    "soma/SOMA-HOME.owl",
+    "soma/DUL.owl",
+];
+const KB: &str = "https://w3id.org/fleetkb#";
+const EX: &str = "http://example.org/scene/";
+const TYPE: &str = "http://www.w3.org/1999/02/22-rdf-syntax-ns#type";
+const XSD: &str = "http://www.w3.org/2001/XMLSchema#";
+
+fn real_tbox() -> Vec<Triple> {
+    let mut out = Ontology::bundled().triples().to_vec();
+    for f in FILES {
+        let path = format!("{DATA}/{f}");
+        let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+        out.extend(parse_triples(&bytes, RdfSyntax::RdfXml, None).expect("ontology parses"));
+    }
+    out
+}
+
+fn turtle(ttl: &str) -> Vec<Triple> {
+    let doc = format!(
+        "@prefix kb: <https://w3id.org/fleetkb#> .
+         @prefix oro: <http://kb.openrobots.org#> .
+         @prefix owl: <http://www.w3.org/2002/07/owl#> .
+         @prefix rdfs: <http://www.w3.org/2000/01/rdf-schema#> .
+         @prefix xsd: <http://www.w3.org/2001/XMLSchema#> .
+         @prefix ex: <http://x/> .
+         {ttl}"
+    );
+    parse_triples(doc.as_bytes(), RdfSyntax::Turtle, None).expect("valid Turtle")
+}
+
+fn iri(s: String) -> NamedNode {
+    NamedNode::new(s).expect("generated IRIs are valid")
+}
+
+/// A deterministic pseudo-random sequence (64-bit LCG).
+struct Lcg(u64);
+
+impl Lcg {
+    fn below(&mut self, n: usize) -> usize {
+        self.0 = self
+            .0
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        ((self.0 >> 33) as usize) % n.max(1)
+    }
+}
+
+/// The benchmark's scene: `n` objects of common-sense classes on tables,
+/// next to each other, people looking and pointing at some.
+fn scene(n: usize) -> Vec<Triple> {
+    const CLASSES: [&str; 8] = [
+        "Mug",
+        "Banana",
+        "VideoTape",
+        "Box",
+        "Cup",
+        "Bottle",
+        "Can",
+        "Book",
+    ];
+    let ty = iri(TYPE.to_owned());
+    let kb = |l: &str| iri(format!("{KB}{l}"));
+    let mut out = Vec::new();
+    let tables = n / 50 + 1;
+    for t in 0..tables {
+        out.push(Triple::new(
+            iri(format!("{EX}table{t}")),
+            ty.clone(),
+            kb("Table"),
+        ));
+    }
+    for i in 0..n {
+        let o = iri(format!("{EX}obj{i}"));
+        out.push(Triple::new(
+            o.clone(),
+            ty.clone(),
+            kb(CLASSES[i % CLASSES.len()]),
+        ));
+        out.push(Triple::new(
+            o.clone(),
+            kb("isOn"),
+            iri(format!("{EX}table{}", i % tables)),
+        ));
+        if i > 0 {
+            out.push(Triple::new(
+                o.clone(),
+                kb("isNextTo"),
+                iri(format!("{EX}obj{}", i - 1)),
+            ));
+        }
+        if i % 10 == 0 {
+            let h = iri(format!("{EX}human{}", i / 10));
+            out.push(Triple::new(h.clone(), ty.clone(), kb("Human")));
+            out.push(Triple::new(h.clone(), kb("looksAt"), o.clone()));
+            out.push(Triple::new(h.clone(), kb("pointsAt"), o.clone()));
+            out.push(Triple::new(o.clone(), kb("isVisible"), Literal::from(true)));
+        }
+    }
+    out
+}
+
+/// Data touching every named class and property of `tbox`: one instance
+/// per class, and for every property triples between random instances and
+/// a few literals (well-formed and not), so that domains, ranges, inverses,
+/// chains, restrictions and disjointness all get exercised.
+fn everything(tbox: &[Triple], per_property: usize, seed: u64) -> Vec<Triple> {
+    let mut classes: BTreeSet<&str> = BTreeSet::new();
+    let mut props: BTreeSet<&str> = BTreeSet::new();
+    for t in tbox {
+        let (NamedOrBlankNode::NamedNode(s), Term::NamedNode(o)) = (&t.subject, &t.object) else {
+            continue;
+        };
+        if t.predicate.as_str() == TYPE {
+            match o.as_str().rsplit('#').next() {
+                Some("Class") => {
+                    classes.insert(s.as_str());
+                }
+                Some(
+                    "ObjectProperty" | "DatatypeProperty" | "TransitiveProperty"
+                    | "SymmetricProperty" | "FunctionalProperty",
+                ) => {
+                    props.insert(s.as_str());
+                }
+                _ => {}
+            }
+        }
+    }
+    let ty = iri(TYPE.to_owned());
+    let mut rng = Lcg(seed);
+    let mut out = Vec::new();
+    let instances: Vec<NamedNode> = classes
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let x = iri(format!("{EX}x{i}"));
+            out.push(Triple::new(x.clone(), ty.clone(), iri((*c).to_owned())));
+            x
+        })
+        .collect();
+    let literals = [
+        Literal::new_typed_literal("12", iri(format!("{XSD}integer"))),
+        Literal::new_typed_literal("1.5", iri(format!("{XSD}integer"))),
+        Literal::new_typed_literal("99999999999", iri(format!("{XSD}int"))),
+        Literal::new_simple_literal("text"),
+        Literal::new_language_tagged_literal("mot", "fr").expect("valid tag"),
+        Literal::from(true),
+    ];
+    for p in &props {
+        let p = iri((*p).to_owned());
+        for _ in 0..per_property {
+            let s = instances[rng.below(instances.len())].clone();
+            let o: Term = if rng.below(5) == 0 {
+                literals[rng.below(literals.len())].clone().into()
+            } else {
+                instances[rng.below(instances.len())].clone().into()
+            };
+            out.push(Triple::new(s, p.clone(), o));
+        }
+    }
+    out
+}
+
+fn show(ts: &[Triple]) -> String {
+    ts.iter()
+        .take(20)
+        .map(|t| format!("  {t} ."))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// The one comparison: equal triples and equal diagnostics, with the
+/// differences printed when they are not.
+fn assert_same(what: &str, fast: &Inference, full: &Inference) {
+    let f: HashSet<&Triple> = fast.triples.iter().collect();
+    let g: HashSet<&Triple> = full.triples.iter().collect();
+    let only_fast: Vec<Triple> = f.difference(&g).map(|t| (*t).clone()).collect();
+    let only_full: Vec<Triple> = g.difference(&f).map(|t| (*t).clone()).collect();
+    assert!(
+        only_fast.is_empty() && only_full.is_empty(),
+        "{what}: {} triples only in the fast path:\n{}\n{} only in the full pass:\n{}",
+        only_fast.len(),
+        show(&only_fast),
+        only_full.len(),
+        show(&only_full)
+    );
+    assert_eq!(fast.triples, full.triples, "{what}: same order");
+    assert_eq!(fast.diagnostics, full.diagnostics, "{what}: diagnostics");
+}
+
+fn check(what: &str, reasoner: &Reasoner, data: &[Triple]) -> Inference {
+    let fast = reasoner
+        .infer_fast(data)
+        .unwrap_or_else(|| panic!("{what}: instance data takes the fast path"));
+    let full = reasoner.infer_full(data);
+    assert_same(what, &fast, &full);
+    fast
+}
+
+#[test]
+fn the_fast_path_agrees_with_the_full_pass_on_the_bundled_ontology() {
+    let reasoner = Reasoner::bundled();
+    let cases = [
+        ("no data", ""),
+        (
+            "moving to London (seed 001)",
+            "ex:table a kb:Table . ex:tom a kb:Human . ex:jerry a kb:Human .
+             ex:cardBoardBox a kb:Cardboardbox . ex:toolbox a kb:Toolbox .
+             ex:videoTape1 a kb:VideoTape ; rdfs:label \"Lord of the Robots\" .
+             ex:cardBoardBox kb:isOn ex:table . ex:toolbox kb:isOn ex:table .
+             ex:toolbox kb:isNextTo ex:videoTape1 . ex:videoTape1 kb:isOn ex:table .
+             ex:videoTape2 kb:isIn ex:cardBoardBox .
+             ex:tom kb:looksAt ex:videoTape1 ; kb:pointsAt ex:videoTape1 .",
+        ),
+        (
+            "a functional property with two values",
+            "ex:cup kb:isOn ex:table , ex:shelf . ex:table a kb:Table . ex:shelf a kb:Shelf .",
+        ),
+        (
+            "disjoint relative locations",
+            "ex:cup kb:isNear ex:tom ; kb:isFar ex:tom ; kb:isLeftOf ex:tom . ex:tom a kb:Human .",
+        ),
+        (
+            "literals: ill-formed integers, range clashes",
+            "ex:s1 kb:order \"x\"^^xsd:integer . ex:s2 kb:order \"3\" . ex:s3 kb:order ex:three .
+             ex:s4 kb:order 4 .",
+        ),
+        (
+            "data that restates inferred triples",
+            "ex:m a kb:Mug , kb:Artifact . kb:Mug rdfs:label \"mug\"@en .",
+        ),
+    ];
+    for (what, ttl) in cases {
+        check(what, reasoner, &turtle(ttl));
+    }
+    check("generated scene", reasoner, &scene(300));
+    check(
+        "every class and property",
+        reasoner,
+        &everything(reasoner.tbox(), 3, 7),
+    );
+}
+
+#[test]
+fn the_fast_path_agrees_with_the_full_pass_on_oro_soma_and_dul() {
+    let tbox = real_tbox();
+    let reasoner = Reasoner::new(tbox.clone());
+    let scene = check("scene of 2,000 objects", &reasoner, &scene(2_000));
+    assert!(scene.triples.len() > 50_000, "{}", scene.triples.len());
+    for seed in [1, 2] {
+        let data = everything(&tbox, 2, seed);
+        let inference = check(
+            &format!("every class and property, seed {seed}"),
+            &reasoner,
+            &data,
+        );
+        assert!(
+            !inference.diagnostics.is_empty(),
+            "random data breaks some disjointness"
+        );
+    }
+}
+
+#[test]
+fn data_that_changes_the_ontology_takes_the_full_pass() {
+    let reasoner = Reasoner::bundled();
+    for (what, ttl) in [
+        (
+            "a subclass axiom",
+            "ex:Teapot rdfs:subClassOf kb:Cup . ex:t a ex:Teapot .",
+        ),
+        (
+            "a subproperty axiom",
+            "ex:holds rdfs:subPropertyOf kb:contains . ex:b ex:holds ex:c .",
+        ),
+        (
+            "a transitive property",
+            "ex:p a owl:TransitiveProperty . ex:a ex:p ex:b . ex:b ex:p ex:c .",
+        ),
+        ("owl:sameAs", "ex:a owl:sameAs ex:b . ex:a a kb:Mug ."),
+        (
+            "a conjunction rule",
+            "ex:grabs kb:propertyConjunctionOf kb:looksAt , kb:reaches .",
+        ),
+        (
+            "a functional declaration",
+            "ex:p a owl:FunctionalProperty . ex:a ex:p ex:b , ex:c .",
+        ),
+    ] {
+        let data = turtle(ttl);
+        assert!(reasoner.infer_fast(&data).is_none(), "{what}");
+        assert_eq!(reasoner.infer(&data), reasoner.infer_full(&data), "{what}");
+    }
+}
+
+#[test]
+fn adding_facts_one_by_one_gives_what_reasoning_from_scratch_gives() {
+    let reasoner = Reasoner::bundled();
+    let all = scene(120);
+    let (first, rest) = all.split_at(60);
+    let mut m = reasoner.materialize(first);
+    assert!(m.is_incremental());
+    let mut seen: HashSet<Triple> = m.inference().triples.into_iter().collect();
+    for (i, t) in rest.iter().enumerate() {
+        let delta = m.add(std::slice::from_ref(t));
+        assert!(!delta.recomputed);
+        for x in &delta.inferred {
+            assert!(seen.insert(x.clone()), "{x} reported twice");
+        }
+        for x in &delta.now_asserted {
+            assert!(seen.remove(x), "{x} was not inferred before");
+        }
+        if i % 20 == 0 {
+            let now = m.inference();
+            assert_eq!(
+                now,
+                reasoner.infer(&all[..61 + i]),
+                "after {} facts",
+                61 + i
+            );
+            assert_eq!(seen, now.triples.iter().cloned().collect(), "deltas add up");
+        }
+    }
+    let end = m.inference();
+    assert_eq!(end, reasoner.infer_full(&all));
+    assert_eq!(seen, end.triples.into_iter().collect::<HashSet<_>>());
+
+    // A fact that was inferred becomes asserted; a second value of a
+    // functional property is reported with both values.
+    let delta = m.add(&turtle(
+        "<http://example.org/scene/obj1> kb:isNextTo <http://example.org/scene/obj2> .
+         <http://example.org/scene/obj1> kb:isOn <http://example.org/scene/table9> .",
+    ));
+    assert_eq!(delta.now_asserted.len(), 1, "{:?}", delta.now_asserted);
+    assert_eq!(delta.diagnostics.len(), 1, "{:?}", delta.diagnostics);
+    assert!(delta.diagnostics[0].message.contains("has 2 values"));
+
+    // Adding schema recomputes, and still agrees.
+    let schema = turtle("ex:Teapot rdfs:subClassOf kb:Cup . ex:t a ex:Teapot .");
+    let delta = m.add(&schema);
+    assert!(delta.recomputed && !m.is_incremental());
+    assert!(
+        delta
+            .inferred
+            .iter()
+            .any(|t| t.to_string().contains("<http://x/t> <http://www.w3.org/1999/02/22-rdf-syntax-ns#type> <https://w3id.org/fleetkb#Tableware>"))
+    );
+}
