@@ -168,10 +168,10 @@ fn ms(d: Duration) -> f64 {
 
 fn main() {
     let full = std::env::args().any(|a| a == "--bench");
-    let (n, plan_triples, runs) = if full {
-        (10_000, 200_000, 5)
+    let (n, n_base, adds, plan_triples, runs) = if full {
+        (10_000, 29_500, 301, 200_000, 5)
     } else {
-        (200, 2_000, 1)
+        (200, 600, 9, 2_000, 1)
     };
     println!(
         "fleetkb-core semantics bench ({} mode)",
@@ -182,15 +182,27 @@ fn main() {
     let data = instances(n);
     let reasoner = Reasoner::new(tbox.clone());
 
+    // The first call closes the TBox with `reasonable` and compiles it.
+    let start = Instant::now();
+    let _ = reasoner.infer(&[]);
+    let compile = start.elapsed();
     let mut tbox_inferred = 0;
     let baseline = median(runs, || {
-        tbox_inferred = reasoner.infer(&[]).triples.len();
+        tbox_inferred = reasoner.infer_full(&[]).triples.len();
     });
     let mut inference = Default::default();
     let closure = median(runs, || {
         inference = reasoner.infer(&data);
     });
     let inference: fleetkb_core::reason::Inference = inference;
+    let mut reference = Default::default();
+    let full = median(runs.min(3), || {
+        reference = reasoner.infer_full(&data);
+    });
+    assert_eq!(
+        inference, reference,
+        "the fast path agrees with the full pass"
+    );
     // Sanity: the closure holds the expected entailments.
     let focus = inference
         .triples
@@ -212,6 +224,51 @@ fn main() {
         ms(baseline),
         tbox_inferred,
         closure.as_secs_f64() / baseline.as_secs_f64().max(1e-9)
+    );
+    println!(
+        "reasoning: one full reasonable pass over TBox + instances {:.1} ms ({:.2}x baseline); fast path {:.1}x faster; TBox compiled once in {:.1} ms",
+        ms(full),
+        full.as_secs_f64() / baseline.as_secs_f64().max(1e-9),
+        full.as_secs_f64() / closure.as_secs_f64().max(1e-9),
+        ms(compile)
+    );
+
+    // Incremental: one fact added to a materialized base of ~100,000 facts.
+    let base = instances(n_base);
+    let start = Instant::now();
+    let mut m = reasoner.materialize(&base);
+    let materialize = start.elapsed();
+    assert!(m.is_incremental());
+    let ty = iri(RDF_TYPE.to_owned());
+    let mut times: Vec<Duration> = Vec::new();
+    let mut inferred = 0;
+    for i in 0..adds {
+        let x = iri(format!("{EX}new{i}"));
+        let fact = match i % 3 {
+            0 => Triple::new(x, ty.clone(), kb("Mug")),
+            1 => Triple::new(x, kb("isOn"), iri(format!("{EX}table{i}"))),
+            _ => Triple::new(
+                iri(format!("{EX}human{i}")),
+                kb("pointsAt"),
+                iri(format!("{EX}obj{i}")),
+            ),
+        };
+        let start = Instant::now();
+        let delta = m.add(std::slice::from_ref(&fact));
+        times.push(start.elapsed());
+        assert!(!delta.recomputed);
+        inferred += delta.inferred.len();
+    }
+    times.sort();
+    println!(
+        "incremental: {} facts materialized in {:.1} ms; adding one fact: median {:.3} ms, max {:.3} ms ({} adds, {:.1} inferred each); ratio to a fresh closure {:.5}x",
+        base.len(),
+        ms(materialize),
+        ms(times[times.len() / 2]),
+        ms(times[times.len() - 1]),
+        adds,
+        inferred as f64 / adds as f64,
+        times[times.len() / 2].as_secs_f64() / closure.as_secs_f64().max(1e-9)
     );
 
     let plan = big_plan(plan_triples);

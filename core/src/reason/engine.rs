@@ -80,9 +80,13 @@ impl Hasher for FxHasher {
     fn write_usize(&mut self, n: usize) {
         self.add(n as u64);
     }
+    /// Folds the high bits into the low ones: the table indexes buckets
+    /// by the low bits, which Fx alone leaves alike for keys differing in
+    /// their last bytes (`obj1234`, `obj1235`).
     #[inline]
     fn finish(&self) -> u64 {
-        self.hash
+        let h = self.hash;
+        (h ^ (h >> 29)).wrapping_mul(0xbf58_476d_1ce4_e5b9) ^ (h >> 32)
     }
 }
 
@@ -888,6 +892,8 @@ pub(super) struct Layer<'c> {
     clashes: FastMap<ClashKey, Option<Diagnostic>>,
     touched_now: Vec<ClashKey>,
     queue: Vec<(Fact, u8)>,
+    /// The last subject typed `owl:Thing`.
+    last_thing: Id,
     check_schema: bool,
 }
 
@@ -904,6 +910,7 @@ impl<'c> Layer<'c> {
             clashes: FastMap::default(),
             touched_now: Vec::new(),
             queue: Vec::new(),
+            last_thing: NONE,
             check_schema,
         }
     }
@@ -962,7 +969,7 @@ impl<'c> Layer<'c> {
     /// Adds a derived fact unless it is known.
     #[inline]
     fn add(&mut self, f: Fact, flags: u8) {
-        if self.has(f) || !self.store.facts.insert(f) {
+        if self.c.store.facts.contains(&f) || !self.store.facts.insert(f) {
             return;
         }
         if self.c.prop(f.1).is_some_and(|r| r.indexed) {
@@ -1037,7 +1044,11 @@ impl<'c> Layer<'c> {
                 return Err(Abort::Schema);
             }
         }
-        self.add((s, TYPE, THING), 0);
+        // Facts of one subject come in runs: skip the lookup for the last.
+        if self.last_thing != s {
+            self.add((s, TYPE, THING), 0);
+            self.last_thing = s;
+        }
         if let Term::Literal(l) = self.term(o) {
             let lex = l.value();
             let ill = match l.datatype().as_str() {
@@ -1316,16 +1327,38 @@ impl<'c> Layer<'c> {
     /// Sorts facts of this layer by their N-Triples line: terms are ranked
     /// by text once, then facts sorted by rank.
     fn sort_by_line(&self, facts: &mut [Fact]) {
-        let mut ids: Vec<Id> = facts.iter().flat_map(|&(s, p, o)| [s, p, o]).collect();
-        ids.sort_unstable();
-        ids.dedup();
+        let total = self.c.dict.len() + self.dict.len();
+        let mut seen = vec![false; total];
+        let mut ids: Vec<Id> = Vec::new();
+        for &(s, p, o) in facts.iter() {
+            for id in [s, p, o] {
+                if !std::mem::replace(&mut seen[id as usize], true) {
+                    ids.push(id);
+                }
+            }
+        }
+        drop(seen);
         ids.sort_unstable_by(|&a, &b| self.text(a).cmp(self.text(b)));
-        let rank: FastMap<Id, u32> = ids
-            .iter()
-            .enumerate()
-            .map(|(i, &id)| (id, i as u32))
-            .collect();
-        facts.sort_unstable_by_key(|(s, p, o)| (rank[s], rank[p], rank[o]));
+        let mut rank = vec![0u32; total];
+        for (i, &id) in ids.iter().enumerate() {
+            rank[id as usize] = i as u32;
+        }
+        let r = |id: Id| u64::from(rank[id as usize]);
+        if ids.len() < 1 << 21 {
+            // Three ranks of 21 bits in one word: one integer sort.
+            let mut keys: Vec<u64> = facts
+                .iter()
+                .map(|&(s, p, o)| (r(s) << 42) | (r(p) << 21) | r(o))
+                .collect();
+            keys.sort_unstable();
+            let mask = (1u64 << 21) - 1;
+            for (f, k) in facts.iter_mut().zip(keys) {
+                let id = |x: u64| ids[(x & mask) as usize];
+                *f = (id(k >> 42), id(k >> 21), id(k));
+            }
+        } else {
+            facts.sort_unstable_by_key(|&(s, p, o)| (r(s), r(p), r(o)));
+        }
     }
 
     /// New output facts among `facts` (derived, not asserted), sorted.
