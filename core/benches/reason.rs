@@ -8,8 +8,12 @@
 //! `cargo test --benches` does, without `--bench`) it runs a smoke pass with
 //! small sizes, so the code is exercised in tests without costing time.
 //! Figures: the closure is compared with `reasonable` on the TBox alone
-//! (what the instances add), validation with parsing the same canonical
-//! lines back into triples (what the hub does anyway on every push).
+//! (what the instances add) and with one full `reasonable` pass over TBox
+//! and instances (what it cost before the TBox was compiled); adding one
+//! fact to a materialized base of ~100,000 facts is timed fact by fact;
+//! validation is compared with parsing the same canonical lines back into
+//! triples (what the hub does anyway on every push) and with merely
+//! splitting them into terms (the least any validator does).
 
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::ItemKind;
@@ -281,6 +285,16 @@ fn main() {
     let parse = median(runs, || {
         parsed = plan.triples().len();
     });
+    // The least any validator does: find the three terms of every line.
+    let mut terms = 0;
+    let split = median(runs, || {
+        terms = plan
+            .lines()
+            .iter()
+            .map(|l| l.splitn(3, ' ').count())
+            .sum::<usize>();
+    });
+    assert_eq!(terms, 3 * plan.len());
     println!(
         "validation: {} triples in {:.1} ms ({:.0} triples/ms); baseline parsing the same lines {:.1} ms ({} triples); ratio {:.2}x",
         plan.len(),
@@ -289,5 +303,10 @@ fn main() {
         ms(parse),
         parsed,
         validate.as_secs_f64() / parse.as_secs_f64().max(1e-9)
+    );
+    println!(
+        "validation: baseline splitting the same lines into terms {:.1} ms; ratio {:.2}x",
+        ms(split),
+        validate.as_secs_f64() / split.as_secs_f64().max(1e-9)
     );
 }

@@ -1,11 +1,17 @@
 //! Evaluation of parsed shapes over one canonical graph.
 //!
-//! The graph is indexed once: its lines are already sorted by subject, so
-//! each subject's triples are one contiguous run (found through a hash map)
+//! The graph is indexed once without copying a term: its lines are already
+//! sorted by subject, so each subject's triples are one contiguous run
+//! (found through a hash map of subject to run, hashed a word at a time)
 //! and, within it, each predicate's values are contiguous too (IRIs cannot
-//! contain `>`), so a path lookup is a binary search. Only the predicates
-//! the targets need get a by-predicate list; the object index for inverse
-//! paths is built only when a shape uses one.
+//! contain `>`), so a path lookup is a binary search in the run and its
+//! values a slice. Only the predicates the targets need get a by-predicate
+//! list; the object index for inverse paths is built only when a shape
+//! uses one.
+//!
+//! The one thing to know: values are borrowed from the graph's lines and
+//! checks allocate only for a violation's message; keep it so, validation
+//! runs on every merge of items of hundreds of thousands of lines.
 
 use super::{Constraint, NodeKind, Path, Shapes, Target};
 use crate::canonical::CanonicalGraph;
@@ -15,58 +21,103 @@ use crate::vocab::{rdf, rdfs, xsd};
 use std::collections::{BTreeSet, HashMap, HashSet};
 use std::hash::{BuildHasherDefault, Hasher};
 
-/// FNV-1a: the index hashes hundreds of thousands of short IRIs per item,
-/// where SipHash's DoS resistance buys nothing (the keys are one item's own
-/// terms) and costs most of the validation time.
-#[derive(Default)]
-struct Fnv(u64);
+/// The Fx hash (rustc's) with a final mix: the index hashes hundreds of
+/// thousands of IRIs per item, where SipHash's flood resistance buys
+/// nothing (the keys are one item's own terms) and costs most of the time;
+/// Fx reads eight bytes a step, and the final mix spreads IRIs that differ
+/// only in their last bytes (`#s1234`, `#s1235`) over the table.
+#[derive(Default, Clone, Copy)]
+struct Fx(u64);
 
-impl Hasher for Fnv {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        let mut h = if self.0 == 0 {
-            0xcbf2_9ce4_8422_2325
-        } else {
-            self.0
-        };
-        for b in bytes {
-            h ^= u64::from(*b);
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-        self.0 = h;
+impl Fx {
+    #[inline]
+    fn add(&mut self, word: u64) {
+        self.0 = (self.0.rotate_left(5) ^ word).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
     }
 }
 
-type FastMap<K, V> = HashMap<K, V, BuildHasherDefault<Fnv>>;
-type FastSet<K> = HashSet<K, BuildHasherDefault<Fnv>>;
+impl Hasher for Fx {
+    #[inline]
+    fn write(&mut self, bytes: &[u8]) {
+        let mut chunks = bytes.chunks_exact(8);
+        for c in &mut chunks {
+            let mut w = [0u8; 8];
+            w.copy_from_slice(c);
+            self.add(u64::from_le_bytes(w));
+        }
+        let rest = chunks.remainder();
+        if !rest.is_empty() {
+            let mut w = [0u8; 8];
+            w[..rest.len()].copy_from_slice(rest);
+            self.add(u64::from_le_bytes(w) ^ ((rest.len() as u64) << 59));
+        }
+    }
+    #[inline]
+    fn write_u8(&mut self, n: u8) {
+        self.add(u64::from(n));
+    }
+    #[inline]
+    fn write_usize(&mut self, n: usize) {
+        self.add(n as u64);
+    }
+    #[inline]
+    fn finish(&self) -> u64 {
+        let h = self.0;
+        (h ^ (h >> 29)).wrapping_mul(0xbf58_476d_1ce4_e5b9) ^ (h >> 32)
+    }
+}
+
+type FastMap<K, V> = HashMap<K, V, BuildHasherDefault<Fx>>;
+type FastSet<K> = HashSet<K, BuildHasherDefault<Fx>>;
 
 const RDF_TYPE_NT: &str = "<http://www.w3.org/1999/02/22-rdf-syntax-ns#type>";
 const SUB_CLASS_OF_NT: &str = "<http://www.w3.org/2000/01/rdf-schema#subClassOf>";
+
+/// One triple of the graph: (subject, predicate, object), N-Triples terms.
+type Terms<'a> = (&'a str, &'a str, &'a str);
 
 /// One canonical graph, indexed for shape evaluation.
 #[derive(Debug)]
 pub struct Index<'a> {
     /// (subject, predicate, object) in line order, N-Triples terms.
-    triples: Vec<(&'a str, &'a str, &'a str)>,
+    triples: Vec<Terms<'a>>,
     /// Subject -> its run in `triples`.
-    subjects: FastMap<&'a str, (usize, usize)>,
+    subjects: FastMap<&'a str, (u32, u32)>,
     /// Predicate -> indices into `triples`, for the predicates targets use.
-    by_predicate: FastMap<&'a str, Vec<usize>>,
+    by_predicate: Vec<(&'a str, Vec<u32>)>,
     /// Object -> indices into `triples`, when inverse paths are used.
-    by_object: Option<FastMap<&'a str, Vec<usize>>>,
+    by_object: Option<FastMap<&'a str, Vec<u32>>>,
     /// Data-graph `rdfs:subClassOf` edges, IRIs without brackets.
     sub_class_edges: Vec<(&'a str, &'a str)>,
 }
 
+/// The end of the term starting `text` (an IRI `<...>`, a blank node or a
+/// literal up to the next space), as a byte offset.
+fn term_end(text: &[u8]) -> Option<usize> {
+    match text.first()? {
+        // IRIs hold neither `>` nor spaces.
+        b'<' => text.iter().position(|&b| b == b'>').map(|i| i + 1),
+        _ => text.iter().position(|&b| b == b' '),
+    }
+}
+
 /// Splits a canonical line `<s> <p> o .` into its three terms.
-fn split(line: &str) -> Option<(&str, &str, &str)> {
-    let s_end = line.find("> ")? + 1;
-    let rest = line.get(s_end + 1..)?;
-    let p_end = rest.find("> ")? + 1;
-    let object = rest.get(p_end + 1..)?.strip_suffix(" .")?;
-    Some((&line[..s_end], &rest[..p_end], object))
+fn split(line: &str) -> Option<Terms<'_>> {
+    let bytes = line.as_bytes();
+    let s_end = term_end(bytes)?;
+    if bytes.get(s_end) != Some(&b' ') {
+        return None;
+    }
+    let p_start = s_end + 1;
+    let p_end = p_start + term_end(bytes.get(p_start..)?)?;
+    if bytes.get(p_end) != Some(&b' ') || bytes.get(p_start) != Some(&b'<') {
+        return None;
+    }
+    let object = line.get(p_end + 1..)?.strip_suffix(" .")?;
+    if object.is_empty() {
+        return None;
+    }
+    Some((line.get(..s_end)?, line.get(p_start..p_end)?, object))
 }
 
 fn strip_brackets(term: &str) -> Option<&str> {
@@ -76,51 +127,56 @@ fn strip_brackets(term: &str) -> Option<&str> {
 impl<'a> Index<'a> {
     /// Indexes the graph for these shapes.
     pub fn new(graph: &'a CanonicalGraph, shapes: &Shapes) -> Self {
-        let mut wanted: HashSet<&str> = HashSet::from([RDF_TYPE_NT]);
+        let mut wanted: Vec<&str> = vec![RDF_TYPE_NT];
         for n in &shapes.nodes {
             for t in &n.targets {
-                if let Target::SubjectsOf(p) | Target::ObjectsOf(p) = t {
-                    wanted.insert(p.as_str());
+                if let Target::SubjectsOf(p) | Target::ObjectsOf(p) = t
+                    && !wanted.contains(&p.as_str())
+                {
+                    wanted.push(p.as_str());
                 }
             }
         }
         let lines = graph.lines();
-        let mut triples: Vec<(&str, &str, &str)> = Vec::with_capacity(lines.len());
-        let mut subjects: FastMap<&str, (usize, usize)> = FastMap::default();
-        let mut by_predicate: FastMap<&str, Vec<usize>> = FastMap::default();
+        let mut triples: Vec<Terms<'a>> = Vec::with_capacity(lines.len());
+        // Items hold a few lines per subject: size for four, grow if fewer.
+        let mut subjects: FastMap<&str, (u32, u32)> =
+            FastMap::with_capacity_and_hasher(lines.len() / 4 + 1, Default::default());
+        let mut by_predicate: Vec<(&str, Vec<u32>)> = Vec::new();
         let mut sub_class_edges = Vec::new();
+        let mut run_start = 0usize;
         for line in lines {
             let Some((s, p, o)) = split(line) else {
                 continue;
             };
             let i = triples.len();
             // Lines are sorted, so a subject's lines are one run.
-            match triples.get(i.wrapping_sub(1)) {
-                Some(prev) if prev.0 == s => {
-                    if let Some(r) = subjects.get_mut(s) {
-                        r.1 = i + 1;
-                    }
-                }
-                _ => {
-                    subjects.insert(s, (i, i + 1));
-                }
+            if let Some(prev) = triples.last()
+                && prev.0 != s
+            {
+                subjects.insert(prev.0, (run_start as u32, i as u32));
+                run_start = i;
             }
             triples.push((s, p, o));
-            if wanted.contains(p) {
-                // Keys borrow from the shapes' strings only for lookup; store
-                // the graph's own slice so the index outlives nothing.
-                by_predicate.entry(p).or_default().push(i);
+            if wanted.contains(&p) {
+                match by_predicate.iter_mut().find(|(q, _)| *q == p) {
+                    Some((_, v)) => v.push(i as u32),
+                    None => by_predicate.push((p, vec![i as u32])),
+                }
             }
-            if let (SUB_CLASS_OF_NT, Some(sub), Some(sup)) =
-                (p, strip_brackets(s), strip_brackets(o))
+            if p == SUB_CLASS_OF_NT
+                && let (Some(sub), Some(sup)) = (strip_brackets(s), strip_brackets(o))
             {
                 sub_class_edges.push((sub, sup));
             }
         }
+        if let Some(last) = triples.last() {
+            subjects.insert(last.0, (run_start as u32, triples.len() as u32));
+        }
         let by_object = shapes.uses_inverse.then(|| {
-            let mut m: FastMap<&str, Vec<usize>> = FastMap::default();
+            let mut m: FastMap<&str, Vec<u32>> = FastMap::default();
             for (i, (_, _, o)) in triples.iter().enumerate() {
-                m.entry(*o).or_default().push(i);
+                m.entry(*o).or_default().push(i as u32);
             }
             m
         });
@@ -133,40 +189,57 @@ impl<'a> Index<'a> {
         }
     }
 
+    /// The triples of `focus` (a subject's run), empty when it has none.
+    fn run(&self, focus: &str) -> &[Terms<'a>] {
+        match self.subjects.get(focus) {
+            Some(&(start, end)) => &self.triples[start as usize..end as usize],
+            None => &[],
+        }
+    }
+
+    /// The triples of `predicate` within a subject's run.
+    fn within<'r>(run: &'r [Terms<'a>], predicate: &str) -> &'r [Terms<'a>] {
+        let first = run.partition_point(|t| t.1 < predicate);
+        let rest = &run[first..];
+        let len = rest.partition_point(|t| t.1 == predicate);
+        &rest[..len]
+    }
+
     /// The values of `predicate` (N-Triples form) on `focus`.
     pub fn objects(&self, focus: &str, predicate: &str) -> Vec<&'a str> {
-        let Some(&(start, end)) = self.subjects.get(focus) else {
-            return Vec::new();
-        };
-        let run = &self.triples[start..end];
-        let first = run.partition_point(|t| t.1 < predicate);
-        run[first..]
+        Self::within(self.run(focus), predicate)
             .iter()
-            .take_while(|t| t.1 == predicate)
             .map(|t| t.2)
             .collect()
     }
 
-    fn subjects_with_object(&self, object: &str, predicate: &str) -> Vec<&'a str> {
-        let Some(by_object) = &self.by_object else {
-            return Vec::new();
-        };
-        let mut out: Vec<&str> = by_object
-            .get(object)
-            .into_iter()
-            .flatten()
-            .map(|&i| self.triples[i])
-            .filter(|t| t.1 == predicate)
-            .map(|t| t.0)
-            .collect();
-        out.dedup();
-        out
+    fn by_predicate(&self, predicate: &str) -> &[u32] {
+        self.by_predicate
+            .iter()
+            .find(|(p, _)| *p == predicate)
+            .map_or(&[], |(_, v)| v.as_slice())
     }
 
-    fn values(&self, focus: &str, path: &Path) -> Vec<&'a str> {
+    /// The values of `path` on the focus whose run is `run`, into `out`.
+    fn values_into(&self, focus: &str, run: &[Terms<'a>], path: &Path, out: &mut Vec<&'a str>) {
+        out.clear();
         match path {
-            Path::Predicate(p) => self.objects(focus, p),
-            Path::Inverse(p) => self.subjects_with_object(focus, p),
+            Path::Predicate(p) => out.extend(Self::within(run, p).iter().map(|t| t.2)),
+            Path::Inverse(p) => {
+                let Some(by_object) = &self.by_object else {
+                    return;
+                };
+                out.extend(
+                    by_object
+                        .get(focus)
+                        .into_iter()
+                        .flatten()
+                        .map(|&i| self.triples[i as usize])
+                        .filter(|t| t.1 == p)
+                        .map(|t| t.0),
+                );
+                out.dedup();
+            }
         }
     }
 
@@ -199,23 +272,28 @@ impl<'a> Index<'a> {
 
     /// Subjects typed with `class` or one of its subclasses, N-Triples form.
     pub fn instances_of(&self, class: &str, ontology: &Ontology) -> BTreeSet<&'a str> {
-        let classes = self.descendants(class, ontology);
         let mut out = BTreeSet::new();
-        for &i in self.by_predicate.get(RDF_TYPE_NT).into_iter().flatten() {
-            let (s, _, o) = self.triples[i];
+        self.instances_into(class, ontology, &mut |s| {
+            out.insert(s);
+        });
+        out
+    }
+
+    fn instances_into(&self, class: &str, ontology: &Ontology, out: &mut impl FnMut(&'a str)) {
+        let classes = self.descendants(class, ontology);
+        for &i in self.by_predicate(RDF_TYPE_NT) {
+            let (s, _, o) = self.triples[i as usize];
             if strip_brackets(o).is_some_and(|c| classes.contains(c)) {
-                out.insert(s);
+                out(s);
             }
         }
-        out
     }
 
     fn is_instance_of(&self, node: &str, class: &str, ontology: &Ontology) -> bool {
         let mut seen: HashSet<String> = HashSet::new();
-        let mut stack: Vec<String> = self
-            .objects(node, RDF_TYPE_NT)
-            .into_iter()
-            .filter_map(strip_brackets)
+        let mut stack: Vec<String> = Self::within(self.run(node), RDF_TYPE_NT)
+            .iter()
+            .filter_map(|t| strip_brackets(t.2))
             .map(str::to_owned)
             .collect();
         while let Some(t) = stack.pop() {
@@ -239,27 +317,19 @@ impl<'a> Index<'a> {
         false
     }
 
-    fn focus_nodes(&self, target: &Target, ontology: &Ontology) -> BTreeSet<&'a str>
-    where
-        Self: Sized,
-    {
+    /// The focus nodes of a target (in no particular order, possibly
+    /// repeated), into `out`.
+    fn focus_nodes(&self, target: &Target, ontology: &Ontology, out: &mut Vec<&'a str>) {
         match target {
-            Target::Class(c) => self.instances_of(c, ontology),
-            Target::Node(_) => BTreeSet::new(),
-            Target::SubjectsOf(p) | Target::ObjectsOf(p) => self
-                .by_predicate
-                .get(p.as_str())
-                .into_iter()
-                .flatten()
-                .map(|&i| {
-                    let (s, _, o) = self.triples[i];
-                    if matches!(target, Target::SubjectsOf(_)) {
-                        s
-                    } else {
-                        o
-                    }
-                })
-                .collect(),
+            Target::Class(c) => self.instances_into(c, ontology, &mut |s| out.push(s)),
+            Target::Node(_) => {}
+            Target::SubjectsOf(p) | Target::ObjectsOf(p) => {
+                let subjects = matches!(target, Target::SubjectsOf(_));
+                out.extend(self.by_predicate(p).iter().map(|&i| {
+                    let (s, _, o) = self.triples[i as usize];
+                    if subjects { s } else { o }
+                }));
+            }
         }
     }
 }
@@ -280,20 +350,21 @@ pub fn validate_indexed(shapes: &Shapes, ontology: &Ontology, index: &Index<'_>)
         shapes,
         ontology,
         index,
-        done: FastSet::default(),
+        done: FastSet::with_capacity_and_hasher(index.subjects.len(), Default::default()),
         out: Vec::new(),
     };
+    let mut foci: Vec<&str> = Vec::new();
     for (i, node) in shapes.nodes.iter().enumerate() {
-        let mut foci: Vec<&str> = Vec::new();
+        foci.clear();
         for t in &node.targets {
             match t {
                 Target::Node(n) => foci.push(n),
-                other => foci.extend(index.focus_nodes(other, ontology)),
+                other => index.focus_nodes(other, ontology, &mut foci),
             }
         }
-        foci.sort_unstable();
-        foci.dedup();
-        for f in foci {
+        // Order does not matter (the violations are sorted below) and
+        // `check_node` skips a focus seen twice.
+        for &f in &foci {
             run.check_node(i, f);
         }
     }
@@ -330,8 +401,10 @@ impl<'x> Run<'x> {
         for c in &node.constraints {
             self.check(c, noun, focus, None, &[focus], node.message.as_deref());
         }
+        let run = self.index.run(focus);
+        let mut values = Vec::new();
         for ps in &node.properties {
-            let values = self.index.values(focus, &ps.path);
+            self.index.values_into(focus, run, &ps.path, &mut values);
             for c in &ps.constraints {
                 self.check(
                     c,
@@ -555,7 +628,7 @@ fn is_kind(term: &str, kind: NodeKind) -> bool {
     // count as blank nodes here, as they were blank in the input.
     let iri = term.starts_with('<');
     let literal = term.starts_with('"');
-    let blank = term.starts_with("_:") || (iri && term.contains("/.well-known/genid/"));
+    let blank = term.starts_with("_:") || (iri && is_skolem(term));
     match kind {
         NodeKind::Iri => iri && !blank,
         NodeKind::BlankNode => blank,
@@ -564,6 +637,14 @@ fn is_kind(term: &str, kind: NodeKind) -> bool {
         NodeKind::BlankNodeOrLiteral => blank || literal,
         NodeKind::IriOrLiteral => (iri && !blank) || literal,
     }
+}
+
+/// Whether an IRI is a skolem IRI (`.../.well-known/genid/...`); looks at
+/// each `.` only, which IRIs have few of.
+fn is_skolem(iri: &str) -> bool {
+    const GENID: &str = ".well-known/genid/";
+    iri.match_indices('.')
+        .any(|(i, _)| iri[i..].starts_with(GENID) && iri[..i].ends_with('/'))
 }
 
 fn has_datatype(term: &str, datatype: &str) -> bool {
@@ -582,9 +663,11 @@ fn has_datatype(term: &str, datatype: &str) -> bool {
 /// datatypes are taken as written.
 fn lexically_valid(lex: &str, datatype: &str) -> bool {
     let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
-    let unsigned = |s: &str| s.strip_prefix(['+', '-']).unwrap_or(s).to_owned();
+    fn unsigned(s: &str) -> &str {
+        s.strip_prefix(['+', '-']).unwrap_or(s)
+    }
     match datatype {
-        xsd::INTEGER => digits(&unsigned(lex)),
+        xsd::INTEGER => digits(unsigned(lex)),
         xsd::DECIMAL => {
             let u = unsigned(lex);
             match u.split_once('.') {
@@ -654,6 +737,43 @@ mod tests {
             Some(("<http://x/s>", "<http://x/p>", "\"a > b .\"@en"))
         );
         assert_eq!(split("garbage"), None);
+        for (line, want) in [
+            (
+                "_:b1 <http://x/p> _:b2 .",
+                Some(("_:b1", "<http://x/p>", "_:b2")),
+            ),
+            (
+                "<http://x/s> <http://x/p> \"two words\"^^<http://x/dt> .",
+                Some((
+                    "<http://x/s>",
+                    "<http://x/p>",
+                    "\"two words\"^^<http://x/dt>",
+                )),
+            ),
+            ("<http://x/s> <http://x/p> .", None),
+            ("<http://x/s> <http://x/p> <http://x/o>", None),
+            ("<http://x/s><http://x/p> <http://x/o> .", None),
+            ("<http://x/s> \"p\" <http://x/o> .", None),
+            ("<http://x/s", None),
+            ("", None),
+        ] {
+            assert_eq!(split(line), want, "{line}");
+        }
+    }
+
+    #[test]
+    fn skolem_iris_count_as_blank_nodes() {
+        for (term, skolem) in [
+            ("<https://kb.example.org/demo/.well-known/genid/ab12>", true),
+            ("<https://kb.example.org/.well-known/genid/x>", true),
+            ("<https://kb.example.org/demo/plans/p#s1>", false),
+            ("<https://kb.example.org/x.well-known/genid/ab12>", false),
+            ("<https://kb.example.org/.well-known/other/ab12>", false),
+        ] {
+            assert_eq!(is_skolem(term), skolem, "{term}");
+            assert_eq!(is_kind(term, NodeKind::BlankNode), skolem, "{term}");
+            assert_eq!(is_kind(term, NodeKind::Iri), !skolem, "{term}");
+        }
     }
 
     #[test]
