@@ -152,7 +152,10 @@ impl Reasoner {
         };
         m.data = data.to_vec();
         m.state = match self.fast_layer(data) {
-            Some(layer) => State::Fast(Box::new(layer)),
+            Some(mut layer) => {
+                layer.reserve_headroom();
+                State::Fast(Box::new(layer))
+            }
             None => State::Full(self.infer_full(data)),
         };
         m

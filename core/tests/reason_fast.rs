@@ -121,8 +121,11 @@ fn scene(n: usize) -> Vec<Triple> {
 /// Data touching every named class and property of `tbox`: one instance
 /// per class, and for every property triples between random instances and
 /// a few literals (well-formed and not), so that domains, ranges, inverses,
-/// chains, restrictions and disjointness all get exercised.
-fn everything(tbox: &[Triple], per_property: usize, seed: u64) -> Vec<Triple> {
+/// restrictions and disjointness all get exercised. The property triples
+/// link only `linked` of the instances: in DUL nearly every property is
+/// below `dul:associatedWith`, symmetric and transitive, so linked
+/// instances close into a clique (n² triples, n³ work for any engine).
+fn everything(tbox: &[Triple], per_property: usize, linked: usize, seed: u64) -> Vec<Triple> {
     let mut classes: BTreeSet<&str> = BTreeSet::new();
     let mut props: BTreeSet<&str> = BTreeSet::new();
     for t in tbox {
@@ -164,14 +167,16 @@ fn everything(tbox: &[Triple], per_property: usize, seed: u64) -> Vec<Triple> {
         Literal::new_language_tagged_literal("mot", "fr").expect("valid tag"),
         Literal::from(true),
     ];
+    let step = (instances.len() / linked.max(1)).max(1);
+    let linked: Vec<&NamedNode> = instances.iter().step_by(step).collect();
     for p in &props {
         let p = iri((*p).to_owned());
         for _ in 0..per_property {
-            let s = instances[rng.below(instances.len())].clone();
+            let s = linked[rng.below(linked.len())].clone();
             let o: Term = if rng.below(5) == 0 {
                 literals[rng.below(literals.len())].clone().into()
             } else {
-                instances[rng.below(instances.len())].clone().into()
+                linked[rng.below(linked.len())].clone().into()
             };
             out.push(Triple::new(s, p.clone(), o));
         }
@@ -255,7 +260,7 @@ fn the_fast_path_agrees_with_the_full_pass_on_the_bundled_ontology() {
     check(
         "every class and property",
         reasoner,
-        &everything(reasoner.tbox(), 3, 7),
+        &everything(reasoner.tbox(), 3, 40, 7),
     );
 }
 
@@ -266,7 +271,7 @@ fn the_fast_path_agrees_with_the_full_pass_on_oro_soma_and_dul() {
     let scene = check("scene of 2,000 objects", &reasoner, &scene(2_000));
     assert!(scene.triples.len() > 50_000, "{}", scene.triples.len());
     for seed in [1, 2] {
-        let data = everything(&tbox, 2, seed);
+        let data = everything(&tbox, 2, 120, seed);
         let inference = check(
             &format!("every class and property, seed {seed}"),
             &reasoner,
@@ -363,4 +368,95 @@ fn adding_facts_one_by_one_gives_what_reasoning_from_scratch_gives() {
             .iter()
             .any(|t| t.to_string().contains("<http://x/t> <http://www.w3.org/1999/02/22-rdf-syntax-ns#type> <https://w3id.org/fleetkb#Tableware>"))
     );
+}
+
+#[test]
+fn each_compiled_rule_agrees_with_the_full_pass() {
+    // (rule, ontology, instance data); each case must infer something or
+    // report something, and both paths must agree.
+    let cases = [
+        (
+            "cls-hv1, cls-hv2",
+            "ex:Red owl:onProperty ex:colour ; owl:hasValue ex:red .",
+            "ex:a a ex:Red . ex:b ex:colour ex:red .",
+        ),
+        (
+            "cls-avf",
+            "ex:Crate owl:onProperty ex:holds ; owl:allValuesFrom ex:Toy .",
+            "ex:c a ex:Crate ; ex:holds ex:t1 . ex:d ex:holds ex:t2 . ex:d a ex:Crate .",
+        ),
+        (
+            "cls-svf1, cls-svf2",
+            "ex:Parent owl:onProperty ex:hasChild ; owl:someValuesFrom ex:Person .
+             ex:HasAny owl:onProperty ex:owns ; owl:someValuesFrom owl:Thing .",
+            "ex:p ex:hasChild ex:k . ex:k a ex:Person . ex:q ex:owns ex:x .",
+        ),
+        (
+            "cls-int1, cls-int2",
+            "ex:RedMug owl:intersectionOf ( ex:Mug ex:RedThing ) .",
+            "ex:m a ex:Mug , ex:RedThing . ex:n a ex:RedMug .",
+        ),
+        (
+            "cls-uni",
+            "ex:Dish owl:unionOf ( ex:Plate ex:Bowl ) .",
+            "ex:p a ex:Plate . ex:b a ex:Bowl .",
+        ),
+        (
+            "restrictions through equivalence and subclass",
+            "ex:Holder owl:equivalentClass [ owl:onProperty ex:holds ; owl:someValuesFrom ex:Toy ] .
+             ex:Holder rdfs:subClassOf ex:Container .",
+            "ex:box ex:holds ex:ball . ex:ball a ex:Toy .",
+        ),
+        (
+            "prp-dom, prp-rng, prp-inv, prp-symp, prp-trp, prp-spo1, prp-eqp",
+            "ex:isIn rdfs:domain ex:Thing ; rdfs:range ex:Place ; owl:inverseOf ex:contains ;
+               rdfs:subPropertyOf ex:isAt .
+             ex:isAt a owl:TransitiveProperty . ex:near a owl:SymmetricProperty .
+             ex:isAt owl:equivalentProperty ex:locatedAt .",
+            "ex:a ex:isIn ex:b . ex:b ex:isIn ex:c . ex:c ex:isAt ex:d . ex:a ex:near ex:z .",
+        ),
+        (
+            "cax-dw, cls-nothing2",
+            "ex:Cat owl:disjointWith ex:Dog . ex:Ghost rdfs:subClassOf owl:Nothing .",
+            "ex:x a ex:Cat , ex:Dog . ex:g a ex:Ghost .",
+        ),
+        (
+            "prp-pdw, prp-irp, prp-asyp",
+            "ex:left owl:propertyDisjointWith ex:right . ex:parentOf a owl:IrreflexiveProperty .
+             ex:above a owl:AsymmetricProperty .",
+            "ex:a ex:left ex:b ; ex:right ex:b . ex:p ex:parentOf ex:p .
+             ex:u ex:above ex:v . ex:v ex:above ex:u .",
+        ),
+        (
+            "functional and inverse functional properties",
+            "ex:isOn a owl:FunctionalProperty . ex:serial a owl:InverseFunctionalProperty .",
+            "ex:cup ex:isOn ex:t1 , ex:t2 . ex:r1 ex:serial \"42\" . ex:r2 ex:serial \"42\" .",
+        ),
+        (
+            "datatype ranges and ill-formed literals",
+            "ex:count rdfs:range xsd:integer . ex:word rdfs:range xsd:string .
+             ex:tag rdfs:range rdf:langString . ex:when rdfs:range xsd:dateTime .",
+            "ex:a ex:count 3 , \"x\"^^xsd:integer , \"4\"^^xsd:int , ex:node ; ex:word \"w\" , \"w\"@en ;
+               ex:tag \"t\"@fr , \"t\" ; ex:when ex:noon . ex:b ex:size \"1.5\"^^xsd:int .",
+        ),
+        (
+            "conjunction rules through subproperties and inverses",
+            "ex:focus kb:propertyConjunctionOf ex:looks , ex:points . ex:stares rdfs:subPropertyOf ex:looks .
+             ex:pointedBy owl:inverseOf ex:points .",
+            "ex:tom ex:stares ex:cup . ex:cup ex:pointedBy ex:tom .",
+        ),
+    ];
+    for (rule, tbox, data) in cases {
+        let reasoner = Reasoner::new(turtle(&format!(
+            "@prefix rdf: <http://www.w3.org/1999/02/22-rdf-syntax-ns#> . {tbox}"
+        )));
+        let data = turtle(data);
+        let alone = reasoner.infer_full(&[]);
+        let inference = check(rule, &reasoner, &data);
+        assert!(
+            inference.triples.len() > alone.triples.len()
+                || inference.diagnostics.len() > alone.diagnostics.len(),
+            "{rule}: the data entails something"
+        );
+    }
 }

@@ -263,10 +263,11 @@ impl Dict {
         let term = t.into_owned();
         self.text.push(term.to_string());
         self.terms.push(term);
-        if self.table.contains_key(&h) {
-            self.overflow.push((h, id));
-        } else {
-            self.table.insert(h, id);
+        match self.table.entry(h) {
+            std::collections::hash_map::Entry::Occupied(_) => self.overflow.push((h, id)),
+            std::collections::hash_map::Entry::Vacant(v) => {
+                v.insert(id);
+            }
         }
         id
     }
@@ -1422,6 +1423,15 @@ impl<'c> Layer<'c> {
             triples,
             diagnostics: self.all_diagnostics(),
         }
+    }
+
+    /// Reserves room for as many facts again, so that the adds that follow
+    /// do not pay for growing the tables (a rehash of every fact).
+    pub(super) fn reserve_headroom(&mut self) {
+        let n = self.store.facts.len().max(1024);
+        self.store.facts.reserve(n);
+        self.asserted.reserve(self.asserted.len().max(1024));
+        self.new_facts.reserve(n);
     }
 
     /// Number of facts derived so far (a mark for [`Layer::delta_since`]).

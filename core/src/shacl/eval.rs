@@ -676,7 +676,7 @@ fn lexically_valid(lex: &str, datatype: &str) -> bool {
                         && (b.is_empty() || digits(b))
                         && !(a.is_empty() && b.is_empty())
                 }
-                None => digits(&u),
+                None => digits(u),
             }
         }
         xsd::DOUBLE => matches!(lex, "INF" | "-INF" | "+INF" | "NaN") || lex.parse::<f64>().is_ok(),
