@@ -17,6 +17,15 @@
 //!   second value is reported as a [`Diagnostic`] instead, like the merge
 //!   reports it as a conflict.
 //!
+//! Two paths give the same answer. The full pass runs `reasonable` over
+//! ontology and data together ([`Reasoner::infer_full`]). The fast path
+//! (module `engine`) runs `reasonable` on the ontology once per
+//! [`Reasoner`], compiles the closure into lookup tables, and materializes
+//! instance data over them ([`Reasoner::infer_fast`], and incrementally
+//! [`Reasoner::materialize`]); data that would change the tables (schema
+//! triples) goes the full way. Neither applies property chains
+//! (`prp-spo2`): the workspace builds `reasonable` without that feature.
+//!
 //! The one thing to know before changing it: [`Reasoner::infer`] returns
 //! only new triples, sorted by their N-Triples line, without the noise every
 //! OWL closure carries (`x a owl:Thing`, reflexive `owl:sameAs`,

@@ -103,9 +103,14 @@ fn term_end(text: &[u8]) -> Option<usize> {
 
 /// Splits a canonical line `<s> <p> o .` into its three terms.
 fn split(line: &str) -> Option<Terms<'_>> {
+    let s_end = term_end(line.as_bytes())?;
+    split_after(line, s_end)
+}
+
+/// [`split`] for a line whose subject is known to end at `s_end`.
+fn split_after(line: &str, s_end: usize) -> Option<Terms<'_>> {
     let bytes = line.as_bytes();
-    let s_end = term_end(bytes)?;
-    if bytes.get(s_end) != Some(&b' ') {
+    if s_end == 0 || bytes.get(s_end) != Some(&b' ') {
         return None;
     }
     let p_start = s_end + 1;
@@ -146,14 +151,21 @@ impl<'a> Index<'a> {
         let mut sub_class_edges = Vec::new();
         let mut run_start = 0usize;
         for line in lines {
-            let Some((s, p, o)) = split(line) else {
+            // Most lines repeat the previous line's subject: compare it
+            // rather than scan for the subject's end again.
+            let same = triples.last().and_then(|prev: &Terms<'a>| {
+                let n = prev.0.len();
+                (line.as_bytes().get(n) == Some(&b' ') && line.starts_with(prev.0))
+                    .then(|| split_after(line, n))
+                    .flatten()
+            });
+            let continues = same.is_some();
+            let Some((s, p, o)) = same.or_else(|| split(line)) else {
                 continue;
             };
             let i = triples.len();
             // Lines are sorted, so a subject's lines are one run.
-            if let Some(prev) = triples.last()
-                && prev.0 != s
-            {
+            if !continues && let Some(prev) = triples.last() {
                 subjects.insert(prev.0, (run_start as u32, i as u32));
                 run_start = i;
             }
@@ -626,16 +638,17 @@ fn literal_parts(term: &str) -> Option<(&str, Suffix<'_>)> {
 fn is_kind(term: &str, kind: NodeKind) -> bool {
     // Canonical graphs hold no blank nodes: skolem IRIs stand for them and
     // count as blank nodes here, as they were blank in the input.
+    // The skolem check scans the IRI: only made when the answer needs it.
     let iri = term.starts_with('<');
     let literal = term.starts_with('"');
-    let blank = term.starts_with("_:") || (iri && is_skolem(term));
+    let blank = || term.starts_with("_:") || (iri && is_skolem(term));
     match kind {
-        NodeKind::Iri => iri && !blank,
-        NodeKind::BlankNode => blank,
+        NodeKind::Iri => iri && !blank(),
+        NodeKind::BlankNode => blank(),
         NodeKind::Literal => literal,
-        NodeKind::BlankNodeOrIri => iri || blank,
-        NodeKind::BlankNodeOrLiteral => blank || literal,
-        NodeKind::IriOrLiteral => (iri && !blank) || literal,
+        NodeKind::BlankNodeOrIri => iri || term.starts_with("_:"),
+        NodeKind::BlankNodeOrLiteral => literal || blank(),
+        NodeKind::IriOrLiteral => literal || (iri && !blank()),
     }
 }
 
