@@ -51,7 +51,11 @@ fn data(target_triples: usize) -> Vec<(ItemRef, String)> {
         seed ^= seed >> 7;
         seed ^= seed << 17;
         let s = format!("<{ID}exp-{e}>");
-        let outcome = if seed.is_multiple_of(5) { "Failure" } else { "Success" };
+        let outcome = if seed.is_multiple_of(5) {
+            "Failure"
+        } else {
+            "Success"
+        };
         let text = format!(
             "{s} <http://www.w3.org/1999/02/22-rdf-syntax-ns#type> <{KB}Situation> .\n\
              {s} <{KB}skill> <{ID}act-{}> .\n\
