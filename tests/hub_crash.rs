@@ -8,6 +8,25 @@ use hub_support::*;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
+/// A valid `experiences` item (schemas/experiences.ttl) in canonical
+/// N-Triples, as the hub stores it: sorted lines, newline at the end.
+fn experience(id: &str) -> String {
+    let s = format!("<http://example.org/{id}>");
+    let kb = "https://w3id.org/fleetkb#";
+    let mut lines = [
+        format!("{s} <http://www.w3.org/1999/02/22-rdf-syntax-ns#type> <{kb}Situation> ."),
+        format!("{s} <{kb}skill> <{kb}grasp> ."),
+        format!("{s} <{kb}performedBy> <http://example.org/robot> ."),
+        format!("{s} <{kb}participant> <http://example.org/cup> ."),
+        format!("{s} <{kb}outcome> <{kb}Success> ."),
+        format!(
+            "{s} <http://www.w3.org/ns/prov#generatedAtTime> \"2023-11-14T22:13:20Z\"^^<http://www.w3.org/2001/XMLSchema#dateTime> ."
+        ),
+    ];
+    lines.sort();
+    lines.iter().map(|l| format!("{l}\n")).collect()
+}
+
 /// A small deterministic generator for the kill delays.
 fn next(seed: &mut u64) -> u64 {
     *seed = seed
@@ -32,9 +51,7 @@ fn sigkill_during_writes_loses_no_acknowledged_write() {
             writers.push(std::thread::spawn(move || {
                 for n in 0.. {
                     let id = format!("e-{round}-{r}-{n}");
-                    let body = format!(
-                        "<http://example.org/{id}> <https://w3id.org/fleetkb#name> \"{id}\" .\n"
-                    );
+                    let body = experience(&id);
                     let token = format!("tok-r{r}");
                     match request(
                         &addr,

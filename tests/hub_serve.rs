@@ -89,7 +89,8 @@ fn token_new_then_serve_then_sigterm() {
         "/fleets/lab/items/objects/cup",
         Some(&token),
         &[("Content-Type", "text/turtle")],
-        b"<http://example.org/cup> <https://w3id.org/fleetkb#name> \"cup\" .",
+        b"@prefix kb: <https://w3id.org/fleetkb#> .\n\
+          <http://example.org/cup> a kb:ObjectSignature ; kb:describes kb:Cup .",
     )
     .expect("put");
     assert_eq!(put.status, 201, "{}", put.body);

@@ -8,7 +8,7 @@ use serde_json::json;
 
 const TTL: &str = "@prefix kb: <https://w3id.org/fleetkb#> .\n\
     <http://example.org/put> a kb:Action ; <http://www.w3.org/2000/01/rdf-schema#label> \"put\" ;\n\
-      kb:parameter [ kb:name \"object\" ] .\n";
+      kb:parameter [ kb:name \"object\" ; kb:thematicRole kb:actsOnObject ] .\n";
 
 #[tokio::test]
 async fn api_walk_for_robot_operator_and_reader() {
@@ -116,8 +116,8 @@ async fn api_walk_for_robot_operator_and_reader() {
 
     // The operator replaces it with the right ETag; a stale one is refused.
     let first_commit = t.head();
-    let v2 =
-        "<http://example.org/put> <http://www.w3.org/2000/01/rdf-schema#label> \"put down\" .\n";
+    let v2 = "<http://example.org/put> <http://www.w3.org/1999/02/22-rdf-syntax-ns#type> <https://w3id.org/fleetkb#Action> .\n\
+        <http://example.org/put> <http://www.w3.org/2000/01/rdf-schema#label> \"put down\" .\n";
     let nt_ct = [
         ("content-type", "application/n-triples"),
         ("if-match", tag.as_str()),
@@ -170,7 +170,7 @@ async fn api_walk_for_robot_operator_and_reader() {
     assert_eq!(log[0]["message"], json!("put actions/put"));
     assert_eq!(log[1]["author"], json!("r1"));
     assert_eq!(log[0]["parents"][0], log[1]["id"]);
-    assert_eq!(log[1]["added"], json!(4));
+    assert_eq!(log[1]["added"], json!(5));
     assert_eq!(log[0]["time"], json!("2023-11-14T22:13:20Z"));
 
     // The reader may not write; the robot deletes.
@@ -256,9 +256,17 @@ async fn live_graphs_expire() {
     fleet
         .put_live(&robot, vec![triple], std::time::Duration::ZERO)
         .expect("put");
-    assert_eq!(fleet.store().len().expect("len"), 1);
+    let live = oxigraph::model::NamedNode::new(format!("{GRAPH_BASE}live/r1")).expect("iri");
+    let in_live = |f: &fleetkb_hub::fleet::Fleet| {
+        f.store()
+            .quads_for_pattern(None, None, None, Some(live.as_ref().into()))
+            .count()
+    };
+    let before = fleet.store().len().expect("len");
+    assert_eq!(in_live(&fleet), 1);
     assert_eq!(fleet.expire_live().expect("expire"), 1);
-    assert_eq!(fleet.store().len().expect("len"), 0);
+    assert_eq!(in_live(&fleet), 0);
+    assert_eq!(fleet.store().len().expect("len"), before - 1);
 }
 
 /// One bad request: what is sent and the error it must get.
@@ -728,26 +736,11 @@ async fn bad_requests_get_their_documented_error_and_change_nothing() {
 }
 
 #[tokio::test]
-async fn pushes_over_http_once_the_patch_reader_lands() {
+async fn pushes_over_http_with_rdf_patch_text() {
     let t = TestHub::new(1);
     let patch = [("content-type", "application/rdf-patch")];
     let head = t.head();
-    let g = graph_of("actions/put");
-    let body = format!(
-        "H id <urn:uuid:1> .\nH prev <urn:fleetkb:commit:{head}> .\nTX .\n\
-         A <http://example.org/put> <https://w3id.org/fleetkb#name> \"put\" <{g}> .\nTC .\n"
-    );
-    if !patch_reader_ready() {
-        // The reader is a stub on this branch: the push is refused as a
-        // parse error (400) and changes nothing.
-        let r = t
-            .call("POST", "/fleets/lab/changes", Some("tok-r1"), &patch, body)
-            .await;
-        assert_eq!(r.status, 400);
-        assert_eq!(t.head(), head);
-        eprintln!("RDF Patch reader not landed: wire-format push checks limited to the error path");
-        return;
-    }
+    let body = patch_text("urn:uuid:1", &head, create("actions/put", "put"));
     let r = t
         .call(
             "POST",
@@ -760,16 +753,80 @@ async fn pushes_over_http_once_the_patch_reader_lands() {
     assert_eq!(r.status, 201, "{}", r.text());
     let first = r.json();
     assert_eq!(first["merged"], json!(false));
+    assert_eq!(first["conflicts"], json!([]));
+    assert_eq!(first["head"], json!(t.head()));
+    assert_eq!(first["commit"], first["head"]);
+    assert_eq!(
+        item_text(&t.fleet(), "actions/put"),
+        valid_ntriples("actions/put", "put")
+            .lines()
+            .map(|l| format!("{l}\n"))
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .collect::<String>()
+    );
     let again = t
         .call("POST", "/fleets/lab/changes", Some("tok-r1"), &patch, body)
         .await;
+    assert_eq!(again.status, 201);
     assert_eq!(again.json(), first);
+
+    // Main moves on; a push from the older head merges next to it.
+    let h1 = t.head();
+    let cup = patch_text("urn:uuid:cup", &h1, create("objects/cup", "cup"));
+    let r = t
+        .call("POST", "/fleets/lab/changes", Some("tok-r1"), &patch, cup)
+        .await;
+    assert_eq!(r.status, 201, "{}", r.text());
+    let stale = patch_text(
+        "urn:uuid:merge",
+        &h1,
+        vec![add("actions/put", "put", "place")],
+    );
+    let r = t
+        .call("POST", "/fleets/lab/changes", Some("tok-r1"), &patch, stale)
+        .await;
+    assert_eq!(r.status, 201, "{}", r.text());
+    assert_eq!(r.json()["merged"], json!(true));
+    assert_eq!(r.json()["head"], json!(t.head()));
+    assert!(item_text(&t.fleet(), "actions/put").contains("\"place\""));
+    assert!(!item_text(&t.fleet(), "objects/cup").is_empty());
+
+    // What the hub serves as changes reads back with the same reader.
+    let since = t
+        .call(
+            "GET",
+            &format!("/fleets/lab/changes?since={head}"),
+            Some("tok-r1"),
+            &[],
+            "",
+        )
+        .await;
+    let served =
+        fleetkb_core::patch::Patch::parse(&since.text()).expect("the hub writes RDF Patch");
+    assert_eq!(served.prev, Some(fleetkb_core::ids::commit_iri(&head)));
+    assert_eq!(served.id, Some(fleetkb_core::ids::commit_iri(&t.head())));
+    assert!(
+        served
+            .changes
+            .iter()
+            .all(|c| c.op == fleetkb_core::patch::Op::Add)
+    );
+
+    let head = t.head();
+    let bad_item = patch_text(
+        "urn:uuid:6",
+        &head,
+        vec![add("actions/bare", "bare", "no root")],
+    );
     let cases = [
         ("no id", format!("H prev <urn:fleetkb:commit:{head}> .\nTX .\nTC .\n"), 400, "bad_request"),
         ("no prev", "H id <urn:uuid:2> .\nTX .\nTC .\n".to_owned(), 400, "bad_request"),
         ("prev not a commit", "H id <urn:uuid:3> .\nH prev <http://x/y> .\nTX .\nTC .\n".to_owned(), 400, "bad_request"),
         ("unknown prev", "H id <urn:uuid:4> .\nH prev <urn:fleetkb:commit:0123456789abcdef0123456789abcdef01234567> .\nTX .\nTC .\n".to_owned(), 404, "unknown_commit"),
         ("foreign graph", format!("H id <urn:uuid:5> .\nH prev <urn:fleetkb:commit:{head}> .\nTX .\nA <http://x/a> <http://x/b> <http://x/c> <http://x/g> .\nTC .\n"), 400, "bad_request"),
+        ("invalid item", bad_item, 422, "invalid_item"),
+        ("bad row", format!("H id <urn:uuid:7> .\nH prev <urn:fleetkb:commit:{head}> .\nTX .\nA <http://x/a> <http://x/b> .\nTC .\n"), 400, "parse_error"),
     ];
     for (name, body, status, code) in cases {
         let before = t.head();

@@ -27,7 +27,15 @@ async fn thirty_two_robots_fifty_pushes_each_lose_nothing() {
                 let shared = format!("experiences/shared-{}", (r * 7 + n * 3) % 10);
                 let own = format!("experiences/own-r{r}");
                 let subject = format!("r{r}-n{n}");
-                let changes = vec![add(&shared, &subject, "x"), add(&own, &subject, "y")];
+                // Each push states the item's root too (a no-op where the
+                // base has it), so it is valid whatever base it starts from.
+                let changes = [
+                    create(&shared, &shared),
+                    vec![add(&shared, &subject, "x")],
+                    create(&own, &own),
+                    vec![add(&own, &subject, "y")],
+                ]
+                .concat();
                 let out = fleet
                     .push(&caller, format!("urn:r{r}:{n}"), prev, changes)
                     .await

@@ -1,6 +1,6 @@
-//! The push pipeline, merge, conflicts, resolution, events, idempotency and
-//! restart, driven through `Fleet` with patches built as values (the RDF
-//! Patch reader is another branch's work) and checked through the HTTP API.
+//! The push pipeline, merge, conflicts, resolution, events, idempotency,
+//! seeding and restart, driven through `Fleet` with patches built as values
+//! and checked through the HTTP API (`api.rs` pushes RDF Patch text).
 
 mod common;
 
@@ -22,10 +22,7 @@ async fn fast_forward_merge_and_conflict_then_resolution() {
             &r1,
             "urn:p:1".into(),
             root,
-            vec![
-                add("actions/put", "put", "put"),
-                add("objects/cup", "cup", "cup"),
-            ],
+            [create("actions/put", "put"), create("objects/cup", "cup")].concat(),
         )
         .await
         .expect("push 1");
@@ -49,10 +46,11 @@ async fn fast_forward_merge_and_conflict_then_resolution() {
             &r2,
             "urn:p:3".into(),
             c1,
-            vec![
-                add("actions/put", "put", "deposit"),
-                add("plans/tidy", "tidy", "tidy"),
-            ],
+            [
+                vec![add("actions/put", "put", "deposit")],
+                create("plans/tidy", "tidy"),
+            ]
+            .concat(),
         )
         .await
         .expect("push 3");
@@ -71,12 +69,7 @@ async fn fast_forward_merge_and_conflict_then_resolution() {
     // A retry returns the first result and applies nothing twice.
     let head_before = t.head();
     let again = fleet
-        .push(
-            &r2,
-            "urn:p:3".into(),
-            c1,
-            vec![add("objects/never", "x", "y")],
-        )
+        .push(&r2, "urn:p:3".into(), c1, create("objects/never", "x"))
         .await
         .expect("retry");
     assert_eq!(again, third);
@@ -90,7 +83,7 @@ async fn fast_forward_merge_and_conflict_then_resolution() {
             &r1,
             "urn:p:4".into(),
             c3,
-            vec![change(Op::Delete, "objects/cup", "cup", "name", "cup")],
+            whole(Op::Delete, "objects/cup", "cup"),
         )
         .await
         .expect("push 4");
@@ -100,10 +93,11 @@ async fn fast_forward_merge_and_conflict_then_resolution() {
             &r2,
             "urn:p:5".into(),
             c3,
-            vec![
-                add("objects/cup", "cup", "mug"),
-                add("objects/plate", "plate", "plate"),
-            ],
+            [
+                vec![add("objects/cup", "cup", "mug")],
+                create("objects/plate", "plate"),
+            ]
+            .concat(),
         )
         .await
         .expect("push 5 is taken despite the conflict");
@@ -254,12 +248,7 @@ async fn resolution_with_an_edited_item_and_bad_resolutions() {
     let root = fleet.head().expect("root");
     let (r1, r2) = (t.caller("r1"), t.caller("r2"));
     let c = fleet
-        .push(
-            &r1,
-            "urn:a".into(),
-            root,
-            vec![add("objects/cup", "cup", "cup")],
-        )
+        .push(&r1, "urn:a".into(), root, create("objects/cup", "cup"))
         .await
         .expect("push");
     let c = fleet.known_commit(&c.head).expect("known");
@@ -268,7 +257,7 @@ async fn resolution_with_an_edited_item_and_bad_resolutions() {
             &r1,
             "urn:b".into(),
             c,
-            vec![change(Op::Delete, "objects/cup", "cup", "name", "cup")],
+            whole(Op::Delete, "objects/cup", "cup"),
         )
         .await
         .expect("delete");
@@ -294,6 +283,11 @@ async fn resolution_with_an_edited_item_and_bad_resolutions() {
             r#"{"turtle":"<http://x/a> <http://x/b> ."}"#,
             400,
             "parse_error",
+        ),
+        (
+            r#"{"turtle":"<http://x/a> <http://x/b> <http://x/c> ."}"#,
+            422,
+            "invalid_item",
         ),
     ] {
         let r = t.call("POST", &path, Some("tok-op"), &ct, body).await;
@@ -321,9 +315,10 @@ async fn resolution_with_an_edited_item_and_bad_resolutions() {
         )
         .await;
     assert_eq!(missing.status, 404);
-    let edited =
-        json!({"turtle": "<http://example.org/cup> <https://w3id.org/fleetkb#name> \"beaker\" ."})
-            .to_string();
+    let edited = json!({"turtle": "@prefix kb: <https://w3id.org/fleetkb#> .\n\
+        <http://example.org/cup> a kb:ObjectSignature ; kb:describes kb:Beaker ;\n\
+          <http://www.w3.org/2000/01/rdf-schema#label> \"beaker\" ."})
+    .to_string();
     let r = t.call("POST", &path, Some("tok-op"), &ct, edited).await;
     assert_eq!(r.status, 200, "{}", r.text());
     assert!(item_text(&fleet, "objects/cup").contains("beaker"));
@@ -340,7 +335,12 @@ async fn changes_since_lists_only_what_changed_deletions_first() {
             &r1,
             "urn:1".into(),
             root,
-            vec![add("actions/a", "a", "one"), add("actions/b", "b", "b")],
+            [
+                create("actions/a", "a"),
+                vec![add("actions/a", "a", "one")],
+                create("actions/b", "b"),
+            ]
+            .concat(),
         )
         .await
         .expect("push");
@@ -351,7 +351,7 @@ async fn changes_since_lists_only_what_changed_deletions_first() {
             "urn:2".into(),
             ca,
             vec![
-                change(Op::Delete, "actions/a", "a", "name", "one"),
+                label(Op::Delete, "actions/a", "a", "one"),
                 add("actions/a", "a", "two"),
             ],
         )
@@ -374,8 +374,8 @@ async fn changes_since_lists_only_what_changed_deletions_first() {
     let g = graph_of("actions/a");
     let expected = format!(
         "H id <urn:fleetkb:commit:{}> .\nH prev <urn:fleetkb:commit:{}> .\nTX .\n\
-         D <http://example.org/a> <https://w3id.org/fleetkb#name> \"one\" <{g}> .\n\
-         A <http://example.org/a> <https://w3id.org/fleetkb#name> \"two\" <{g}> .\nTC .\n",
+         D <http://example.org/a> <http://www.w3.org/2000/01/rdf-schema#label> \"one\" <{g}> .\n\
+         A <http://example.org/a> <http://www.w3.org/2000/01/rdf-schema#label> \"two\" <{g}> .\nTC .\n",
         b.head, a.head
     );
     assert_eq!(r.text(), expected);
@@ -396,7 +396,14 @@ async fn changes_since_lists_only_what_changed_deletions_first() {
         .await
         .text();
     assert!(!all.contains("H prev"));
-    assert_eq!(all.lines().filter(|l| l.starts_with("A ")).count(), 2);
+    // Every line of every item on main (the seeded ontology included).
+    let lines: usize = fleet
+        .items(None)
+        .iter()
+        .map(|i| item_text(&fleet, &i.to_string()).lines().count())
+        .sum();
+    assert_eq!(all.lines().filter(|l| l.starts_with("A ")).count(), lines);
+    assert!(all.contains(&format!("<{}> .\n", graph_of("actions/b"))));
     // Since head: an empty transaction.
     let none = t
         .call(
@@ -476,7 +483,16 @@ async fn bad_pushes_change_nothing() {
         ),
         ("default graph", root, vec![default_graph]),
         ("blank deletion", root, vec![blank_delete]),
-        ("unknown commit", unknown, vec![add("actions/a", "a", "a")]),
+        ("unknown commit", unknown, create("actions/a", "a")),
+        (
+            "invalid item",
+            root,
+            [
+                create("actions/ok", "ok"),
+                vec![add("actions/bare", "bare", "no root")],
+            ]
+            .concat(),
+        ),
     ];
     for (name, prev, changes) in cases {
         let head = t.head();
@@ -484,6 +500,16 @@ async fn bad_pushes_change_nothing() {
             .push(&r1, format!("urn:bad:{name}"), prev, changes)
             .await;
         assert!(r.is_err(), "{name} was accepted");
+        if name == "invalid item" {
+            match &r {
+                Err(fleetkb_hub::fleet::FleetError::Invalid(items)) => {
+                    let names: Vec<&str> = items.iter().map(|(i, _)| i.as_str()).collect();
+                    assert_eq!(names, ["actions/bare"], "only the bad item is named");
+                    assert_eq!(items[0].1[0].component, "root");
+                }
+                other => panic!("an invalid item must be refused as invalid, not {other:?}"),
+            }
+        }
         assert_eq!(t.head(), head, "{name} changed main");
         assert!(
             !fleet
@@ -493,7 +519,11 @@ async fn bad_pushes_change_nothing() {
             "{name} recorded"
         );
     }
-    assert_eq!(fleet.items(None).len(), 0);
+    // Only the seeded ontology items are there.
+    assert_eq!(
+        fleet.items(None),
+        vec![item("ontology/commonsense"), item("ontology/fleetkb")]
+    );
 }
 
 #[tokio::test]
@@ -509,7 +539,7 @@ async fn a_fleet_repository_clones_with_git_and_shows_items_and_history() {
             &t.caller("r1"),
             "urn:g:1".into(),
             root,
-            vec![add("actions/put", "put", "put")],
+            create("actions/put", "put"),
         )
         .await
         .expect("push");
@@ -518,7 +548,7 @@ async fn a_fleet_repository_clones_with_git_and_shows_items_and_history() {
             &t.caller("r2"),
             "urn:g:2".into(),
             root,
-            vec![add("objects/cup", "cup", "cup")],
+            create("objects/cup", "cup"),
         )
         .await
         .expect("push");
@@ -567,4 +597,67 @@ async fn a_fleet_repository_clones_with_git_and_shows_items_and_history() {
         robots.contains(&format!("refs/robots/r1 {}", p.commit)),
         "{robots}"
     );
+}
+
+#[tokio::test]
+async fn a_new_fleet_is_seeded_with_the_bundled_ontology_and_keeps_it_across_restarts() {
+    let t = TestHub::new(1);
+    let fleet = t.fleet();
+    let seeded = fleetkb_core::ontology::Ontology::bundled().items();
+    assert_eq!(seeded.len(), 2);
+    let check = |t: &TestHub| {
+        let fleet = t.fleet();
+        assert_eq!(
+            fleet.items(Some(fleetkb_core::ids::ItemKind::Ontology)),
+            vec![item("ontology/commonsense"), item("ontology/fleetkb")]
+        );
+        for (id, graph) in &seeded {
+            let path = format!("ontology/{id}");
+            assert_eq!(item_text(&fleet, &path), graph.to_ntriples(), "{path}");
+            let g = oxigraph::model::NamedNode::new(graph_of(&path)).expect("iri");
+            let in_store = fleet
+                .store()
+                .quads_for_pattern(None, None, None, Some(g.as_ref().into()))
+                .count();
+            assert_eq!(in_store, graph.len(), "{path} in the store");
+        }
+        assert_eq!(fleet.counts()["ontology"], 2);
+    };
+    check(&t);
+    let summary = t
+        .call("GET", "/fleets/lab", Some("tok-viewer"), &[], "")
+        .await
+        .json();
+    assert_eq!(summary["counts"]["ontology"], json!(2));
+    let log = t
+        .call("GET", "/fleets/lab/log", Some("tok-viewer"), &[], "")
+        .await
+        .json();
+    assert_eq!(log.as_array().map(Vec::len), Some(1));
+    let triples: usize = seeded.iter().map(|(_, g)| g.len()).sum();
+    assert_eq!(log[0]["added"], json!(triples));
+    assert_eq!(log[0]["parents"], json!([]));
+    // An item of another kind can use the ontology's terms, and the seed
+    // is in the repository as plain files.
+    let root = fleet.head().expect("root");
+    fleet
+        .push(
+            &t.caller("r1"),
+            "urn:s:1".into(),
+            root,
+            create("objects/cup", "cup"),
+        )
+        .await
+        .expect("push");
+    let out = git(
+        fleet.path(),
+        &["ls-tree", "-r", "--name-only", "main", "ontology"],
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout),
+        "ontology/commonsense.nt\nontology/fleetkb.nt\n"
+    );
+    let t = t.restart();
+    check(&t);
+    assert_eq!(t.fleet().items(None).len(), 3);
 }

@@ -29,7 +29,9 @@ pub fn read_against(
         (Some(RdfSyntax::NTriples), Ok(text)) => ntriples(text),
         (None, Ok(text)) => ntriples(text)
             .or_else(|_| CanonicalGraph::parse(&data, RdfSyntax::Turtle, genid_prefix)),
-        (syntax, _) => CanonicalGraph::parse(&data, syntax.unwrap_or(RdfSyntax::Turtle), genid_prefix),
+        (syntax, _) => {
+            CanonicalGraph::parse(&data, syntax.unwrap_or(RdfSyntax::Turtle), genid_prefix)
+        }
     };
     parsed.map(Some).map_err(|e| located(path, &e))
 }

@@ -44,7 +44,12 @@ pub fn run(args: MergeArgs) -> ExitCode {
     let (ours, theirs) = std::thread::scope(|s| {
         let theirs = s.spawn(|| read(&args.theirs));
         let ours = read(&args.ours);
-        (ours, theirs.join().unwrap_or_else(|_| Err("reading theirs failed".into())))
+        (
+            ours,
+            theirs
+                .join()
+                .unwrap_or_else(|_| Err("reading theirs failed".into())),
+        )
     });
     let (ours, theirs) = match (ours, theirs) {
         (Ok(o), Ok(t)) => (o, t),

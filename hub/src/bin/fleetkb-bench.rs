@@ -7,28 +7,61 @@
 //! size so that a test can run it; its figures mean nothing.
 
 use fleetkb_core::patch::{Change, Op};
+use fleetkb_core::vocab;
 use fleetkb_hub::auth::Tokens;
 use fleetkb_hub::config::{NewMember, add_member_with_token, load_fleets};
 use fleetkb_hub::fleet::{Fleet, FleetOptions};
 use fleetkb_hub::metrics::Metrics;
-use oxigraph::model::{GraphName, Literal, NamedNode, Quad};
+use oxigraph::model::{GraphName, Literal, NamedNode, Quad, Term};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 const BASE: &str = "https://kb.example.org/bench/";
 
+/// A valid experience item of `triples` (at least 8) triples: the six
+/// spine triples of a `kb:Situation`, participants typed with ontology
+/// classes (so the reasoner has work), and comments.
 fn experience(robot: &str, n: usize, triples: usize) -> Vec<Change> {
     let graph = NamedNode::new(format!("{BASE}experiences/{robot}-{n}")).expect("iri");
     let subject = NamedNode::new(format!("http://example.org/run/{robot}/{n}")).expect("iri");
-    (0..triples)
-        .map(|i| Change {
+    let kb = |l: &str| NamedNode::new(format!("{}{l}", vocab::kb::NS)).expect("iri");
+    let iri = |s: &str| NamedNode::new(s).expect("iri");
+    let at = Literal::new_typed_literal("2025-01-01T12:00:00Z", iri(vocab::xsd::DATE_TIME));
+    let robot_iri = NamedNode::new(format!("http://example.org/robot/{robot}")).expect("iri");
+    let mut out: Vec<(NamedNode, NamedNode, Term)> = vec![
+        (
+            subject.clone(),
+            iri(vocab::rdf::TYPE),
+            kb("Situation").into(),
+        ),
+        (subject.clone(), kb("skill"), kb("grasp").into()),
+        (subject.clone(), kb("performedBy"), robot_iri.into()),
+        (subject.clone(), kb("outcome"), kb("Success").into()),
+        (
+            subject.clone(),
+            iri(vocab::prov::GENERATED_AT_TIME),
+            at.into(),
+        ),
+    ];
+    let mut i = 0;
+    while out.len() < triples {
+        let object =
+            NamedNode::new(format!("http://example.org/obj/{robot}/{n}/{i}")).expect("iri");
+        out.push((subject.clone(), kb("participant"), object.clone().into()));
+        if out.len() < triples {
+            let class = if i % 2 == 0 { "Mug" } else { "Plate" };
+            out.push((object, iri(vocab::rdf::TYPE), kb(class).into()));
+        }
+        if out.len() < triples {
+            let note = Literal::new_simple_literal(format!("{robot} {n} {i}"));
+            out.push((subject.clone(), iri(vocab::rdfs::COMMENT), note.into()));
+        }
+        i += 1;
+    }
+    out.into_iter()
+        .map(|(s, p, o)| Change {
             op: Op::Add,
-            quad: Quad::new(
-                subject.clone(),
-                NamedNode::new(format!("https://w3id.org/fleetkb#p{i}")).expect("iri"),
-                Literal::new_simple_literal(format!("{robot} {n} {i}")),
-                GraphName::NamedNode(graph.clone()),
-            ),
+            quad: Quad::new(s, p, o, GraphName::NamedNode(graph.clone())),
         })
         .collect()
 }

@@ -7,12 +7,13 @@ use axum::Router;
 use axum::body::Body;
 use axum::http::{Request, StatusCode};
 use fleetkb_core::ids::ItemRef;
-use fleetkb_core::patch::{Change, Op};
+use fleetkb_core::patch::{Change, Op, Patch};
+use fleetkb_core::vocab::{self, xsd};
 use fleetkb_hub::auth::Caller;
 use fleetkb_hub::config::{NewMember, add_member_with_token, load_fleets};
 use fleetkb_hub::fleet::{Fleet, FleetOptions};
 use fleetkb_hub::http::{Hub, app};
-use oxigraph::model::{GraphName, Literal, NamedNode, Quad};
+use oxigraph::model::{GraphName, Literal, NamedNode, Quad, Term, Triple};
 use std::sync::Arc;
 use tower::ServiceExt;
 
@@ -184,7 +185,7 @@ pub fn change(op: Op, item: &str, s: &str, p: &str, o: &str) -> Change {
     Change {
         op,
         quad: Quad::new(
-            NamedNode::new(format!("http://example.org/{s}")).expect("iri"),
+            ex(s),
             NamedNode::new(format!("https://w3id.org/fleetkb#{p}")).expect("iri"),
             Literal::new_simple_literal(o),
             GraphName::NamedNode(NamedNode::new(graph_of(item)).expect("iri")),
@@ -192,19 +193,133 @@ pub fn change(op: Op, item: &str, s: &str, p: &str, o: &str) -> Change {
     }
 }
 
+/// `http://example.org/{local}`.
+pub fn ex(local: &str) -> NamedNode {
+    NamedNode::new(format!("http://example.org/{local}")).expect("iri")
+}
+
+fn kb(local: &str) -> NamedNode {
+    NamedNode::new(format!("{}{local}", vocab::kb::NS)).expect("iri")
+}
+
+/// A change adding `<s> rdfs:label "o"` to an item (labels are 0..n on
+/// every kind and not functional, so labels from two sides merge cleanly).
 pub fn add(item: &str, s: &str, o: &str) -> Change {
-    change(Op::Add, item, s, "name", o)
+    label(Op::Add, item, s, o)
+}
+
+/// A change adding or deleting `<s> rdfs:label "o"` in an item's graph.
+pub fn label(op: Op, item: &str, s: &str, o: &str) -> Change {
+    Change {
+        op,
+        quad: Quad::new(
+            ex(s),
+            NamedNode::new(vocab::rdfs::LABEL).expect("iri"),
+            Literal::new_simple_literal(o),
+            GraphName::NamedNode(NamedNode::new(graph_of(item)).expect("iri")),
+        ),
+    }
+}
+
+/// The triples of the smallest item of `item`'s kind that conforms to its
+/// shapes (`schemas/*.ttl`), with root `<http://example.org/{s}>` labelled
+/// `s`; nested nodes are IRIs under the root so that tests can delete them.
+pub fn valid_triples(item: &str, s: &str) -> Vec<Triple> {
+    let (kind, _) = item.split_once('/').expect("kind/id");
+    let root = ex(s);
+    let t = |s: &NamedNode, p: NamedNode, o: Term| Triple::new(s.clone(), p, o);
+    let a = NamedNode::new(vocab::rdf::TYPE).expect("iri");
+    let mut out = vec![t(
+        &root,
+        NamedNode::new(vocab::rdfs::LABEL).expect("iri"),
+        Literal::new_simple_literal(s).into(),
+    )];
+    match kind {
+        "actions" => out.push(t(&root, a, kb("Action").into())),
+        "objects" => {
+            out.push(t(&root, a, kb("ObjectSignature").into()));
+            out.push(t(&root, kb("describes"), kb("Cup").into()));
+        }
+        "plans" => {
+            let role = ex(&format!("{s}/role"));
+            let step = ex(&format!("{s}/step"));
+            out.push(t(&root, a, kb("SharedPlan").into()));
+            out.push(t(&root, kb("hasRole"), role.clone().into()));
+            out.push(t(
+                &role,
+                kb("name"),
+                Literal::new_simple_literal("carrier").into(),
+            ));
+            out.push(t(&root, kb("hasStep"), step.clone().into()));
+            out.push(t(
+                &step,
+                kb("order"),
+                Literal::new_typed_literal("1", NamedNode::new(xsd::INTEGER).expect("iri")).into(),
+            ));
+            out.push(t(&step, kb("invokes"), kb("grasp").into()));
+            out.push(t(&step, kb("performedBy"), role.into()));
+        }
+        "experiences" => {
+            out.push(t(&root, a, kb("Situation").into()));
+            out.push(t(&root, kb("skill"), kb("grasp").into()));
+            out.push(t(&root, kb("performedBy"), ex("robot").into()));
+            out.push(t(&root, kb("participant"), ex("cup").into()));
+            out.push(t(&root, kb("outcome"), kb("Success").into()));
+            out.push(t(
+                &root,
+                NamedNode::new(vocab::prov::GENERATED_AT_TIME).expect("iri"),
+                Literal::new_typed_literal(
+                    "2023-11-14T22:13:20Z",
+                    NamedNode::new(xsd::DATE_TIME).expect("iri"),
+                )
+                .into(),
+            ));
+        }
+        other => panic!("no valid fixture for kind {other}"),
+    }
+    out
+}
+
+/// The changes that create (`Op::Add`) or remove (`Op::Delete`) the item
+/// of [`valid_triples`].
+pub fn whole(op: Op, item: &str, s: &str) -> Vec<Change> {
+    let graph = GraphName::NamedNode(NamedNode::new(graph_of(item)).expect("iri"));
+    valid_triples(item, s)
+        .into_iter()
+        .map(|t| Change {
+            op,
+            quad: t.in_graph(graph.clone()),
+        })
+        .collect()
+}
+
+/// The changes that create a valid item with root `<ex:{s}>`.
+pub fn create(item: &str, s: &str) -> Vec<Change> {
+    whole(Op::Add, item, s)
+}
+
+/// [`valid_triples`] as an N-Triples document (for PUT bodies).
+pub fn valid_ntriples(item: &str, s: &str) -> String {
+    valid_triples(item, s)
+        .iter()
+        .map(|t| format!("{t} .\n"))
+        .collect()
+}
+
+/// A patch's text, built with the core's writer.
+pub fn patch_text(id: &str, prev: &str, changes: Vec<Change>) -> String {
+    Patch {
+        id: Some(id.to_owned()),
+        prev: Some(fleetkb_core::ids::commit_iri(prev)),
+        headers: Vec::new(),
+        changes,
+    }
+    .to_text()
 }
 
 pub fn item(path: &str) -> ItemRef {
     let (k, i) = path.split_once('/').expect("kind/id");
     ItemRef::parse(k, i).expect("item")
-}
-
-/// Whether the core's RDF Patch reader has landed (it is a stub on this
-/// branch); HTTP push tests check the wire format only when it has.
-pub fn patch_reader_ready() -> bool {
-    fleetkb_core::patch::Patch::parse("H id <urn:x:1> .\nTX .\nTC .\n").is_ok()
 }
 
 /// The canonical N-Triples of an item on main, or "" when absent.
