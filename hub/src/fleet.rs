@@ -15,15 +15,14 @@ use crate::repo::{self, MAIN_REF, RepoError};
 use crate::writer::{self, EditJob, Expect, Job, PushJob, PushedItem, ResolveJob, Take};
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::{ItemKind, ItemRef, MemberId, commit_iri};
-use fleetkb_core::patch::{Change, Dataset, Op};
-use fleetkb_core::rdf_input::RdfSyntax;
+use fleetkb_core::patch::{Change, Dataset, Op, Patch};
 use fleetkb_core::validate::Violation;
 use git2::{Oid, Repository};
 use oxigraph::io::{RdfFormat, RdfParser};
 use oxigraph::model::{GraphName, NamedNode, NamedOrBlankNode, Term, Triple};
 use oxigraph::store::Store;
 use serde::Serialize;
-use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
+use std::collections::{BTreeMap, HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, RwLock, mpsc};
 use std::time::{Duration, Instant};
@@ -302,9 +301,7 @@ impl Fleet {
                     let Some(item) = ItemRef::from_repo_path(&format!("{kind}/{name}")) else {
                         continue;
                     };
-                    let bytes = repo::read_blob(r, blob)?;
-                    let graph = CanonicalGraph::parse(&bytes, RdfSyntax::NTriples, &genid)
-                        .map_err(|e| FleetError::Store(format!("{item}: {e}")))?;
+                    let graph = stored_graph(r, blob, &item, &genid)?;
                     out.insert(self.config.graph_base.item_graph(&item), graph);
                 }
             }
@@ -394,33 +391,27 @@ impl Fleet {
             };
             (head, pairs)
         };
-        let mut deletes = String::new();
-        let mut adds = String::new();
-        self.with_repo(|r| {
-            for (item, old, new) in &pairs {
+        let genid = self.config.graph_base.genid_prefix();
+        let (old, new) = self.with_repo(|r| {
+            let mut old = Dataset::new();
+            let mut new = Dataset::new();
+            for (item, before, after) in &pairs {
                 let graph = self.config.graph_base.item_graph(item);
-                let old = old.map(|b| repo::read_blob(r, b)).transpose()?;
-                let new = new.map(|b| repo::read_blob(r, b)).transpose()?;
-                let old = lines_of(old.as_deref());
-                let new = lines_of(new.as_deref());
-                for line in sorted_minus(&old, &new) {
-                    push_row(&mut deletes, 'D', line, &graph);
-                }
-                for line in sorted_minus(&new, &old) {
-                    push_row(&mut adds, 'A', line, &graph);
+                for (blob, side) in [(before, &mut old), (after, &mut new)] {
+                    if let Some(b) = blob {
+                        side.insert(graph.clone(), stored_graph(r, *b, item, &genid)?);
+                    }
                 }
             }
-            Ok(())
+            Ok((old, new))
         })?;
-        let mut out = format!("H id <{}> .\n", commit_iri(&head.to_string()));
-        if let Some(c) = since {
-            out.push_str(&format!("H prev <{}> .\n", commit_iri(&c.to_string())));
-        }
-        out.push_str("TX .\n");
-        out.push_str(&deletes);
-        out.push_str(&adds);
-        out.push_str("TC .\n");
-        Ok(out)
+        let patch = Patch {
+            id: Some(commit_iri(&head.to_string())),
+            prev: since.map(|c| commit_iri(&c.to_string())),
+            headers: Vec::new(),
+            changes: fleetkb_core::patch::diff(&old, &new),
+        };
+        Ok(patch.to_text())
     }
 
     /// Conflict records, optionally filtered by state.
@@ -541,37 +532,46 @@ impl Fleet {
             }
             by_item.keys().map(|i| ix.item_at(prev, i)).collect()
         };
+        let base_graphs: Vec<(String, CanonicalGraph)> = self.with_repo(|r| {
+            by_item
+                .keys()
+                .zip(&bases)
+                .map(|(item, blob)| {
+                    let graph = match blob {
+                        Some(b) => stored_graph(r, *b, item, &genid)?,
+                        None => CanonicalGraph::empty(),
+                    };
+                    Ok((base.item_graph(item), graph))
+                })
+                .collect()
+        })?;
+        // Theirs: the changes applied in order to the items at `prev`, with
+        // the core's skolemization, so a robot that applies its own patch
+        // locally gets the very same IRIs.
+        let before: Dataset = base_graphs.iter().cloned().collect();
+        let mut after = fleetkb_core::patch::apply(&before, changes, &genid);
         let mut out = Vec::with_capacity(by_item.len());
         let mut invalid = Vec::new();
-        self.with_repo(|r| {
-            for ((item, changes), base_blob) in by_item.into_iter().zip(bases) {
-                let base_graph = match base_blob {
-                    Some(b) => {
-                        let bytes = repo::read_blob(r, b)?;
-                        CanonicalGraph::parse(&bytes, RdfSyntax::NTriples, &genid)
-                            .map_err(|e| FleetError::Store(format!("{item}: {e}")))?
-                    }
-                    None => CanonicalGraph::empty(),
-                };
-                let theirs = apply_item(&base_graph, &changes, &genid);
-                if !theirs.is_empty() {
-                    let violations = fleetkb_core::validate::validate_item(item.kind, &theirs);
-                    if !violations.is_empty() {
-                        invalid.push((item.to_string(), violations));
-                    }
+        for ((item, base_blob), (graph, base_graph)) in
+            by_item.into_keys().zip(bases).zip(base_graphs)
+        {
+            let theirs = after.remove(&graph).unwrap_or_default();
+            if !theirs.is_empty() {
+                let violations = fleetkb_core::validate::validate_item(item.kind, &theirs);
+                if !violations.is_empty() {
+                    invalid.push((item.to_string(), violations));
                 }
-                let added = theirs.minus(&base_graph).len() as u64;
-                let removed = base_graph.minus(&theirs).len() as u64;
-                out.push(PushedItem {
-                    item,
-                    base: base_blob,
-                    theirs: (!theirs.is_empty()).then_some(theirs),
-                    added,
-                    removed,
-                });
             }
-            Ok(())
-        })?;
+            let added = theirs.minus(&base_graph).len() as u64;
+            let removed = base_graph.minus(&theirs).len() as u64;
+            out.push(PushedItem {
+                item,
+                base: base_blob,
+                theirs: (!theirs.is_empty()).then_some(theirs),
+                added,
+                removed,
+            });
+        }
         if !invalid.is_empty() {
             return Err(FleetError::Invalid(invalid));
         }
@@ -693,76 +693,19 @@ pub(crate) fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// Applies one item's changes in order to its base.
-fn apply_item(base: &CanonicalGraph, changes: &[&Change], genid: &str) -> CanonicalGraph {
-    let mut lines: BTreeSet<String> = base.lines().iter().cloned().collect();
-    let mut blank: Vec<Triple> = Vec::new();
-    for c in changes {
-        let triple = Triple::new(
-            c.quad.subject.clone(),
-            c.quad.predicate.clone(),
-            c.quad.object.clone(),
-        );
-        let has_blank = matches!(triple.subject, NamedOrBlankNode::BlankNode(_))
-            || matches!(triple.object, Term::BlankNode(_));
-        match (c.op, has_blank) {
-            (Op::Add, true) => blank.push(triple),
-            (Op::Add, false) => {
-                lines.insert(fleetkb_core::canonical::line_of(&triple));
-            }
-            (Op::Delete, _) => {
-                lines.remove(&fleetkb_core::canonical::line_of(&triple));
-            }
-        }
-    }
-    if blank.is_empty() && lines.len() == base.len() && lines.iter().eq(base.lines().iter()) {
-        return base.clone();
-    }
-    let mut text = String::new();
-    for l in &lines {
-        text.push_str(l);
-        text.push('\n');
-    }
-    let mut triples: Vec<Triple> = RdfParser::from_format(RdfFormat::NTriples)
-        .for_slice(text.as_bytes())
-        .filter_map(Result::ok)
-        .map(|q| Triple::new(q.subject, q.predicate, q.object))
-        .collect();
-    triples.extend(blank);
-    CanonicalGraph::from_triples(triples, genid)
-}
-
-fn lines_of(bytes: Option<&[u8]>) -> Vec<&str> {
-    match bytes.and_then(|b| std::str::from_utf8(b).ok()) {
-        Some(text) => text.lines().filter(|l| !l.is_empty()).collect(),
-        None => Vec::new(),
-    }
-}
-
-/// Lines of sorted `a` not in sorted `b`.
-fn sorted_minus<'a>(a: &[&'a str], b: &[&str]) -> Vec<&'a str> {
-    let mut out = Vec::new();
-    let mut j = 0;
-    for line in a {
-        while j < b.len() && b[j] < *line {
-            j += 1;
-        }
-        if j >= b.len() || b[j] != *line {
-            out.push(*line);
-        }
-    }
-    out
-}
-
-/// One `A`/`D` row from a canonical line `<s> <p> o .`.
-fn push_row(out: &mut String, op: char, line: &str, graph: &str) {
-    let triple = line.strip_suffix(" .").unwrap_or(line);
-    out.push(op);
-    out.push(' ');
-    out.push_str(triple);
-    out.push_str(" <");
-    out.push_str(graph);
-    out.push_str("> .\n");
+/// A stored item blob as a canonical graph (stored items are canonical,
+/// so this only checks the lines).
+fn stored_graph(
+    r: &Repository,
+    blob: Oid,
+    item: &ItemRef,
+    genid: &str,
+) -> Result<CanonicalGraph, FleetError> {
+    let bytes = repo::read_blob(r, blob)?;
+    let text = std::str::from_utf8(&bytes)
+        .map_err(|e| FleetError::Store(format!("stored {item} is not UTF-8: {e}")))?;
+    CanonicalGraph::parse_ntriples(text, genid)
+        .map_err(|e| FleetError::Store(format!("stored {item}: {e}")))
 }
 
 /// Rebuilds the index from main's history, its refs and its `conflicts/`.
@@ -902,20 +845,5 @@ mod tests {
         assert_eq!(rfc3339(0), "1970-01-01T00:00:00Z");
         assert_eq!(rfc3339(1_700_000_000), "2023-11-14T22:13:20Z");
         assert_eq!(rfc3339(951_782_400), "2000-02-29T00:00:00Z");
-    }
-
-    #[test]
-    fn rows_keep_the_triple_and_name_the_graph() {
-        let mut out = String::new();
-        push_row(
-            &mut out,
-            'A',
-            "<http://x/s> <http://x/p> \"a .\" .",
-            "http://g/actions/a",
-        );
-        assert_eq!(
-            out,
-            "A <http://x/s> <http://x/p> \"a .\" <http://g/actions/a> .\n"
-        );
     }
 }

@@ -19,7 +19,6 @@ use crate::repo::{self, Author, MAIN_REF, RepoWriter, robot_ref};
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::ItemRef;
 use fleetkb_core::merge::{ItemMerge, MergeRules, merge_item};
-use fleetkb_core::rdf_input::RdfSyntax;
 use git2::{Oid, Repository};
 use oxigraph::io::{RdfFormat, RdfParser};
 use oxigraph::model::NamedNode;
@@ -355,9 +354,11 @@ fn read_graph(
     let Some(b) = blob else { return Ok(None) };
     let bytes = repo::read_blob(repo, b)?;
     let genid = fleet.config.graph_base.genid_prefix();
-    CanonicalGraph::parse(&bytes, RdfSyntax::NTriples, &genid)
+    std::str::from_utf8(&bytes)
+        .map_err(|e| e.to_string())
+        .and_then(|text| CanonicalGraph::parse_ntriples(text, &genid).map_err(|e| e.to_string()))
         .map(Some)
-        .map_err(|e| FleetError::Store(format!("stored blob {b} is not N-Triples: {e}")))
+        .map_err(|e| FleetError::Store(format!("stored blob {b} is not canonical N-Triples: {e}")))
 }
 
 fn commit_event(

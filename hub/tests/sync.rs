@@ -661,3 +661,36 @@ async fn a_new_fleet_is_seeded_with_the_bundled_ontology_and_keeps_it_across_res
     check(&t);
     assert_eq!(t.fleet().items(None).len(), 3);
 }
+
+#[tokio::test]
+async fn blank_nodes_get_the_same_skolem_iris_as_the_cores_patch_apply() {
+    use oxigraph::model::{BlankNode, GraphName, Literal, NamedNode, Quad};
+    let t = TestHub::new(1);
+    let fleet = t.fleet();
+    let root = fleet.head().expect("root");
+    let g = GraphName::NamedNode(NamedNode::new(graph_of("actions/put")).expect("iri"));
+    let kb = |l: &str| NamedNode::new(format!("https://w3id.org/fleetkb#{l}")).expect("iri");
+    let param = BlankNode::new("p").expect("label");
+    let mut changes = create("actions/put", "put");
+    for quad in [
+        Quad::new(ex("put"), kb("parameter"), param.clone(), g.clone()),
+        Quad::new(
+            param.clone(),
+            kb("name"),
+            Literal::new_simple_literal("object"),
+            g.clone(),
+        ),
+        Quad::new(param, kb("thematicRole"), kb("actsOnObject"), g.clone()),
+    ] {
+        changes.push(fleetkb_core::patch::Change { op: Op::Add, quad });
+    }
+    let genid = format!("{GRAPH_BASE}.well-known/genid/");
+    let expected = fleetkb_core::patch::apply(&Default::default(), &changes, &genid);
+    fleet
+        .push(&t.caller("r1"), "urn:b:1".into(), root, changes)
+        .await
+        .expect("push");
+    let text = item_text(&fleet, "actions/put");
+    assert!(text.contains(&genid), "{text}");
+    assert_eq!(text, expected[&graph_of("actions/put")].to_ntriples());
+}
