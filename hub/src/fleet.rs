@@ -10,6 +10,7 @@
 use crate::auth::Caller;
 use crate::config::FleetConfig;
 use crate::index::{ConflictEntry, ConflictRecord, Index, MainEntry, PushOutcome, Trailers};
+use crate::infer::Inferencer;
 use crate::metrics::Metrics;
 use crate::repo::{self, MAIN_REF, RepoError};
 use crate::writer::{self, EditJob, Expect, Job, PushJob, PushedItem, ResolveJob, Take};
@@ -126,6 +127,7 @@ pub struct Fleet {
     live: Mutex<HashMap<String, Instant>>,
     pub metrics: Arc<Metrics>,
     pub(crate) clock: Clock,
+    pub(crate) inferencer: Inferencer,
 }
 
 impl std::fmt::Debug for Fleet {
@@ -190,6 +192,12 @@ impl Fleet {
         let index = build_index(&repo, &refs)?;
         let store = Store::new().map_err(|e| FleetError::Store(e.to_string()))?;
         load_store(&repo, &store, &config, &index)?;
+        let inferencer = Inferencer::start(
+            config.name.as_str(),
+            store.clone(),
+            config.graph_base.clone(),
+        )
+        .map_err(|e| FleetError::Store(format!("cannot start the inference thread: {e}")))?;
         let (events, _) = tokio::sync::broadcast::channel(1024);
         let (tx, rx) = mpsc::channel();
         let fleet = Arc::new(Fleet {
@@ -204,6 +212,7 @@ impl Fleet {
             live: Mutex::new(HashMap::new()),
             metrics,
             clock: options.clock,
+            inferencer,
         });
         let writer_repo = repo::open(&fleet.path)?;
         let for_thread = Arc::clone(&fleet);
@@ -221,10 +230,17 @@ impl Fleet {
         &self.path
     }
 
-    /// The SPARQL store: main's item graphs (`{graph_base}{kind}/{id}`) and
-    /// the live graphs, current as of the published head.
+    /// The SPARQL store: main's item graphs (`{graph_base}{kind}/{id}`),
+    /// current as of the published head, the live graphs, and the inferred
+    /// graph `{graph_base}inferred`, which may lag main (see [`crate::infer`]).
     pub fn store(&self) -> &Store {
         &self.store
+    }
+
+    /// Waits until the inferred graph covers main as published when called,
+    /// or the timeout passes; true when it does.
+    pub fn wait_inferred(&self, timeout: Duration) -> bool {
+        self.inferencer.wait_current(timeout)
     }
 
     /// A read view of the index.
@@ -684,6 +700,7 @@ impl Fleet {
         {
             tracing::error!(fleet = %self.config.name, "writer thread panicked");
         }
+        self.inferencer.shutdown();
     }
 }
 

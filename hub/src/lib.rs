@@ -12,6 +12,7 @@ pub mod config;
 pub mod fleet;
 pub mod http;
 pub mod index;
+pub mod infer;
 pub mod metrics;
 pub mod repo;
 pub mod server;

@@ -243,6 +243,9 @@ fn publish(fleet: &Fleet, batch: Batch) {
     if let Err(e) = update_store(fleet, &batch.store) {
         tracing::error!(fleet = %fleet.config.name, error = %e, "store update failed");
     }
+    if !batch.store.is_empty() {
+        fleet.inferencer.changed();
+    }
     {
         let mut ix = fleet.index.write().unwrap_or_else(|e| e.into_inner());
         for u in &batch.updates {

@@ -262,6 +262,9 @@ async fn live_graphs_expire() {
             .quads_for_pattern(None, None, None, Some(live.as_ref().into()))
             .count()
     };
+    // The inferred graph settles first, so the store only changes by what
+    // the test does.
+    assert!(fleet.wait_inferred(std::time::Duration::from_secs(30)));
     let before = fleet.store().len().expect("len");
     assert_eq!(in_live(&fleet), 1);
     assert_eq!(fleet.expire_live().expect("expire"), 1);
@@ -705,6 +708,7 @@ async fn bad_requests_get_their_documented_error_and_change_nothing() {
     ];
     let fleet = t.fleet();
     for c in cases {
+        assert!(fleet.wait_inferred(std::time::Duration::from_secs(30)));
         let head = t.head();
         let items = fleet.items(None);
         let store_len = fleet.store().len().expect("store");
@@ -726,6 +730,7 @@ async fn bad_requests_get_their_documented_error_and_change_nothing() {
         }
         assert_eq!(t.head(), head, "{} changed main", c.name);
         assert_eq!(fleet.items(None), items, "{} changed items", c.name);
+        assert!(fleet.wait_inferred(std::time::Duration::from_secs(30)));
         assert_eq!(
             fleet.store().len().expect("store"),
             store_len,

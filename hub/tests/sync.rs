@@ -694,3 +694,86 @@ async fn blank_nodes_get_the_same_skolem_iris_as_the_cores_patch_apply() {
     assert!(text.contains(&genid), "{text}");
     assert_eq!(text, expected[&graph_of("actions/put")].to_ntriples());
 }
+
+#[tokio::test]
+async fn the_inferred_graph_follows_main_and_is_rebuilt_after_a_restart() {
+    use oxigraph::model::{GraphNameRef, NamedNode, NamedNodeRef};
+    let t = TestHub::new(1);
+    let fleet = t.fleet();
+    let root = fleet.head().expect("root");
+    let inferred = NamedNode::new(format!("{GRAPH_BASE}inferred")).expect("iri");
+    let a = NamedNode::new(fleetkb_core::vocab::rdf::TYPE).expect("iri");
+    let artifact = NamedNode::new("https://w3id.org/fleetkb#Artifact").expect("iri");
+    let mug = ex("mug-1");
+    let says_artifact = |fleet: &fleetkb_hub::fleet::Fleet| {
+        assert!(
+            fleet.wait_inferred(std::time::Duration::from_secs(30)),
+            "the inferred graph catches up"
+        );
+        fleet
+            .store()
+            .contains(oxigraph::model::QuadRef::new(
+                mug.as_ref(),
+                a.as_ref(),
+                NamedNodeRef::from(artifact.as_ref()),
+                GraphNameRef::NamedNode(inferred.as_ref()),
+            ))
+            .expect("store")
+    };
+    assert!(!says_artifact(&fleet));
+    // An experience whose participant is a kb:Mug: the mug is an artifact.
+    let typed = |op| fleetkb_core::patch::Change {
+        op,
+        quad: oxigraph::model::Quad::new(
+            mug.clone(),
+            a.clone(),
+            NamedNode::new("https://w3id.org/fleetkb#Mug").expect("iri"),
+            oxigraph::model::GraphName::NamedNode(
+                NamedNode::new(graph_of("experiences/run-1")).expect("iri"),
+            ),
+        ),
+    };
+    let pushed = fleet
+        .push(
+            &t.caller("r1"),
+            "urn:i:1".into(),
+            root,
+            [create("experiences/run-1", "run-1"), vec![typed(Op::Add)]].concat(),
+        )
+        .await
+        .expect("push");
+    assert!(
+        says_artifact(&fleet),
+        "a kb:Mug is inferred to be a kb:Artifact"
+    );
+    // Asserted triples are not repeated in the inferred graph.
+    let asserted_type = oxigraph::model::QuadRef::new(
+        mug.as_ref(),
+        a.as_ref(),
+        NamedNodeRef::new("https://w3id.org/fleetkb#Mug").expect("iri"),
+        GraphNameRef::NamedNode(inferred.as_ref()),
+    );
+    assert!(!fleet.store().contains(asserted_type).expect("store"));
+    // The inferred graph is not an item and is not in git.
+    assert!(
+        fleet
+            .items(None)
+            .iter()
+            .all(|i| i.id.as_str() != "inferred")
+    );
+
+    let t = t.restart();
+    let fleet = t.fleet();
+    assert!(says_artifact(&fleet), "rebuilt from main at start");
+    let head = fleet.known_commit(&pushed.head).expect("known");
+    fleet
+        .push(
+            &t.caller("r1"),
+            "urn:i:2".into(),
+            head,
+            vec![typed(Op::Delete)],
+        )
+        .await
+        .expect("push");
+    assert!(!says_artifact(&fleet), "retracted with its premise");
+}

@@ -1,0 +1,229 @@
+//! The fleet's inferred graph `{graph_base}inferred` (SPEC.md section 1):
+//! what the reasoner entails from main's items, kept in the SPARQL store by
+//! one background thread per fleet.
+//!
+//! The one thing to know before changing it: the inferred graph lags main.
+//! The writer acknowledges a push once it is durable and published, then
+//! only *signals* this thread; the thread coalesces every signal that came
+//! in meanwhile into one pass over the store's item graphs as they are at
+//! that moment, with `fleetkb_core::reason::Reasoner` (which reasons over
+//! everything at once; it offers no incremental mode), and swaps the result
+//! in with one store transaction (only the triples that changed). Passes
+//! are paced: after a pass of T the next starts no sooner than
+//! `max(2T, 20 ms)` later, so reasoning takes at most a third of a core and
+//! never the writer's. On a fresh fleet a pass takes milliseconds; a pass
+//! costs about 6 µs a triple (seconds at a million triples), which is the
+//! lag a query can see. Nothing inferred is ever written to git: after a
+//! restart the first pass recomputes it from main.
+
+use fleetkb_core::ids::{GraphBase, ItemKind};
+use fleetkb_core::reason::Reasoner;
+use oxigraph::model::{GraphNameRef, NamedNode, NamedOrBlankNode, Quad, Triple};
+use oxigraph::store::Store;
+use std::collections::HashSet;
+use std::sync::{Arc, Condvar, Mutex, mpsc};
+use std::time::{Duration, Instant};
+
+/// Shortest pause between two passes.
+const MIN_GAP: Duration = Duration::from_millis(20);
+
+/// How far the inferred graph has caught up.
+#[derive(Debug, Default)]
+struct Progress {
+    /// Signals sent (one per published batch that changed items).
+    requested: u64,
+    /// The highest signal whose state a finished pass covered.
+    done: u64,
+    /// Triples in the inferred graph after the last pass.
+    triples: usize,
+    /// Reasoner diagnostics of the last pass.
+    diagnostics: usize,
+    stopped: bool,
+}
+
+/// The handle the fleet keeps on its inference thread.
+#[derive(Debug)]
+pub struct Inferencer {
+    progress: Arc<(Mutex<Progress>, Condvar)>,
+    tx: Mutex<Option<mpsc::Sender<u64>>>,
+    handle: Mutex<Option<std::thread::JoinHandle<()>>>,
+}
+
+/// What a pass needs to know about the fleet.
+struct Job {
+    store: Store,
+    graph_base: GraphBase,
+    inferred: NamedNode,
+    fleet: String,
+}
+
+impl Inferencer {
+    /// Starts the thread and asks for a first pass (main as loaded).
+    pub fn start(fleet: &str, store: Store, graph_base: GraphBase) -> std::io::Result<Inferencer> {
+        let progress: Arc<(Mutex<Progress>, Condvar)> = Arc::default();
+        let (tx, rx) = mpsc::channel();
+        let job = Job {
+            inferred: NamedNode::new_unchecked(graph_base.inferred_graph()),
+            store,
+            graph_base,
+            fleet: fleet.to_owned(),
+        };
+        let for_thread = Arc::clone(&progress);
+        let handle = std::thread::Builder::new()
+            .name(format!("infer-{fleet}"))
+            .spawn(move || run(job, rx, for_thread))?;
+        let inferencer = Inferencer {
+            progress,
+            tx: Mutex::new(Some(tx)),
+            handle: Mutex::new(Some(handle)),
+        };
+        inferencer.changed();
+        Ok(inferencer)
+    }
+
+    /// Tells the thread that main's items changed in the store.
+    pub fn changed(&self) {
+        let seq = {
+            let mut p = lock(&self.progress.0);
+            p.requested += 1;
+            p.requested
+        };
+        if let Some(tx) = lock(&self.tx).as_ref() {
+            let _ = tx.send(seq);
+        }
+    }
+
+    /// Waits until a pass has covered every change signalled so far, or
+    /// the timeout passes; true when caught up.
+    pub fn wait_current(&self, timeout: Duration) -> bool {
+        let (mutex, cvar) = &*self.progress;
+        let deadline = Instant::now() + timeout;
+        let mut p = lock(mutex);
+        let target = p.requested;
+        while p.done < target && !p.stopped {
+            let now = Instant::now();
+            if now >= deadline {
+                return false;
+            }
+            p = cvar
+                .wait_timeout(p, deadline - now)
+                .map(|(g, _)| g)
+                .unwrap_or_else(|e| e.into_inner().0);
+        }
+        p.done >= target
+    }
+
+    /// Triples in the inferred graph and reasoner diagnostics, as of the
+    /// last pass.
+    pub fn stats(&self) -> (usize, usize) {
+        let p = lock(&self.progress.0);
+        (p.triples, p.diagnostics)
+    }
+
+    /// Stops the thread after the pass it may be running.
+    pub fn shutdown(&self) {
+        lock(&self.tx).take();
+        if let Some(h) = lock(&self.handle).take()
+            && h.join().is_err()
+        {
+            tracing::error!("inference thread panicked");
+        }
+    }
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn run(job: Job, rx: mpsc::Receiver<u64>, progress: Arc<(Mutex<Progress>, Condvar)>) {
+    let mut current: HashSet<Triple> = HashSet::new();
+    let mut next_start = Instant::now();
+    while let Ok(mut seq) = rx.recv() {
+        // Pace, then coalesce everything signalled meanwhile.
+        let now = Instant::now();
+        if next_start > now {
+            std::thread::sleep(next_start - now);
+        }
+        while let Ok(s) = rx.try_recv() {
+            seq = seq.max(s);
+        }
+        let started = Instant::now();
+        match pass(&job, &mut current) {
+            Ok(diagnostics) => {
+                let mut p = lock(&progress.0);
+                p.done = p.done.max(seq);
+                p.triples = current.len();
+                p.diagnostics = diagnostics;
+            }
+            Err(e) => {
+                tracing::error!(fleet = %job.fleet, error = %e, "inference pass failed; the inferred graph keeps its previous content");
+            }
+        }
+        progress.1.notify_all();
+        let took = started.elapsed();
+        tracing::debug!(fleet = %job.fleet, micros = took.as_micros() as u64, triples = current.len(), "inference pass");
+        next_start = Instant::now() + (took * 2).max(MIN_GAP);
+    }
+    let mut p = lock(&progress.0);
+    p.stopped = true;
+    progress.1.notify_all();
+}
+
+/// One pass: reason over the store's item graphs and swap the inferred
+/// graph to the result; returns the number of diagnostics.
+fn pass(job: &Job, current: &mut HashSet<Triple>) -> Result<usize, String> {
+    let mut ontology: Vec<Triple> = Vec::new();
+    let mut data: Vec<Triple> = Vec::new();
+    for graph in job.store.named_graphs() {
+        let graph = graph.map_err(|e| e.to_string())?;
+        let NamedOrBlankNode::NamedNode(g) = &graph else {
+            continue;
+        };
+        let Ok(item) = job.graph_base.item_of_graph(g.as_str()) else {
+            continue;
+        };
+        let into = if item.kind == ItemKind::Ontology {
+            &mut ontology
+        } else {
+            &mut data
+        };
+        for quad in
+            job.store
+                .quads_for_pattern(None, None, None, Some(GraphNameRef::NamedNode(g.as_ref())))
+        {
+            let Quad {
+                subject,
+                predicate,
+                object,
+                ..
+            } = quad.map_err(|e| e.to_string())?;
+            into.push(Triple::new(subject, predicate, object));
+        }
+    }
+    let inference = reasoner_for(&ontology).infer(&data);
+    let new: HashSet<Triple> = inference.triples.into_iter().collect();
+    let mut tx = job.store.start_transaction().map_err(|e| e.to_string())?;
+    let g = GraphNameRef::NamedNode(job.inferred.as_ref());
+    for t in current.difference(&new) {
+        tx.remove(t.as_ref().in_graph(g));
+    }
+    for t in new.difference(current) {
+        tx.insert(t.as_ref().in_graph(g));
+    }
+    tx.commit().map_err(|e| e.to_string())?;
+    *current = new;
+    Ok(inference.diagnostics.len())
+}
+
+/// The bundled reasoner when main's ontology items are the bundled ones
+/// (the usual case), else one over the fleet's own ontology.
+fn reasoner_for(ontology: &[Triple]) -> std::borrow::Cow<'static, Reasoner> {
+    let bundled = Reasoner::bundled();
+    let tbox: HashSet<&Triple> = bundled.tbox().iter().collect();
+    let same = ontology.len() == tbox.len() && ontology.iter().all(|t| tbox.contains(t));
+    if same {
+        std::borrow::Cow::Borrowed(bundled)
+    } else {
+        std::borrow::Cow::Owned(Reasoner::new(ontology.to_vec()))
+    }
+}
