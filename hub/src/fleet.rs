@@ -161,8 +161,7 @@ impl Fleet {
         let (repo, _) = repo::open_or_init(&path)?;
         let mut refs = repo::read_refs(&repo)?;
         if !refs.contains_key(MAIN_REF) {
-            let odb = repo.odb()?;
-            let mut w = repo::RepoWriter::new(&repo, &odb)?;
+            let mut w = repo::RepoWriter::new(&repo)?;
             let mut tree = w.empty_tree()?;
             let mut trailers = Trailers::default();
             let mut changes = Vec::new();

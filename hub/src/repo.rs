@@ -10,11 +10,12 @@
 //! batch of ref moves atomically, and a crash at any point leaves either the
 //! old refs or the new ones, each pointing at objects that are on disk.
 
-use git2::{FileMode, ObjectType, Oid, Repository, Signature, Time};
-use std::collections::BTreeMap;
+use git2::{ObjectType, Oid, Repository, Signature, Time};
+use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// A git or file-system failure in the fleet repository.
 #[derive(Debug, thiserror::Error)]
@@ -167,37 +168,220 @@ pub fn list_folder(
         .collect())
 }
 
-/// The writer's handle: creates objects in memory and makes them durable
-/// in [`RepoWriter::flush`]. Lives on the fleet's writer thread only.
+/// Git object types as pack entries number them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Commit = 1,
+    Tree = 2,
+    Blob = 3,
+}
+
+impl Kind {
+    fn name(self) -> &'static str {
+        match self {
+            Kind::Commit => "commit",
+            Kind::Tree => "tree",
+            Kind::Blob => "blob",
+        }
+    }
+}
+
+/// The id git gives an object: SHA-1 of `{kind} {len}\0{data}`.
+fn object_id(kind: Kind, data: &[u8]) -> Oid {
+    use sha2::Digest;
+    let mut h = sha1::Sha1::new();
+    h.update(kind.name().as_bytes());
+    h.update(b" ");
+    h.update(data.len().to_string().as_bytes());
+    h.update([0u8]);
+    h.update(data);
+    Oid::from_bytes(&h.finalize()).expect("a SHA-1 digest is 20 bytes")
+}
+
+/// A tree object's bytes and where each entry starts, so that a tree of
+/// many entries can be looked up by binary search and rewritten by copying
+/// the unchanged runs.
+#[derive(Debug, Clone)]
+struct TreeObj {
+    bytes: Arc<[u8]>,
+    /// Per entry: start offset and the offset of the NUL after its name;
+    /// the entry's 20-byte id follows the NUL.
+    entries: Arc<[(u32, u32)]>,
+}
+
+const BLOB_MODE: &[u8] = b"100644";
+const TREE_MODE: &[u8] = b"40000";
+
+impl TreeObj {
+    fn parse(bytes: Arc<[u8]>) -> Option<TreeObj> {
+        let mut entries = Vec::new();
+        let mut at = 0;
+        while at < bytes.len() {
+            let nul = at + bytes[at..].iter().position(|b| *b == 0)?;
+            if nul + 21 > bytes.len() || !bytes[at..nul].contains(&b' ') {
+                return None;
+            }
+            entries.push((u32::try_from(at).ok()?, u32::try_from(nul).ok()?));
+            at = nul + 21;
+        }
+        Some(TreeObj {
+            bytes,
+            entries: entries.into(),
+        })
+    }
+
+    fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    fn entry(&self, i: usize) -> &[u8] {
+        let (start, nul) = self.entries[i];
+        &self.bytes[start as usize..nul as usize + 21]
+    }
+
+    fn name(&self, i: usize) -> &[u8] {
+        let (start, nul) = self.entries[i];
+        let e = &self.bytes[start as usize..nul as usize];
+        let space = e.iter().position(|b| *b == b' ').unwrap_or(0);
+        &e[space + 1..]
+    }
+
+    fn is_tree(&self, i: usize) -> bool {
+        let (start, _) = self.entries[i];
+        self.bytes[start as usize..].starts_with(b"40000 ")
+    }
+
+    fn id(&self, i: usize) -> Oid {
+        let (_, nul) = self.entries[i];
+        let at = nul as usize + 1;
+        Oid::from_bytes(&self.bytes[at..at + 20]).expect("20 bytes")
+    }
+
+    /// Compares entry `i` with `(name, is_tree)` in git's tree order
+    /// (a tree sorts as if its name ended in `/`).
+    fn cmp_entry(&self, i: usize, name: &[u8], is_tree: bool) -> std::cmp::Ordering {
+        git_order(self.name(i), self.is_tree(i), name, is_tree)
+    }
+
+    /// The index of the entry called `name`, of either type.
+    fn find(&self, name: &[u8]) -> Option<usize> {
+        [false, true].into_iter().find_map(|is_tree| {
+            let i = self.partition(name, is_tree);
+            (i < self.len() && self.name(i) == name && self.is_tree(i) == is_tree).then_some(i)
+        })
+    }
+
+    /// How many entries sort before `(name, is_tree)`.
+    fn partition(&self, name: &[u8], is_tree: bool) -> usize {
+        let (mut lo, mut hi) = (0, self.len());
+        while lo < hi {
+            let mid = (lo + hi) / 2;
+            if self.cmp_entry(mid, name, is_tree) == std::cmp::Ordering::Less {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    }
+}
+
+fn git_order(a: &[u8], a_tree: bool, b: &[u8], b_tree: bool) -> std::cmp::Ordering {
+    let a_end: &[u8] = if a_tree { b"/" } else { b"" };
+    let b_end: &[u8] = if b_tree { b"/" } else { b"" };
+    a.iter().chain(a_end).cmp(b.iter().chain(b_end))
+}
+
+/// One object made since the last flush.
+#[derive(Debug)]
+struct Pending {
+    id: Oid,
+    kind: Kind,
+    data: Arc<[u8]>,
+    /// For trees: the folder they are (`""` for a root), so that the pack
+    /// can store a folder's later versions as deltas against its first.
+    folder: Option<String>,
+}
+
+/// Trees the writer has made or read, by id, up to a byte budget.
+#[derive(Debug, Default)]
+struct TreeCache {
+    trees: HashMap<Oid, TreeObj>,
+    order: VecDeque<Oid>,
+    bytes: usize,
+}
+
+/// Bytes of tree objects the writer keeps at hand (the bases of the next
+/// commits are nearly always among the latest trees).
+const TREE_CACHE_BYTES: usize = 256 << 20;
+
+impl TreeCache {
+    fn get(&self, id: &Oid) -> Option<TreeObj> {
+        self.trees.get(id).cloned()
+    }
+
+    fn put(&mut self, id: Oid, tree: TreeObj) {
+        if self.trees.contains_key(&id) {
+            return;
+        }
+        self.bytes += tree.bytes.len();
+        self.trees.insert(id, tree);
+        self.order.push_back(id);
+        while self.bytes > TREE_CACHE_BYTES && self.order.len() > 1 {
+            if let Some(old) = self.order.pop_front()
+                && let Some(t) = self.trees.remove(&old)
+            {
+                self.bytes -= t.bytes.len();
+            }
+        }
+    }
+}
+
+/// The writer's handle: makes objects in memory and makes them durable in
+/// [`RepoWriter::flush`]. Lives on the fleet's writer thread only.
+///
+/// It does not go through libgit2 to make objects: with one flat folder of
+/// items a commit's tree is large, and libgit2 would read it back, verify
+/// its hash, sort and re-hash it for every commit, then index the pack by
+/// hashing every object again. Here a new tree is the base tree's bytes
+/// with the changed entries spliced in, hashed once, and the batch's pack
+/// and its index are written directly, later versions of a folder stored
+/// as deltas against its first version in the pack.
 pub struct RepoWriter<'r> {
     repo: &'r Repository,
-    odb: &'r git2::Odb<'r>,
-    mempack: git2::Mempack<'r>,
     path: PathBuf,
     /// Objects created since the last flush, in creation order.
-    pending: Vec<Oid>,
-    seen: std::collections::HashSet<Oid>,
+    pending: Vec<Pending>,
+    by_id: HashMap<Oid, usize>,
+    trees: TreeCache,
 }
 
 impl std::fmt::Debug for RepoWriter<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("RepoWriter")
             .field("path", &self.path)
+            .field("pending", &self.pending.len())
             .finish()
     }
 }
 
+/// One change of [`RepoWriter::update_tree`] at one folder level.
+enum Edit<'a> {
+    Set(Oid),
+    Remove,
+    /// Changes below a sub-folder: paths relative to it.
+    Sub(Vec<(&'a str, Option<Oid>)>),
+}
+
 impl<'r> RepoWriter<'r> {
-    /// A writer over `repo`, whose object database is `odb`.
-    pub fn new(repo: &'r Repository, odb: &'r git2::Odb<'r>) -> Result<Self, RepoError> {
-        let mempack = odb.add_new_mempack_backend(1000)?;
+    /// A writer over `repo`.
+    pub fn new(repo: &'r Repository) -> Result<Self, RepoError> {
         Ok(RepoWriter {
             repo,
-            odb,
-            mempack,
             path: repo.path().to_owned(),
             pending: Vec::new(),
-            seen: std::collections::HashSet::new(),
+            by_id: HashMap::new(),
+            trees: TreeCache::default(),
         })
     }
 
@@ -206,26 +390,77 @@ impl<'r> RepoWriter<'r> {
         self.repo
     }
 
-    fn track(&mut self, id: Oid) -> Oid {
-        if self.seen.insert(id) {
-            self.pending.push(id);
+    fn add(&mut self, kind: Kind, data: Arc<[u8]>, folder: Option<String>) -> Oid {
+        let id = object_id(kind, &data);
+        if !self.by_id.contains_key(&id) {
+            self.by_id.insert(id, self.pending.len());
+            self.pending.push(Pending {
+                id,
+                kind,
+                data,
+                folder,
+            });
         }
         id
     }
 
     /// Stores a blob (in memory until the next flush).
     pub fn blob(&mut self, data: &[u8]) -> Result<Oid, RepoError> {
-        let id = self.repo.blob(data)?;
-        Ok(self.track(id))
+        Ok(self.add(Kind::Blob, data.into(), None))
+    }
+
+    /// A blob's bytes, whether made since the last flush or on disk.
+    pub fn read_blob(&self, id: Oid) -> Result<Vec<u8>, RepoError> {
+        match self.by_id.get(&id) {
+            Some(i) => Ok(self.pending[*i].data.to_vec()),
+            None => read_blob(self.repo, id),
+        }
     }
 
     /// The empty tree.
     pub fn empty_tree(&mut self) -> Result<Oid, RepoError> {
-        let id = self.repo.treebuilder(None)?.write()?;
-        Ok(self.track(id))
+        Ok(self.put_tree(Vec::new(), ""))
     }
 
-    /// `base` with each path set to its blob, or removed for `None`.
+    fn put_tree(&mut self, bytes: Vec<u8>, folder: &str) -> Oid {
+        let bytes: Arc<[u8]> = bytes.into();
+        let id = self.add(Kind::Tree, Arc::clone(&bytes), Some(folder.to_owned()));
+        if let Some(tree) = TreeObj::parse(bytes) {
+            self.trees.put(id, tree);
+        }
+        id
+    }
+
+    fn tree(&mut self, id: Oid) -> Result<TreeObj, RepoError> {
+        if let Some(t) = self.trees.get(&id) {
+            return Ok(t);
+        }
+        let bytes: Arc<[u8]> = match self.by_id.get(&id) {
+            Some(i) => Arc::clone(&self.pending[*i].data),
+            None => {
+                let odb = self.repo.odb()?;
+                let object = odb.read(id)?;
+                if object.kind() != ObjectType::Tree {
+                    return Err(self.damaged(format!("{id} is not a tree")));
+                }
+                object.data().into()
+            }
+        };
+        let tree = TreeObj::parse(bytes)
+            .ok_or_else(|| self.damaged(format!("tree {id} does not parse")))?;
+        self.trees.put(id, tree.clone());
+        Ok(tree)
+    }
+
+    fn damaged(&self, message: String) -> RepoError {
+        RepoError::Damaged {
+            path: self.path.clone(),
+            message,
+        }
+    }
+
+    /// `base` with each path set to its blob, or removed for `None`; a
+    /// folder left empty disappears, as git keeps no empty trees.
     pub fn update_tree(
         &mut self,
         base: Oid,
@@ -234,37 +469,111 @@ impl<'r> RepoWriter<'r> {
         if changes.is_empty() {
             return Ok(base);
         }
-        let base = self.repo.find_tree(base)?;
-        let mut update = git2::build::TreeUpdateBuilder::new();
+        let changes: Vec<(&str, Option<Oid>)> =
+            changes.iter().map(|(p, b)| (p.as_str(), *b)).collect();
+        Ok(self
+            .update_folder(Some(base), &changes, "")?
+            .unwrap_or_else(|| self.put_tree(Vec::new(), "")))
+    }
+
+    /// The new tree of `folder` (`None`: it became empty).
+    fn update_folder(
+        &mut self,
+        base: Option<Oid>,
+        changes: &[(&str, Option<Oid>)],
+        folder: &str,
+    ) -> Result<Option<Oid>, RepoError> {
+        let empty = TreeObj {
+            bytes: Arc::from(Vec::new()),
+            entries: Arc::from(Vec::new()),
+        };
+        let old = match base {
+            Some(b) => self.tree(b)?,
+            None => empty,
+        };
+        // The edits of this level, last change of a name winning.
+        let mut edits: BTreeMap<&str, Edit<'_>> = BTreeMap::new();
         for (path, blob) in changes {
-            match blob {
-                Some(id) => update.upsert(path.as_str(), *id, FileMode::Blob),
-                None => update.remove(path.as_str()),
-            };
-        }
-        let root = update.create_updated(self.repo, &base)?;
-        self.track(root);
-        // The subtrees on each changed path are new objects too.
-        let tree = self.repo.find_tree(root)?;
-        let mut dirs: Vec<&str> = Vec::new();
-        for (path, _) in changes {
-            let mut end = 0;
-            while let Some(i) = path[end..].find('/') {
-                end += i;
-                dirs.push(&path[..end]);
-                end += 1;
+            match path.split_once('/') {
+                Some((dir, rest)) => {
+                    match edits.entry(dir).or_insert_with(|| Edit::Sub(Vec::new())) {
+                        Edit::Sub(v) => v.push((rest, *blob)),
+                        e => *e = Edit::Sub(vec![(rest, *blob)]),
+                    }
+                }
+                None => {
+                    edits.insert(path, blob.map_or(Edit::Remove, Edit::Set));
+                }
             }
         }
-        dirs.sort_unstable();
-        dirs.dedup();
-        for dir in dirs {
-            if let Ok(entry) = tree.get_path(Path::new(dir))
-                && entry.kind() == Some(ObjectType::Tree)
-            {
-                self.track(entry.id());
+        // New entries, in git order, and the old entries they replace.
+        let mut replaced: Vec<usize> = Vec::new();
+        let mut added: Vec<(Vec<u8>, bool, Oid)> = Vec::new();
+        for (name, edit) in edits {
+            let existing = old.find(name.as_bytes());
+            if let Some(i) = existing {
+                replaced.push(i);
+            }
+            match edit {
+                Edit::Set(id) => added.push((name.as_bytes().to_vec(), false, id)),
+                Edit::Remove => {}
+                Edit::Sub(sub) => {
+                    let sub_base = existing.filter(|i| old.is_tree(*i)).map(|i| old.id(i));
+                    let path = if folder.is_empty() {
+                        name.to_owned()
+                    } else {
+                        format!("{folder}/{name}")
+                    };
+                    if let Some(id) = self.update_folder(sub_base, &sub, &path)? {
+                        added.push((name.as_bytes().to_vec(), true, id));
+                    }
+                }
             }
         }
-        Ok(root)
+        replaced.sort_unstable();
+        added.sort_by(|a, b| git_order(&a.0, a.1, &b.0, b.1));
+        let mut out = Vec::with_capacity(old.bytes.len() + added.len() * 64);
+        let mut next = 0; // next old entry to copy
+        let mut skip = replaced.iter().peekable();
+        let mut copy_until = |out: &mut Vec<u8>, end: usize, next: &mut usize| {
+            while *next < end {
+                // Copy the run of kept entries up to the next replaced one.
+                let stop = match skip.peek() {
+                    Some(&&r) if r < end => r,
+                    _ => end,
+                };
+                if *next < stop {
+                    let from = old.entries[*next].0 as usize;
+                    let to = old.entries[stop - 1].1 as usize + 21;
+                    out.extend_from_slice(&old.bytes[from..to]);
+                }
+                *next = stop;
+                if let Some(&&r) = skip.peek()
+                    && r == stop
+                    && r < end
+                {
+                    skip.next();
+                    *next = r + 1;
+                }
+            }
+        };
+        for (name, is_tree, id) in &added {
+            let at = old.partition(name, *is_tree);
+            copy_until(&mut out, at, &mut next);
+            out.extend_from_slice(if *is_tree { TREE_MODE } else { BLOB_MODE });
+            out.push(b' ');
+            out.extend_from_slice(name);
+            out.push(0);
+            out.extend_from_slice(id.as_bytes());
+        }
+        copy_until(&mut out, old.len(), &mut next);
+        if out.is_empty() && !folder.is_empty() {
+            return Ok(None);
+        }
+        if base.is_some() && out.as_slice() == &*old.bytes {
+            return Ok(base);
+        }
+        Ok(Some(self.put_tree(out, folder)))
     }
 
     /// Creates a commit without moving any ref.
@@ -275,22 +584,17 @@ impl<'r> RepoWriter<'r> {
         author: &Author,
         message: &str,
     ) -> Result<Oid, RepoError> {
-        let sig = Signature::new(&author.name, &author.email, &Time::new(author.time, 0))?;
-        let committer = Signature::new(
-            "fleetkb-hub",
-            "hub@fleetkb.invalid",
-            &Time::new(author.time, 0),
-        )?;
-        let tree = self.repo.find_tree(tree)?;
-        let parents: Vec<git2::Commit<'_>> = parents
-            .iter()
-            .map(|p| self.repo.find_commit(*p))
-            .collect::<Result<_, _>>()?;
-        let parent_refs: Vec<&git2::Commit<'_>> = parents.iter().collect();
-        let id = self
-            .repo
-            .commit(None, &sig, &committer, message, &tree, &parent_refs)?;
-        Ok(self.track(id))
+        // Signature checks the name and email as libgit2 would.
+        Signature::new(&author.name, &author.email, &Time::new(author.time, 0))?;
+        let mut text = format!("tree {tree}\n");
+        for p in parents {
+            text.push_str(&format!("parent {p}\n"));
+        }
+        text.push_str(&format!(
+            "author {} <{}> {} +0000\ncommitter fleetkb-hub <hub@fleetkb.invalid> {} +0000\n\n{message}",
+            author.name, author.email, author.time, author.time
+        ));
+        Ok(self.add(Kind::Commit, text.into_bytes().into(), None))
     }
 
     /// Makes every object created since the last flush durable as one pack,
@@ -304,62 +608,248 @@ impl<'r> RepoWriter<'r> {
 
     /// Drops the objects created since the last flush (a failed batch).
     pub fn discard(&mut self) -> Result<(), RepoError> {
-        self.pending.clear();
-        self.seen.clear();
-        Ok(self.mempack.reset()?)
+        for p in self.pending.drain(..) {
+            if p.kind == Kind::Tree
+                && let Some(t) = self.trees.trees.remove(&p.id)
+            {
+                self.trees.bytes -= t.bytes.len();
+                self.trees.order.retain(|id| *id != p.id);
+            }
+        }
+        self.by_id.clear();
+        Ok(())
     }
 
-    /// Writes the pending objects as one pack without deltas (libgit2's
-    /// packbuilder spends most of a batch searching deltas among the large,
-    /// similar trees of consecutive commits), indexes it, and fsyncs it.
+    /// Writes the pending objects as one pack with its index, fsyncs both
+    /// and the folder. Objects are zlib "stored" (no compression: CPU is
+    /// what a push waits for); a folder's later trees are deltas against
+    /// its first tree in the pack, so a commit costs the entries it
+    /// changed, not the folder's size.
     fn write_pack(&mut self) -> Result<(), RepoError> {
+        let count = u32::try_from(self.pending.len())
+            .map_err(|_| self.damaged("too many objects in one batch".into()))?;
         let mut pack = Vec::with_capacity(64 * 1024);
         pack.extend_from_slice(b"PACK");
         pack.extend_from_slice(&2u32.to_be_bytes());
-        let count = u32::try_from(self.pending.len()).map_err(|_| RepoError::Damaged {
-            path: self.path.clone(),
-            message: "too many objects in one batch".into(),
-        })?;
         pack.extend_from_slice(&count.to_be_bytes());
-        for id in &self.pending {
-            let object = self.odb.read(*id)?;
-            let kind: u8 = match object.kind() {
-                ObjectType::Commit => 1,
-                ObjectType::Tree => 2,
-                ObjectType::Blob => 3,
-                ObjectType::Tag => 4,
-                _ => {
-                    return Err(RepoError::Damaged {
-                        path: self.path.clone(),
-                        message: format!("object {id} has no packable type"),
-                    });
+        let mut index: Vec<(Oid, u32, u64)> = Vec::with_capacity(self.pending.len());
+        // The first tree of each folder in this pack: its offset and tree.
+        let mut firsts: HashMap<&str, (u64, TreeObj)> = HashMap::new();
+        let mut delta = Vec::new();
+        for p in &self.pending {
+            let start = pack.len() as u64;
+            let mut stored = false;
+            if let (Kind::Tree, Some(folder)) = (p.kind, p.folder.as_deref()) {
+                match firsts.get(folder) {
+                    Some((base_at, base)) if p.data.len() > 512 => {
+                        let target = TreeObj::parse(Arc::clone(&p.data))
+                            .ok_or_else(|| self.damaged(format!("tree {} does not parse", p.id)))?;
+                        delta.clear();
+                        tree_delta(base, &target, &mut delta);
+                        if delta.len() < p.data.len() / 2 {
+                            pack_object_header(&mut pack, 6, delta.len() as u64);
+                            ofs_delta_offset(&mut pack, start - base_at);
+                            zlib_stored(&mut pack, &delta);
+                            stored = true;
+                        }
+                    }
+                    Some(_) => {}
+                    None => {
+                        if let Some(t) = TreeObj::parse(Arc::clone(&p.data)) {
+                            firsts.insert(folder, (start, t));
+                        }
+                    }
                 }
-            };
-            pack_object_header(&mut pack, kind, object.len() as u64);
-            zlib_stored(&mut pack, object.data());
+            }
+            if !stored {
+                pack_object_header(&mut pack, p.kind as u8, p.data.len() as u64);
+                zlib_stored(&mut pack, &p.data);
+            }
+            index.push((p.id, crc32(&pack[start as usize..]), start));
         }
-        let checksum = <sha1::Sha1 as sha2::Digest>::digest(&pack);
+        let checksum: [u8; 20] = {
+            use sha2::Digest;
+            sha1::Sha1::digest(&pack).into()
+        };
         pack.extend_from_slice(&checksum);
-        let checksum = crate::config::hex(&checksum);
-        {
-            let mut writer = self.odb.packwriter()?;
-            writer.write_all(&pack).map_err(io_err(&self.path))?;
-            writer.commit()?;
-        }
+        let idx = pack_index(&mut index, &checksum);
+        let name = crate::config::hex(&checksum);
         let dir = self.path.join("objects").join("pack");
-        for ext in ["pack", "idx"] {
-            let file = dir.join(format!("pack-{checksum}.{ext}"));
-            File::open(&file)
-                .and_then(|f| f.sync_all())
-                .map_err(io_err(&file))?;
+        let mut files = Vec::new();
+        for (ext, bytes) in [("pack", &pack), ("idx", &idx)] {
+            let tmp = dir.join(format!("tmp_{name}.{ext}"));
+            let mut f = File::create(&tmp).map_err(io_err(&tmp))?;
+            f.write_all(bytes).map_err(io_err(&tmp))?;
+            f.sync_all().map_err(io_err(&tmp))?;
+            files.push((tmp, dir.join(format!("pack-{name}.{ext}"))));
+        }
+        // The pack before its index: readers find packs by their index.
+        for (tmp, target) in files {
+            std::fs::rename(&tmp, &target).map_err(io_err(&target))?;
         }
         sync_dir(&dir)?;
-        self.mempack.reset()?;
         self.pending.clear();
-        self.seen.clear();
-        self.odb.refresh()?;
+        self.by_id.clear();
         Ok(())
     }
+}
+
+/// A git delta turning `base` into `target`: runs of entries both trees
+/// hold are copied from the base, the others inserted.
+fn tree_delta(base: &TreeObj, target: &TreeObj, out: &mut Vec<u8>) {
+    push_varint(out, base.bytes.len() as u64);
+    push_varint(out, target.bytes.len() as u64);
+    let mut insert: Vec<u8> = Vec::new();
+    let (mut i, mut j) = (0, 0);
+    while j < target.len() {
+        while i < base.len()
+            && base.cmp_entry(i, target.name(j), target.is_tree(j)) == std::cmp::Ordering::Less
+        {
+            i += 1;
+        }
+        if i < base.len() && base.entry(i) == target.entry(j) {
+            flush_insert(out, &mut insert);
+            let from = base.entries[i].0 as usize;
+            let mut to = base.entries[i].1 as usize + 21;
+            i += 1;
+            j += 1;
+            while i < base.len() && j < target.len() && base.entry(i) == target.entry(j) {
+                to = base.entries[i].1 as usize + 21;
+                i += 1;
+                j += 1;
+            }
+            push_copy(out, from, to - from);
+        } else {
+            insert.extend_from_slice(target.entry(j));
+            j += 1;
+        }
+    }
+    flush_insert(out, &mut insert);
+}
+
+fn push_varint(out: &mut Vec<u8>, mut n: u64) {
+    loop {
+        let byte = (n & 0x7f) as u8;
+        n >>= 7;
+        if n == 0 {
+            out.push(byte);
+            return;
+        }
+        out.push(byte | 0x80);
+    }
+}
+
+fn flush_insert(out: &mut Vec<u8>, insert: &mut Vec<u8>) {
+    for chunk in insert.chunks(127) {
+        out.push(chunk.len() as u8);
+        out.extend_from_slice(chunk);
+    }
+    insert.clear();
+}
+
+/// Copy instructions for `len` bytes at `offset` of the base.
+fn push_copy(out: &mut Vec<u8>, mut offset: usize, mut len: usize) {
+    while len > 0 {
+        let n = len.min(0xff_ffff);
+        let mut op = 0x80u8;
+        let mut args = Vec::with_capacity(7);
+        for (k, byte) in (offset as u32).to_le_bytes().into_iter().enumerate() {
+            if byte != 0 {
+                op |= 1 << k;
+                args.push(byte);
+            }
+        }
+        for (k, byte) in (n as u32).to_le_bytes().into_iter().take(3).enumerate() {
+            if byte != 0 {
+                op |= 0x10 << k;
+                args.push(byte);
+            }
+        }
+        out.push(op);
+        out.extend_from_slice(&args);
+        offset += n;
+        len -= n;
+    }
+}
+
+/// The distance back to an `OFS_DELTA`'s base, as git encodes it.
+fn ofs_delta_offset(out: &mut Vec<u8>, mut ofs: u64) {
+    let mut buf = [0u8; 10];
+    let mut pos = buf.len() - 1;
+    buf[pos] = (ofs & 127) as u8;
+    ofs >>= 7;
+    while ofs > 0 {
+        ofs -= 1;
+        pos -= 1;
+        buf[pos] = 128 | (ofs & 127) as u8;
+        ofs >>= 7;
+    }
+    out.extend_from_slice(&buf[pos..]);
+}
+
+/// A version 2 pack index of `(id, crc32, offset)` entries.
+fn pack_index(entries: &mut [(Oid, u32, u64)], pack_checksum: &[u8; 20]) -> Vec<u8> {
+    use sha2::Digest;
+    entries.sort_unstable_by(|a, b| a.0.as_bytes().cmp(b.0.as_bytes()));
+    let mut out = Vec::with_capacity(1100 + entries.len() * 28);
+    out.extend_from_slice(&[0xff, b't', b'O', b'c']);
+    out.extend_from_slice(&2u32.to_be_bytes());
+    let mut fanout = [0u32; 256];
+    for (id, _, _) in entries.iter() {
+        fanout[id.as_bytes()[0] as usize] += 1;
+    }
+    let mut total = 0;
+    for n in fanout {
+        total += n;
+        out.extend_from_slice(&total.to_be_bytes());
+    }
+    for (id, _, _) in entries.iter() {
+        out.extend_from_slice(id.as_bytes());
+    }
+    for (_, crc, _) in entries.iter() {
+        out.extend_from_slice(&crc.to_be_bytes());
+    }
+    let mut large = Vec::new();
+    for (_, _, offset) in entries.iter() {
+        if *offset < 0x8000_0000 {
+            out.extend_from_slice(&(*offset as u32).to_be_bytes());
+        } else {
+            out.extend_from_slice(&(0x8000_0000 | large.len() as u32).to_be_bytes());
+            large.push(*offset);
+        }
+    }
+    for offset in large {
+        out.extend_from_slice(&offset.to_be_bytes());
+    }
+    out.extend_from_slice(pack_checksum);
+    let own: [u8; 20] = sha1::Sha1::digest(&out).into();
+    out.extend_from_slice(&own);
+    out
+}
+
+/// CRC-32 (IEEE), as pack indexes record per entry.
+fn crc32(data: &[u8]) -> u32 {
+    static TABLE: std::sync::OnceLock<[u32; 256]> = std::sync::OnceLock::new();
+    let table = TABLE.get_or_init(|| {
+        let mut t = [0u32; 256];
+        for (i, slot) in t.iter_mut().enumerate() {
+            let mut c = i as u32;
+            for _ in 0..8 {
+                c = if c & 1 != 0 {
+                    0xEDB8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+            }
+            *slot = c;
+        }
+        t
+    });
+    let mut c = !0u32;
+    for b in data {
+        c = table[((c ^ u32::from(*b)) & 0xff) as usize] ^ (c >> 8);
+    }
+    !c
 }
 
 /// A pack entry's header: type and inflated size, little-endian base 128.
@@ -434,8 +924,7 @@ mod tests {
         let path = dir.path().join("f.git");
         let (repo, created) = open_or_init(&path).expect("init");
         assert!(created);
-        let odb = repo.odb().expect("odb");
-        let mut w = RepoWriter::new(&repo, &odb).expect("writer");
+        let mut w = RepoWriter::new(&repo).expect("writer");
         let empty = w.empty_tree().expect("tree");
         let blob = w
             .blob(b"<http://x/a> <http://x/p> <http://x/b> .\n")
@@ -485,6 +974,116 @@ mod tests {
             .env("GIT_CONFIG_GLOBAL", "/dev/null")
             .env("GIT_CONFIG_NOSYSTEM", "1")
             .current_dir(&path)
+            .output()
+        {
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+    }
+
+    /// The same tree edits through libgit2's own `TreeUpdateBuilder`.
+    fn libgit2_tree(repo: &Repository, base: Oid, changes: &[(String, Option<Oid>)]) -> Oid {
+        let base = repo.find_tree(base).expect("base tree");
+        let mut update = git2::build::TreeUpdateBuilder::new();
+        for (path, blob) in changes {
+            match blob {
+                Some(id) => update.upsert(path.as_str(), *id, git2::FileMode::Blob),
+                // libgit2 refuses to remove what is absent; ours ignores it.
+                None if base.get_path(Path::new(path)).is_err() => &mut update,
+                None => update.remove(path.as_str()),
+            };
+        }
+        update.create_updated(repo, &base).expect("libgit2 tree")
+    }
+
+    #[test]
+    fn trees_and_deltas_match_what_libgit2_and_git_make() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let (repo, _) = open_or_init(&dir.path().join("f.git")).expect("init");
+        let oracle = Repository::init_bare(dir.path().join("oracle.git")).expect("oracle");
+        let mut w = RepoWriter::new(&repo).expect("writer");
+        let author = Author {
+            name: "r1".into(),
+            email: "r1@x.invalid".into(),
+            time: 1_700_000_000,
+        };
+        let mut tree = w.empty_tree().expect("empty");
+        let mut oracle_tree = oracle
+            .treebuilder(None)
+            .expect("tb")
+            .write()
+            .expect("empty");
+        assert_eq!(tree, oracle_tree);
+        let mut parents = Vec::new();
+        let mut steps: Vec<Vec<(String, Option<Oid>)>> = Vec::new();
+        // A big flat folder (deltas), nested conflict folders, replacements,
+        // removals that empty a folder, names that sort around `/`.
+        for round in 0..6 {
+            let mut changes = Vec::new();
+            for i in 0..40 {
+                let data = format!("<http://x/{round}-{i}> <http://x/p> \"{i}\" .\n");
+                let blob = w.blob(data.as_bytes()).expect("blob");
+                oracle.blob(data.as_bytes()).expect("oracle blob");
+                changes.push((
+                    format!("experiences/e-{}.nt", (round * 7 + i) % 90),
+                    Some(blob),
+                ));
+            }
+            let record = w
+                .blob(format!("{{\"round\": {round}}}").as_bytes())
+                .expect("blob");
+            oracle
+                .blob(format!("{{\"round\": {round}}}").as_bytes())
+                .expect("blob");
+            changes.push((format!("conflicts/{round:06}/record.json"), Some(record)));
+            changes.push(("actions/a.b.nt".into(), Some(record)));
+            changes.push(("actions/a.nt".into(), Some(record)));
+            changes.push(("actions/a-b.nt".into(), Some(record)));
+            if round % 2 == 1 {
+                changes.push(("experiences/e-3.nt".into(), None));
+                changes.push(("actions/a.b.nt".into(), None));
+                changes.push((format!("conflicts/{:06}/record.json", round - 1), None));
+            }
+            if round == 5 {
+                for n in 0..6 {
+                    changes.push((format!("conflicts/{n:06}/record.json"), None));
+                }
+            }
+            // One change per path (libgit2 refuses duplicates; the last wins).
+            let unique: BTreeMap<String, Option<Oid>> = changes.into_iter().collect();
+            steps.push(unique.into_iter().collect());
+        }
+        for (n, changes) in steps.iter().enumerate() {
+            tree = w.update_tree(tree, changes).expect("update");
+            oracle_tree = libgit2_tree(&oracle, oracle_tree, changes);
+            assert_eq!(tree, oracle_tree, "step {n}");
+            let c = w.commit(tree, &parents, &author, "step\n").expect("commit");
+            parents = vec![c];
+            // Flush every other step so that deltas span one pack only.
+            if n % 2 == 1 {
+                let mut refs = BTreeMap::new();
+                refs.insert(MAIN_REF.to_owned(), c);
+                w.flush(&refs).expect("flush");
+            }
+        }
+        assert!(
+            blob_at(&repo, tree, "conflicts/000000/record.json")
+                .expect("lookup")
+                .is_none()
+        );
+        let other = open(&dir.path().join("f.git")).expect("open");
+        let listed = list_folder(&other, tree, "experiences").expect("list");
+        let expected = list_folder(&oracle, oracle_tree, "experiences").expect("list");
+        assert_eq!(listed, expected);
+        assert!(listed.len() > 60);
+        if let Ok(out) = std::process::Command::new("git")
+            .args(["fsck", "--strict", "--full"])
+            .env("GIT_CONFIG_GLOBAL", "/dev/null")
+            .env("GIT_CONFIG_NOSYSTEM", "1")
+            .current_dir(dir.path().join("f.git"))
             .output()
         {
             assert!(

@@ -15,7 +15,7 @@ use crate::index::{
     ConflictCommits, ConflictEntry, ConflictRecord, Index, MainEntry, PushOutcome, ReasonJson,
     ResolutionJson, Trailers,
 };
-use crate::repo::{self, Author, MAIN_REF, RepoWriter, robot_ref};
+use crate::repo::{Author, MAIN_REF, RepoWriter, robot_ref};
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::ItemRef;
 use fleetkb_core::merge::{ItemMerge, MergeRules, merge_item};
@@ -170,14 +170,7 @@ struct Batch {
 /// The writer thread's body: runs until every sender is gone and the queue
 /// is drained.
 pub fn run(fleet: Arc<Fleet>, repo: Repository, rx: mpsc::Receiver<Job>, max_batch: usize) {
-    let odb = match repo.odb() {
-        Ok(o) => o,
-        Err(e) => {
-            tracing::error!(fleet = %fleet.config.name, error = %e, "writer cannot open the object database");
-            return;
-        }
-    };
-    let mut w = match RepoWriter::new(&repo, &odb) {
+    let mut w = match RepoWriter::new(&repo) {
         Ok(w) => w,
         Err(e) => {
             tracing::error!(fleet = %fleet.config.name, error = %e, "writer cannot start");
@@ -351,11 +344,12 @@ fn author_of(fleet: &Fleet, caller: &Caller) -> Author {
 
 fn read_graph(
     fleet: &Fleet,
-    repo: &Repository,
+    w: &RepoWriter<'_>,
     blob: Option<Oid>,
 ) -> Result<Option<CanonicalGraph>, FleetError> {
     let Some(b) = blob else { return Ok(None) };
-    let bytes = repo::read_blob(repo, b)?;
+    // The blob may have been made earlier in this batch, not flushed yet.
+    let bytes = w.read_blob(b)?;
     let genid = fleet.config.graph_base.genid_prefix();
     std::str::from_utf8(&bytes)
         .map_err(|e| e.to_string())
@@ -515,8 +509,8 @@ fn push(
             m_removed += p.removed;
             continue;
         }
-        let base_g = read_graph(fleet, w.repo(), p.base)?;
-        let ours_g = read_graph(fleet, w.repo(), ours_blob)?;
+        let base_g = read_graph(fleet, w, p.base)?;
+        let ours_g = read_graph(fleet, w, ours_blob)?;
         match merge_item(
             Some(p.item.kind),
             base_g.as_ref(),
@@ -694,7 +688,7 @@ fn edit(
         if blob == current {
             continue;
         }
-        let old = read_graph(fleet, w.repo(), current)?;
+        let old = read_graph(fleet, w, current)?;
         let (a, r) = counts(old.as_ref(), graph);
         added += a;
         removed += r;
@@ -776,9 +770,9 @@ fn resolve(
     let item = ItemRef::parse(&entry.record.kind, &entry.record.item)
         .map_err(|e| FleetError::Store(format!("conflict {id}: {e}")))?;
     let content = match &take {
-        Take::Base => read_graph(fleet, w.repo(), entry.sides[0])?,
-        Take::Ours => read_graph(fleet, w.repo(), entry.sides[1])?,
-        Take::Theirs => read_graph(fleet, w.repo(), entry.sides[2])?,
+        Take::Base => read_graph(fleet, w, entry.sides[0])?,
+        Take::Ours => read_graph(fleet, w, entry.sides[1])?,
+        Take::Theirs => read_graph(fleet, w, entry.sides[2])?,
         Take::Edited(g) => Some(g.clone()),
     }
     .filter(|g| !g.is_empty());
@@ -807,7 +801,7 @@ fn resolve(
     let mut items = Vec::new();
     let (mut added, mut removed) = (0, 0);
     if blob != current {
-        let old = read_graph(fleet, w.repo(), current)?;
+        let old = read_graph(fleet, w, current)?;
         let (a, r) = counts(old.as_ref(), content.as_ref());
         added += a;
         removed += r;

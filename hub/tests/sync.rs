@@ -715,7 +715,7 @@ async fn the_inferred_graph_follows_main_and_is_rebuilt_after_a_restart() {
             .contains(oxigraph::model::QuadRef::new(
                 mug.as_ref(),
                 a.as_ref(),
-                NamedNodeRef::from(artifact.as_ref()),
+                artifact.as_ref(),
                 GraphNameRef::NamedNode(inferred.as_ref()),
             ))
             .expect("store")
