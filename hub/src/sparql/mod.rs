@@ -63,7 +63,6 @@ impl Default for SparqlLimits {
 pub struct SparqlState {
     pub limits: SparqlLimits,
     pub(crate) snapshots: snapshot::SnapshotCache,
-    pub(crate) reasoned: reasoning::Reasoned,
 }
 
 impl SparqlState {

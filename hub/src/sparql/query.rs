@@ -5,8 +5,8 @@
 //! response starts, so that an over-limit result or a timeout is a proper
 //! JSON error with its status, never a truncated 200.
 
+use super::SparqlLimits;
 use super::protocol::{self, Deadline, Params};
-use super::{SparqlLimits, reasoning};
 use crate::http::{ApiError, AppState, Need, authorize, read_body};
 use axum::body::Body;
 use axum::extract::{Path, RawQuery, State};
@@ -176,10 +176,9 @@ async fn answer(
     let (body, mime) = protocol::run_limited(&deadline, move || {
         let store = match commit {
             Some(c) => work_hub.sparql.snapshots.store_at(&f, c)?,
-            None => {
-                reasoning::ensure_current(&work_hub.sparql.reasoned, &f)?;
-                f.store().clone()
-            }
+            // The live store's inferred graph is kept by the fleet's
+            // inferencer (crate::infer) and may lag main by one pass.
+            None => f.store().clone(),
         };
         evaluate(
             &store,

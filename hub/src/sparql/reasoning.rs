@@ -1,26 +1,14 @@
-//! The `{graph_base}inferred` graph: what `fleetkb_core::reason::infer`
-//! entails from the item graphs, kept current for every head a query sees.
+//! The `{graph_base}inferred` graph of historical stores
+//! ([`super::snapshot`], `?commit=C`): what `fleetkb_core::reason::infer`
+//! entails from that commit's own items.
 //!
-//! It is refreshed lazily, before a query or update reads the head store,
-//! whenever the published head differs from the head it was last made for.
-//! So commits never wait for the reasoner, several commits in a row cost
-//! one refresh, and no query ever reads inferences of an older head than
-//! the one it reads item graphs of. Live graphs are not reasoned over
-//! (they are unversioned and expire); historical stores
-//! ([`super::snapshot`]) get their own inferences from their own items.
+//! The live store's inferred graph is not made here: the fleet's background
+//! inferencer ([`crate::infer`]) keeps it, so no query waits for reasoning.
 
 use crate::fleet::{Fleet, FleetError};
-use git2::Oid;
 use oxigraph::model::{GraphNameRef, NamedNode, Quad, Triple};
 use oxigraph::store::Store;
-use std::collections::{HashMap, HashSet};
-use std::sync::Mutex;
-
-/// The head each fleet's inferred graph was made for.
-#[derive(Debug, Default)]
-pub struct Reasoned {
-    heads: Mutex<HashMap<String, Oid>>,
-}
+use std::collections::HashSet;
 
 /// The triples of the item graphs of `store` (every named graph the
 /// fleet's graph base maps to an item).
@@ -74,26 +62,4 @@ pub fn write_inferred(store: &Store, graph: &str, asserted: &[Triple]) -> Result
         tx.insert(&Quad::new(t.subject, t.predicate, t.object, graph.clone()));
     }
     tx.commit().map_err(store_err)
-}
-
-/// Brings the fleet's inferred graph up to its published head.
-pub fn ensure_current(reasoned: &Reasoned, fleet: &Fleet) -> Result<(), FleetError> {
-    let Some(head) = fleet.head() else {
-        return Ok(());
-    };
-    let name = fleet.config.name.to_string();
-    // Holding the lock while reasoning makes concurrent queries wait for
-    // one refresh instead of each running its own.
-    let mut heads = reasoned.heads.lock().unwrap_or_else(|e| e.into_inner());
-    if heads.get(&name) == Some(&head) {
-        return Ok(());
-    }
-    let asserted = asserted_triples(fleet.store(), fleet)?;
-    write_inferred(
-        fleet.store(),
-        &fleet.config.graph_base.inferred_graph(),
-        &asserted,
-    )?;
-    heads.insert(name, head);
-    Ok(())
 }

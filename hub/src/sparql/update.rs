@@ -15,7 +15,6 @@
 //! or live graphs).
 
 use super::protocol::{self, Deadline, Params};
-use super::reasoning;
 use crate::fleet::{Fleet, FleetError};
 use crate::http::{ApiError, AppState, Need, authorize, read_body};
 use crate::writer::Expect;
@@ -121,15 +120,9 @@ pub async fn update_post(
         first_lines(&text, 20)
     );
     for attempt in 1..=ATTEMPTS {
-        let (work_hub, work_f, work_update, work_using, work_deadline) = (
-            hub.clone(),
-            f.clone(),
-            update.clone(),
-            using.clone(),
-            deadline.clone(),
-        );
+        let (work_f, work_update, work_using, work_deadline) =
+            (f.clone(), update.clone(), using.clone(), deadline.clone());
         let plan = protocol::run_limited(&deadline, move || {
-            reasoning::ensure_current(&work_hub.sparql.reasoned, &work_f)?;
             plan(&work_f, &work_update, work_using.as_ref(), &work_deadline)
         })
         .await?;
