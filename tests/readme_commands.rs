@@ -76,7 +76,7 @@ fn every_readme_command_parses() {
         .expect("README.md at the repository root");
     let invocations = readme_invocations(&readme);
     assert!(
-        invocations.len() >= 2,
+        invocations.len() >= 6,
         "the README should show fleetkb commands"
     );
     let mut failures = Vec::new();
