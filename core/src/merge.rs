@@ -16,13 +16,16 @@ use crate::validate::Violation;
 use std::collections::{BTreeSet, HashSet};
 use std::fmt;
 
+/// Checks an item of a kind against its shapes.
+pub type Validator = dyn Fn(ItemKind, &CanonicalGraph) -> Vec<Violation>;
+
 /// What makes a merged item a conflict besides a delete-versus-change.
 pub struct MergeRules<'a> {
     /// IRIs of properties declared `owl:FunctionalProperty`.
     pub functional: &'a HashSet<String>,
     /// Validates a merged item of the given kind; `None` skips validation
     /// (a merge with no known kind).
-    pub validate: Option<&'a dyn Fn(ItemKind, &CanonicalGraph) -> Vec<Violation>>,
+    pub validate: Option<&'a Validator>,
 }
 
 impl fmt::Debug for MergeRules<'_> {
@@ -262,10 +265,10 @@ fn functional_clashes(
     // Only subject-property pairs a side added to can have gained a value.
     let mut touched: BTreeSet<(&str, &str)> = BTreeSet::new();
     for line in ours.minus(base).into_iter().chain(theirs.minus(base)) {
-        if let Some((s, p)) = subject_and_predicate(line) {
-            if functional.contains(&p[1..p.len() - 1]) {
-                touched.insert((s, p));
-            }
+        if let Some((s, p)) = subject_and_predicate(line)
+            && functional.contains(&p[1..p.len() - 1])
+        {
+            touched.insert((s, p));
         }
     }
     let mut reasons = Vec::new();
