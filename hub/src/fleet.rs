@@ -20,7 +20,7 @@ use fleetkb_core::patch::{Change, Dataset, Op, Patch};
 use fleetkb_core::validate::Violation;
 use git2::{Oid, Repository};
 use oxigraph::io::{RdfFormat, RdfParser};
-use oxigraph::model::{GraphName, NamedNode, NamedOrBlankNode, Term, Triple};
+use oxigraph::model::{GraphName, NamedNode, NamedOrBlankNode, Quad, Term, Triple};
 use oxigraph::store::Store;
 use serde::Serialize;
 use std::collections::{BTreeMap, HashMap, HashSet};
@@ -190,7 +190,7 @@ impl Fleet {
         let repo = repo::open(&path)?;
         let index = build_index(&repo, &refs)?;
         let store = Store::new().map_err(|e| FleetError::Store(e.to_string()))?;
-        load_store(&repo, &store, &config, &index)?;
+        load_store(&path, &store, &config, &index)?;
         let inferencer = Inferencer::start(
             config.name.as_str(),
             store.clone(),
@@ -807,27 +807,56 @@ fn build_index(repo: &Repository, refs: &BTreeMap<String, Oid>) -> Result<Index,
 }
 
 /// Loads main's items into the store, one named graph each.
+///
+/// Reading and parsing the blobs runs on its own thread, feeding batches to
+/// this one, which inserts them: the two halves cost about the same, so a
+/// restart takes half as long on two cores. The blobs are the hub's own
+/// canonical N-Triples, checked when they were pushed, so they are parsed
+/// leniently (no IRI re-validation).
 fn load_store(
-    repo: &Repository,
+    path: &Path,
     store: &Store,
     config: &FleetConfig,
     index: &Index,
 ) -> Result<(), FleetError> {
+    const BATCH: usize = 64 * 1024;
+    let items: Vec<(&ItemRef, Oid)> = index.head_items.iter().map(|(i, b)| (i, *b)).collect();
     let store_err = |e: oxigraph::store::StorageError| FleetError::Store(e.to_string());
-    let mut tx = store.start_transaction().map_err(store_err)?;
-    for (item, blob) in &index.head_items {
-        let bytes = repo::read_blob(repo, *blob)?;
-        let graph = NamedNode::new_unchecked(config.graph_base.item_graph(item));
-        for quad in RdfParser::from_format(RdfFormat::NTriples)
-            .with_default_graph(graph)
-            .for_slice(&bytes)
-        {
-            let quad = quad.map_err(|e| FleetError::Store(format!("{item}: {e}")))?;
-            tx.insert(quad.as_ref());
+    std::thread::scope(|scope| {
+        let (tx, rx) = mpsc::sync_channel::<Vec<Quad>>(4);
+        let parser = scope.spawn(move || -> Result<(), FleetError> {
+            let repo = repo::open(path)?;
+            let mut batch = Vec::with_capacity(BATCH);
+            for (item, blob) in items {
+                let bytes = repo::read_blob(&repo, blob)?;
+                let graph = NamedNode::new_unchecked(config.graph_base.item_graph(item));
+                for quad in RdfParser::from_format(RdfFormat::NTriples)
+                    .lenient()
+                    .with_default_graph(graph)
+                    .for_slice(&bytes)
+                {
+                    batch.push(quad.map_err(|e| FleetError::Store(format!("{item}: {e}")))?);
+                }
+                if batch.len() >= BATCH && tx.send(std::mem::take(&mut batch)).is_err() {
+                    return Ok(());
+                }
+            }
+            if !batch.is_empty() {
+                let _ = tx.send(batch);
+            }
+            Ok(())
+        });
+        let mut t = store.start_transaction().map_err(store_err)?;
+        while let Ok(batch) = rx.recv() {
+            for quad in &batch {
+                t.insert(quad.as_ref());
+            }
         }
-    }
-    tx.commit().map_err(store_err)?;
-    Ok(())
+        parser
+            .join()
+            .map_err(|_| FleetError::Store("the store loader thread panicked".into()))??;
+        t.commit().map_err(store_err)
+    })
 }
 
 /// RFC 3339 UTC time of Unix seconds.

@@ -224,7 +224,8 @@ fn main() {
         .expect("runtime");
     runtime.block_on(async {
         let only_pushes = std::env::args().any(|a| a == "--pushes");
-        let levels: &[(usize, usize)] = if only_pushes { &[(64, 30)] } else if smoke { &[(1, 5), (4, 5)] } else { &[(1, 200), (16, 60), (64, 30)] };
+        let only_restart = std::env::args().any(|a| a == "--restart");
+        let levels: &[(usize, usize)] = if only_restart { &[] } else if only_pushes { &[(64, 30)] } else if smoke { &[(1, 5), (4, 5)] } else { &[(1, 200), (16, 60), (64, 30)] };
         let mut base = None;
         println!("durable pushes of 20-triple experiences:");
         for &(robots, per) in levels {
@@ -237,6 +238,11 @@ fn main() {
             );
         }
         if only_pushes {
+            return;
+        }
+        if std::env::args().any(|a| a == "--restart") {
+            let (_, r) = large(1_000_000, 1).await;
+            println!("restart until the fleet answers:\n  1000000 triples: {:>8.3} s", r.as_secs_f64());
             return;
         }
         let (small, large_n) = if smoke { (2_000, 10_000) } else { (10_000, 1_000_000) };
