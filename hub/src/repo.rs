@@ -1,10 +1,10 @@
 //! The fleet repository on disk: the only module that touches git2.
 //!
 //! One bare repository per fleet, `{data}/{fleet}.git`. Durability is the
-//! thing to know before changing anything here: the writer creates a batch's
-//! objects in an in-memory object database (libgit2's mempack), then
-//! [`RepoWriter::flush`] writes them as one pack, fsyncs pack, index and
-//! folder, and only then replaces `packed-refs` (written to a lock file,
+//! thing to know before changing anything here: the writer makes a batch's
+//! objects in memory ([`RepoWriter`] formats and hashes them itself), then
+//! [`RepoWriter::flush`] writes them as one pack with its index, fsyncs
+//! both and the folder, and only then replaces `packed-refs` (written to a lock file,
 //! fsynced, renamed, folder fsynced). Refs are only ever kept in
 //! `packed-refs`, never as loose files, so one rename publishes a whole
 //! batch of ref moves atomically, and a crash at any point leaves either the

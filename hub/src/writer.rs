@@ -3,8 +3,8 @@
 //!
 //! It takes every queued job, turns each into commits in order on a working
 //! copy of the index, makes the whole batch durable with one pack and one
-//! `packed-refs` rename, then publishes (store, then index, then events) and
-//! only then answers each job. If making the batch durable fails, nothing is
+//! `packed-refs` rename, then publishes (store, then index, then events,
+//! then a signal to the inference thread) and only then answers each job. If making the batch durable fails, nothing is
 //! published, every job in it gets an error, and the working index is reset
 //! to the published one, so a rejected or failed write changes nothing.
 
