@@ -534,24 +534,11 @@ async fn a_fleet_repository_clones_with_git_and_shows_items_and_history() {
     let t = TestHub::new(2);
     let fleet = t.fleet();
     let root = fleet.head().expect("root");
-    let p = fleet
-        .push(
-            &t.caller("r1"),
-            "urn:g:1".into(),
-            root,
-            create("actions/put", "put"),
-        )
-        .await
-        .expect("push");
-    fleet
-        .push(
-            &t.caller("r2"),
-            "urn:g:2".into(),
-            root,
-            create("objects/cup", "cup"),
-        )
-        .await
-        .expect("push");
+    let p = t
+        .push("r1", "urn:g:1", root, create("actions/put", "put"))
+        .await;
+    t.push("r2", "urn:g:2", root, create("objects/cup", "cup"))
+        .await;
     let out = git(fleet.path(), &["fsck", "--strict"]);
     assert!(
         out.status.success(),
@@ -640,15 +627,8 @@ async fn a_new_fleet_is_seeded_with_the_bundled_ontology_and_keeps_it_across_res
     // An item of another kind can use the ontology's terms, and the seed
     // is in the repository as plain files.
     let root = fleet.head().expect("root");
-    fleet
-        .push(
-            &t.caller("r1"),
-            "urn:s:1".into(),
-            root,
-            create("objects/cup", "cup"),
-        )
-        .await
-        .expect("push");
+    t.push("r1", "urn:s:1", root, create("objects/cup", "cup"))
+        .await;
     let out = git(
         fleet.path(),
         &["ls-tree", "-r", "--name-only", "main", "ontology"],

@@ -113,6 +113,20 @@ impl TestHub {
         call(&self.app, method, path, token, headers, body).await
     }
 
+    /// `member` pushes `changes` based on `prev`; panics unless accepted.
+    pub async fn push(
+        &self,
+        member: &str,
+        id: &str,
+        prev: git2::Oid,
+        changes: Vec<Change>,
+    ) -> fleetkb_hub::index::PushOutcome {
+        self.fleet()
+            .push(&self.caller(member), id.to_owned(), prev, changes)
+            .await
+            .unwrap_or_else(|e| panic!("push {id} by {member}: {e:?}"))
+    }
+
     pub fn head(&self) -> String {
         self.fleet().head().expect("head").to_string()
     }
