@@ -12,3 +12,4 @@
 pub mod assess;
 pub mod kb;
 pub mod platform;
+pub mod sync;

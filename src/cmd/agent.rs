@@ -1,4 +1,9 @@
 //! `fleetkb agent ...`: the robot's local knowledge base and its tools.
+//!
+//! Exit codes: 0 success; 1 an item refused by its shapes (`put`); 2 bad
+//! input, an unusable KB folder or an error answer of the hub; 3 the hub
+//! cannot be reached or stalled (`sync`, `status`), with every staged
+//! change kept.
 
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
@@ -8,6 +13,77 @@ use std::process::ExitCode;
 pub enum AgentCommand {
     /// Situation assessment of one world snapshot; N-Quads on stdout.
     Assess(AssessArgs),
+    /// Make a robot's local knowledge base.
+    Init(InitArgs),
+    /// Stage a new version of an item, validated at once.
+    Put(PutArgs),
+    /// Stage the deletion of an item.
+    Rm(RmArgs),
+    /// Push staged changes, then pull; JSON summary on stdout.
+    Sync(KbArgs),
+    /// Base commit, staged changes and held conflicts, as JSON.
+    Status(KbArgs),
+    /// SPARQL over the local knowledge, inference and models; JSON results.
+    Query(QueryArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct KbArgs {
+    /// The knowledge base folder.
+    #[arg(long)]
+    pub kb: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub struct InitArgs {
+    /// The knowledge base folder to make.
+    #[arg(long)]
+    pub kb: PathBuf,
+    /// The hub's base URL, e.g. http://127.0.0.1:7878.
+    #[arg(long)]
+    pub hub: String,
+    /// The fleet id.
+    #[arg(long)]
+    pub fleet: String,
+    /// This robot's member id.
+    #[arg(long)]
+    pub robot: String,
+    /// The robot's bearer token.
+    #[arg(long)]
+    pub token: String,
+}
+
+#[derive(Debug, Args)]
+pub struct PutArgs {
+    /// The knowledge base folder.
+    #[arg(long)]
+    pub kb: PathBuf,
+    /// actions, objects, plans, experiences or ontology.
+    pub kind: String,
+    /// The item id.
+    pub id: String,
+    /// The item file (Turtle, N-Triples, ...; the extension picks).
+    pub file: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub struct RmArgs {
+    /// The knowledge base folder.
+    #[arg(long)]
+    pub kb: PathBuf,
+    /// The item's kind.
+    pub kind: String,
+    /// The item id.
+    pub id: String,
+}
+
+#[derive(Debug, Args)]
+pub struct QueryArgs {
+    /// The knowledge base folder.
+    #[arg(long)]
+    pub kb: PathBuf,
+    /// The SPARQL query.
+    pub query: String,
 }
 
 #[derive(Debug, Args)]
@@ -23,6 +99,223 @@ pub struct AssessArgs {
 pub fn run(command: AgentCommand) -> ExitCode {
     match command {
         AgentCommand::Assess(args) => assess(&args),
+        AgentCommand::Init(args) => init(&args),
+        AgentCommand::Put(args) => put(&args),
+        AgentCommand::Rm(args) => rm(&args),
+        AgentCommand::Sync(args) => sync(&args),
+        AgentCommand::Status(args) => status(&args),
+        AgentCommand::Query(args) => query(&args),
+    }
+}
+
+fn open(dir: &std::path::Path) -> Result<fleetkb_agent::kb::Kb, String> {
+    use fleetkb_agent::kb::{Kb, SystemClock};
+    Kb::open(dir, std::sync::Arc::new(SystemClock)).map_err(|e| e.to_string())
+}
+
+fn print_json(value: &serde_json::Value) -> ExitCode {
+    match serde_json::to_string_pretty(value) {
+        Ok(s) => {
+            println!("{s}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => super::fail(2, format!("writing JSON: {e}")),
+    }
+}
+
+fn init(args: &InitArgs) -> ExitCode {
+    use fleetkb_agent::kb::{Kb, KbConfig};
+    use fleetkb_core::ids::{FleetId, MemberId};
+    let fleet = match FleetId::new(&args.fleet) {
+        Ok(f) => f,
+        Err(e) => return super::fail(2, format!("agent init: --fleet: {e}")),
+    };
+    let robot = match MemberId::new(&args.robot) {
+        Ok(r) => r,
+        Err(e) => return super::fail(2, format!("agent init: --robot: {e}")),
+    };
+    if let Err(e) = reqwest_free_url_check(&args.hub) {
+        return super::fail(2, format!("agent init: --hub: {e}"));
+    }
+    let mut config = KbConfig::new(&args.hub, fleet, robot);
+    config.token = Some(args.token.clone());
+    match Kb::create(&args.kb, &config) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => super::fail(2, format!("agent init: {e}")),
+    }
+}
+
+/// The hub URL must be http(s)://host...; checked at init so a typo is
+/// caught before the first sync.
+fn reqwest_free_url_check(url: &str) -> Result<(), String> {
+    let rest = url
+        .strip_prefix("http://")
+        .or_else(|| url.strip_prefix("https://"))
+        .ok_or_else(|| format!("{url:?} is not an http:// or https:// URL"))?;
+    if rest.is_empty() || rest.starts_with('/') {
+        return Err(format!("{url:?} has no host"));
+    }
+    Ok(())
+}
+
+fn put(args: &PutArgs) -> ExitCode {
+    use fleetkb_agent::kb::KbError;
+    use fleetkb_core::ids::{ItemId, ItemKind};
+    let kind: ItemKind = match args.kind.parse() {
+        Ok(k) => k,
+        Err(e) => return super::fail(2, format!("agent put: {e}")),
+    };
+    let id = match ItemId::new(&args.id) {
+        Ok(i) => i,
+        Err(e) => return super::fail(2, format!("agent put: {e}")),
+    };
+    let mut kb = match open(&args.kb) {
+        Ok(k) => k,
+        Err(e) => return super::fail(2, format!("agent put: {e}")),
+    };
+    let genid = kb.config().graph_base.genid_prefix();
+    let graph = match super::item_file::read(&args.file, &genid) {
+        Ok(Some(g)) => g,
+        Ok(None) => {
+            return super::fail(
+                2,
+                format!("agent put: {}: the file is empty; use `agent rm` to delete", args.file.display()),
+            );
+        }
+        Err(e) => return super::fail(2, format!("agent put: {e}")),
+    };
+    match kb.stage_put(kind, &id, graph) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(KbError::InvalidItem { item, violations }) => {
+            eprintln!("fleetkb: agent put: item {item} is not valid; nothing staged:");
+            for v in &violations {
+                eprintln!("  {}", v.message);
+            }
+            ExitCode::from(1)
+        }
+        Err(e) => super::fail(2, format!("agent put: {e}")),
+    }
+}
+
+fn rm(args: &RmArgs) -> ExitCode {
+    use fleetkb_core::ids::{ItemId, ItemKind};
+    let kind: ItemKind = match args.kind.parse() {
+        Ok(k) => k,
+        Err(e) => return super::fail(2, format!("agent rm: {e}")),
+    };
+    let id = match ItemId::new(&args.id) {
+        Ok(i) => i,
+        Err(e) => return super::fail(2, format!("agent rm: {e}")),
+    };
+    let mut kb = match open(&args.kb) {
+        Ok(k) => k,
+        Err(e) => return super::fail(2, format!("agent rm: {e}")),
+    };
+    match kb.stage_delete(kind, &id) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => super::fail(2, format!("agent rm: {e}")),
+    }
+}
+
+fn sync(args: &KbArgs) -> ExitCode {
+    use fleetkb_agent::sync::SyncClient;
+    let mut kb = match open(&args.kb) {
+        Ok(k) => k,
+        Err(e) => return super::fail(2, format!("agent sync: {e}")),
+    };
+    let client = match SyncClient::new(kb.config()) {
+        Ok(c) => c,
+        Err(e) => return super::fail(2, format!("agent sync: {e}")),
+    };
+    match client.sync(&mut kb) {
+        Ok(summary) => print_json(&serde_json::json!(summary)),
+        Err(e) if e.is_unreachable() => super::fail(
+            3,
+            format!(
+                "agent sync: {e}; {} staged change(s) kept for the next sync",
+                kb.staged().len()
+            ),
+        ),
+        Err(e) => super::fail(
+            2,
+            format!("agent sync: {e}; {} staged change(s) kept", kb.staged().len()),
+        ),
+    }
+}
+
+fn status(args: &KbArgs) -> ExitCode {
+    use fleetkb_agent::kb::Staged;
+    let kb = match open(&args.kb) {
+        Ok(k) => k,
+        Err(e) => return super::fail(2, format!("agent status: {e}")),
+    };
+    let held = match fleetkb_agent::sync::held(&kb) {
+        Ok(h) => h,
+        Err(e) => return super::fail(2, format!("agent status: {e}")),
+    };
+    let staged: Vec<serde_json::Value> = kb
+        .staged()
+        .iter()
+        .map(|(item, change)| {
+            let op = match change {
+                Staged::Put(_) => "put",
+                Staged::Delete => "delete",
+            };
+            serde_json::json!({"item": item.to_string(), "op": op})
+        })
+        .collect();
+    let config = kb.config();
+    print_json(&serde_json::json!({
+        "hub": config.hub_url,
+        "fleet": config.fleet.to_string(),
+        "robot": config.robot.to_string(),
+        "base_commit": config.base_commit,
+        "staged": staged,
+        "push_in_flight": fleetkb_agent::sync::has_outbox(&kb),
+        "conflicts": held,
+    }))
+}
+
+fn query(args: &QueryArgs) -> ExitCode {
+    use oxigraph::sparql::QueryResults;
+    use oxigraph::sparql::results::{QueryResultsFormat, QueryResultsSerializer};
+    let mut kb = match open(&args.kb) {
+        Ok(k) => k,
+        Err(e) => return super::fail(2, format!("agent query: {e}")),
+    };
+    let results = match kb.query(&args.query) {
+        Ok(r) => r,
+        Err(e) => return super::fail(2, format!("agent query: {e}")),
+    };
+    let serializer = QueryResultsSerializer::from_format(QueryResultsFormat::Json);
+    let out: Result<Vec<u8>, String> = match results {
+        QueryResults::Boolean(b) => serializer
+            .serialize_boolean_to_writer(Vec::new(), b)
+            .map_err(|e| e.to_string()),
+        QueryResults::Solutions(solutions) => (|| {
+            let mut w = serializer
+                .serialize_solutions_to_writer(Vec::new(), solutions.variables().to_vec())
+                .map_err(|e| e.to_string())?;
+            for s in solutions {
+                let s = s.map_err(|e| e.to_string())?;
+                w.serialize(&s).map_err(|e| e.to_string())?;
+            }
+            w.finish().map_err(|e| e.to_string())
+        })(),
+        QueryResults::Graph(_) => Err(
+            "CONSTRUCT and DESCRIBE are not supported here; use SELECT or ASK".to_owned(),
+        ),
+    };
+    match out {
+        Ok(bytes) => {
+            use std::io::Write;
+            let mut stdout = std::io::stdout().lock();
+            match stdout.write_all(&bytes).and_then(|()| stdout.write_all(b"\n")) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => super::fail(2, format!("agent query: writing the output: {e}")),
+            }
+        }
+        Err(e) => super::fail(2, format!("agent query: {e}")),
     }
 }
 
