@@ -179,7 +179,10 @@ fn put(args: &PutArgs) -> ExitCode {
         Ok(None) => {
             return super::fail(
                 2,
-                format!("agent put: {}: the file is empty; use `agent rm` to delete", args.file.display()),
+                format!(
+                    "agent put: {}: the file is empty; use `agent rm` to delete",
+                    args.file.display()
+                ),
             );
         }
         Err(e) => return super::fail(2, format!("agent put: {e}")),
@@ -238,7 +241,10 @@ fn sync(args: &KbArgs) -> ExitCode {
         ),
         Err(e) => super::fail(
             2,
-            format!("agent sync: {e}; {} staged change(s) kept", kb.staged().len()),
+            format!(
+                "agent sync: {e}; {} staged change(s) kept",
+                kb.staged().len()
+            ),
         ),
     }
 }
@@ -302,15 +308,18 @@ fn query(args: &QueryArgs) -> ExitCode {
             }
             w.finish().map_err(|e| e.to_string())
         })(),
-        QueryResults::Graph(_) => Err(
-            "CONSTRUCT and DESCRIBE are not supported here; use SELECT or ASK".to_owned(),
-        ),
+        QueryResults::Graph(_) => {
+            Err("CONSTRUCT and DESCRIBE are not supported here; use SELECT or ASK".to_owned())
+        }
     };
     match out {
         Ok(bytes) => {
             use std::io::Write;
             let mut stdout = std::io::stdout().lock();
-            match stdout.write_all(&bytes).and_then(|()| stdout.write_all(b"\n")) {
+            match stdout
+                .write_all(&bytes)
+                .and_then(|()| stdout.write_all(b"\n"))
+            {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => super::fail(2, format!("agent query: writing the output: {e}")),
             }

@@ -111,9 +111,15 @@ impl HubClient {
             None => request,
         };
         let (status, body) = self.runtime.block_on(async {
-            let response = request.send().await.map_err(|e| self.unreachable(chain(&e)))?;
+            let response = request
+                .send()
+                .await
+                .map_err(|e| self.unreachable(chain(&e)))?;
             let status = response.status().as_u16();
-            let body = response.bytes().await.map_err(|e| self.unreachable(chain(&e)))?;
+            let body = response
+                .bytes()
+                .await
+                .map_err(|e| self.unreachable(chain(&e)))?;
             Ok::<_, SyncError>((status, body))
         })?;
         let body = String::from_utf8(body.to_vec()).map_err(|_| SyncError::Garbage {
@@ -138,7 +144,10 @@ impl HubClient {
             }
             Err(_) => Err(SyncError::Garbage {
                 what: what.to_owned(),
-                message: format!("status {status} with a body that is not an API error: {}", snippet(&body)),
+                message: format!(
+                    "status {status} with a body that is not an API error: {}",
+                    snippet(&body)
+                ),
             }),
         }
     }
@@ -232,14 +241,20 @@ impl HubClient {
             Ok((_, body)) => {
                 // The graph base only matters for blank nodes, which stored
                 // items never hold.
-                let graph = CanonicalGraph::parse(body.as_bytes(), RdfSyntax::NTriples, "urn:fleetkb:genid:")
-                    .map_err(|e| SyncError::Garbage {
-                        what,
-                        message: e.message,
-                    })?;
+                let graph = CanonicalGraph::parse(
+                    body.as_bytes(),
+                    RdfSyntax::NTriples,
+                    "urn:fleetkb:genid:",
+                )
+                .map_err(|e| SyncError::Garbage {
+                    what,
+                    message: e.message,
+                })?;
                 Ok(Some(graph))
             }
-            Err(SyncError::Hub { status: 404, code, .. }) if code == "not_found" => Ok(None),
+            Err(SyncError::Hub {
+                status: 404, code, ..
+            }) if code == "not_found" => Ok(None),
             Err(e) => Err(e),
         }
     }

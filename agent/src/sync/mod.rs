@@ -125,10 +125,12 @@ impl SyncClient {
         let outbox = dir.join(OUTBOX);
         let pending = match read_outbox(&outbox)? {
             Some(p) => Some(p),
-            None => build_push(kb, &held)?.map(|p| -> Result<Patch, SyncError> {
-                write_atomic(&outbox, p.to_text().as_bytes())?;
-                Ok(p)
-            }).transpose()?,
+            None => build_push(kb, &held)?
+                .map(|p| -> Result<Patch, SyncError> {
+                    write_atomic(&outbox, p.to_text().as_bytes())?;
+                    Ok(p)
+                })
+                .transpose()?,
         };
         if let Some(patch) = pending {
             let text = patch.to_text();
@@ -383,11 +385,7 @@ fn sent_versions(
     let base = &kb.config().graph_base;
     let old: Dataset = items
         .iter()
-        .filter_map(|i| {
-            kb.synced()
-                .get(i)
-                .map(|g| (base.item_graph(i), g.clone()))
-        })
+        .filter_map(|i| kb.synced().get(i).map(|g| (base.item_graph(i), g.clone())))
         .collect();
     let changes: Vec<Change> = patch.changes.clone();
     let new = patch::apply(&old, &changes, genid);
