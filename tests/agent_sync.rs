@@ -407,3 +407,38 @@ fn bad_hubs_tokens_and_items_lose_nothing() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
 }
+
+#[test]
+fn a_commit_event_from_the_hub_triggers_a_pull() {
+    use fleetkb_agent::sync::SyncClient;
+    let f = Fixture::new();
+    let r1 = f.init("r1");
+    let r2 = f.init("r2");
+    let (o, _) = sync(&r2);
+    assert!(o.status.success(), "{}", text(&o));
+    let kb2 = Kb::open(Path::new(&r2), Arc::new(SystemClock)).expect("open r2");
+    let client = SyncClient::new(kb2.config()).expect("client");
+    drop(kb2);
+    // Nothing happens: the wait ends with `false` at its deadline.
+    assert!(
+        !client
+            .wait_for_commit(Duration::from_millis(300))
+            .expect("events")
+    );
+    let waiter = std::thread::spawn(move || {
+        let came = client
+            .wait_for_commit(Duration::from_secs(20))
+            .expect("events");
+        let mut kb2 = Kb::open(Path::new(&r2), Arc::new(SystemClock)).expect("open r2");
+        let summary = client.sync(&mut kb2).expect("sync r2");
+        (came, summary)
+    });
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(put(&r1, &fixture("base.ttl")).status.success());
+    let (o, v) = sync(&r1);
+    assert!(o.status.success(), "{}", text(&o));
+    let (came, summary) = waiter.join().expect("waiter");
+    assert!(came, "the commit event arrived");
+    assert_eq!(summary.pulled, 1);
+    assert_eq!(summary.head, v["head"].as_str().expect("head"));
+}
