@@ -6,6 +6,7 @@
 //! tokio nor git2; callers pass bytes and values in and get values out.
 
 pub mod canonical;
+mod fxhash;
 pub mod ids;
 pub mod items;
 pub mod merge;
