@@ -105,6 +105,41 @@ pub fn only(params: &Params, allowed: &[&str]) -> Result<(), ApiError> {
 }
 
 /// A request's media type (lower case, without parameters) and charset.
+/// Reads a protocol request's parameters and, for a direct POST, its
+/// operation text: the query string's parameters, plus those of a form body
+/// (`application/x-www-form-urlencoded`), or the body itself when it has the
+/// operation's own media type `direct` (`application/sparql-query` or
+/// `application/sparql-update`). `noun` names the operation in errors.
+pub async fn read_operation(
+    raw_query: Option<&str>,
+    headers: &HeaderMap,
+    body: axum::body::Body,
+    max_body: usize,
+    direct: &str,
+    noun: &str,
+) -> Result<(Params, Option<String>), ApiError> {
+    let mut params = parse_params(raw_query.unwrap_or(""))?;
+    let (mime, charset) = content_type(headers).ok_or_else(|| {
+        ApiError::media_type(format!(
+            "Content-Type is missing; send {direct} or application/x-www-form-urlencoded"
+        ))
+    })?;
+    let form = "application/x-www-form-urlencoded";
+    if mime != direct && mime != form {
+        return Err(ApiError::media_type(format!(
+            "{mime} is not {noun}; send {direct} or {form}"
+        )));
+    }
+    require_utf8(charset.as_deref())?;
+    let text = utf8_body(crate::http::read_body(headers, body, max_body).await?)?;
+    if mime == form {
+        params.extend(parse_params(&text)?);
+        Ok((params, None))
+    } else {
+        Ok((params, Some(text)))
+    }
+}
+
 pub fn content_type(headers: &HeaderMap) -> Option<(String, Option<String>)> {
     let value = headers.get(header::CONTENT_TYPE)?.to_str().ok()?;
     let mut parts = value.split(';');

@@ -7,7 +7,7 @@
 
 use super::SparqlLimits;
 use super::protocol::{self, Deadline, Params};
-use crate::http::{ApiError, AppState, Need, authorize, read_body};
+use crate::http::{ApiError, AppState, Need, authorize};
 use axum::body::Body;
 use axum::extract::{Path, RawQuery, State};
 use axum::http::{HeaderMap, HeaderValue, header};
@@ -88,30 +88,15 @@ pub async fn query_post(
     body: Body,
 ) -> Result<Response, ApiError> {
     authorize(&hub, &headers, &fleet, Need::Read)?;
-    let mut params = protocol::parse_params(raw.as_deref().unwrap_or(""))?;
-    let (mime, charset) = protocol::content_type(&headers).ok_or_else(|| {
-        ApiError::media_type(
-            "Content-Type is missing; send application/sparql-query or application/x-www-form-urlencoded",
-        )
-    })?;
-    let body_query = match mime.as_str() {
-        "application/sparql-query" => {
-            protocol::require_utf8(charset.as_deref())?;
-            let bytes = read_body(&headers, body, hub.max_body).await?;
-            Some(protocol::utf8_body(bytes)?)
-        }
-        "application/x-www-form-urlencoded" => {
-            protocol::require_utf8(charset.as_deref())?;
-            let bytes = read_body(&headers, body, hub.max_body).await?;
-            params.extend(protocol::parse_params(&protocol::utf8_body(bytes)?)?);
-            None
-        }
-        other => {
-            return Err(ApiError::media_type(format!(
-                "{other} is not a query; send application/sparql-query or application/x-www-form-urlencoded"
-            )));
-        }
-    };
+    let (params, body_query) = protocol::read_operation(
+        raw.as_deref(),
+        &headers,
+        body,
+        hub.max_body,
+        "application/sparql-query",
+        "a query",
+    )
+    .await?;
     let request = from_params(&params, body_query)?;
     answer(hub, fleet, request, headers).await
 }

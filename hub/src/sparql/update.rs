@@ -16,7 +16,7 @@
 
 use super::protocol::{self, Deadline, Params};
 use crate::fleet::{Fleet, FleetError};
-use crate::http::{ApiError, AppState, Need, authorize, read_body};
+use crate::http::{ApiError, AppState, Need, authorize};
 use crate::writer::Expect;
 use axum::body::Body;
 use axum::extract::{Path, RawQuery, State};
@@ -61,30 +61,15 @@ pub async fn update_post(
     body: Body,
 ) -> Result<Response, ApiError> {
     let (f, caller) = authorize(&hub, &headers, &fleet, Need::Operate)?;
-    let mut params = protocol::parse_params(raw.as_deref().unwrap_or(""))?;
-    let (mime, charset) = protocol::content_type(&headers).ok_or_else(|| {
-        ApiError::media_type(
-            "Content-Type is missing; send application/sparql-update or application/x-www-form-urlencoded",
-        )
-    })?;
-    let direct = match mime.as_str() {
-        "application/sparql-update" => {
-            protocol::require_utf8(charset.as_deref())?;
-            let bytes = read_body(&headers, body, hub.max_body).await?;
-            Some(protocol::utf8_body(bytes)?)
-        }
-        "application/x-www-form-urlencoded" => {
-            protocol::require_utf8(charset.as_deref())?;
-            let bytes = read_body(&headers, body, hub.max_body).await?;
-            params.extend(protocol::parse_params(&protocol::utf8_body(bytes)?)?);
-            None
-        }
-        other => {
-            return Err(ApiError::media_type(format!(
-                "{other} is not an update; send application/sparql-update or application/x-www-form-urlencoded"
-            )));
-        }
-    };
+    let (params, direct) = protocol::read_operation(
+        raw.as_deref(),
+        &headers,
+        body,
+        hub.max_body,
+        "application/sparql-update",
+        "an update",
+    )
+    .await?;
     if !protocol::all(&params, "query").is_empty() {
         return Err(ApiError::bad_request(
             "this is the update endpoint; send queries to /fleets/{fleet}/sparql",
