@@ -195,11 +195,11 @@ pub fn run(n: usize) -> Vec<Figure> {
     let shuffled: String = preformatted.iter().map(|l| format!("{l}\n")).collect();
     let (again, t) = time(|| CanonicalGraph::parse_ntriples(&shuffled, GENID));
     figures.push(Figure {
-        name: "parse_ntriples, unsorted text (slow path)",
+        name: "parse_ntriples, unsorted canonical lines (sorted)",
         triples: n,
         time: t,
     });
-    assert_eq!(again.as_ref().ok(), Some(&graph), "slow path round trip");
+    assert_eq!(again.as_ref().ok(), Some(&graph), "sort path round trip");
 
     let blanks = blank_triples(n / 10);
     let (g, t) = time(|| CanonicalGraph::from_triples(blanks, GENID));

@@ -207,33 +207,37 @@ fn sort_lines(lines: &mut Vec<String>) {
     lines.extend(keyed.into_iter().map(|(_, l)| l));
 }
 
-/// Whether a line is exactly what [`push_line`] writes for some triple
-/// without blank nodes: `<s> <p> o .` with valid IRIs, a literal quoted and
-/// escaped as [`push_quoted`] does, a lower-case language tag, no
-/// `^^xsd:string`. This is the fast path's whole validation, so it must
-/// accept nothing the N-Triples parser would refuse or read differently.
-/// The lines of `text` when it is canonical (sorted, unique, every line as
-/// [`push_line`] writes it), or `None`. Lines that `known` holds are trusted;
-/// every distinct IRI is validated once.
+/// The canonical lines of `text` when every line of it is written as
+/// [`push_line`] writes it, or `None`. Sorted, unique text (a repository
+/// file) is taken as it is, and lines that `known` holds are trusted; text
+/// whose lines are canonical but out of order or repeated (a concatenation,
+/// a hand-sorted file) is sorted and deduplicated without a full parse.
+/// Every distinct IRI is validated once.
 fn canonical_lines(text: &str, known: &CanonicalGraph) -> Option<Vec<String>> {
     let mut checked = IriCache::default();
     let known = known.lines();
     let mut k = 0;
+    let mut sorted = true;
     let mut previous: Option<&str> = None;
     let mut lines = Vec::with_capacity(text.len() / 64);
     for line in text.split_terminator('\n') {
-        if previous.is_some_and(|p| p >= line) {
-            return None;
-        }
+        sorted = sorted && previous.is_none_or(|p| p < line);
         previous = Some(line);
-        while k < known.len() && known[k].as_str() < line {
-            k += 1;
+        let mut trusted = false;
+        if sorted {
+            while k < known.len() && known[k].as_str() < line {
+                k += 1;
+            }
+            trusted = known.get(k).is_some_and(|l| l == line);
         }
-        let trusted = known.get(k).is_some_and(|l| l == line);
         if !trusted && !is_canonical_line(line, &mut checked) {
             return None;
         }
         lines.push(line.to_owned());
+    }
+    if !sorted {
+        sort_lines(&mut lines);
+        lines.dedup();
     }
     Some(lines)
 }
@@ -262,6 +266,11 @@ impl<'a> IriCache<'a> {
     }
 }
 
+/// Whether a line is exactly what [`push_line`] writes for some triple
+/// without blank nodes: `<s> <p> o .` with valid IRIs, a literal quoted and
+/// escaped as [`push_quoted`] does, a lower-case language tag, no
+/// `^^xsd:string`. This is the fast path's whole validation, so it must
+/// accept nothing the N-Triples parser would refuse or read differently.
 fn is_canonical_line<'a>(line: &'a str, cache: &mut IriCache<'a>) -> bool {
     let mut take_iri = |s: &'a str| -> Option<&'a str> {
         let s = s.strip_prefix('<')?;
