@@ -11,6 +11,7 @@ use clap::Subcommand;
 use std::process::ExitCode;
 
 pub mod cmd;
+pub mod demo;
 
 /// A knowledge-sharing hub for robot fleets.
 #[derive(Debug, Parser)]

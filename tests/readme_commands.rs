@@ -82,12 +82,11 @@ fn every_readme_command_parses() {
     let mut failures = Vec::new();
     for (line, args) in &invocations {
         let argv = std::iter::once("fleetkb".to_owned()).chain(args.iter().cloned());
-        if let Err(e) = Cli::try_parse_from(argv) {
-            if e.kind() != clap::error::ErrorKind::DisplayHelp
-                && e.kind() != clap::error::ErrorKind::DisplayVersion
-            {
-                failures.push(format!("README.md:{line}: fleetkb {}: {e}", args.join(" ")));
-            }
+        if let Err(e) = Cli::try_parse_from(argv)
+            && e.kind() != clap::error::ErrorKind::DisplayHelp
+            && e.kind() != clap::error::ErrorKind::DisplayVersion
+        {
+            failures.push(format!("README.md:{line}: fleetkb {}: {e}", args.join(" ")));
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));

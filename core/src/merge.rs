@@ -186,11 +186,18 @@ pub fn merge_item(
     let mut reasons = functional_clashes(base, ours, theirs, &merged, rules.functional);
     if let (Some(kind), Some(validate)) = (kind, rules.validate) {
         for violation in validate(kind, &merged) {
-            reasons.push(if violation.component == "maxCount" {
-                ConflictReason::SingleValued { violation }
+            if violation.component == "maxCount" {
+                // A property both functional and limited to one value by
+                // a shape is one clash: keep the shape's sentence, which
+                // says what would be right.
+                reasons.retain(|r| {
+                    !matches!(r, ConflictReason::FunctionalProperty { subject, property, .. }
+                        if *subject == violation.focus && Some(property) == violation.path.as_ref())
+                });
+                reasons.push(ConflictReason::SingleValued { violation });
             } else {
-                ConflictReason::Invalid { violation }
-            });
+                reasons.push(ConflictReason::Invalid { violation });
+            }
         }
     }
     if reasons.is_empty() {

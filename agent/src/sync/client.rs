@@ -46,6 +46,55 @@ struct ConflictInfo {
     item: String,
 }
 
+/// One solution of a SPARQL query: variable name to lexical value.
+pub type Row = std::collections::BTreeMap<String, String>;
+
+#[derive(Debug, Deserialize)]
+struct SparqlJson {
+    #[serde(default)]
+    boolean: Option<bool>,
+    #[serde(default)]
+    results: Option<SparqlBindings>,
+}
+
+#[derive(Debug, Deserialize)]
+struct SparqlBindings {
+    bindings: Vec<std::collections::BTreeMap<String, SparqlTerm>>,
+}
+
+#[derive(Debug, Deserialize)]
+struct SparqlTerm {
+    value: String,
+}
+
+/// A conflict as `GET /conflicts` lists it.
+#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+pub struct ConflictSummary {
+    pub id: String,
+    pub state: String,
+    pub kind: String,
+    pub item: String,
+    #[serde(default)]
+    pub robot: String,
+    #[serde(default)]
+    pub reasons: Vec<ConflictReason>,
+}
+
+/// Why the hub recorded a conflict: a code (`functional_property`, ...)
+/// and a sentence for a person.
+#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+pub struct ConflictReason {
+    pub code: String,
+    pub message: String,
+}
+
+/// The hub's answer to a resolution.
+#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+pub struct Resolution {
+    pub commit: String,
+    pub head: String,
+}
+
 /// A blocking client of one fleet on one hub.
 #[derive(Debug)]
 pub struct HubClient {
@@ -257,6 +306,64 @@ impl HubClient {
             }) if code == "not_found" => Ok(None),
             Err(e) => Err(e),
         }
+    }
+
+    /// A SPARQL SELECT or ASK over the whole fleet (`POST /sparql`), read
+    /// from SPARQL JSON results: one row per solution, each variable bound
+    /// to its term's lexical value (IRI, literal text or blank node id).
+    /// An ASK answers one row with `boolean` bound to `true` or `false`.
+    pub fn select(&self, query: &str) -> Result<Vec<Row>, SyncError> {
+        let what = "a SPARQL query";
+        let req = self
+            .http
+            .post(self.url("/sparql"))
+            .header(reqwest::header::ACCEPT, "application/sparql-results+json")
+            .form(&[("query", query)]);
+        let (_, body) = self.call(what, req)?;
+        let results: SparqlJson = self.json(what, &body)?;
+        if let Some(b) = results.boolean {
+            return Ok(vec![Row::from([("boolean".to_owned(), b.to_string())])]);
+        }
+        Ok(results
+            .results
+            .map(|r| r.bindings)
+            .unwrap_or_default()
+            .into_iter()
+            .map(|b| b.into_iter().map(|(k, v)| (k, v.value)).collect())
+            .collect())
+    }
+
+    /// Replaces this robot's live graph (`PUT /live/{robot}?ttl=S`) with
+    /// N-Triples; it expires after `ttl` unless written again.
+    pub fn put_live(&self, robot: &str, ntriples: &str, ttl: Duration) -> Result<(), SyncError> {
+        let req = self
+            .http
+            .put(self.url(&format!("/live/{robot}?ttl={}", ttl.as_secs().max(1))))
+            .header(reqwest::header::CONTENT_TYPE, "application/n-triples")
+            .body(ntriples.to_owned());
+        self.call("the live graph", req).map(|_| ())
+    }
+
+    /// The fleet's conflicts in one state (`open`, `resolved` or `all`).
+    pub fn conflicts(&self, state: &str) -> Result<Vec<ConflictSummary>, SyncError> {
+        let what = "the conflicts";
+        let req = self
+            .http
+            .get(self.url(&format!("/conflicts?state={state}")));
+        let (_, body) = self.call(what, req)?;
+        self.json(what, &body)
+    }
+
+    /// Resolves a conflict (operators only): `decision` is the JSON body of
+    /// `POST /conflicts/{id}/resolve`, e.g. `{"take": "theirs"}`.
+    pub fn resolve(&self, id: &str, decision: &serde_json::Value) -> Result<Resolution, SyncError> {
+        let what = "the resolution";
+        let req = self
+            .http
+            .post(self.url(&format!("/conflicts/{id}/resolve")))
+            .json(decision);
+        let (_, body) = self.call(what, req)?;
+        self.json(what, &body)
     }
 
     /// Reads the event stream until an event of `kind` arrives (`true`) or

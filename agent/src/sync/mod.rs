@@ -21,7 +21,7 @@
 mod client;
 mod error;
 
-pub use client::{HubClient, PushResult};
+pub use client::{ConflictReason, ConflictSummary, HubClient, PushResult, Resolution, Row};
 pub use error::SyncError;
 
 use crate::kb::{Kb, Staged};
@@ -117,8 +117,9 @@ impl SyncClient {
     pub fn sync(&self, kb: &mut Kb) -> Result<SyncSummary, SyncError> {
         let dir = kb.dir().join(SYNC_DIR);
         let mut held = read_held(&dir)?;
+        let mut first_pull = 0;
         if kb.config().base_commit.is_none() {
-            self.first_contact(kb)?;
+            first_pull = self.first_contact(kb)?;
         }
         self.release_resolved(kb, &dir, &mut held)?;
         let mut pushed = 0;
@@ -182,7 +183,7 @@ impl SyncClient {
         let (pulled, head) = self.pull(kb)?;
         Ok(SyncSummary {
             pushed,
-            pulled,
+            pulled: first_pull + pulled,
             head,
             conflicts: held.iter().map(|h| h.conflict.clone()).collect(),
         })
@@ -244,8 +245,8 @@ impl SyncClient {
     }
 
     /// Before the first sync: adopt the fleet's graph base when the KB holds
-    /// no items yet.
-    fn first_contact(&self, kb: &mut Kb) -> Result<(), SyncError> {
+    /// no items yet, and pull main; returns the items pulled.
+    fn first_contact(&self, kb: &mut Kb) -> Result<usize, SyncError> {
         let graph_base = self.hub.graph_base()?;
         if graph_base != kb.config().graph_base && kb.synced().is_empty() {
             if !kb.staged().is_empty() {
@@ -262,8 +263,7 @@ impl SyncClient {
             kb.set_config(config)?;
         }
         // The first push needs a base: pull main first.
-        self.pull(kb)?;
-        Ok(())
+        Ok(self.pull(kb)?.0)
     }
 
     /// Drops the robot's held version of every item whose conflict the hub
