@@ -169,12 +169,9 @@ fn the_merge_turns_two_values_of_a_single_valued_property_into_a_conflict() {
             .any(|r| matches!(r, ConflictReason::SingleValued { violation } if violation.component == "maxCount")),
         "{reasons:?}"
     );
-    assert!(
-        reasons
-            .iter()
-            .any(|r| matches!(r, ConflictReason::FunctionalProperty { property, .. } if property.contains("order"))),
-        "kb:order is declared functional: {reasons:?}"
-    );
+    // kb:order is also declared functional: the clash is reported once,
+    // with the shape's sentence.
+    assert_eq!(reasons.len(), 1, "{reasons:?}");
 }
 
 #[test]
