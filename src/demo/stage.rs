@@ -127,7 +127,7 @@ impl Stage {
             n.say(
                 &r.id,
                 format!(
-                    "{} ({} joints; {}), knowledge base in {}",
+                    "{} ({} movable joints; {}), knowledge base in {}",
                     p.profile.platform,
                     p.model.dof(),
                     p.profile.capabilities.join(", "),
@@ -135,10 +135,7 @@ impl Stage {
                 ),
             )?;
         }
-        n.say(
-            "operator",
-            "the person who settles clashes, over HTTP with curl-like calls",
-        )
+        n.say("operator", "settles clashes through the hub's HTTP API")
     }
 
     /// The robot with this member id.
