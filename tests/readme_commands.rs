@@ -38,17 +38,20 @@ fn shell_words(line: &str) -> Vec<String> {
     words
 }
 
-/// The fleetkb invocations in the README's fenced code blocks, with the
-/// line number each starts on.
+/// The fleetkb invocations in the README's shell code blocks (fenced as
+/// `sh`, `bash`, `shell`, `console` or untagged; `text` blocks are output),
+/// with the line number each starts on.
 fn readme_invocations(readme: &str) -> Vec<(usize, Vec<String>)> {
     let mut found = Vec::new();
     let mut in_block = false;
+    let mut shell = false;
     for (n, raw) in readme.lines().enumerate() {
-        if raw.trim_start().starts_with("```") {
+        if let Some(info) = raw.trim_start().strip_prefix("```") {
             in_block = !in_block;
+            shell = in_block && matches!(info.trim(), "" | "sh" | "bash" | "shell" | "console");
             continue;
         }
-        if !in_block {
+        if !shell {
             continue;
         }
         let line = raw.trim().trim_start_matches("$ ");
