@@ -334,6 +334,7 @@ async fn blocking<T: Send + 'static>(
 /// The router of every endpoint but SPARQL.
 pub fn app(state: AppState) -> Router {
     Router::new()
+        .route("/", get(crate::console::page))
         .route("/healthz", get(healthz))
         .route("/metrics", get(metrics))
         .route("/fleets", get(list_fleets))

@@ -9,6 +9,7 @@
 
 pub mod auth;
 pub mod config;
+pub mod console;
 pub mod fleet;
 pub mod http;
 pub mod index;

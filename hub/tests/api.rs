@@ -843,3 +843,27 @@ async fn pushes_over_http_with_rdf_patch_text() {
         assert_eq!(t.head(), before, "{name}");
     }
 }
+
+#[tokio::test]
+async fn the_console_page_is_for_browsers_and_holds_no_fleet_data() {
+    let t = TestHub::new(1);
+    let page = t.call("GET", "/", None, &[], "").await;
+    assert_eq!(page.status, 200);
+    assert_eq!(
+        page.header("content-type").as_deref(),
+        Some("text/html; charset=utf-8")
+    );
+    let csp = page.header("content-security-policy").expect("a CSP");
+    assert!(csp.contains("connect-src 'self'"), "{csp}");
+    let html = page.text();
+    assert!(
+        html.contains("/sparql"),
+        "the page queries the SPARQL endpoint"
+    );
+    // Served without a token, so nothing of any fleet is in it.
+    assert!(
+        !html.contains(GRAPH_BASE),
+        "no fleet's graph base in the page"
+    );
+    assert!(!html.contains(&t.head()), "no commit in the page");
+}

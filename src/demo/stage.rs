@@ -172,6 +172,10 @@ impl Stage {
             "The hub keeps running at {} until Ctrl-C (the data folder goes with it).",
             self.url
         ))?;
+        n.line(&format!(
+            "Open {}/ in a browser for a SPARQL console.",
+            self.url
+        ))?;
         n.line("Tokens: demo-panda-1-token, demo-tiago-1-token, demo-icub-1-token (robots), demo-operator-token (operator), demo-viewer-token (reader). Try:")?;
         n.line(&format!(
             "  curl -s -H 'Authorization: Bearer demo-viewer-token' {}/fleets/demo",
