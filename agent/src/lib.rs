@@ -10,6 +10,7 @@
 //! nothing else writes there.
 
 pub mod assess;
+mod fsio;
 pub mod kb;
 pub mod platform;
 pub mod sync;

@@ -70,6 +70,21 @@ impl KbError {
     }
 }
 
+impl From<crate::fsio::FsError> for KbError {
+    fn from(e: crate::fsio::FsError) -> Self {
+        KbError::Io {
+            path: e.path,
+            source: e.source,
+        }
+    }
+}
+
+impl From<crate::fsio::BatchError> for KbError {
+    fn from(e: crate::fsio::BatchError) -> Self {
+        crate::fsio::FsError::from(e).into()
+    }
+}
+
 impl From<oxigraph::store::StorageError> for KbError {
     fn from(e: oxigraph::store::StorageError) -> Self {
         KbError::Store(e.to_string())

@@ -2,13 +2,15 @@
 //! `staged/{kind}/{id}.nt` (the robot's changes waiting to be pushed).
 //!
 //! The one thing to know: a staged file is the only copy of a change the
-//! fleet has not seen, so it is written atomically (see `fsio`) before the
-//! call that stages it returns, and it is removed only by
-//! [`super::Kb::clear_staged`] after a push. A staged file starts with a
+//! fleet has not seen, so it is written atomically (see `crate::fsio`)
+//! before the call that stages it returns, and it is removed only by
+//! [`super::Kb::clear_staged`] after a push (in one batch with the sync's
+//! own files). A staged file starts with a
 //! header line, `# fleetkb-staged put` or `# fleetkb-staged delete`; the rest
 //! of a put is the item's canonical N-Triples.
 
-use super::{KbError, fsio};
+use super::KbError;
+use crate::fsio;
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::{ItemKind, ItemRef};
 use fleetkb_core::rdf_input::RdfSyntax;
@@ -31,6 +33,11 @@ pub enum Staged {
 pub(crate) fn item_path(root: &Path, item: &ItemRef) -> PathBuf {
     root.join(item.kind.as_str())
         .join(format!("{}.nt", item.id))
+}
+
+/// The file of an item relative to `synced` or `staged`.
+pub(crate) fn rel_path(item: &ItemRef) -> PathBuf {
+    item_path(Path::new(""), item)
 }
 
 /// Walks `root/{kind}/{id}.nt`, refusing anything else.
@@ -130,29 +137,19 @@ pub(crate) fn load_staged(root: &Path, genid: &str) -> Result<BTreeMap<ItemRef, 
     Ok(out)
 }
 
-/// Writes (or, with `None`, removes) a synced item's file.
-pub(crate) fn write_synced(
-    root: &Path,
-    item: &ItemRef,
-    graph: Option<&CanonicalGraph>,
-) -> Result<(), KbError> {
-    let path = item_path(root, item);
-    match graph {
-        Some(g) => fsio::write_atomic(&path, g.to_ntriples().as_bytes()),
-        None => fsio::remove_durable(&path),
-    }
-}
-
 /// Writes a staged change's file.
 pub(crate) fn write_staged(root: &Path, item: &ItemRef, change: &Staged) -> Result<(), KbError> {
     let text = match change {
         Staged::Put(g) => format!("{PUT_HEADER}\n{}", g.to_ntriples()),
         Staged::Delete => format!("{DELETE_HEADER}\n"),
     };
-    fsio::write_atomic(&item_path(root, item), text.as_bytes())
+    Ok(fsio::write_atomic(
+        &item_path(root, item),
+        text.as_bytes(),
+    )?)
 }
 
 /// Removes a staged change's file.
 pub(crate) fn remove_staged(root: &Path, item: &ItemRef) -> Result<(), KbError> {
-    fsio::remove_durable(&item_path(root, item))
+    Ok(fsio::remove_durable(&item_path(root, item))?)
 }

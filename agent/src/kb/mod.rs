@@ -27,7 +27,6 @@ mod clock;
 mod config;
 mod error;
 mod events;
-mod fsio;
 mod items;
 mod model;
 mod rules;
@@ -42,6 +41,7 @@ pub use events::{Binding, Callback, Event, EventKind, SubscriptionId, Trigger};
 pub use items::Staged;
 pub use model::ModelId;
 
+use crate::fsio::{self, Batch};
 use events::Subscription;
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::{ItemId, ItemKind, ItemRef};
@@ -220,7 +220,9 @@ impl Kb {
     }
 
     /// Opens a knowledge base folder; `clock` drives memory profiles.
-    /// Nothing on disk changes when this fails.
+    /// The one write it may make before reading is to finish a batch that
+    /// committed before a crash (or drop one that never committed, see
+    /// `crate::fsio`); beyond that nothing on disk changes when this fails.
     pub fn open(dir: &Path, clock: Arc<dyn Clock>) -> Result<Kb, KbError> {
         std::fs::read_dir(dir).map_err(KbError::io(dir))?;
         let config_path = dir.join(CONFIG_FILE);
@@ -229,6 +231,7 @@ impl Kb {
                 path: dir.to_owned(),
             });
         }
+        fsio::recover(dir)?;
         let text = fsio::read(&config_path)?;
         let text = String::from_utf8(text).map_err(|_| KbError::Config {
             path: config_path.clone(),
@@ -445,28 +448,52 @@ impl Kb {
         self.item_changed(&item)
     }
 
-    /// Drops staged changes (after the hub accepted them).
+    /// Drops staged changes (after the hub accepted them), all in one
+    /// durable batch.
     pub fn clear_staged(&mut self, done: &[ItemRef]) -> Result<(), KbError> {
+        self.clear_staged_with(done, Batch::new(&self.dir))
+    }
+
+    /// [`Kb::clear_staged`] in one batch with `also`, more files of the KB
+    /// folder (the sync client's outbox and held list), so that both land
+    /// or neither does.
+    pub(crate) fn clear_staged_with(
+        &mut self,
+        done: &[ItemRef],
+        mut also: Batch,
+    ) -> Result<(), KbError> {
         for item in done {
-            items::remove_staged(&self.dir.join(STAGED), item)?;
-            self.staged.remove(item);
-            self.item_changed(item)?;
+            also.remove(&Path::new(STAGED).join(items::rel_path(item)));
         }
-        Ok(())
+        let late = land(also)?;
+        for item in done {
+            self.staged.remove(item);
+        }
+        self.items_changed(done.iter())?;
+        late.map_or(Ok(()), Err)
     }
 
     /// Records items pulled from the hub (`None`: deleted) and the commit
-    /// they were pulled at. Item files are written first and the base
-    /// commit last, so a crash in between makes the next pull repeat the
-    /// same changes rather than skip them.
+    /// they were pulled at, in one durable batch: the item files and the
+    /// base commit in `kb.toml` land together or not at all.
     pub fn apply_pulled(
         &mut self,
         changes: &[(ItemRef, Option<CanonicalGraph>)],
         head: &str,
     ) -> Result<(), KbError> {
-        let root = self.dir.join(SYNCED);
+        let mut batch = Batch::new(&self.dir);
         for (item, graph) in changes {
-            items::write_synced(&root, item, graph.as_ref())?;
+            let rel = Path::new(SYNCED).join(items::rel_path(item));
+            match graph {
+                Some(g) => batch.put(&rel, g.to_ntriples().into_bytes()),
+                None => batch.remove(&rel),
+            }
+        }
+        let mut config = self.config.clone();
+        config.base_commit = Some(head.to_owned());
+        batch.put_private(Path::new(CONFIG_FILE), config.to_toml().into_bytes());
+        let late = land(batch)?;
+        for (item, graph) in changes {
             match graph {
                 Some(g) => {
                     self.synced.insert(item.clone(), g.clone());
@@ -476,22 +503,27 @@ impl Kb {
                 }
             }
         }
-        let mut config = self.config.clone();
-        config.base_commit = Some(head.to_owned());
-        self.set_config(config)?;
-        let ontology = changes.iter().any(|(i, _)| i.kind == ItemKind::Ontology);
-        for (item, _) in changes {
-            self.refresh_item_graph(item)?;
-        }
-        if ontology {
-            self.rebuild_tbox()?;
-        }
-        Ok(())
+        self.config = config;
+        self.items_changed(changes.iter().map(|(i, _)| i))?;
+        late.map_or(Ok(()), Err)
     }
 
     fn item_changed(&mut self, item: &ItemRef) -> Result<(), KbError> {
-        self.refresh_item_graph(item)?;
-        if item.kind == ItemKind::Ontology {
+        self.items_changed(std::iter::once(item))
+    }
+
+    /// Refreshes the store's graphs of changed items, and the ontology's
+    /// closure once if any of them is an ontology item.
+    fn items_changed<'a>(
+        &mut self,
+        changed: impl Iterator<Item = &'a ItemRef>,
+    ) -> Result<(), KbError> {
+        let mut ontology = false;
+        for item in changed {
+            self.refresh_item_graph(item)?;
+            ontology |= item.kind == ItemKind::Ontology;
+        }
+        if ontology {
             self.rebuild_tbox()?;
         }
         Ok(())
@@ -1501,15 +1533,23 @@ fn unify(pattern: &[Tok; 3], f: Fact, terms: &Interner) -> Option<Vec<(String, T
 }
 
 fn write_config(path: &Path, config: &KbConfig) -> Result<(), KbError> {
-    fsio::write_atomic(path, config.to_toml().as_bytes())?;
     // The file may hold the robot's token.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o600))
-            .map_err(KbError::io(path))?;
+    Ok(fsio::write_atomic_private(
+        path,
+        config.to_toml().as_bytes(),
+    )?)
+}
+
+/// Commits a batch. `Err`: nothing changed. `Ok(Some(e))`: the batch
+/// happened (its journal finishes it at the next commit or open) but could
+/// not be completed now; the caller updates memory to match, then returns
+/// `e`.
+fn land(batch: Batch) -> Result<Option<KbError>, KbError> {
+    match batch.commit() {
+        Ok(()) => Ok(None),
+        Err(e) if e.committed() => Ok(Some(e.into())),
+        Err(e) => Err(e.into()),
     }
-    Ok(())
 }
 
 /// Runs a SELECT over a dataset and collects its solutions.

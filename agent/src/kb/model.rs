@@ -12,7 +12,8 @@
 use super::clock::Profile;
 use super::rules::FactIndex;
 use super::terms::{Fact, Interner};
-use super::{KbError, fsio};
+use super::KbError;
+use crate::fsio;
 use fleetkb_core::ids::{IdError, ItemId};
 use oxigraph::io::{RdfFormat, RdfParser};
 use oxigraph::model::{NamedNode, Term};
@@ -153,7 +154,7 @@ pub(crate) fn write_snapshot(
         text.push_str(&l);
         text.push('\n');
     }
-    fsio::write_atomic(path, text.as_bytes())
+    Ok(fsio::write_atomic(path, text.as_bytes())?)
 }
 
 /// Appends journal records and flushes them to the operating system.

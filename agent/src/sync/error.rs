@@ -45,6 +45,15 @@ pub enum SyncError {
     Kb(#[from] KbError),
 }
 
+impl From<crate::fsio::FsError> for SyncError {
+    fn from(e: crate::fsio::FsError) -> Self {
+        SyncError::Io {
+            path: e.path,
+            source: e.source,
+        }
+    }
+}
+
 impl SyncError {
     /// The hub cannot be reached, or stalled.
     pub fn is_unreachable(&self) -> bool {

@@ -31,8 +31,8 @@ use fleetkb_core::patch::{self, Change, Dataset, Patch};
 use oxigraph::model::GraphName;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use crate::fsio::{self, Batch, remove_durable, write_atomic};
+use std::path::Path;
 use std::time::Duration;
 
 const SYNC_DIR: &str = "sync";
@@ -120,13 +120,14 @@ impl SyncClient {
         if kb.config().base_commit.is_none() {
             self.first_contact(kb)?;
         }
-        self.release_resolved(kb, &dir, &mut held)?;
+        self.release_resolved(kb, &mut held)?;
         let mut pushed = 0;
         let outbox = dir.join(OUTBOX);
         let pending = match read_outbox(&outbox)? {
             Some(p) => Some(p),
             None => build_push(kb, &held)?
                 .map(|p| -> Result<Patch, SyncError> {
+                    // Durable before it is sent: a retry resends these bytes.
                     write_atomic(&outbox, p.to_text().as_bytes())?;
                     Ok(p)
                 })
@@ -158,7 +159,6 @@ impl SyncClient {
                     item,
                 });
             }
-            write_held(&dir, &held)?;
             let held_items: BTreeSet<&str> = held.iter().map(|h| h.item.as_str()).collect();
             // Clear only what is still staged exactly as it was sent: a
             // change staged after the outbox was written stays for later.
@@ -176,8 +176,13 @@ impl SyncClient {
                 })
                 .cloned()
                 .collect();
-            kb.clear_staged(&done)?;
-            remove_durable(&outbox)?;
+            // The held list, the cleared staged files and the outbox's
+            // removal land together: a crash leaves either the outbox (and
+            // the retry answers the same) or none of it.
+            let mut also = Batch::new(kb.dir());
+            held_ops(&mut also, &held)?;
+            also.remove(&Path::new(SYNC_DIR).join(OUTBOX));
+            kb.clear_staged_with(&done, also)?;
         }
         let (pulled, head) = self.pull(kb)?;
         Ok(SyncSummary {
@@ -271,7 +276,6 @@ impl SyncClient {
     fn release_resolved(
         &self,
         kb: &mut Kb,
-        dir: &Path,
         held: &mut Vec<Held>,
     ) -> Result<(), SyncError> {
         if held.is_empty() {
@@ -293,8 +297,9 @@ impl SyncClient {
                 release.push(item);
             }
         }
-        kb.clear_staged(&release)?;
-        write_held(dir, held)?;
+        let mut also = Batch::new(kb.dir());
+        held_ops(&mut also, held)?;
+        kb.clear_staged_with(&release, also)?;
         // Rebuild the synced versions of released items from main: the
         // change that settled them may predate the KB's base.
         if !release.is_empty() {
@@ -411,16 +416,12 @@ fn fresh_id() -> String {
 }
 
 fn read_outbox(path: &Path) -> Result<Option<Patch>, SyncError> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(source) => {
-            return Err(SyncError::Io {
-                path: path.to_owned(),
-                source,
-            });
-        }
+    let Some(data) = fsio::read_if_exists(path)? else {
+        return Ok(None);
     };
+    let text = String::from_utf8(data).map_err(|_| SyncError::Outbox {
+        message: format!("{}: not UTF-8 text", path.display()),
+    })?;
     let patch = Patch::parse(&text).map_err(|e| SyncError::Outbox {
         message: format!("{}: {e}", path.display()),
     })?;
@@ -434,62 +435,25 @@ fn read_outbox(path: &Path) -> Result<Option<Patch>, SyncError> {
 
 fn read_held(dir: &Path) -> Result<Vec<Held>, SyncError> {
     let path = dir.join(HELD);
-    match std::fs::read(&path) {
-        Ok(data) => serde_json::from_slice(&data).map_err(|e| SyncError::Outbox {
+    match fsio::read_if_exists(&path)? {
+        Some(data) => serde_json::from_slice(&data).map_err(|e| SyncError::Outbox {
             message: format!("{}: {e}", path.display()),
         }),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Vec::new()),
-        Err(source) => Err(SyncError::Io { path, source }),
+        None => Ok(Vec::new()),
     }
 }
 
-fn write_held(dir: &Path, held: &[Held]) -> Result<(), SyncError> {
-    let path = dir.join(HELD);
+/// Adds the writing of `sync/held.json` (its removal when nothing is held)
+/// to a batch on the KB folder.
+fn held_ops(batch: &mut Batch, held: &[Held]) -> Result<(), SyncError> {
+    let rel = Path::new(SYNC_DIR).join(HELD);
     if held.is_empty() {
-        return remove_durable(&path);
+        batch.remove(&rel);
+    } else {
+        let data = serde_json::to_vec_pretty(held).map_err(|e| SyncError::Outbox {
+            message: format!("held conflicts: {e}"),
+        })?;
+        batch.put(&rel, data);
     }
-    let data = serde_json::to_vec_pretty(held).expect("held records always serialize");
-    write_atomic(&path, &data)
-}
-
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> SyncError + '_ {
-    move |source| SyncError::Io {
-        path: path.to_owned(),
-        source,
-    }
-}
-
-/// Writes a temporary file, fsyncs it, renames it over `path`, fsyncs the
-/// folder.
-fn write_atomic(path: &Path, data: &[u8]) -> Result<(), SyncError> {
-    let dir: PathBuf = path.parent().unwrap_or(Path::new(".")).to_owned();
-    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp"));
-    let mut file = std::fs::File::create(&tmp).map_err(io(&tmp))?;
-    file.write_all(data).map_err(io(&tmp))?;
-    file.sync_all().map_err(io(&tmp))?;
-    drop(file);
-    std::fs::rename(&tmp, path).map_err(io(path))?;
-    sync_dir(&dir)
-}
-
-fn remove_durable(path: &Path) -> Result<(), SyncError> {
-    match std::fs::remove_file(path) {
-        Ok(()) => sync_dir(path.parent().unwrap_or(Path::new("."))),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(source) => Err(SyncError::Io {
-            path: path.to_owned(),
-            source,
-        }),
-    }
-}
-
-fn sync_dir(dir: &Path) -> Result<(), SyncError> {
-    std::fs::File::open(dir)
-        .and_then(|d| d.sync_all())
-        .map_err(io(dir))
+    Ok(())
 }
