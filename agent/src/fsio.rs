@@ -297,7 +297,7 @@ impl Batch {
     }
 
     /// The journal's bytes: what the commit point makes durable.
-    fn encode(&self) -> Vec<u8> {
+    pub(crate) fn encode(&self) -> Vec<u8> {
         encode(&self.ops)
     }
 
@@ -641,6 +641,32 @@ mod tests {
         assert_eq!(names, ["a/one.nt", "b/c/two.nt", "top.toml"]);
         assert_eq!(got[0].1, b"new one\n");
         assert_eq!(got[1].1, b"two");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_private_put_is_never_readable_by_others() {
+        use std::os::unix::fs::PermissionsExt;
+        let tmp = tempfile::tempdir().expect("temp dir");
+        let root = tmp.path();
+        fs::write(root.join("secret"), b"old").expect("write");
+        fs::set_permissions(root.join("secret"), fs::Permissions::from_mode(0o644))
+            .expect("chmod");
+        // A stray temporary from an earlier crash, readable by all.
+        fs::write(root.join(".secret.tmp"), b"stray").expect("write");
+        let mut b = Batch::new(root);
+        b.put_private(Path::new("secret"), b"token".to_vec());
+        b.commit().expect("commit");
+        let mode = |name: &str| {
+            fs::metadata(root.join(name))
+                .expect("exists")
+                .permissions()
+                .mode()
+                & 0o777
+        };
+        assert_eq!(mode("secret"), 0o600);
+        write_atomic_private(&root.join("other"), b"token").expect("write");
+        assert_eq!(mode("other"), 0o600);
     }
 
     #[test]

@@ -32,6 +32,8 @@ mod model;
 mod rules;
 mod statements;
 mod terms;
+#[cfg(test)]
+mod tests_batch;
 
 pub use categorize::{Discriminant, Found, ResourceKind};
 pub use clock::{Clock, ManualClock, Profile, SystemClock};
@@ -481,17 +483,7 @@ impl Kb {
         changes: &[(ItemRef, Option<CanonicalGraph>)],
         head: &str,
     ) -> Result<(), KbError> {
-        let mut batch = Batch::new(&self.dir);
-        for (item, graph) in changes {
-            let rel = Path::new(SYNCED).join(items::rel_path(item));
-            match graph {
-                Some(g) => batch.put(&rel, g.to_ntriples().into_bytes()),
-                None => batch.remove(&rel),
-            }
-        }
-        let mut config = self.config.clone();
-        config.base_commit = Some(head.to_owned());
-        batch.put_private(Path::new(CONFIG_FILE), config.to_toml().into_bytes());
+        let (batch, config) = self.pulled_batch(changes, head);
         let late = land(batch)?;
         for (item, graph) in changes {
             match graph {
@@ -506,6 +498,26 @@ impl Kb {
         self.config = config;
         self.items_changed(changes.iter().map(|(i, _)| i))?;
         late.map_or(Ok(()), Err)
+    }
+
+    /// The files [`Kb::apply_pulled`] writes, and the configuration after.
+    fn pulled_batch(
+        &self,
+        changes: &[(ItemRef, Option<CanonicalGraph>)],
+        head: &str,
+    ) -> (Batch, KbConfig) {
+        let mut batch = Batch::new(&self.dir);
+        for (item, graph) in changes {
+            let rel = Path::new(SYNCED).join(items::rel_path(item));
+            match graph {
+                Some(g) => batch.put(&rel, g.to_ntriples().into_bytes()),
+                None => batch.remove(&rel),
+            }
+        }
+        let mut config = self.config.clone();
+        config.base_commit = Some(head.to_owned());
+        batch.put_private(Path::new(CONFIG_FILE), config.to_toml().into_bytes());
+        (batch, config)
     }
 
     fn item_changed(&mut self, item: &ItemRef) -> Result<(), KbError> {
