@@ -453,26 +453,7 @@ impl Kb {
     /// Drops staged changes (after the hub accepted them), all in one
     /// durable batch.
     pub fn clear_staged(&mut self, done: &[ItemRef]) -> Result<(), KbError> {
-        self.clear_staged_with(done, Batch::new(&self.dir))
-    }
-
-    /// [`Kb::clear_staged`] in one batch with `also`, more files of the KB
-    /// folder (the sync client's outbox and held list), so that both land
-    /// or neither does.
-    pub(crate) fn clear_staged_with(
-        &mut self,
-        done: &[ItemRef],
-        mut also: Batch,
-    ) -> Result<(), KbError> {
-        for item in done {
-            also.remove(&Path::new(STAGED).join(items::rel_path(item)));
-        }
-        let late = land(also)?;
-        for item in done {
-            self.staged.remove(item);
-        }
-        self.items_changed(done.iter())?;
-        late.map_or(Ok(()), Err)
+        self.land_sync(done, Batch::new(&self.dir), None)
     }
 
     /// Records items pulled from the hub (`None`: deleted) and the commit
@@ -483,8 +464,30 @@ impl Kb {
         changes: &[(ItemRef, Option<CanonicalGraph>)],
         head: &str,
     ) -> Result<(), KbError> {
-        let (batch, config) = self.pulled_batch(changes, head);
+        self.land_sync(&[], Batch::new(&self.dir), Some((changes, head)))
+    }
+
+    /// The end of a sync as one durable batch: drop the staged changes
+    /// `done`, apply `also` (more files of the KB folder: the sync client's
+    /// outbox and held list) and, with `pulled`, record pulled items and
+    /// the new base commit. All of it lands, or none of it.
+    pub(crate) fn land_sync(
+        &mut self,
+        done: &[ItemRef],
+        mut batch: Batch,
+        pulled: Option<(&[(ItemRef, Option<CanonicalGraph>)], &str)>,
+    ) -> Result<(), KbError> {
+        for item in done {
+            batch.remove(&Path::new(STAGED).join(items::rel_path(item)));
+        }
+        let config = pulled.map(|(changes, head)| self.add_pulled(&mut batch, changes, head));
         let late = land(batch)?;
+        // Memory follows the disk, even when the batch committed but could
+        // not be completed now (its journal finishes it later).
+        for item in done {
+            self.staged.remove(item);
+        }
+        let changes = pulled.map_or(&[][..], |(c, _)| c);
         for (item, graph) in changes {
             match graph {
                 Some(g) => {
@@ -495,18 +498,23 @@ impl Kb {
                 }
             }
         }
-        self.config = config;
-        self.items_changed(changes.iter().map(|(i, _)| i))?;
+        if let Some(config) = config {
+            self.config = config;
+        }
+        let touched: BTreeSet<&ItemRef> = done.iter().chain(changes.iter().map(|(i, _)| i)).collect();
+        self.items_changed(touched.into_iter())?;
         late.map_or(Ok(()), Err)
     }
 
-    /// The files [`Kb::apply_pulled`] writes, and the configuration after.
-    fn pulled_batch(
+    /// Adds the files [`Kb::apply_pulled`] writes to `batch`: every pulled
+    /// item, then `kb.toml` with the new base commit; returns that
+    /// configuration.
+    fn add_pulled(
         &self,
+        batch: &mut Batch,
         changes: &[(ItemRef, Option<CanonicalGraph>)],
         head: &str,
-    ) -> (Batch, KbConfig) {
-        let mut batch = Batch::new(&self.dir);
+    ) -> KbConfig {
         for (item, graph) in changes {
             let rel = Path::new(SYNCED).join(items::rel_path(item));
             match graph {
@@ -517,7 +525,7 @@ impl Kb {
         let mut config = self.config.clone();
         config.base_commit = Some(head.to_owned());
         batch.put_private(Path::new(CONFIG_FILE), config.to_toml().into_bytes());
-        (batch, config)
+        config
     }
 
     fn item_changed(&mut self, item: &ItemRef) -> Result<(), KbError> {

@@ -4,7 +4,7 @@
 //! is a clear error.
 //!
 //! The one thing to know: these tests make the journal a crash would leave
-//! from the very batch `apply_pulled` builds (`Kb::pulled_batch`), so they
+//! from the very batch `apply_pulled` builds (`Kb::add_pulled`), so they
 //! check the real files, not a model of them.
 
 use super::*;
@@ -101,7 +101,9 @@ fn case() -> Case {
 impl Case {
     fn journal(&self) -> Vec<u8> {
         let kb = open(&self.dir).expect("open");
-        kb.pulled_batch(&self.pull, &self.head).0.encode()
+        let mut batch = Batch::new(&self.dir);
+        kb.add_pulled(&mut batch, &self.pull, &self.head);
+        batch.encode()
     }
 
     /// The folder after the pull, applied normally in a copy of the KB.

@@ -79,6 +79,16 @@ pub struct Held {
     pub item: String,
 }
 
+/// A pull fetched and computed, not yet applied.
+struct Pulled {
+    /// The items it changes (`None`: deleted).
+    changes: Vec<(ItemRef, Option<CanonicalGraph>)>,
+    /// The fleet's head.
+    head: String,
+    /// Whether there is anything to record (items or a new head).
+    moved: bool,
+}
+
 /// Syncs one knowledge base with its hub.
 #[derive(Debug)]
 pub struct SyncClient {
@@ -122,6 +132,7 @@ impl SyncClient {
         }
         self.release_resolved(kb, &mut held)?;
         let mut pushed = 0;
+        let mut landing = None;
         let outbox = dir.join(OUTBOX);
         let pending = match read_outbox(&outbox)? {
             Some(p) => Some(p),
@@ -177,18 +188,31 @@ impl SyncClient {
                 .cloned()
                 .collect();
             // The held list, the cleared staged files and the outbox's
-            // removal land together: a crash leaves either the outbox (and
-            // the retry answers the same) or none of it.
+            // removal land together (with the pull, below): a crash leaves
+            // either the outbox, whose resend the hub answers the same, or
+            // none of it.
             let mut also = Batch::new(kb.dir());
             held_ops(&mut also, &held)?;
             also.remove(&Path::new(SYNC_DIR).join(OUTBOX));
-            kb.clear_staged_with(&done, also)?;
+            landing = Some((done, also));
         }
-        let (pulled, head) = self.pull(kb)?;
+        // The pull reads only the synced items and the base commit, which
+        // the push's end leaves alone, so both share one batch.
+        let fetched = self.fetch(kb);
+        let (done, also) = landing.unwrap_or_else(|| (Vec::new(), Batch::new(kb.dir())));
+        let pulled = match fetched {
+            Ok(p) => p,
+            Err(e) => {
+                kb.land_sync(&done, also, None)?;
+                return Err(e);
+            }
+        };
+        let apply = pulled.moved.then_some((&pulled.changes[..], pulled.head.as_str()));
+        kb.land_sync(&done, also, apply)?;
         Ok(SyncSummary {
             pushed,
-            pulled,
-            head,
+            pulled: pulled.changes.len(),
+            head: pulled.head,
             conflicts: held.iter().map(|h| h.conflict.clone()).collect(),
         })
     }
@@ -196,6 +220,15 @@ impl SyncClient {
     /// Pulls main into the synced items; returns the items changed and the
     /// new head.
     pub fn pull(&self, kb: &mut Kb) -> Result<(usize, String), SyncError> {
+        let pulled = self.fetch(kb)?;
+        if pulled.moved {
+            kb.apply_pulled(&pulled.changes, &pulled.head)?;
+        }
+        Ok((pulled.changes.len(), pulled.head))
+    }
+
+    /// What a pull brings, not yet applied.
+    fn fetch(&self, kb: &Kb) -> Result<Pulled, SyncError> {
         let since = kb.config().base_commit.clone();
         let text = self.hub.changes(since.as_deref())?;
         let patch = Patch::parse(&text).map_err(|e| SyncError::Garbage {
@@ -235,10 +268,11 @@ impl SyncClient {
             .iter()
             .map(|(g, i)| (i.clone(), new.get(g).cloned()))
             .collect();
-        if since.as_deref() != Some(head.as_str()) || !changes.is_empty() {
-            kb.apply_pulled(&changes, &head)?;
-        }
-        Ok((changes.len(), head))
+        Ok(Pulled {
+            moved: since.as_deref() != Some(head.as_str()) || !changes.is_empty(),
+            changes,
+            head,
+        })
     }
 
     /// Blocks until the hub's event stream announces a commit (Server-Sent
@@ -299,7 +333,7 @@ impl SyncClient {
         }
         let mut also = Batch::new(kb.dir());
         held_ops(&mut also, held)?;
-        kb.clear_staged_with(&release, also)?;
+        kb.land_sync(&release, also, None)?;
         // Rebuild the synced versions of released items from main: the
         // change that settled them may predate the KB's base.
         if !release.is_empty() {
