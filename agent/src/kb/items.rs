@@ -143,10 +143,7 @@ pub(crate) fn write_staged(root: &Path, item: &ItemRef, change: &Staged) -> Resu
         Staged::Put(g) => format!("{PUT_HEADER}\n{}", g.to_ntriples()),
         Staged::Delete => format!("{DELETE_HEADER}\n"),
     };
-    Ok(fsio::write_atomic(
-        &item_path(root, item),
-        text.as_bytes(),
-    )?)
+    Ok(fsio::write_atomic(&item_path(root, item), text.as_bytes())?)
 }
 
 /// Removes a staged change's file.

@@ -73,6 +73,10 @@ const LOCAL_ONTOLOGY: &str = "local/ontology.nt";
 /// [`Kb::tick`]; the incremental rules run on every change regardless.
 pub const FULL_REASONING_INTERVAL_MS: u64 = 2_000;
 
+/// A pull to record: the items it changes (`None`: deleted) and the
+/// commit it was made at.
+pub(crate) type Pulled<'a> = (&'a [(ItemRef, Option<CanonicalGraph>)], &'a str);
+
 /// What a change did to a model, as triples.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct Change {
@@ -475,7 +479,7 @@ impl Kb {
         &mut self,
         done: &[ItemRef],
         mut batch: Batch,
-        pulled: Option<(&[(ItemRef, Option<CanonicalGraph>)], &str)>,
+        pulled: Option<Pulled<'_>>,
     ) -> Result<(), KbError> {
         for item in done {
             batch.remove(&Path::new(STAGED).join(items::rel_path(item)));
@@ -501,7 +505,8 @@ impl Kb {
         if let Some(config) = config {
             self.config = config;
         }
-        let touched: BTreeSet<&ItemRef> = done.iter().chain(changes.iter().map(|(i, _)| i)).collect();
+        let touched: BTreeSet<&ItemRef> =
+            done.iter().chain(changes.iter().map(|(i, _)| i)).collect();
         self.items_changed(touched.into_iter())?;
         late.map_or(Ok(()), Err)
     }

@@ -9,10 +9,10 @@
 //! snapshot on open and when it grows. A journal line torn by a crash (no
 //! final newline) is dropped; any other bad line is a corrupt-file error.
 
+use super::KbError;
 use super::clock::Profile;
 use super::rules::FactIndex;
 use super::terms::{Fact, Interner};
-use super::KbError;
 use crate::fsio;
 use fleetkb_core::ids::{IdError, ItemId};
 use oxigraph::io::{RdfFormat, RdfParser};

@@ -83,7 +83,8 @@ fn case() -> Case {
         .into_iter()
         .map(|(i, g)| (i, Some(g)))
         .collect();
-    kb.apply_pulled(&first, &"a".repeat(40)).expect("first pull");
+    kb.apply_pulled(&first, &"a".repeat(40))
+        .expect("first pull");
     drop(kb);
     let before = tree(&dir);
     let (cup, cup2) = object("cup", "red cup");

@@ -24,6 +24,7 @@ mod error;
 pub use client::{HubClient, PushResult};
 pub use error::SyncError;
 
+use crate::fsio::{self, Batch, remove_durable, write_atomic};
 use crate::kb::{Kb, Staged};
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::{ItemRef, commit_iri, commit_of_iri};
@@ -31,7 +32,6 @@ use fleetkb_core::patch::{self, Change, Dataset, Patch};
 use oxigraph::model::GraphName;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
-use crate::fsio::{self, Batch, remove_durable, write_atomic};
 use std::path::Path;
 use std::time::Duration;
 
@@ -207,7 +207,9 @@ impl SyncClient {
                 return Err(e);
             }
         };
-        let apply = pulled.moved.then_some((&pulled.changes[..], pulled.head.as_str()));
+        let apply = pulled
+            .moved
+            .then_some((&pulled.changes[..], pulled.head.as_str()));
         kb.land_sync(&done, also, apply)?;
         Ok(SyncSummary {
             pushed,
@@ -307,11 +309,7 @@ impl SyncClient {
 
     /// Drops the robot's held version of every item whose conflict the hub
     /// reports resolved; the pull then brings main's decision.
-    fn release_resolved(
-        &self,
-        kb: &mut Kb,
-        held: &mut Vec<Held>,
-    ) -> Result<(), SyncError> {
+    fn release_resolved(&self, kb: &mut Kb, held: &mut Vec<Held>) -> Result<(), SyncError> {
         if held.is_empty() {
             return Ok(());
         }
