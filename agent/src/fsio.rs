@@ -30,10 +30,13 @@
 //! 5. Remove the journal and fsync the root folder.
 //!
 //! The files must be durable before the journal goes (step 4 before 5):
-//! once it is gone nothing can redo them. A journal is replayed only
-//! between a commit point and its removal, and nothing else writes the
-//! batch's files meanwhile, so replaying it (at [`recover`], any number of
-//! times) gives exactly the batch's result.
+//! once it is gone nothing can redo them. A journal exists only between a
+//! commit point and its removal, and nothing else writes the batch's files
+//! meanwhile, so replaying it (at [`recover`], any number of times) gives
+//! exactly the batch's result. A commit that fails after its commit point
+//! leaves its journal; so every single-file write to a file a batch may
+//! touch (staged items, `kb.toml`, the outbox) calls [`recover`] first,
+//! or the later replay would undo that write.
 //!
 //! Cost: four rounds of fsyncs one after the other (journal, root folder,
 //! step 4 all together, root folder again), whatever the batch's size; a

@@ -354,6 +354,7 @@ impl Kb {
 
     /// Replaces the configuration and writes `kb.toml` atomically.
     pub fn set_config(&mut self, config: KbConfig) -> Result<(), KbError> {
+        self.settle()?;
         write_config(&self.dir.join(CONFIG_FILE), &config)?;
         self.syntax.base = config.entity_base.clone();
         self.config = config;
@@ -435,6 +436,7 @@ impl Kb {
             return Err(KbError::InvalidItem { item, violations });
         }
         let change = Staged::Put(graph);
+        self.settle()?;
         items::write_staged(&self.dir.join(STAGED), &item, &change)?;
         self.staged.insert(item.clone(), change);
         self.item_changed(&item)
@@ -444,6 +446,7 @@ impl Kb {
     /// staged put simply loses its staged version. Durable when this returns.
     pub fn stage_delete(&mut self, kind: ItemKind, id: &ItemId) -> Result<(), KbError> {
         let item = ItemRef::new(kind, id.clone());
+        self.settle()?;
         if self.synced.contains_key(&item) {
             items::write_staged(&self.dir.join(STAGED), &item, &Staged::Delete)?;
             self.staged.insert(item.clone(), Staged::Delete);
@@ -509,6 +512,15 @@ impl Kb {
             done.iter().chain(changes.iter().map(|(i, _)| i)).collect();
         self.items_changed(touched.into_iter())?;
         late.map_or(Ok(()), Err)
+    }
+
+    /// Finishes a batch that committed but could not be completed (an I/O
+    /// error after its commit point) before a single-file write to a file
+    /// it may touch, which a later replay would otherwise undo. Without a
+    /// journal this is one failed `open`.
+    fn settle(&self) -> Result<(), KbError> {
+        fsio::recover(&self.dir)?;
+        Ok(())
     }
 
     /// Adds the files [`Kb::apply_pulled`] writes to `batch`: every pulled

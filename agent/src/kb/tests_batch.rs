@@ -255,3 +255,23 @@ fn a_bad_journal_is_a_clear_error_that_names_it() {
     let e = open(&c.dir).expect_err("journal is a folder");
     assert!(e.to_string().contains(".batch.journal"), "{e}");
 }
+
+#[test]
+fn a_single_file_write_finishes_an_unfinished_batch_first() {
+    // A clear that committed but failed halfway (say, a full disk) leaves
+    // its journal; staging the item again must not be undone by its replay.
+    let c = case();
+    let mut kb = open(&c.dir).expect("open");
+    let (cup, g) = object("cup", "blue cup");
+    kb.stage_put(cup.kind, &cup.id, g).expect("stage");
+    let mut unfinished = Batch::new(&c.dir);
+    unfinished.remove(&Path::new(STAGED).join(items::rel_path(&cup)));
+    std::fs::write(c.dir.join(JOURNAL), unfinished.encode()).expect("journal");
+    let (_, g) = object("cup", "green cup");
+    kb.stage_put(cup.kind, &cup.id, g.clone())
+        .expect("stage again");
+    assert!(!c.dir.join(JOURNAL).exists());
+    drop(kb);
+    let kb = open(&c.dir).expect("reopen");
+    assert_eq!(kb.staged().get(&cup), Some(&Staged::Put(g)));
+}

@@ -139,6 +139,9 @@ impl SyncClient {
             None => build_push(kb, &held)?
                 .map(|p| -> Result<Patch, SyncError> {
                     // Durable before it is sent: a retry resends these bytes.
+                    // An unfinished batch that removes the outbox is
+                    // finished first, or its replay would drop this one.
+                    fsio::recover(kb.dir())?;
                     write_atomic(&outbox, p.to_text().as_bytes())?;
                     Ok(p)
                 })
