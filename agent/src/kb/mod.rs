@@ -27,12 +27,13 @@ mod clock;
 mod config;
 mod error;
 mod events;
-mod fsio;
 mod items;
 mod model;
 mod rules;
 mod statements;
 mod terms;
+#[cfg(test)]
+mod tests_batch;
 
 pub use categorize::{Discriminant, Found, ResourceKind};
 pub use clock::{Clock, ManualClock, Profile, SystemClock};
@@ -42,6 +43,7 @@ pub use events::{Binding, Callback, Event, EventKind, SubscriptionId, Trigger};
 pub use items::Staged;
 pub use model::ModelId;
 
+use crate::fsio::{self, Batch};
 use events::Subscription;
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::{ItemId, ItemKind, ItemRef};
@@ -70,6 +72,10 @@ const LOCAL_ONTOLOGY: &str = "local/ontology.nt";
 /// The least time between two full reasoning passes over one model on
 /// [`Kb::tick`]; the incremental rules run on every change regardless.
 pub const FULL_REASONING_INTERVAL_MS: u64 = 2_000;
+
+/// A pull to record: the items it changes (`None`: deleted) and the
+/// commit it was made at.
+pub(crate) type Pulled<'a> = (&'a [(ItemRef, Option<CanonicalGraph>)], &'a str);
 
 /// What a change did to a model, as triples.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -220,7 +226,9 @@ impl Kb {
     }
 
     /// Opens a knowledge base folder; `clock` drives memory profiles.
-    /// Nothing on disk changes when this fails.
+    /// The one write it may make before reading is to finish a batch that
+    /// committed before a crash (or drop one that never committed, see
+    /// `crate::fsio`); beyond that nothing on disk changes when this fails.
     pub fn open(dir: &Path, clock: Arc<dyn Clock>) -> Result<Kb, KbError> {
         std::fs::read_dir(dir).map_err(KbError::io(dir))?;
         let config_path = dir.join(CONFIG_FILE);
@@ -229,6 +237,7 @@ impl Kb {
                 path: dir.to_owned(),
             });
         }
+        fsio::recover(dir)?;
         let text = fsio::read(&config_path)?;
         let text = String::from_utf8(text).map_err(|_| KbError::Config {
             path: config_path.clone(),
@@ -345,6 +354,7 @@ impl Kb {
 
     /// Replaces the configuration and writes `kb.toml` atomically.
     pub fn set_config(&mut self, config: KbConfig) -> Result<(), KbError> {
+        self.settle()?;
         write_config(&self.dir.join(CONFIG_FILE), &config)?;
         self.syntax.base = config.entity_base.clone();
         self.config = config;
@@ -426,6 +436,7 @@ impl Kb {
             return Err(KbError::InvalidItem { item, violations });
         }
         let change = Staged::Put(graph);
+        self.settle()?;
         items::write_staged(&self.dir.join(STAGED), &item, &change)?;
         self.staged.insert(item.clone(), change);
         self.item_changed(&item)
@@ -435,6 +446,7 @@ impl Kb {
     /// staged put simply loses its staged version. Durable when this returns.
     pub fn stage_delete(&mut self, kind: ItemKind, id: &ItemId) -> Result<(), KbError> {
         let item = ItemRef::new(kind, id.clone());
+        self.settle()?;
         if self.synced.contains_key(&item) {
             items::write_staged(&self.dir.join(STAGED), &item, &Staged::Delete)?;
             self.staged.insert(item.clone(), Staged::Delete);
@@ -445,28 +457,45 @@ impl Kb {
         self.item_changed(&item)
     }
 
-    /// Drops staged changes (after the hub accepted them).
+    /// Drops staged changes (after the hub accepted them), all in one
+    /// durable batch.
     pub fn clear_staged(&mut self, done: &[ItemRef]) -> Result<(), KbError> {
-        for item in done {
-            items::remove_staged(&self.dir.join(STAGED), item)?;
-            self.staged.remove(item);
-            self.item_changed(item)?;
-        }
-        Ok(())
+        self.land_sync(done, Batch::new(&self.dir), None)
     }
 
     /// Records items pulled from the hub (`None`: deleted) and the commit
-    /// they were pulled at. Item files are written first and the base
-    /// commit last, so a crash in between makes the next pull repeat the
-    /// same changes rather than skip them.
+    /// they were pulled at, in one durable batch: the item files and the
+    /// base commit in `kb.toml` land together or not at all.
     pub fn apply_pulled(
         &mut self,
         changes: &[(ItemRef, Option<CanonicalGraph>)],
         head: &str,
     ) -> Result<(), KbError> {
-        let root = self.dir.join(SYNCED);
+        self.land_sync(&[], Batch::new(&self.dir), Some((changes, head)))
+    }
+
+    /// The end of a sync as one durable batch: drop the staged changes
+    /// `done`, apply `also` (more files of the KB folder: the sync client's
+    /// outbox and held list) and, with `pulled`, record pulled items and
+    /// the new base commit. All of it lands, or none of it.
+    pub(crate) fn land_sync(
+        &mut self,
+        done: &[ItemRef],
+        mut batch: Batch,
+        pulled: Option<Pulled<'_>>,
+    ) -> Result<(), KbError> {
+        for item in done {
+            batch.remove(&Path::new(STAGED).join(items::rel_path(item)));
+        }
+        let config = pulled.map(|(changes, head)| self.add_pulled(&mut batch, changes, head));
+        let late = land(batch)?;
+        // Memory follows the disk, even when the batch committed but could
+        // not be completed now (its journal finishes it later).
+        for item in done {
+            self.staged.remove(item);
+        }
+        let changes = pulled.map_or(&[][..], |(c, _)| c);
         for (item, graph) in changes {
-            items::write_synced(&root, item, graph.as_ref())?;
             match graph {
                 Some(g) => {
                     self.synced.insert(item.clone(), g.clone());
@@ -476,22 +505,62 @@ impl Kb {
                 }
             }
         }
-        let mut config = self.config.clone();
-        config.base_commit = Some(head.to_owned());
-        self.set_config(config)?;
-        let ontology = changes.iter().any(|(i, _)| i.kind == ItemKind::Ontology);
-        for (item, _) in changes {
-            self.refresh_item_graph(item)?;
+        if let Some(config) = config {
+            self.config = config;
         }
-        if ontology {
-            self.rebuild_tbox()?;
-        }
+        let touched: BTreeSet<&ItemRef> =
+            done.iter().chain(changes.iter().map(|(i, _)| i)).collect();
+        self.items_changed(touched.into_iter())?;
+        late.map_or(Ok(()), Err)
+    }
+
+    /// Finishes a batch that committed but could not be completed (an I/O
+    /// error after its commit point) before a single-file write to a file
+    /// it may touch, which a later replay would otherwise undo. Without a
+    /// journal this is one failed `open`.
+    fn settle(&self) -> Result<(), KbError> {
+        fsio::recover(&self.dir)?;
         Ok(())
     }
 
+    /// Adds the files [`Kb::apply_pulled`] writes to `batch`: every pulled
+    /// item, then `kb.toml` with the new base commit; returns that
+    /// configuration.
+    fn add_pulled(
+        &self,
+        batch: &mut Batch,
+        changes: &[(ItemRef, Option<CanonicalGraph>)],
+        head: &str,
+    ) -> KbConfig {
+        for (item, graph) in changes {
+            let rel = Path::new(SYNCED).join(items::rel_path(item));
+            match graph {
+                Some(g) => batch.put(&rel, g.to_ntriples().into_bytes()),
+                None => batch.remove(&rel),
+            }
+        }
+        let mut config = self.config.clone();
+        config.base_commit = Some(head.to_owned());
+        batch.put_private(Path::new(CONFIG_FILE), config.to_toml().into_bytes());
+        config
+    }
+
     fn item_changed(&mut self, item: &ItemRef) -> Result<(), KbError> {
-        self.refresh_item_graph(item)?;
-        if item.kind == ItemKind::Ontology {
+        self.items_changed(std::iter::once(item))
+    }
+
+    /// Refreshes the store's graphs of changed items, and the ontology's
+    /// closure once if any of them is an ontology item.
+    fn items_changed<'a>(
+        &mut self,
+        changed: impl Iterator<Item = &'a ItemRef>,
+    ) -> Result<(), KbError> {
+        let mut ontology = false;
+        for item in changed {
+            self.refresh_item_graph(item)?;
+            ontology |= item.kind == ItemKind::Ontology;
+        }
+        if ontology {
             self.rebuild_tbox()?;
         }
         Ok(())
@@ -1501,15 +1570,23 @@ fn unify(pattern: &[Tok; 3], f: Fact, terms: &Interner) -> Option<Vec<(String, T
 }
 
 fn write_config(path: &Path, config: &KbConfig) -> Result<(), KbError> {
-    fsio::write_atomic(path, config.to_toml().as_bytes())?;
     // The file may hold the robot's token.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o600))
-            .map_err(KbError::io(path))?;
+    Ok(fsio::write_atomic_private(
+        path,
+        config.to_toml().as_bytes(),
+    )?)
+}
+
+/// Commits a batch. `Err`: nothing changed. `Ok(Some(e))`: the batch
+/// happened (its journal finishes it at the next commit or open) but could
+/// not be completed now; the caller updates memory to match, then returns
+/// `e`.
+fn land(batch: Batch) -> Result<Option<KbError>, KbError> {
+    match batch.commit() {
+        Ok(()) => Ok(None),
+        Err(e) if e.committed() => Ok(Some(e.into())),
+        Err(e) => Err(e.into()),
     }
-    Ok(())
 }
 
 /// Runs a SELECT over a dataset and collects its solutions.

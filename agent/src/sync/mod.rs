@@ -24,6 +24,7 @@ mod error;
 pub use client::{ConflictReason, ConflictSummary, HubClient, PushResult, Resolution, Row};
 pub use error::SyncError;
 
+use crate::fsio::{self, Batch, remove_durable, write_atomic};
 use crate::kb::{Kb, Staged};
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::{ItemRef, commit_iri, commit_of_iri};
@@ -31,8 +32,7 @@ use fleetkb_core::patch::{self, Change, Dataset, Patch};
 use oxigraph::model::GraphName;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Duration;
 
 const SYNC_DIR: &str = "sync";
@@ -79,6 +79,16 @@ pub struct Held {
     pub item: String,
 }
 
+/// A pull fetched and computed, not yet applied.
+struct Pulled {
+    /// The items it changes (`None`: deleted).
+    changes: Vec<(ItemRef, Option<CanonicalGraph>)>,
+    /// The fleet's head.
+    head: String,
+    /// Whether there is anything to record (items or a new head).
+    moved: bool,
+}
+
 /// Syncs one knowledge base with its hub.
 #[derive(Debug)]
 pub struct SyncClient {
@@ -121,13 +131,18 @@ impl SyncClient {
         if kb.config().base_commit.is_none() {
             first_pull = self.first_contact(kb)?;
         }
-        self.release_resolved(kb, &dir, &mut held)?;
+        self.release_resolved(kb, &mut held)?;
         let mut pushed = 0;
+        let mut landing = None;
         let outbox = dir.join(OUTBOX);
         let pending = match read_outbox(&outbox)? {
             Some(p) => Some(p),
             None => build_push(kb, &held)?
                 .map(|p| -> Result<Patch, SyncError> {
+                    // Durable before it is sent: a retry resends these bytes.
+                    // An unfinished batch that removes the outbox is
+                    // finished first, or its replay would drop this one.
+                    fsio::recover(kb.dir())?;
                     write_atomic(&outbox, p.to_text().as_bytes())?;
                     Ok(p)
                 })
@@ -159,7 +174,6 @@ impl SyncClient {
                     item,
                 });
             }
-            write_held(&dir, &held)?;
             let held_items: BTreeSet<&str> = held.iter().map(|h| h.item.as_str()).collect();
             // Clear only what is still staged exactly as it was sent: a
             // change staged after the outbox was written stays for later.
@@ -177,14 +191,34 @@ impl SyncClient {
                 })
                 .cloned()
                 .collect();
-            kb.clear_staged(&done)?;
-            remove_durable(&outbox)?;
+            // The held list, the cleared staged files and the outbox's
+            // removal land together (with the pull, below): a crash leaves
+            // either the outbox, whose resend the hub answers the same, or
+            // none of it.
+            let mut also = Batch::new(kb.dir());
+            held_ops(&mut also, &held)?;
+            also.remove(&Path::new(SYNC_DIR).join(OUTBOX));
+            landing = Some((done, also));
         }
-        let (pulled, head) = self.pull(kb)?;
+        // The pull reads only the synced items and the base commit, which
+        // the push's end leaves alone, so both share one batch.
+        let fetched = self.fetch(kb);
+        let (done, also) = landing.unwrap_or_else(|| (Vec::new(), Batch::new(kb.dir())));
+        let pulled = match fetched {
+            Ok(p) => p,
+            Err(e) => {
+                kb.land_sync(&done, also, None)?;
+                return Err(e);
+            }
+        };
+        let apply = pulled
+            .moved
+            .then_some((&pulled.changes[..], pulled.head.as_str()));
+        kb.land_sync(&done, also, apply)?;
         Ok(SyncSummary {
             pushed,
-            pulled: first_pull + pulled,
-            head,
+            pulled: first_pull + pulled.changes.len(),
+            head: pulled.head,
             conflicts: held.iter().map(|h| h.conflict.clone()).collect(),
         })
     }
@@ -192,6 +226,15 @@ impl SyncClient {
     /// Pulls main into the synced items; returns the items changed and the
     /// new head.
     pub fn pull(&self, kb: &mut Kb) -> Result<(usize, String), SyncError> {
+        let pulled = self.fetch(kb)?;
+        if pulled.moved {
+            kb.apply_pulled(&pulled.changes, &pulled.head)?;
+        }
+        Ok((pulled.changes.len(), pulled.head))
+    }
+
+    /// What a pull brings, not yet applied.
+    fn fetch(&self, kb: &Kb) -> Result<Pulled, SyncError> {
         let since = kb.config().base_commit.clone();
         let text = self.hub.changes(since.as_deref())?;
         let patch = Patch::parse(&text).map_err(|e| SyncError::Garbage {
@@ -231,10 +274,11 @@ impl SyncClient {
             .iter()
             .map(|(g, i)| (i.clone(), new.get(g).cloned()))
             .collect();
-        if since.as_deref() != Some(head.as_str()) || !changes.is_empty() {
-            kb.apply_pulled(&changes, &head)?;
-        }
-        Ok((changes.len(), head))
+        Ok(Pulled {
+            moved: since.as_deref() != Some(head.as_str()) || !changes.is_empty(),
+            changes,
+            head,
+        })
     }
 
     /// Blocks until the hub's event stream announces a commit (Server-Sent
@@ -268,12 +312,7 @@ impl SyncClient {
 
     /// Drops the robot's held version of every item whose conflict the hub
     /// reports resolved; the pull then brings main's decision.
-    fn release_resolved(
-        &self,
-        kb: &mut Kb,
-        dir: &Path,
-        held: &mut Vec<Held>,
-    ) -> Result<(), SyncError> {
+    fn release_resolved(&self, kb: &mut Kb, held: &mut Vec<Held>) -> Result<(), SyncError> {
         if held.is_empty() {
             return Ok(());
         }
@@ -293,8 +332,9 @@ impl SyncClient {
                 release.push(item);
             }
         }
-        kb.clear_staged(&release)?;
-        write_held(dir, held)?;
+        let mut also = Batch::new(kb.dir());
+        held_ops(&mut also, held)?;
+        kb.land_sync(&release, also, None)?;
         // Rebuild the synced versions of released items from main: the
         // change that settled them may predate the KB's base.
         if !release.is_empty() {
@@ -411,16 +451,12 @@ fn fresh_id() -> String {
 }
 
 fn read_outbox(path: &Path) -> Result<Option<Patch>, SyncError> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(source) => {
-            return Err(SyncError::Io {
-                path: path.to_owned(),
-                source,
-            });
-        }
+    let Some(data) = fsio::read_if_exists(path)? else {
+        return Ok(None);
     };
+    let text = String::from_utf8(data).map_err(|_| SyncError::Outbox {
+        message: format!("{}: not UTF-8 text", path.display()),
+    })?;
     let patch = Patch::parse(&text).map_err(|e| SyncError::Outbox {
         message: format!("{}: {e}", path.display()),
     })?;
@@ -434,62 +470,25 @@ fn read_outbox(path: &Path) -> Result<Option<Patch>, SyncError> {
 
 fn read_held(dir: &Path) -> Result<Vec<Held>, SyncError> {
     let path = dir.join(HELD);
-    match std::fs::read(&path) {
-        Ok(data) => serde_json::from_slice(&data).map_err(|e| SyncError::Outbox {
+    match fsio::read_if_exists(&path)? {
+        Some(data) => serde_json::from_slice(&data).map_err(|e| SyncError::Outbox {
             message: format!("{}: {e}", path.display()),
         }),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Vec::new()),
-        Err(source) => Err(SyncError::Io { path, source }),
+        None => Ok(Vec::new()),
     }
 }
 
-fn write_held(dir: &Path, held: &[Held]) -> Result<(), SyncError> {
-    let path = dir.join(HELD);
+/// Adds the writing of `sync/held.json` (its removal when nothing is held)
+/// to a batch on the KB folder.
+fn held_ops(batch: &mut Batch, held: &[Held]) -> Result<(), SyncError> {
+    let rel = Path::new(SYNC_DIR).join(HELD);
     if held.is_empty() {
-        return remove_durable(&path);
+        batch.remove(&rel);
+    } else {
+        let data = serde_json::to_vec_pretty(held).map_err(|e| SyncError::Outbox {
+            message: format!("held conflicts: {e}"),
+        })?;
+        batch.put(&rel, data);
     }
-    let data = serde_json::to_vec_pretty(held).expect("held records always serialize");
-    write_atomic(&path, &data)
-}
-
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> SyncError + '_ {
-    move |source| SyncError::Io {
-        path: path.to_owned(),
-        source,
-    }
-}
-
-/// Writes a temporary file, fsyncs it, renames it over `path`, fsyncs the
-/// folder.
-fn write_atomic(path: &Path, data: &[u8]) -> Result<(), SyncError> {
-    let dir: PathBuf = path.parent().unwrap_or(Path::new(".")).to_owned();
-    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp"));
-    let mut file = std::fs::File::create(&tmp).map_err(io(&tmp))?;
-    file.write_all(data).map_err(io(&tmp))?;
-    file.sync_all().map_err(io(&tmp))?;
-    drop(file);
-    std::fs::rename(&tmp, path).map_err(io(path))?;
-    sync_dir(&dir)
-}
-
-fn remove_durable(path: &Path) -> Result<(), SyncError> {
-    match std::fs::remove_file(path) {
-        Ok(()) => sync_dir(path.parent().unwrap_or(Path::new("."))),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(source) => Err(SyncError::Io {
-            path: path.to_owned(),
-            source,
-        }),
-    }
-}
-
-fn sync_dir(dir: &Path) -> Result<(), SyncError> {
-    std::fs::File::open(dir)
-        .and_then(|d| d.sync_all())
-        .map_err(io(dir))
+    Ok(())
 }
