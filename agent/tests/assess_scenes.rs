@@ -194,6 +194,23 @@ fn reach_edges_mounted_robot_and_people() {
 }
 
 #[test]
+fn reach_edges_of_a_humanoid_arm() {
+    // iCub on a stand (base at waist height), reaching with torso and right
+    // arm (robots/icub/profile.toml): close in front and to its left yes;
+    // 60 cm ahead, above its head or across the room no.
+    check(
+        "edges_reach_icub",
+        &[
+            ("icub", "icub", "canReach", "front_cube", true),
+            ("icub", "icub", "canReach", "left_cube", true),
+            ("icub", "icub", "canReach", "beyond_cube", false),
+            ("icub", "icub", "canReach", "overhead_cube", false),
+            ("icub", "icub", "canReach", "far_cube", false),
+        ],
+    );
+}
+
+#[test]
 fn every_agent_states_visibility_of_every_object_exactly_once() {
     for name in [
         "moving_to_london",
@@ -201,6 +218,7 @@ fn every_agent_states_visibility_of_every_object_exactly_once() {
         "dinner_service",
         "edges_sight",
         "edges_reach",
+        "edges_reach_icub",
     ] {
         let (_, lines) = fixture(name);
         let text = std::fs::read_to_string(format!(
