@@ -1,6 +1,8 @@
 //! Hub benchmark: durable push throughput and latency at 1, 16 and 64
 //! concurrent robots, `changes?since` cost on a small and a large fleet, and
 //! restart time of a large fleet. Prints figures and ratios from one run.
+//! `--packs` instead measures reads, restart and `git clone` against the
+//! number of pushes a fleet has taken one batch (one pack) at a time.
 //!
 //! Pushes go through `Fleet::push` (the same path as `POST /changes` after
 //! parsing) with real fsyncs on a temporary folder. `--smoke` shrinks every
@@ -216,6 +218,164 @@ async fn large(triples: usize, rounds: usize) -> (Duration, Duration) {
     (best, restart)
 }
 
+/// Items the `--packs` pushes cycle over, so that trees stay small and the
+/// pack count, not the fleet's size, is what grows.
+const SLOTS: usize = 200;
+
+/// Push `n` of the `--packs` scenario: slot `n % SLOTS` replaced by a new
+/// 8-triple experience (its previous content deleted).
+fn slot_push(n: usize) -> Vec<Change> {
+    let slot = n % SLOTS;
+    let graph = NamedNode::new(format!("{BASE}experiences/slot-{slot}")).expect("iri");
+    let regraph = |changes: Vec<Change>, op: Op| -> Vec<Change> {
+        changes
+            .into_iter()
+            .map(|c| Change {
+                op,
+                quad: Quad::new(
+                    c.quad.subject,
+                    c.quad.predicate,
+                    c.quad.object,
+                    GraphName::NamedNode(graph.clone()),
+                ),
+            })
+            .collect()
+    };
+    let mut out = Vec::new();
+    if n >= SLOTS {
+        out.extend(regraph(experience("r0", n - SLOTS, 8), Op::Delete));
+    }
+    out.extend(regraph(experience("r0", n, 8), Op::Add));
+    out
+}
+
+fn pack_count(repo: &std::path::Path) -> usize {
+    std::fs::read_dir(repo.join("objects/pack"))
+        .map(|d| {
+            d.filter_map(Result::ok)
+                .filter(|e| e.file_name().to_string_lossy().ends_with(".idx"))
+                .count()
+        })
+        .unwrap_or(0)
+}
+
+/// Figures of one `--packs` run.
+struct PackFigures {
+    pushes: usize,
+    packs: usize,
+    push_s: f64,
+    head_reads: Duration,
+    old_reads: Duration,
+    restart: Duration,
+    clone: Duration,
+}
+
+/// `pushes` sequential single-item pushes (each its own batch and pack),
+/// then: `reads` items read through `Fleet::item` at main (the path of
+/// `GET /items/...`) and at commits spread over the history (`?commit=`)
+/// on a freshly opened fleet, the time of that `Fleet::open`, and `git
+/// clone --no-local` of the repository.
+async fn packs_run(pushes: usize, reads: usize) -> PackFigures {
+    let s = setup(1);
+    let (fleet, tokens) = open(&s);
+    let caller = tokens.lookup("tok-r0").expect("member").clone();
+    let mut prev = fleet.head().expect("root");
+    let mut commits = Vec::with_capacity(pushes);
+    let started = Instant::now();
+    for n in 0..pushes {
+        let out = fleet
+            .push(&caller, format!("urn:packs:{n}"), prev, slot_push(n))
+            .await
+            .expect("push");
+        prev = fleet.known_commit(&out.head).expect("head");
+        commits.push(prev);
+    }
+    let push_s = started.elapsed().as_secs_f64();
+    let path = fleet.path().to_owned();
+    fleet.shutdown();
+    drop(fleet);
+    let packs = pack_count(&path);
+    let t = Instant::now();
+    let (fleet, _) = open(&s);
+    let restart = t.elapsed();
+    assert_eq!(fleet.head(), Some(prev));
+    let base = fleet.config.graph_base.clone();
+    let slot_item = |n: usize| {
+        base.item_of_graph(&format!("{BASE}experiences/slot-{}", n % SLOTS))
+            .expect("item")
+    };
+    let t = Instant::now();
+    for k in 0..reads {
+        let item = slot_item(k);
+        fleet.item(&item, None).expect("read at main");
+    }
+    let head_reads = t.elapsed();
+    let t = Instant::now();
+    for k in 0..reads {
+        let n = k * pushes / reads;
+        fleet
+            .item(&slot_item(n), Some(commits[n]))
+            .expect("read at an old commit");
+    }
+    let old_reads = t.elapsed();
+    fleet.shutdown();
+    drop(fleet);
+    let clone_dir = tempfile::tempdir().expect("temp dir");
+    let t = Instant::now();
+    let status = std::process::Command::new("git")
+        .args(["clone", "--quiet", "--bare", "--no-local"])
+        .arg(&path)
+        .arg(clone_dir.path().join("c.git"))
+        .env("GIT_CONFIG_GLOBAL", "/dev/null")
+        .env("GIT_CONFIG_NOSYSTEM", "1")
+        .status();
+    let clone = t.elapsed();
+    let clone = match status {
+        Ok(st) if st.success() => clone,
+        _ => Duration::ZERO,
+    };
+    PackFigures {
+        pushes,
+        packs,
+        push_s,
+        head_reads,
+        old_reads,
+        restart,
+        clone,
+    }
+}
+
+async fn packs_bench(smoke: bool) {
+    let sizes: &[usize] = if smoke { &[10, 40] } else { &[100, 1_000, 10_000] };
+    let reads = if smoke { 10 } else { 200 };
+    println!(
+        "reads, restart and clone vs pack count ({reads} item reads; ratios to the first row):"
+    );
+    let mut first: Option<PackFigures> = None;
+    for &n in sizes {
+        let f = packs_run(n, reads).await;
+        let b = first.as_ref().unwrap_or(&f);
+        let ratio = |a: Duration, b: Duration| a.as_secs_f64() / b.as_secs_f64().max(1e-9);
+        println!(
+            "  {:>6} pushes {:>6} packs | pushes {:>6.0}/s | {reads} reads at main {:>8.2} ms ({:>5.1}x) | at old commits {:>8.2} ms ({:>5.1}x) | restart {:>8.3} s ({:>5.1}x) | git clone {:>7.3} s ({:>5.1}x)",
+            f.pushes,
+            f.packs,
+            f.pushes as f64 / f.push_s,
+            f.head_reads.as_secs_f64() * 1e3,
+            ratio(f.head_reads, b.head_reads),
+            f.old_reads.as_secs_f64() * 1e3,
+            ratio(f.old_reads, b.old_reads),
+            f.restart.as_secs_f64(),
+            ratio(f.restart, b.restart),
+            f.clone.as_secs_f64(),
+            ratio(f.clone, b.clone),
+        );
+        if first.is_none() {
+            first = Some(f);
+        }
+    }
+}
+
 fn main() {
     let smoke = std::env::args().any(|a| a == "--smoke");
     let runtime = tokio::runtime::Builder::new_multi_thread()
@@ -223,6 +383,10 @@ fn main() {
         .build()
         .expect("runtime");
     runtime.block_on(async {
+        if std::env::args().any(|a| a == "--packs") {
+            packs_bench(smoke).await;
+            return;
+        }
         let only_pushes = std::env::args().any(|a| a == "--pushes");
         let only_restart = std::env::args().any(|a| a == "--restart");
         let levels: &[(usize, usize)] = if only_restart { &[] } else if only_pushes { &[(64, 30)] } else if smoke { &[(1, 5), (4, 5)] } else { &[(1, 200), (16, 60), (64, 30)] };
