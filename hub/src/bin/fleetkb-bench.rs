@@ -306,7 +306,7 @@ async fn packs_run(pushes: usize, reads: usize) -> PackFigures {
     };
     let t = Instant::now();
     for k in 0..reads {
-        let item = slot_item(k);
+        let item = slot_item(k % pushes.min(SLOTS));
         fleet.item(&item, None).expect("read at main");
     }
     let head_reads = t.elapsed();
