@@ -120,7 +120,11 @@ pub struct Fleet {
     path: PathBuf,
     pub(crate) index: RwLock<Index>,
     pub(crate) store: Store,
-    readers: Mutex<Vec<Repository>>,
+    /// Reader handles, with the pack generation they were opened in.
+    readers: Mutex<Vec<(u64, Repository)>>,
+    /// Bumped by the writer after a repack: older handles hold removed
+    /// packs open, so they are dropped rather than pooled again.
+    pack_generation: std::sync::atomic::AtomicU64,
     jobs: Mutex<Option<mpsc::Sender<Job>>>,
     writer: Mutex<Option<std::thread::JoinHandle<()>>>,
     pub(crate) events: tokio::sync::broadcast::Sender<Event>,
@@ -204,7 +208,8 @@ impl Fleet {
             path,
             index: RwLock::new(index),
             store,
-            readers: Mutex::new(vec![repo]),
+            readers: Mutex::new(vec![(0, repo)]),
+            pack_generation: std::sync::atomic::AtomicU64::new(0),
             jobs: Mutex::new(Some(tx)),
             writer: Mutex::new(None),
             events,
@@ -262,16 +267,26 @@ impl Fleet {
         &self,
         f: impl FnOnce(&Repository) -> Result<R, FleetError>,
     ) -> Result<R, FleetError> {
+        use std::sync::atomic::Ordering;
+        let generation = self.pack_generation.load(Ordering::Acquire);
         let repo = match lock(&self.readers).pop() {
-            Some(r) => r,
-            None => repo::open(&self.path)?,
+            Some((g, r)) if g == generation => r,
+            _ => repo::open(&self.path)?,
         };
         let out = f(&repo);
         let mut pool = lock(&self.readers);
-        if pool.len() < 8 {
-            pool.push(repo);
+        if pool.len() < 8 && self.pack_generation.load(Ordering::Acquire) == generation {
+            pool.push((generation, repo));
         }
         out
+    }
+
+    /// Called by the writer after a repack removed packs: pooled reader
+    /// handles are dropped (they keep the removed files open).
+    pub(crate) fn packs_replaced(&self) {
+        self.pack_generation
+            .fetch_add(1, std::sync::atomic::Ordering::AcqRel);
+        lock(&self.readers).clear();
     }
 
     /// Parses a commit id the index knows (main or an ancestor of it).

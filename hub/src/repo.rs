@@ -9,6 +9,17 @@
 //! `packed-refs`, never as loose files, so one rename publishes a whole
 //! batch of ref moves atomically, and a crash at any point leaves either the
 //! old refs or the new ones, each pointing at objects that are on disk.
+//!
+//! Every batch adds a pack, so the writer folds packs together
+//! ([`RepoWriter::repack_if_needed`], above [`REPACK_THRESHOLD`] packs).
+//! Its invariants: every object stays reachable at every instant (the new
+//! pack and its index are fsynced, renamed and the folder fsynced before any
+//! old pack is removed, index first); a crash at any point leaves a valid
+//! repository (at worst a duplicate pack, folded by the next repack, or an
+//! unindexed pack file, which nothing reads and the next repack removes);
+//! refs are not touched, so no acknowledged push is lost. Readers with their
+//! own handles never fail a lookup: libgit2 re-scans the pack folder on a
+//! miss, and a pack it has open stays readable after its unlink.
 
 use git2::{ObjectType, Oid, Repository, Signature, Time};
 use std::collections::{BTreeMap, HashMap, VecDeque};
@@ -349,6 +360,11 @@ impl TreeCache {
 /// as deltas against its first version in the pack.
 pub struct RepoWriter<'r> {
     repo: &'r Repository,
+    /// A handle opened after the last repack: `repo` keeps the removed
+    /// packs open (and their disk space held), so reads go through this.
+    fresh: Option<Repository>,
+    /// Packs in the folder (index files), counted at start and kept since.
+    packs: usize,
     path: PathBuf,
     /// Objects created since the last flush, in creation order.
     pending: Vec<Pending>,
@@ -376,18 +392,22 @@ enum Edit<'a> {
 impl<'r> RepoWriter<'r> {
     /// A writer over `repo`.
     pub fn new(repo: &'r Repository) -> Result<Self, RepoError> {
+        let path = repo.path().to_owned();
+        let packs = list_packs(&path.join("objects").join("pack"))?.len();
         Ok(RepoWriter {
             repo,
-            path: repo.path().to_owned(),
+            fresh: None,
+            packs,
+            path,
             pending: Vec::new(),
             by_id: HashMap::new(),
             trees: TreeCache::default(),
         })
     }
 
-    /// The repository.
+    /// The repository (a handle that sees the packs as they are now).
     pub fn repo(&self) -> &Repository {
-        self.repo
+        self.fresh.as_ref().unwrap_or(self.repo)
     }
 
     fn add(&mut self, kind: Kind, data: Arc<[u8]>, folder: Option<String>) -> Oid {
@@ -413,7 +433,7 @@ impl<'r> RepoWriter<'r> {
     pub fn read_blob(&self, id: Oid) -> Result<Vec<u8>, RepoError> {
         match self.by_id.get(&id) {
             Some(i) => Ok(self.pending[*i].data.to_vec()),
-            None => read_blob(self.repo, id),
+            None => read_blob(self.repo(), id),
         }
     }
 
@@ -438,7 +458,7 @@ impl<'r> RepoWriter<'r> {
         let bytes: Arc<[u8]> = match self.by_id.get(&id) {
             Some(i) => Arc::clone(&self.pending[*i].data),
             None => {
-                let odb = self.repo.odb()?;
+                let odb = self.repo().odb()?;
                 let object = odb.read(id)?;
                 if object.kind() != ObjectType::Tree {
                     return Err(self.damaged(format!("{id} is not a tree")));
@@ -690,7 +710,420 @@ impl<'r> RepoWriter<'r> {
         sync_dir(&dir)?;
         self.pending.clear();
         self.by_id.clear();
+        self.packs += 1;
         Ok(())
+    }
+
+    /// Packs in the repository, as this writer counts them.
+    pub fn pack_count(&self) -> usize {
+        self.packs
+    }
+
+    /// Folds packs together when there are more than `threshold` of them;
+    /// call between batches (objects made since the last flush are not in
+    /// any pack yet, so nothing happens while there are some).
+    pub fn repack_if_needed(&mut self, threshold: usize) -> Result<Option<RepackStats>, RepoError> {
+        if self.packs <= threshold || !self.pending.is_empty() {
+            return Ok(None);
+        }
+        self.repack(RepackStop::Done).map(Some)
+    }
+
+    /// Folds the small packs (all of them but a geometric run of large ones)
+    /// into one new pack, durably, then removes them. Entries are copied as
+    /// they are stored (deltas keep their base, at its new place), so a
+    /// repack costs a copy of the folded bytes, not a recompression.
+    /// `stop` ends it early, as a crash would (for tests).
+    fn repack(&mut self, stop: RepackStop) -> Result<RepackStats, RepoError> {
+        let started = std::time::Instant::now();
+        let dir = self.path.join("objects").join("pack");
+        let mut packs = list_packs(&dir)?;
+        // Leftovers of an interrupted write or repack: unindexed, unread.
+        for orphan in orphan_files(&dir)? {
+            std::fs::remove_file(&orphan).map_err(io_err(&orphan))?;
+        }
+        let fold = packs_to_fold(&mut packs);
+        let mut indexes = Vec::with_capacity(fold.len());
+        let mut unique: HashMap<Oid, ()> = HashMap::new();
+        for p in &fold {
+            let idx = read_pack_index(&p.idx)?;
+            for (id, _, _) in &idx {
+                unique.insert(*id, ());
+            }
+            indexes.push(idx);
+        }
+        let count = u32::try_from(unique.len())
+            .map_err(|_| self.damaged("too many objects to repack".into()))?;
+        drop(unique);
+        let tmp_pack = dir.join("tmp_repack.pack");
+        let mut out = PackOut::create(&tmp_pack)?;
+        let mut header = Vec::with_capacity(12);
+        header.extend_from_slice(b"PACK");
+        header.extend_from_slice(&2u32.to_be_bytes());
+        header.extend_from_slice(&count.to_be_bytes());
+        out.write(&header)?;
+        // Per object written: its offset in the new pack and delta depth.
+        let mut written: HashMap<Oid, (u64, u32)> = HashMap::with_capacity(count as usize);
+        let mut index: Vec<(Oid, u32, u64)> = Vec::with_capacity(count as usize);
+        let mut entry = Vec::new();
+        for (p, idx) in fold.iter().zip(indexes) {
+            self.copy_pack(p, idx, &mut out, &mut written, &mut index, &mut entry)?;
+        }
+        if index.len() != count as usize {
+            return Err(self.damaged(format!("repack wrote {} objects of {count}", index.len())));
+        }
+        let (checksum, bytes) = out.finish()?;
+        let idx_bytes = pack_index(&mut index, &checksum);
+        let name = crate::config::hex(&checksum);
+        let tmp_idx = dir.join("tmp_repack.idx");
+        {
+            let mut f = File::create(&tmp_idx).map_err(io_err(&tmp_idx))?;
+            f.write_all(&idx_bytes).map_err(io_err(&tmp_idx))?;
+            f.sync_all().map_err(io_err(&tmp_idx))?;
+        }
+        if stop == RepackStop::BeforeRename {
+            return Ok(RepackStats::default());
+        }
+        let new_pack = dir.join(format!("pack-{name}.pack"));
+        std::fs::rename(&tmp_pack, &new_pack).map_err(io_err(&new_pack))?;
+        if stop == RepackStop::BetweenRenames {
+            return Ok(RepackStats::default());
+        }
+        let new_idx = dir.join(format!("pack-{name}.idx"));
+        std::fs::rename(&tmp_idx, &new_idx).map_err(io_err(&new_idx))?;
+        // The new pack is durable before any old one goes.
+        sync_dir(&dir)?;
+        let mut removed = 0;
+        for p in &fold {
+            if p.pack == new_pack {
+                continue;
+            }
+            if stop == RepackStop::MidRemoval && removed * 2 >= fold.len() {
+                return Ok(RepackStats::default());
+            }
+            // The index first: a reader that has not loaded it never sees
+            // the pack; one that has either has the pack open or skips it.
+            for f in [&p.idx, &p.pack] {
+                std::fs::remove_file(f).map_err(io_err(f))?;
+            }
+            removed += 1;
+        }
+        sync_dir(&dir)?;
+        self.packs = list_packs(&dir)?.len();
+        self.fresh = Some(Repository::open_bare(&self.path)?);
+        Ok(RepackStats {
+            folded: fold.len(),
+            objects: count as usize,
+            bytes,
+            packs_after: self.packs,
+            elapsed: started.elapsed(),
+        })
+    }
+
+    /// Copies one pack's entries into the new pack, skipping objects it
+    /// already has and re-pointing each delta at its base's new offset.
+    fn copy_pack(
+        &self,
+        p: &PackFiles,
+        mut idx: Vec<(Oid, u32, u64)>,
+        out: &mut PackOut,
+        written: &mut HashMap<Oid, (u64, u32)>,
+        index: &mut Vec<(Oid, u32, u64)>,
+        entry: &mut Vec<u8>,
+    ) -> Result<(), RepoError> {
+        use std::io::Read;
+        idx.sort_unstable_by_key(|e| e.2);
+        let file = File::open(&p.pack).map_err(io_err(&p.pack))?;
+        let len = file.metadata().map_err(io_err(&p.pack))?.len();
+        let mut r = std::io::BufReader::with_capacity(1 << 20, file);
+        let mut head = [0u8; 12];
+        r.read_exact(&mut head).map_err(io_err(&p.pack))?;
+        let damaged = |m: String| RepoError::Damaged {
+            path: p.pack.clone(),
+            message: m,
+        };
+        if &head[..4] != b"PACK"
+            || u32::from_be_bytes([head[8], head[9], head[10], head[11]]) as usize != idx.len()
+        {
+            return Err(damaged("pack header does not match its index".into()));
+        }
+        let at_offset: HashMap<u64, Oid> = idx.iter().map(|(id, _, off)| (*off, *id)).collect();
+        let mut pos = 12u64;
+        for (i, (id, crc, off)) in idx.iter().enumerate() {
+            let end = idx.get(i + 1).map_or(len.saturating_sub(20), |e| e.2);
+            if *off != pos || end <= *off {
+                return Err(damaged(format!(
+                    "entry {id} at {off} is not where expected"
+                )));
+            }
+            entry.resize((end - off) as usize, 0);
+            r.read_exact(entry).map_err(io_err(&p.pack))?;
+            pos = end;
+            if crc32(entry) != *crc {
+                return Err(damaged(format!("entry {id} fails its CRC")));
+            }
+            if written.contains_key(id) {
+                continue;
+            }
+            let start = out.pos;
+            let (kind, header_len) =
+                entry_header(entry).ok_or_else(|| damaged(format!("entry {id} has no header")))?;
+            if (1..=4).contains(&kind) {
+                // A whole object: copied byte for byte, CRC unchanged.
+                out.write(entry)?;
+                index.push((*id, *crc, start));
+                written.insert(*id, (start, 0));
+                continue;
+            }
+            if kind == 6 {
+                let (ofs, ofs_len) = ofs_delta_base(&entry[header_len..])
+                    .ok_or_else(|| damaged(format!("entry {id} has a bad delta offset")))?;
+                let base = off
+                    .checked_sub(ofs)
+                    .and_then(|b| at_offset.get(&b))
+                    .and_then(|b| written.get(b));
+                if let Some(&(base_at, base_depth)) = base
+                    && base_depth < MAX_DELTA_DEPTH
+                {
+                    let mut head = entry[..header_len].to_vec();
+                    ofs_delta_offset(&mut head, start - base_at);
+                    let data = &entry[header_len + ofs_len..];
+                    out.write(&head)?;
+                    out.write(data)?;
+                    index.push((*id, crc32_continue(crc32(&head), data), start));
+                    written.insert(*id, (start, base_depth + 1));
+                    continue;
+                }
+            }
+            // A REF_DELTA, or a chain grown too deep: stored whole.
+            let odb = self.repo().odb()?;
+            let object = odb.read(*id)?;
+            let kind = match object.kind() {
+                ObjectType::Commit => 1,
+                ObjectType::Tree => 2,
+                ObjectType::Blob => 3,
+                ObjectType::Tag => 4,
+                other => return Err(damaged(format!("{id} is a {other}"))),
+            };
+            let mut whole = Vec::with_capacity(object.len() + 32);
+            pack_object_header(&mut whole, kind, object.len() as u64);
+            zlib_stored(&mut whole, object.data());
+            out.write(&whole)?;
+            index.push((*id, crc32(&whole), start));
+            written.insert(*id, (start, 0));
+        }
+        Ok(())
+    }
+}
+
+/// Pack count above which the writer folds packs together: every object
+/// lookup searches each pack's index in turn, so reads, restart and clones
+/// slow down with the count; a repack costs a copy of the folded packs.
+pub const REPACK_THRESHOLD: usize = 64;
+
+/// Longest delta chain a repack makes (a delta whose base is itself a
+/// delta, when an object was in two packs); longer ones are stored whole.
+const MAX_DELTA_DEPTH: u32 = 16;
+
+/// Where a repack stops, as a crash would there (tests only).
+#[cfg_attr(not(test), allow(dead_code))]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum RepackStop {
+    BeforeRename,
+    BetweenRenames,
+    MidRemoval,
+    Done,
+}
+
+/// What one repack did.
+#[derive(Debug, Clone, Default)]
+pub struct RepackStats {
+    /// Packs folded into the new one.
+    pub folded: usize,
+    /// Objects in the new pack.
+    pub objects: usize,
+    /// Bytes of the new pack.
+    pub bytes: u64,
+    /// Packs in the folder afterwards.
+    pub packs_after: usize,
+    pub elapsed: std::time::Duration,
+}
+
+/// One pack on disk: its two files and the pack's size.
+#[derive(Debug, Clone)]
+struct PackFiles {
+    pack: PathBuf,
+    idx: PathBuf,
+    size: u64,
+}
+
+/// The packs of a pack folder that have both files (a `.keep` one excluded,
+/// as git does), smallest first.
+fn list_packs(dir: &Path) -> Result<Vec<PackFiles>, RepoError> {
+    let mut out = Vec::new();
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(out),
+        Err(e) => return Err(io_err(dir)(e)),
+    };
+    for e in entries {
+        let e = e.map_err(io_err(dir))?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        let Some(stem) = name.strip_suffix(".idx").filter(|s| s.starts_with("pack-")) else {
+            continue;
+        };
+        let pack = dir.join(format!("{stem}.pack"));
+        if dir.join(format!("{stem}.keep")).exists() {
+            continue;
+        }
+        if let Ok(meta) = std::fs::metadata(&pack) {
+            out.push(PackFiles {
+                pack,
+                idx: e.path(),
+                size: meta.len(),
+            });
+        }
+    }
+    out.sort_by(|a, b| a.size.cmp(&b.size).then_with(|| a.pack.cmp(&b.pack)));
+    Ok(out)
+}
+
+/// Files no reader uses: `pack-*.pack` without an index, and this module's
+/// temporary files (only the writer thread makes either).
+fn orphan_files(dir: &Path) -> Result<Vec<PathBuf>, RepoError> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).map_err(io_err(dir))? {
+        let e = e.map_err(io_err(dir))?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        let unindexed = name
+            .strip_suffix(".pack")
+            .filter(|s| s.starts_with("pack-"))
+            .is_some_and(|stem| !dir.join(format!("{stem}.idx")).exists());
+        if unindexed
+            || name.starts_with("tmp_repack.")
+            || (name.starts_with("tmp_") && (name.ends_with(".pack") || name.ends_with(".idx")))
+        {
+            out.push(e.path());
+        }
+    }
+    Ok(out)
+}
+
+/// The packs to fold, smallest first: all but the large ones that form a
+/// geometric run (each at least twice the size of everything smaller), so
+/// a repack copies recent small packs, not the whole history every time.
+/// At least two packs are folded.
+fn packs_to_fold(packs: &mut Vec<PackFiles>) -> Vec<PackFiles> {
+    let mut acc = 0u64;
+    let mut k = 0;
+    while k < packs.len() && (k < 2 || packs[k].size < 2 * acc) {
+        acc += packs[k].size;
+        k += 1;
+    }
+    packs.drain(..k).collect()
+}
+
+/// A version 2 pack index's entries: `(id, crc32, offset)`, in id order.
+fn read_pack_index(path: &Path) -> Result<Vec<(Oid, u32, u64)>, RepoError> {
+    let bytes = std::fs::read(path).map_err(io_err(path))?;
+    let damaged = |m: &str| RepoError::Damaged {
+        path: path.to_owned(),
+        message: m.to_owned(),
+    };
+    let be32 = |at: usize| -> Option<u32> {
+        bytes
+            .get(at..at + 4)
+            .map(|b| u32::from_be_bytes([b[0], b[1], b[2], b[3]]))
+    };
+    if bytes.get(..4) != Some(&[0xff, b't', b'O', b'c'][..]) || be32(4) != Some(2) {
+        return Err(damaged("not a version 2 pack index"));
+    }
+    let n = be32(8 + 255 * 4).ok_or_else(|| damaged("truncated fan-out"))? as usize;
+    let ids = 8 + 1024;
+    let crcs = ids + 20 * n;
+    let offs = crcs + 4 * n;
+    let large = offs + 4 * n;
+    if bytes.len() < large + 40 {
+        return Err(damaged("truncated index"));
+    }
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let id = Oid::from_bytes(&bytes[ids + 20 * i..ids + 20 * i + 20])?;
+        let crc = be32(crcs + 4 * i).ok_or_else(|| damaged("truncated"))?;
+        let off = be32(offs + 4 * i).ok_or_else(|| damaged("truncated"))?;
+        let off = if off & 0x8000_0000 == 0 {
+            u64::from(off)
+        } else {
+            let at = large + 8 * (off & 0x7fff_ffff) as usize;
+            let b = bytes
+                .get(at..at + 8)
+                .ok_or_else(|| damaged("bad large offset"))?;
+            u64::from_be_bytes(b.try_into().expect("8 bytes"))
+        };
+        out.push((id, crc, off));
+    }
+    Ok(out)
+}
+
+/// A pack entry's type and the length of its type-and-size header.
+fn entry_header(entry: &[u8]) -> Option<(u8, usize)> {
+    let kind = (entry.first()? >> 4) & 7;
+    let len = entry.iter().position(|b| b & 0x80 == 0)? + 1;
+    Some((kind, len))
+}
+
+/// An `OFS_DELTA`'s distance back to its base, and the encoding's length.
+fn ofs_delta_base(bytes: &[u8]) -> Option<(u64, usize)> {
+    let mut i = 0;
+    let mut c = *bytes.first()?;
+    let mut ofs = u64::from(c & 127);
+    while c & 128 != 0 {
+        i += 1;
+        c = *bytes.get(i)?;
+        ofs = ofs.checked_add(1)?.checked_shl(7)? | u64::from(c & 127);
+    }
+    Some((ofs, i + 1))
+}
+
+/// A pack being written: a file, its SHA-1 so far, and its length.
+struct PackOut {
+    path: PathBuf,
+    file: std::io::BufWriter<File>,
+    hash: sha1::Sha1,
+    pos: u64,
+}
+
+impl PackOut {
+    fn create(path: &Path) -> Result<PackOut, RepoError> {
+        use sha2::Digest;
+        let file = File::create(path).map_err(io_err(path))?;
+        Ok(PackOut {
+            path: path.to_owned(),
+            file: std::io::BufWriter::with_capacity(1 << 20, file),
+            hash: sha1::Sha1::new(),
+            pos: 0,
+        })
+    }
+
+    fn write(&mut self, bytes: &[u8]) -> Result<(), RepoError> {
+        use sha2::Digest;
+        self.hash.update(bytes);
+        self.file.write_all(bytes).map_err(io_err(&self.path))?;
+        self.pos += bytes.len() as u64;
+        Ok(())
+    }
+
+    /// Appends the checksum and fsyncs; the checksum and the pack's length.
+    fn finish(self) -> Result<([u8; 20], u64), RepoError> {
+        use sha2::Digest;
+        let checksum: [u8; 20] = self.hash.finalize().into();
+        let mut file = self.file;
+        file.write_all(&checksum).map_err(io_err(&self.path))?;
+        let file = file
+            .into_inner()
+            .map_err(|e| io_err(&self.path)(e.into_error()))?;
+        file.sync_all().map_err(io_err(&self.path))?;
+        Ok((checksum, self.pos + 20))
     }
 }
 
@@ -829,6 +1262,11 @@ fn pack_index(entries: &mut [(Oid, u32, u64)], pack_checksum: &[u8; 20]) -> Vec<
 
 /// CRC-32 (IEEE), as pack indexes record per entry.
 fn crc32(data: &[u8]) -> u32 {
+    crc32_continue(0, data)
+}
+
+/// The CRC-32 of `crc`'s bytes followed by `data`.
+fn crc32_continue(crc: u32, data: &[u8]) -> u32 {
     static TABLE: std::sync::OnceLock<[u32; 256]> = std::sync::OnceLock::new();
     let table = TABLE.get_or_init(|| {
         let mut t = [0u32; 256];
@@ -845,7 +1283,7 @@ fn crc32(data: &[u8]) -> u32 {
         }
         t
     });
-    let mut c = !0u32;
+    let mut c = !crc;
     for b in data {
         c = table[((c ^ u32::from(*b)) & 0xff) as usize] ^ (c >> 8);
     }
@@ -1091,6 +1529,242 @@ mod tests {
                 "{}",
                 String::from_utf8_lossy(&out.stderr)
             );
+        }
+    }
+
+    fn git_ok(dir: &Path, args: &[&str]) {
+        if let Ok(out) = std::process::Command::new("git")
+            .args(args)
+            .env("GIT_CONFIG_GLOBAL", "/dev/null")
+            .env("GIT_CONFIG_NOSYSTEM", "1")
+            .current_dir(dir)
+            .output()
+        {
+            assert!(
+                out.status.success(),
+                "git {args:?}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+    }
+
+    /// `packs` flushes of two commits each: a growing folder (so the second
+    /// tree of a pack is a delta), blobs that recur in many packs, and a
+    /// revert that makes a tree recur. Returns the refs.
+    fn many_packs(
+        w: &mut RepoWriter<'_>,
+        packs: usize,
+        repack_at: Option<usize>,
+    ) -> BTreeMap<String, Oid> {
+        let author = Author {
+            name: "r1".into(),
+            email: "r1@x.invalid".into(),
+            time: 1_700_000_000,
+        };
+        let mut tree = w.empty_tree().expect("empty");
+        let mut parents = Vec::new();
+        let mut refs = BTreeMap::new();
+        for p in 0..packs {
+            for half in 0..2 {
+                let n = p * 2 + half;
+                let fresh = w
+                    .blob(format!("<http://x/{n}> <http://x/p> \"{n}\" .\n").as_bytes())
+                    .expect("blob");
+                let shared = w
+                    .blob(format!("shared {}\n", n % 5).as_bytes())
+                    .expect("blob");
+                let mut changes = vec![
+                    (format!("experiences/e-{n:05}.nt"), Some(fresh)),
+                    (format!("actions/a-{}.nt", n % 7), Some(shared)),
+                ];
+                if n % 9 == 8 {
+                    // Undo the previous commit's new item: a recurring tree.
+                    changes.push((format!("experiences/e-{:05}.nt", n - 1), None));
+                }
+                tree = w.update_tree(tree, &changes).expect("tree");
+                let c = w
+                    .commit(tree, &parents, &author, &format!("c{n}\n"))
+                    .expect("commit");
+                parents = vec![c];
+                refs.insert(MAIN_REF.to_owned(), c);
+                refs.insert(robot_ref(&format!("r{}", n % 3)), c);
+            }
+            w.flush(&refs).expect("flush");
+            if let Some(t) = repack_at {
+                w.repack_if_needed(t).expect("repack");
+            }
+        }
+        refs
+    }
+
+    /// Every object id in the folder's pack indexes.
+    fn all_ids(path: &Path) -> std::collections::BTreeSet<Oid> {
+        let mut out = std::collections::BTreeSet::new();
+        for p in list_packs(&path.join("objects/pack")).expect("packs") {
+            out.extend(
+                read_pack_index(&p.idx)
+                    .expect("idx")
+                    .into_iter()
+                    .map(|e| e.0),
+            );
+        }
+        out
+    }
+
+    /// Each object readable through a new handle, its bytes hashing to its id.
+    fn check_readable(path: &Path, ids: &std::collections::BTreeSet<Oid>) {
+        let repo = open(path).expect("open");
+        let odb = repo.odb().expect("odb");
+        for id in ids {
+            let o = odb.read(*id).expect("object readable");
+            let kind = match o.kind() {
+                ObjectType::Commit => Kind::Commit,
+                ObjectType::Tree => Kind::Tree,
+                ObjectType::Blob => Kind::Blob,
+                other => panic!("unexpected {other}"),
+            };
+            assert_eq!(object_id(kind, o.data()), *id);
+        }
+    }
+
+    #[test]
+    fn a_repack_stopped_anywhere_leaves_every_object_refs_and_fsck_intact() {
+        for stop in [
+            RepackStop::BeforeRename,
+            RepackStop::BetweenRenames,
+            RepackStop::MidRemoval,
+            RepackStop::Done,
+        ] {
+            let dir = tempfile::tempdir().expect("temp dir");
+            let path = dir.path().join("f.git");
+            let (repo, _) = open_or_init(&path).expect("init");
+            let mut w = RepoWriter::new(&repo).expect("writer");
+            let refs = many_packs(&mut w, 12, None);
+            let ids = all_ids(&path);
+            assert_eq!(w.pack_count(), 12);
+            w.repack(stop).expect("repack");
+            // As after a crash: a new process, a new handle.
+            check_readable(&path, &ids);
+            assert_eq!(
+                read_refs(&open(&path).expect("open")).expect("refs"),
+                refs,
+                "{stop:?}"
+            );
+            git_ok(&path, &["fsck", "--full", "--strict", "--no-dangling"]);
+            // The next repack folds whatever the stop left.
+            let mut w = RepoWriter::new(&repo).expect("writer");
+            w.repack(RepackStop::Done).expect("repack again");
+            assert_eq!(
+                list_packs(&path.join("objects/pack")).expect("packs").len(),
+                1,
+                "{stop:?}"
+            );
+            assert_eq!(all_ids(&path), ids, "{stop:?}");
+            check_readable(&path, &ids);
+            git_ok(&path, &["fsck", "--full", "--strict", "--no-dangling"]);
+            let leftovers: Vec<_> = std::fs::read_dir(path.join("objects/pack"))
+                .expect("dir")
+                .filter_map(Result::ok)
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| !n.starts_with("pack-"))
+                .collect();
+            assert!(leftovers.is_empty(), "{stop:?}: {leftovers:?}");
+        }
+    }
+
+    #[test]
+    fn pack_count_stays_bounded_and_a_clone_works() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let path = dir.path().join("f.git");
+        let (repo, _) = open_or_init(&path).expect("init");
+        let mut w = RepoWriter::new(&repo).expect("writer");
+        let mut max = 0;
+        let mut refs = BTreeMap::new();
+        for round in 0..4 {
+            refs = many_packs(&mut w, 50, Some(REPACK_THRESHOLD));
+            max = max.max(w.pack_count());
+            let _ = round;
+        }
+        let packs = list_packs(&path.join("objects/pack")).expect("packs").len();
+        assert_eq!(packs, w.pack_count());
+        assert!(max <= REPACK_THRESHOLD + 1, "{max} packs");
+        assert!(packs < 200, "{packs} packs after 200 flushes");
+        check_readable(&path, &all_ids(&path));
+        // Reads through the writer see the repacked objects.
+        let head = refs[MAIN_REF];
+        let tree = w.repo().find_commit(head).expect("head").tree_id();
+        assert!(
+            blob_at(w.repo(), tree, "actions/a-0.nt")
+                .expect("lookup")
+                .is_some()
+        );
+        git_ok(&path, &["fsck", "--full", "--strict"]);
+        // The folded packs kept their deltas (git checks each entry too).
+        let biggest = list_packs(&path.join("objects/pack"))
+            .expect("packs")
+            .pop()
+            .expect("a pack");
+        if let Ok(out) = std::process::Command::new("git")
+            .arg("verify-pack")
+            .arg("-v")
+            .arg(&biggest.idx)
+            .env("GIT_CONFIG_GLOBAL", "/dev/null")
+            .output()
+        {
+            let text = String::from_utf8_lossy(&out.stdout);
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            assert!(text.contains("chain length = 1:"), "{text}");
+        }
+        git_ok(
+            dir.path(),
+            &["clone", "--quiet", "--bare", "--no-local", "f.git", "c.git"],
+        );
+        git_ok(&dir.path().join("c.git"), &["fsck", "--full", "--strict"]);
+    }
+
+    #[test]
+    fn readers_with_their_own_handles_never_miss_during_repacks() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let path = dir.path().join("f.git");
+        let (repo, _) = open_or_init(&path).expect("init");
+        let mut w = RepoWriter::new(&repo).expect("writer");
+        many_packs(&mut w, 30, None);
+        let ids: Vec<Oid> = all_ids(&path).into_iter().collect();
+        let stop = Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let mut readers = Vec::new();
+        for t in 0..3 {
+            let (path, ids, stop) = (path.clone(), ids.clone(), Arc::clone(&stop));
+            readers.push(std::thread::spawn(move || {
+                // Handles opened before the repack, used throughout.
+                let repo = open(&path).expect("open");
+                let mut reads = 0u64;
+                let mut k = t;
+                while !stop.load(std::sync::atomic::Ordering::Acquire)
+                    || reads < 3 * ids.len() as u64
+                {
+                    let id = ids[k % ids.len()];
+                    repo.odb()
+                        .expect("odb")
+                        .read(id)
+                        .unwrap_or_else(|e| panic!("{id} missed during a repack: {e}"));
+                    k += 7;
+                    reads += 1;
+                }
+                reads
+            }));
+        }
+        for _ in 0..5 {
+            // More packs, then fold them, while the readers read.
+            many_packs(&mut w, 8, None);
+            w.repack(RepackStop::Done).expect("repack");
+        }
+        stop.store(true, std::sync::atomic::Ordering::Release);
+        for r in readers {
+            assert!(r.join().expect("reader") > 0);
         }
     }
 }

@@ -7,6 +7,10 @@
 //! then a signal to the inference thread) and only then answers each job. If making the batch durable fails, nothing is
 //! published, every job in it gets an error, and the working index is reset
 //! to the published one, so a rejected or failed write changes nothing.
+//! Between batches, once the fleet has more than
+//! [`REPACK_THRESHOLD`](crate::repo::REPACK_THRESHOLD) packs, it folds them
+//! (see [`crate::repo`]); pushes that arrive meanwhile wait in the queue and
+//! go in the next batch.
 
 use crate::auth::Caller;
 use crate::config::Role;
@@ -15,7 +19,7 @@ use crate::index::{
     ConflictCommits, ConflictEntry, ConflictRecord, Index, MainEntry, PushOutcome, ReasonJson,
     ResolutionJson, Trailers,
 };
-use crate::repo::{Author, MAIN_REF, RepoWriter, robot_ref};
+use crate::repo::{Author, MAIN_REF, REPACK_THRESHOLD, RepoWriter, robot_ref};
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::ItemRef;
 use fleetkb_core::merge::{ItemMerge, MergeRules, merge_item};
@@ -208,7 +212,10 @@ pub fn run(fleet: Arc<Fleet>, repo: Repository, rx: mpsc::Receiver<Job>, max_bat
         let t2 = std::time::Instant::now();
         tracing::debug!(fleet = %fleet.config.name, jobs = n_jobs, process_us = (t1 - t0).as_micros() as u64, flush_us = (t2 - t1).as_micros() as u64, "batch");
         match durable {
-            Ok(()) => publish(&fleet, batch),
+            Ok(()) => {
+                publish(&fleet, batch);
+                repack(&fleet, &mut w);
+            }
             Err(e) => {
                 tracing::error!(fleet = %fleet.config.name, error = %e, "batch could not be made durable; nothing of it was published");
                 let _ = w.discard();
@@ -228,6 +235,21 @@ pub fn run(fleet: Arc<Fleet>, repo: Repository, rx: mpsc::Receiver<Job>, max_bat
                     }
                 }
             }
+        }
+    }
+}
+
+/// Folds the fleet's packs when there are too many; a failure leaves the
+/// repository valid (see [`crate::repo`]) and is only logged.
+fn repack(fleet: &Fleet, w: &mut RepoWriter<'_>) {
+    match w.repack_if_needed(REPACK_THRESHOLD) {
+        Ok(None) => {}
+        Ok(Some(stats)) => {
+            fleet.packs_replaced();
+            tracing::info!(fleet = %fleet.config.name, folded = stats.folded, objects = stats.objects, bytes = stats.bytes, packs = stats.packs_after, ms = stats.elapsed.as_millis() as u64, "repacked");
+        }
+        Err(e) => {
+            tracing::warn!(fleet = %fleet.config.name, error = %e, "repack failed; the packs stay as they are");
         }
     }
 }

@@ -346,7 +346,11 @@ async fn packs_run(pushes: usize, reads: usize) -> PackFigures {
 }
 
 async fn packs_bench(smoke: bool) {
-    let sizes: &[usize] = if smoke { &[10, 40] } else { &[100, 1_000, 10_000] };
+    let sizes: &[usize] = if smoke {
+        &[10, 40]
+    } else {
+        &[100, 1_000, 10_000]
+    };
     let reads = if smoke { 10 } else { 200 };
     println!(
         "reads, restart and clone vs pack count ({reads} item reads; ratios to the first row):"
