@@ -723,7 +723,7 @@ impl<'r> RepoWriter<'r> {
     /// call between batches (objects made since the last flush are not in
     /// any pack yet, so nothing happens while there are some).
     pub fn repack_if_needed(&mut self, threshold: usize) -> Result<Option<RepackStats>, RepoError> {
-        if self.packs <= threshold || !self.pending.is_empty() {
+        if self.packs <= threshold.max(1) || !self.pending.is_empty() {
             return Ok(None);
         }
         self.repack(RepackStop::Done).map(Some)

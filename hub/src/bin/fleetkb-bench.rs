@@ -345,6 +345,30 @@ async fn packs_run(pushes: usize, reads: usize) -> PackFigures {
     }
 }
 
+/// One repack of a fleet's packs, as the writer does at the threshold:
+/// `pushes` single-push packs (the seed's among them) folded through
+/// `RepoWriter::repack_if_needed`.
+async fn repack_once(pushes: usize) -> Option<fleetkb_hub::repo::RepackStats> {
+    let s = setup(1);
+    let (fleet, tokens) = open(&s);
+    let caller = tokens.lookup("tok-r0").expect("member").clone();
+    let mut prev = fleet.head().expect("root");
+    for n in 0..pushes.saturating_sub(1) {
+        let out = fleet
+            .push(&caller, format!("urn:repack:{n}"), prev, slot_push(n))
+            .await
+            .expect("push");
+        prev = fleet.known_commit(&out.head).expect("head");
+    }
+    let path = fleet.path().to_owned();
+    fleet.shutdown();
+    drop(fleet);
+    let repo = fleetkb_hub::repo::open(&path).expect("repo");
+    let mut w = fleetkb_hub::repo::RepoWriter::new(&repo).expect("writer");
+    let threshold = w.pack_count().saturating_sub(1);
+    w.repack_if_needed(threshold).expect("repack")
+}
+
 async fn packs_bench(smoke: bool) {
     let sizes: &[usize] = if smoke {
         &[10, 40]
@@ -377,6 +401,18 @@ async fn packs_bench(smoke: bool) {
         if first.is_none() {
             first = Some(f);
         }
+    }
+    let n = if smoke { 8 } else { fleetkb_hub::repo::REPACK_THRESHOLD };
+    match repack_once(n).await {
+        Some(r) => println!(
+            "one repack, {} packs of single pushes: {:.1} ms ({} objects, {} KiB; {} pack(s) left)",
+            r.folded,
+            r.elapsed.as_secs_f64() * 1e3,
+            r.objects,
+            r.bytes / 1024,
+            r.packs_after
+        ),
+        None => println!("one repack: nothing to fold"),
     }
 }
 
