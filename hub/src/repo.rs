@@ -1680,10 +1680,9 @@ mod tests {
         let mut w = RepoWriter::new(&repo).expect("writer");
         let mut max = 0;
         let mut refs = BTreeMap::new();
-        for round in 0..4 {
+        for _ in 0..4 {
             refs = many_packs(&mut w, 50, Some(REPACK_THRESHOLD));
             max = max.max(w.pack_count());
-            let _ = round;
         }
         let packs = list_packs(&path.join("objects/pack")).expect("packs").len();
         assert_eq!(packs, w.pack_count());

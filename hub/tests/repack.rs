@@ -79,7 +79,7 @@ async fn two_hundred_pushes_keep_packs_bounded_and_reads_never_fail() {
             .await;
         prev = fleet.known_commit(&out.head).expect("head known");
         acked.lock().expect("acked").push((path, prev));
-        max_packs = max_packs.max(pack_count(&fleet.path().to_owned()));
+        max_packs = max_packs.max(pack_count(fleet.path()));
     }
     stop.store(true, Ordering::Release);
     for r in readers {

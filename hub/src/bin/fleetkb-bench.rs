@@ -402,7 +402,11 @@ async fn packs_bench(smoke: bool) {
             first = Some(f);
         }
     }
-    let n = if smoke { 8 } else { fleetkb_hub::repo::REPACK_THRESHOLD };
+    let n = if smoke {
+        8
+    } else {
+        fleetkb_hub::repo::REPACK_THRESHOLD
+    };
     match repack_once(n).await {
         Some(r) => println!(
             "one repack, {} packs of single pushes: {:.1} ms ({} objects, {} KiB; {} pack(s) left)",
