@@ -16,7 +16,9 @@
 //! pack and its index are fsynced, renamed and the folder fsynced before any
 //! old pack is removed, index first); a crash at any point leaves a valid
 //! repository (at worst a duplicate pack, folded by the next repack, or an
-//! unindexed pack file, which nothing reads and the next repack removes);
+//! unindexed pack or temporary file, which nothing reads and the next
+//! writer start or repack removes; temporary names never end in `.idx`,
+//! since git reads every `*.idx` file of the folder as an index);
 //! refs are not touched, so no acknowledged push is lost. Readers with their
 //! own handles never fail a lookup: libgit2 re-scans the pack folder on a
 //! miss, and a pack it has open stays readable after its unlink.
@@ -393,7 +395,15 @@ impl<'r> RepoWriter<'r> {
     /// A writer over `repo`.
     pub fn new(repo: &'r Repository) -> Result<Self, RepoError> {
         let path = repo.path().to_owned();
-        let packs = list_packs(&path.join("objects").join("pack"))?.len();
+        let dir = path.join("objects").join("pack");
+        // Leftovers of a crash mid-write: nothing reads them (the writer is
+        // the only one who makes them, and it is starting).
+        if dir.exists() {
+            for orphan in orphan_files(&dir)? {
+                std::fs::remove_file(&orphan).map_err(io_err(&orphan))?;
+            }
+        }
+        let packs = list_packs(&dir)?.len();
         Ok(RepoWriter {
             repo,
             fresh: None,
@@ -697,7 +707,9 @@ impl<'r> RepoWriter<'r> {
         let dir = self.path.join("objects").join("pack");
         let mut files = Vec::new();
         for (ext, bytes) in [("pack", &pack), ("idx", &idx)] {
-            let tmp = dir.join(format!("tmp_{name}.{ext}"));
+            // Not `*.idx`: git reads every such file as an index, and a
+            // crash mid-write would leave a truncated one that fails fsck.
+            let tmp = dir.join(format!("tmp_{ext}_{name}"));
             let mut f = File::create(&tmp).map_err(io_err(&tmp))?;
             f.write_all(bytes).map_err(io_err(&tmp))?;
             f.sync_all().map_err(io_err(&tmp))?;
@@ -755,7 +767,7 @@ impl<'r> RepoWriter<'r> {
         let count = u32::try_from(unique.len())
             .map_err(|_| self.damaged("too many objects to repack".into()))?;
         drop(unique);
-        let tmp_pack = dir.join("tmp_repack.pack");
+        let tmp_pack = dir.join("tmp_repack_pack");
         let mut out = PackOut::create(&tmp_pack)?;
         let mut header = Vec::with_capacity(12);
         header.extend_from_slice(b"PACK");
@@ -775,7 +787,7 @@ impl<'r> RepoWriter<'r> {
         let (checksum, bytes) = out.finish()?;
         let idx_bytes = pack_index(&mut index, &checksum);
         let name = crate::config::hex(&checksum);
-        let tmp_idx = dir.join("tmp_repack.idx");
+        let tmp_idx = dir.join("tmp_repack_idx");
         {
             let mut f = File::create(&tmp_idx).map_err(io_err(&tmp_idx))?;
             f.write_all(&idx_bytes).map_err(io_err(&tmp_idx))?;
@@ -999,10 +1011,13 @@ fn orphan_files(dir: &Path) -> Result<Vec<PathBuf>, RepoError> {
             .strip_suffix(".pack")
             .filter(|s| s.starts_with("pack-"))
             .is_some_and(|stem| !dir.join(format!("{stem}.idx")).exists());
-        if unindexed
-            || name.starts_with("tmp_repack.")
-            || (name.starts_with("tmp_") && (name.ends_with(".pack") || name.ends_with(".idx")))
-        {
+        let ours = ["tmp_pack_", "tmp_idx_", "tmp_repack_"]
+            .iter()
+            .any(|p| name.starts_with(p));
+        // What hub versions before these names left: `tmp_{sha}.{ext}`.
+        let legacy =
+            name.starts_with("tmp_") && (name.ends_with(".pack") || name.ends_with(".idx"));
+        if unindexed || ours || legacy {
             out.push(e.path());
         }
     }
