@@ -663,6 +663,97 @@ fn push(
     Ok(outcome)
 }
 
+/// A single-parent commit on main being built by an edit or a resolution:
+/// its tree entries, the items it changes and their triple counts.
+#[derive(Default)]
+struct MainChange {
+    /// Tree entries to write: repository path and blob (`None`: remove).
+    tree: Vec<(String, Option<Oid>)>,
+    /// Items changed, with their new blob.
+    items: Vec<(ItemRef, Option<Oid>)>,
+    added: u64,
+    removed: u64,
+}
+
+impl MainChange {
+    /// Adds an item's new content (`None`: deleted) unless main already
+    /// holds exactly that, and queues the store update.
+    fn item(
+        &mut self,
+        fleet: &Fleet,
+        w: &mut RepoWriter<'_>,
+        ix: &Index,
+        out: &mut Batch,
+        item: &ItemRef,
+        graph: Option<&CanonicalGraph>,
+    ) -> Result<(), FleetError> {
+        let blob = match graph {
+            Some(g) => Some(w.blob(g.to_ntriples().as_bytes())?),
+            None => None,
+        };
+        let current = ix.item_at_head(item);
+        if blob == current {
+            return Ok(());
+        }
+        let old = read_graph(fleet, w, current)?;
+        let (a, r) = counts(old.as_ref(), graph);
+        self.added += a;
+        self.removed += r;
+        self.tree.push((item.repo_path(), blob));
+        self.items.push((item.clone(), blob));
+        out.store.push((
+            fleet.config.graph_base.item_graph(item),
+            graph.map(|g| g.to_ntriples()),
+        ));
+        Ok(())
+    }
+
+    /// Commits on top of `head` as `caller`, with `summary` (the event's
+    /// message), `body` after it and the trailers, and queues the commit
+    /// event and main's new entry.
+    #[allow(clippy::too_many_arguments)]
+    fn commit(
+        self,
+        fleet: &Fleet,
+        w: &mut RepoWriter<'_>,
+        out: &mut Batch,
+        caller: &Caller,
+        head: &MainEntry,
+        summary: &str,
+        body: &str,
+        resolved: Vec<String>,
+    ) -> Result<Oid, FleetError> {
+        let tree = w.update_tree(head.tree, &self.tree)?;
+        let trailers = Trailers {
+            items: self.items.clone(),
+            resolved,
+            added: self.added,
+            removed: self.removed,
+            ..Trailers::default()
+        };
+        let commit = w.commit(
+            tree,
+            &[head.id],
+            &author_of(fleet, caller),
+            &format!("{summary}{body}\n\n{}", trailers.render()),
+        )?;
+        out.events.push(commit_event(
+            fleet,
+            commit,
+            &[head.id],
+            caller.member.as_str(),
+            summary,
+            &self.items,
+        ));
+        out.updates.push(Update::Main(MainEntry {
+            id: commit,
+            tree,
+            items: self.items,
+        }));
+        Ok(commit)
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn edit(
     fleet: &Fleet,
@@ -697,68 +788,23 @@ fn edit(
             (Expect::Exists, None) => return Err(FleetError::NotFound(format!("no item {item}"))),
         }
     }
-    let mut changes = Vec::new();
-    let mut changed = Vec::new();
-    let (mut added, mut removed) = (0, 0);
+    let mut change = MainChange::default();
     for (item, graph) in &items {
         let graph = graph.as_ref().filter(|g| !g.is_empty());
-        let blob = match graph {
-            Some(g) => Some(w.blob(g.to_ntriples().as_bytes())?),
-            None => None,
-        };
-        let current = ix.item_at_head(item);
-        if blob == current {
-            continue;
-        }
-        let old = read_graph(fleet, w, current)?;
-        let (a, r) = counts(old.as_ref(), graph);
-        added += a;
-        removed += r;
-        changes.push((item.repo_path(), blob));
-        changed.push((item.clone(), blob));
-        out.store.push((
-            fleet.config.graph_base.item_graph(item),
-            graph.map(|g| g.to_ntriples()),
-        ));
+        change.item(fleet, w, ix, out, item, graph)?;
     }
-    if changes.is_empty() {
+    if change.tree.is_empty() {
         return Ok(CommitOutcome {
             commit: head.id.to_string(),
             head: head.id.to_string(),
             changed: false,
         });
     }
-    let tree = w.update_tree(head.tree, &changes)?;
-    let trailers = Trailers {
-        items: changed.clone(),
-        added,
-        removed,
-        ..Trailers::default()
-    };
-    let author = author_of(fleet, caller);
-    let commit = w.commit(
-        tree,
-        &[head.id],
-        &author,
-        &format!("{message}\n\n{}", trailers.render()),
-    )?;
+    let commit = change.commit(fleet, w, out, caller, &head, message, "", Vec::new())?;
     if caller.role == Role::Robot {
         out.updates
             .push(Update::Robot(caller.member.to_string(), commit));
     }
-    out.events.push(commit_event(
-        fleet,
-        commit,
-        &[head.id],
-        caller.member.as_str(),
-        message,
-        &changed,
-    ));
-    out.updates.push(Update::Main(MainEntry {
-        id: commit,
-        tree,
-        items: changed,
-    }));
     Ok(CommitOutcome {
         commit: commit.to_string(),
         head: commit.to_string(),
@@ -804,11 +850,6 @@ fn resolve(
             return Err(FleetError::Invalid(vec![(item.to_string(), violations)]));
         }
     }
-    let blob = match &content {
-        Some(g) => Some(w.blob(g.to_ntriples().as_bytes())?),
-        None => None,
-    };
-    let current = ix.item_at_head(&item);
     let mut record = entry.record.clone();
     record.state = "resolved".into();
     record.resolution = Some(ResolutionJson {
@@ -819,46 +860,23 @@ fn resolve(
     });
     let json = serde_json::to_vec_pretty(&record).map_err(|e| FleetError::Store(e.to_string()))?;
     let record_blob = w.blob(&json)?;
-    let mut changes = vec![(format!("conflicts/{id}/record.json"), Some(record_blob))];
-    let mut items = Vec::new();
-    let (mut added, mut removed) = (0, 0);
-    if blob != current {
-        let old = read_graph(fleet, w, current)?;
-        let (a, r) = counts(old.as_ref(), content.as_ref());
-        added += a;
-        removed += r;
-        changes.push((item.repo_path(), blob));
-        items.push((item.clone(), blob));
-        out.store.push((
-            fleet.config.graph_base.item_graph(&item),
-            content.as_ref().map(|g| g.to_ntriples()),
-        ));
-    }
-    let tree = w.update_tree(head.tree, &changes)?;
+    let mut change = MainChange::default();
+    change
+        .tree
+        .push((format!("conflicts/{id}/record.json"), Some(record_blob)));
+    change.item(fleet, w, ix, out, &item, content.as_ref())?;
     let summary = format!("resolve conflict {id} on {item}: take {}", take.name());
     let body = message.map(|m| format!("\n\n{m}")).unwrap_or_default();
-    let trailers = Trailers {
-        items: items.clone(),
-        resolved: vec![id.to_owned()],
-        added,
-        removed,
-        ..Trailers::default()
-    };
-    let author = author_of(fleet, caller);
-    let commit = w.commit(
-        tree,
-        &[head.id],
-        &author,
-        &format!("{summary}{body}\n\n{}", trailers.render()),
-    )?;
-    out.events.push(commit_event(
+    let commit = change.commit(
         fleet,
-        commit,
-        &[head.id],
-        caller.member.as_str(),
+        w,
+        out,
+        caller,
+        &head,
         &summary,
-        &items,
-    ));
+        &body,
+        vec![id.to_owned()],
+    )?;
     out.events.push(Event {
         kind: "resolved",
         data: serde_json::json!({
@@ -869,11 +887,6 @@ fn resolve(
             "by": caller.member.as_str(),
         }),
     });
-    out.updates.push(Update::Main(MainEntry {
-        id: commit,
-        tree,
-        items,
-    }));
     out.updates.push(Update::Conflict(Box::new(ConflictEntry {
         record,
         sides: entry.sides,
