@@ -17,94 +17,20 @@
 
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::ItemKind;
-use fleetkb_core::ontology::Ontology;
-use fleetkb_core::rdf_input::{RdfSyntax, parse_triples};
 use fleetkb_core::reason::Reasoner;
 use fleetkb_core::validate::validate_item;
 use oxigraph::model::{Literal, NamedNode, Triple};
 use std::time::{Duration, Instant};
 
-const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data/ontologies");
-const FILES: [&str; 5] = [
-    "oro/commonsense.oro.owl",
-    "oro/oro-2.5.0.owl",
-    "soma/SOMA.owl",
-    "soma/SOMA-HOME.owl",
-    "soma/DUL.owl",
-];
-const KB: &str = "https://w3id.org/fleetkb#";
-const EX: &str = "http://example.org/scene/";
-const RDF_TYPE: &str = "http://www.w3.org/1999/02/22-rdf-syntax-ns#type";
+#[path = "../tests/support/reason_scene.rs"]
+mod reason_scene;
+use reason_scene::{EX, iri, real_tbox, scene};
 
-fn iri(s: String) -> NamedNode {
-    NamedNode::new(s).expect("generated IRIs are valid")
-}
+const KB: &str = "https://w3id.org/fleetkb#";
+const RDF_TYPE: &str = "http://www.w3.org/1999/02/22-rdf-syntax-ns#type";
 
 fn kb(local: &str) -> NamedNode {
     iri(format!("{KB}{local}"))
-}
-
-fn tbox() -> Vec<Triple> {
-    let mut out = Ontology::bundled().triples().to_vec();
-    for f in FILES {
-        let path = format!("{DATA}/{f}");
-        let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-        out.extend(parse_triples(&bytes, RdfSyntax::RdfXml, None).expect("ontology parses"));
-    }
-    out
-}
-
-/// A scene of `n` instances of common-sense classes on tables, next to each
-/// other, with people looking and pointing at some of them.
-fn instances(n: usize) -> Vec<Triple> {
-    const CLASSES: [&str; 8] = [
-        "Mug",
-        "Banana",
-        "VideoTape",
-        "Box",
-        "Cup",
-        "Bottle",
-        "Can",
-        "Book",
-    ];
-    let ty = iri(RDF_TYPE.to_owned());
-    let mut out = Vec::with_capacity(n * 4);
-    let tables = n / 50 + 1;
-    for t in 0..tables {
-        out.push(Triple::new(
-            iri(format!("{EX}table{t}")),
-            ty.clone(),
-            kb("Table"),
-        ));
-    }
-    for i in 0..n {
-        let o = iri(format!("{EX}obj{i}"));
-        out.push(Triple::new(
-            o.clone(),
-            ty.clone(),
-            kb(CLASSES[i % CLASSES.len()]),
-        ));
-        out.push(Triple::new(
-            o.clone(),
-            kb("isOn"),
-            iri(format!("{EX}table{}", i % tables)),
-        ));
-        if i > 0 {
-            out.push(Triple::new(
-                o.clone(),
-                kb("isNextTo"),
-                iri(format!("{EX}obj{}", i - 1)),
-            ));
-        }
-        if i % 10 == 0 {
-            let h = iri(format!("{EX}human{}", i / 10));
-            out.push(Triple::new(h.clone(), ty.clone(), kb("Human")));
-            out.push(Triple::new(h.clone(), kb("looksAt"), o.clone()));
-            out.push(Triple::new(h.clone(), kb("pointsAt"), o.clone()));
-            out.push(Triple::new(o.clone(), kb("isVisible"), Literal::from(true)));
-        }
-    }
-    out
 }
 
 /// A plan item of about `target` triples: one root, two roles, steps of
@@ -182,8 +108,8 @@ fn main() {
         if full { "full" } else { "smoke" }
     );
 
-    let tbox = tbox();
-    let data = instances(n);
+    let tbox = real_tbox();
+    let data = scene(n);
     let reasoner = Reasoner::new(tbox.clone());
 
     // The first call closes the TBox with `reasonable` and compiles it.
@@ -238,7 +164,7 @@ fn main() {
     );
 
     // Incremental: one fact added to a materialized base of ~100,000 facts.
-    let base = instances(n_base);
+    let base = scene(n_base);
     let start = Instant::now();
     let mut m = reasoner.materialize(&base);
     let materialize = start.elapsed();

@@ -5,34 +5,18 @@
 //! ontology; and the incremental materialization against reasoning from
 //! scratch.
 
-use fleetkb_core::ontology::Ontology;
 use fleetkb_core::rdf_input::{RdfSyntax, parse_triples};
 use fleetkb_core::reason::{Inference, Reasoner};
 use oxigraph::model::{Literal, NamedNode, NamedOrBlankNode, Term, Triple};
 use std::collections::{BTreeSet, HashSet};
 
-const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data/ontologies");
-const FILES: [&str; 5] = [
-    "oro/commonsense.oro.owl",
-    "oro/oro-2.5.0.owl",
-    "soma/SOMA.owl",
-    "soma/SOMA-HOME.owl",
-    "soma/DUL.owl",
-];
-const KB: &str = "https://w3id.org/fleetkb#";
-const EX: &str = "http://example.org/scene/";
+mod support {
+    pub mod reason_scene;
+}
+use support::reason_scene::{EX, iri, real_tbox, scene};
+
 const TYPE: &str = "http://www.w3.org/1999/02/22-rdf-syntax-ns#type";
 const XSD: &str = "http://www.w3.org/2001/XMLSchema#";
-
-fn real_tbox() -> Vec<Triple> {
-    let mut out = Ontology::bundled().triples().to_vec();
-    for f in FILES {
-        let path = format!("{DATA}/{f}");
-        let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-        out.extend(parse_triples(&bytes, RdfSyntax::RdfXml, None).expect("ontology parses"));
-    }
-    out
-}
 
 fn turtle(ttl: &str) -> Vec<Triple> {
     let doc = format!(
@@ -47,10 +31,6 @@ fn turtle(ttl: &str) -> Vec<Triple> {
     parse_triples(doc.as_bytes(), RdfSyntax::Turtle, None).expect("valid Turtle")
 }
 
-fn iri(s: String) -> NamedNode {
-    NamedNode::new(s).expect("generated IRIs are valid")
-}
-
 /// A deterministic pseudo-random sequence (64-bit LCG).
 struct Lcg(u64);
 
@@ -62,60 +42,6 @@ impl Lcg {
             .wrapping_add(1_442_695_040_888_963_407);
         ((self.0 >> 33) as usize) % n.max(1)
     }
-}
-
-/// The benchmark's scene: `n` objects of common-sense classes on tables,
-/// next to each other, people looking and pointing at some.
-fn scene(n: usize) -> Vec<Triple> {
-    const CLASSES: [&str; 8] = [
-        "Mug",
-        "Banana",
-        "VideoTape",
-        "Box",
-        "Cup",
-        "Bottle",
-        "Can",
-        "Book",
-    ];
-    let ty = iri(TYPE.to_owned());
-    let kb = |l: &str| iri(format!("{KB}{l}"));
-    let mut out = Vec::new();
-    let tables = n / 50 + 1;
-    for t in 0..tables {
-        out.push(Triple::new(
-            iri(format!("{EX}table{t}")),
-            ty.clone(),
-            kb("Table"),
-        ));
-    }
-    for i in 0..n {
-        let o = iri(format!("{EX}obj{i}"));
-        out.push(Triple::new(
-            o.clone(),
-            ty.clone(),
-            kb(CLASSES[i % CLASSES.len()]),
-        ));
-        out.push(Triple::new(
-            o.clone(),
-            kb("isOn"),
-            iri(format!("{EX}table{}", i % tables)),
-        ));
-        if i > 0 {
-            out.push(Triple::new(
-                o.clone(),
-                kb("isNextTo"),
-                iri(format!("{EX}obj{}", i - 1)),
-            ));
-        }
-        if i % 10 == 0 {
-            let h = iri(format!("{EX}human{}", i / 10));
-            out.push(Triple::new(h.clone(), ty.clone(), kb("Human")));
-            out.push(Triple::new(h.clone(), kb("looksAt"), o.clone()));
-            out.push(Triple::new(h.clone(), kb("pointsAt"), o.clone()));
-            out.push(Triple::new(o.clone(), kb("isVisible"), Literal::from(true)));
-        }
-    }
-    out
 }
 
 /// Data touching every named class and property of `tbox`: one instance
