@@ -633,13 +633,20 @@ fn if_match(headers: &HeaderMap) -> ApiResult<Option<Expect>> {
     }
 }
 
+/// What a write without a Content-Type is told.
+pub(crate) const MISSING_RDF_TYPE: &str = "Content-Type is missing; send text/turtle, application/n-triples, application/ld+json or application/rdf+xml";
+
 /// Reads an RDF body (Turtle, N-Triples, JSON-LD, RDF/XML by Content-Type)
 /// into canonical form.
 fn parse_rdf_body(headers: &HeaderMap, body: &[u8], genid: &str) -> ApiResult<CanonicalGraph> {
-    let mime = media_type(headers).ok_or_else(|| {
-        ApiError::media_type("Content-Type is missing; send text/turtle, application/n-triples, application/ld+json or application/rdf+xml")
-    })?;
-    let syntax = RdfSyntax::from_media_type(&mime).ok_or_else(|| {
+    let mime = media_type(headers).ok_or_else(|| ApiError::media_type(MISSING_RDF_TYPE))?;
+    parse_rdf(&mime, body, genid)
+}
+
+/// Reads an RDF body of media type `mime` into canonical form: 415 for a
+/// type that is not an RDF syntax, 400 `parse_error` with line and column.
+pub(crate) fn parse_rdf(mime: &str, body: &[u8], genid: &str) -> ApiResult<CanonicalGraph> {
+    let syntax = RdfSyntax::from_media_type(mime).ok_or_else(|| {
         ApiError::media_type(format!(
             "{mime} is not an RDF syntax the hub reads (text/turtle, application/n-triples, application/ld+json, application/rdf+xml)"
         ))

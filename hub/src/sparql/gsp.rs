@@ -21,7 +21,7 @@ use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::ItemRef;
-use fleetkb_core::rdf_input::{RdfSyntax, parse_triples};
+use fleetkb_core::rdf_input::RdfSyntax;
 use oxigraph::io::{RdfFormat, RdfParser, RdfSerializer};
 use std::sync::Arc;
 
@@ -95,33 +95,15 @@ fn serialize(nt: &[u8], format: RdfFormat) -> Result<Vec<u8>, ApiError> {
 
 /// The RDF body of a write, canonical and skolemized.
 fn read_graph(f: &Fleet, headers: &HeaderMap, body: &[u8]) -> Result<CanonicalGraph, ApiError> {
-    let (mime, charset) = protocol::content_type(headers).ok_or_else(|| {
-        ApiError::media_type(
-            "Content-Type is missing; send text/turtle, application/n-triples, application/ld+json or application/rdf+xml",
-        )
-    })?;
+    let (mime, charset) = protocol::content_type(headers)
+        .ok_or_else(|| ApiError::media_type(crate::http::MISSING_RDF_TYPE))?;
     protocol::require_utf8(charset.as_deref())?;
     if mime.starts_with("multipart/") {
         return Err(ApiError::media_type(
             "multipart/form-data is not supported; send the graph as the body with its RDF media type",
         ));
     }
-    let syntax = RdfSyntax::from_media_type(&mime).ok_or_else(|| {
-        ApiError::media_type(format!(
-            "{mime} is not an RDF syntax the hub reads (text/turtle, application/n-triples, application/ld+json, application/rdf+xml)"
-        ))
-    })?;
-    let triples = parse_triples(body, syntax, None).map_err(|e| {
-        ApiError::parse(
-            e.message.clone(),
-            e.position.map(|p| p.0),
-            e.position.map(|p| p.1),
-        )
-    })?;
-    Ok(CanonicalGraph::from_triples(
-        triples,
-        &f.config.graph_base.genid_prefix(),
-    ))
+    crate::http::parse_rdf(&mime, body, &f.config.graph_base.genid_prefix())
 }
 
 /// Replaces (`merge` false) or extends (`merge` true) an item as one commit.
