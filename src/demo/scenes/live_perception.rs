@@ -137,6 +137,10 @@ fn model_facts(
         .collect())
 }
 
+/// The live graph's body: one canonical N-Triples line per fact.
 fn ntriples(triples: &[Triple]) -> String {
-    triples.iter().map(|t| format!("{t} .\n")).collect()
+    triples
+        .iter()
+        .map(|t| fleetkb_core::canonical::line_of(t) + "\n")
+        .collect()
 }

@@ -5,11 +5,14 @@
 //! converge on the decision.
 
 use super::super::Narrator;
-use super::super::narrate::short;
+use super::super::narrate::{local, short};
 use super::super::stage::Stage;
 use anyhow::Context;
 use fleetkb_agent::sync::held;
+use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::ItemKind;
+use fleetkb_core::items::SharedPlan;
+use oxigraph::model::Term;
 
 const PLAN: &str = include_str!("../data/uncover-the-toy.ttl");
 const TOY: &str = include_str!("../data/toy.ttl");
@@ -38,9 +41,16 @@ pub fn play(stage: &mut Stage, n: &mut Narrator) -> anyhow::Result<()> {
         "seed 002, IV-D: uncover the toy; SPEC 4: three-way merge and conflicts",
     )?;
     let icub = stage.robot("icub-1")?;
-    icub.stage(ItemKind::Plans, ID, PLAN)?;
+    let plan = icub.stage(ItemKind::Plans, ID, PLAN)?;
     let learned = icub.sync()?;
-    n.say("icub-1", format!("learned by speech and pushed plans/{ID}: robert grasp box; larry put toy left; robert release box middle ({})", short(&learned.head)))?;
+    n.say(
+        "icub-1",
+        format!(
+            "learned by speech and pushed plans/{ID}: {} ({})",
+            steps(&plan)?,
+            short(&learned.head)
+        ),
+    )?;
     for id in ["panda-1", "tiago-1"] {
         let base = stage.robot(id)?.sync()?;
         n.say(
@@ -159,13 +169,53 @@ pub fn play(stage: &mut Stage, n: &mut Narrator) -> anyhow::Result<()> {
         on_main.is_some() && versions.iter().all(|v| *v == on_main),
         "panda-1, tiago-1 and main hold the same plan",
     )?;
-    let has_give = on_main.as_ref().is_some_and(|g| {
-        g.lines().iter().any(|l| {
-            l.contains("step-4> <https://w3id.org/fleetkb#invokes> <https://w3id.org/fleetkb#give>")
+    let decided = on_main.context("the plan is on main")?;
+    n.say("panda-1", format!("now plans: {}", steps(&decided)?))?;
+    let plan = SharedPlan::from_graph(&decided).context("the plan reads as a shared plan")?;
+    let fourth = plan.steps.iter().find(|s| s.order == 4);
+    n.check(
+        fourth.is_some_and(|s| {
+            local(s.invokes.as_str()) == "give"
+                && role_or_local(&plan, s.performed_by.as_str()) == "robert"
+        }),
+        "step 4 is the operator's choice (robert gives the toy to larry)",
+    )
+}
+
+/// A plan's steps as the seed writes them, `agent action {arguments}` in
+/// step order, read through the typed plan (arguments are a set in RDF).
+fn steps(graph: &CanonicalGraph) -> anyhow::Result<String> {
+    let plan = SharedPlan::from_graph(graph).context("the plan reads as a shared plan")?;
+    let mut steps = plan.steps.clone();
+    steps.sort_by_key(|s| s.order);
+    let words: Vec<String> = steps
+        .iter()
+        .map(|s| {
+            let arguments: Vec<String> = s
+                .arguments
+                .iter()
+                .map(|a| match a {
+                    Term::NamedNode(iri) => role_or_local(&plan, iri.as_str()),
+                    other => other.to_string(),
+                })
+                .collect();
+            format!(
+                "{} {} {{{}}}",
+                role_or_local(&plan, s.performed_by.as_str()),
+                local(s.invokes.as_str()),
+                arguments.join(", ")
+            )
         })
-    });
-    n.say("panda-1", "now plans: robert grasp box; larry put toy left; robert release box middle; robert give toy larry")?;
-    n.check(has_give, "step 4 is the operator's choice (give)")
+        .collect();
+    Ok(words.join("; "))
+}
+
+/// A role's name when the IRI is one of the plan's roles, else its local name.
+fn role_or_local(plan: &SharedPlan, iri: &str) -> String {
+    plan.roles
+        .iter()
+        .find(|r| r.iri.as_str() == iri)
+        .map_or_else(|| local(iri).to_owned(), |r| r.name.clone())
 }
 
 fn item(kind: ItemKind, id: &str) -> anyhow::Result<fleetkb_core::ids::ItemRef> {
