@@ -17,8 +17,12 @@
 //! "missing '.' at the end of this line".
 //! A [`Patch`] keeps what a receiver needs: the `id` and `prev` headers,
 //! the other headers as written, and the committed changes in order; an
-//! aborted transaction (`TA`) leaves nothing behind, and prefixes only serve
-//! the parse (written patches use full IRIs).
+//! aborted transaction (`TA`) leaves nothing behind, and `PA`/`PD` rows
+//! are checked and dropped: terms are full IRIs, as every writer of RDF
+//! Patch writes them. A prefixed name (`ex:s`, `^^xsd:integer`) is refused:
+//! Jena's reader refuses it as a datatype and reads `ex:s` as the IRI
+//! `<ex>`, so a patch using one would mean one thing here and another
+//! there. `core/tests/patch_jena.rs` holds this reader to Jena's verdicts.
 //!
 //! The one thing to know before changing [`apply`]: blank nodes of added
 //! quads are skolemized per graph over all the added triples of that graph
@@ -338,7 +342,6 @@ enum Tok<'a> {
 enum Suffix<'a> {
     Lang(&'a str),
     Iri(String),
-    Prefixed(&'a str, (u64, u64)),
 }
 
 struct Lexer<'a> {
@@ -592,7 +595,7 @@ impl<'a> Lexer<'a> {
                         if word.is_empty() {
                             Err(err(at, "a datatype IRI must follow '^^'"))
                         } else {
-                            Ok(Some(Suffix::Prefixed(word, at)))
+                            Err(err(at, prefixed_name_refused(word)))
                         }
                     }
                 }
@@ -605,7 +608,6 @@ impl<'a> Lexer<'a> {
 struct Parser<'a> {
     lexer: Lexer<'a>,
     peeked: Option<Token<'a>>,
-    prefixes: HashMap<String, String>,
     /// The end of the last token read, where a missing `.` belongs.
     last_end: (u64, u64),
 }
@@ -620,7 +622,6 @@ impl<'a> Parser<'a> {
                 column: 1,
             },
             peeked: None,
-            prefixes: HashMap::new(),
             last_end: (1, 1),
         }
     }
@@ -783,7 +784,7 @@ impl<'a> Parser<'a> {
                 "PA" => {
                     seen_data = true;
                     let prefix = self.item("a prefix")?;
-                    let prefix = prefix_name(&prefix)?;
+                    check_prefix(&prefix)?;
                     let ns = self.item("a namespace IRI")?;
                     let iri = match &ns.kind {
                         Tok::Iri(iri) => iri.clone(),
@@ -797,15 +798,13 @@ impl<'a> Parser<'a> {
                     };
                     check_iri(&iri, ns.start)?;
                     self.prefix_graph()?;
-                    self.prefixes.insert(prefix, iri);
                     self.expect_dot("PA")?;
                 }
                 "PD" => {
                     seen_data = true;
                     let prefix = self.item("a prefix")?;
-                    let prefix = prefix_name(&prefix)?;
+                    check_prefix(&prefix)?;
                     self.prefix_graph()?;
-                    self.prefixes.remove(&prefix);
                     self.expect_dot("PD")?;
                 }
                 "Z" => {
@@ -894,7 +893,7 @@ impl<'a> Parser<'a> {
         let at = token.start;
         let term: Term = match token.kind {
             Tok::Iri(iri) => check_iri(&iri, at)?.into(),
-            Tok::Word(word) => self.prefixed(word, at)?.into(),
+            Tok::Word(word) => return Err(err(at, not_a_term(word))),
             Tok::Number(word) => number_literal(word, at)?.into(),
             Tok::Blank(label) => BlankNode::new(label.as_str())
                 .map_err(|e| err(at, format!("bad blank node label {label:?}: {e}")))?
@@ -907,46 +906,43 @@ impl<'a> Parser<'a> {
                 Some(Suffix::Iri(dt)) => {
                     Literal::new_typed_literal(value, check_iri(&dt, at)?).into()
                 }
-                Some(Suffix::Prefixed(word, dt_at)) => {
-                    Literal::new_typed_literal(value, self.prefixed(word, dt_at)?).into()
-                }
             },
             Tok::Dot => return Err(err(at, "expected a term, found '.'")),
         };
         Ok(term)
     }
+}
 
-    fn prefixed(&self, word: &str, at: (u64, u64)) -> Result<NamedNode, PatchError> {
-        let Some((prefix, local)) = word.split_once(':') else {
-            return Err(err(
-                at,
-                format!(
-                    "{word:?} is not a term: expected <IRI>, prefix:name, _:blank or a literal"
-                ),
-            ));
-        };
-        let ns = self.prefixes.get(prefix).ok_or_else(|| {
-            err(
-                at,
-                format!("unknown prefix '{prefix}:' (declare it with PA first)"),
-            )
-        })?;
-        check_iri(&format!("{ns}{local}"), at)
+/// The prefix of a `PA`/`PD` row: a string, as Jena writes and reads it
+/// (Jena refuses `PA ex ...` and `PA ex: ...`).
+fn check_prefix(token: &Token<'_>) -> Result<(), PatchError> {
+    match &token.kind {
+        Tok::Literal(_, None) => Ok(()),
+        _ => Err(err(
+            token.start,
+            format!(
+                "a prefix is a string, as in PA \"ex\" <http://example/> ., not {:?} (Jena refuses it too)",
+                token.text
+            ),
+        )),
     }
 }
 
-fn prefix_name(token: &Token<'_>) -> Result<String, PatchError> {
-    let name = match &token.kind {
-        Tok::Word(w) => w.strip_suffix(':').unwrap_or(w).to_owned(),
-        Tok::Literal(v, None) => v.strip_suffix(':').unwrap_or(v).to_owned(),
-        _ => {
-            return Err(err(
-                token.start,
-                format!("a prefix is a name, not {:?}", token.text),
-            ));
-        }
-    };
-    Ok(name)
+/// Why a bare word in a term's place is refused.
+fn not_a_term(word: &str) -> String {
+    if word.contains(':') {
+        prefixed_name_refused(word)
+    } else {
+        format!("{word:?} is not a term: expected <IRI>, _:blank or a literal")
+    }
+}
+
+/// Why a prefixed name is refused: Jena, the reference reader, refuses it as
+/// a datatype and misreads it as a term, so it would not mean one thing.
+fn prefixed_name_refused(word: &str) -> String {
+    format!(
+        "{word:?} is a prefixed name, which RDF Patch does not expand (Jena refuses it as a datatype and reads `ex:s` as the IRI <ex>); write the full IRI in <...>"
+    )
 }
 
 fn check_iri(iri: &str, at: (u64, u64)) -> Result<NamedNode, PatchError> {
