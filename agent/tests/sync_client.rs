@@ -50,6 +50,7 @@ fn the_summary_has_the_documented_json_shape() {
         pulled: 1,
         head: "a".repeat(40),
         conflicts: vec!["000001".into()],
+        skipped: Vec::new(),
     };
     let v = serde_json::to_value(&s).expect("json");
     let mut keys: Vec<&str> = v
@@ -59,5 +60,5 @@ fn the_summary_has_the_documented_json_shape() {
         .map(String::as_str)
         .collect();
     keys.sort_unstable();
-    assert_eq!(keys, ["conflicts", "head", "pulled", "pushed"]);
+    assert_eq!(keys, ["conflicts", "head", "pulled", "pushed", "skipped"]);
 }

@@ -86,9 +86,11 @@ impl CanonicalGraph {
         }
         let mut triples = Vec::new();
         for quad in RdfParser::from_format(RdfFormat::NTriples).for_slice(text.as_bytes()) {
-            let quad = quad.map_err(|e| RdfInputError {
-                position: e.location().map(|r| (r.start.line + 1, r.start.column + 1)),
-                message: format!("N-Triples: {e}"),
+            let quad = quad.map_err(|e| {
+                RdfInputError::new(
+                    e.location().map(|r| (r.start.line + 1, r.start.column + 1)),
+                    format!("N-Triples: {e}"),
+                )
             })?;
             triples.push(Triple::new(quad.subject, quad.predicate, quad.object));
         }

@@ -9,6 +9,7 @@ pub mod canonical;
 mod fxhash;
 pub mod ids;
 pub mod items;
+pub mod limits;
 pub mod merge;
 pub mod ontology;
 pub mod patch;

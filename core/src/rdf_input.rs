@@ -11,8 +11,9 @@
 
 mod prescan;
 
+pub use crate::limits::{InputLimits, OverLimit};
 use oxigraph::io::{RdfFormat, RdfParser};
-use oxigraph::model::{Term, Triple};
+use oxigraph::model::Triple;
 
 /// An RDF syntax the core reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -88,37 +89,19 @@ pub struct RdfInputError {
     pub position: Option<(u64, u64)>,
     /// What is wrong.
     pub message: String,
+    /// Set when what is wrong is a literal or IRI longer than the
+    /// [`InputLimits`] allow (the input is fine otherwise).
+    pub over_limit: Option<OverLimit>,
 }
 
-/// Bounds on what one document may contain; input beyond them is refused
-/// with an [`RdfInputError`] before it can exhaust memory or stack.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct InputLimits {
-    /// Longest literal (or IRI, or XML entity expansion), in bytes.
-    pub max_literal_bytes: usize,
-    /// Deepest nesting of Turtle `[ ]` and `( )`, JSON arrays and objects,
-    /// and XML elements.
-    pub max_depth: usize,
-}
-
-impl InputLimits {
-    /// The limits [`parse_triples`] applies: literals up to 1 MiB, nesting
-    /// up to 64 levels.
-    pub const DEFAULT: InputLimits = InputLimits {
-        max_literal_bytes: 1 << 20,
-        max_depth: 64,
-    };
-
-    /// No limits at all; only for trusted input such as the bundled files.
-    pub const UNLIMITED: InputLimits = InputLimits {
-        max_literal_bytes: usize::MAX,
-        max_depth: usize::MAX,
-    };
-}
-
-impl Default for InputLimits {
-    fn default() -> Self {
-        Self::DEFAULT
+impl RdfInputError {
+    /// An error with a message and maybe a position.
+    pub fn new(position: Option<(u64, u64)>, message: impl Into<String>) -> Self {
+        RdfInputError {
+            position,
+            message: message.into(),
+            over_limit: None,
+        }
     }
 }
 
@@ -143,27 +126,21 @@ pub fn parse_triples_with(
     prescan::check(data, syntax, limits).map_err(|e| RdfInputError {
         position: e.offset.map(|o| position_of(data, o)),
         message: format!("{syntax}: {}", e.message),
+        over_limit: e.over_limit,
     })?;
     let triples = match syntax {
         RdfSyntax::RdfXml => parse_rdf_xml(data, base_iri)?,
         _ => parse_generic(data, syntax, base_iri)?,
     };
     if limits.max_literal_bytes != usize::MAX {
-        // A backstop: the pre-scan bounds raw tokens, but escapes and
-        // JSON-LD values could still assemble a longer literal.
+        // The pre-scan measures tokens as written; the exact check is on
+        // the terms made (JSON-LD values, IRIs resolved against a base).
         for t in &triples {
-            if let Term::Literal(l) = &t.object
-                && l.value().len() > limits.max_literal_bytes
-            {
-                return Err(RdfInputError {
-                    position: None,
-                    message: format!(
-                        "{syntax}: a literal of {} bytes is longer than the limit of {} bytes",
-                        l.value().len(),
-                        limits.max_literal_bytes
-                    ),
-                });
-            }
+            limits.check_triple(t).map_err(|over| RdfInputError {
+                position: None,
+                message: format!("{syntax}: {over}"),
+                over_limit: Some(over),
+            })?;
         }
     }
     Ok(triples)
@@ -182,19 +159,16 @@ fn parse_generic(
     for quad in parser.for_slice(data) {
         let quad = quad.map_err(|e| {
             let position = e.location().map(|r| (r.start.line + 1, r.start.column + 1));
-            RdfInputError {
-                position,
-                message: with_hint(format!("{syntax}: {e}"), data, syntax),
-            }
+            RdfInputError::new(position, with_hint(format!("{syntax}: {e}"), data, syntax))
         })?;
         if !quad.graph_name.is_default_graph() {
-            return Err(RdfInputError {
-                position: None,
-                message: format!(
+            return Err(RdfInputError::new(
+                None,
+                format!(
                     "{syntax}: a named graph ({}) is not allowed here; an item is one graph",
                     quad.graph_name
                 ),
-            });
+            ));
         }
         out.push(Triple::new(quad.subject, quad.predicate, quad.object));
     }
@@ -215,10 +189,10 @@ fn parse_rdf_xml(data: &[u8], base_iri: Option<&str>) -> Result<Vec<Triple>, Rdf
             Ok(t) => out.push(t),
             Err(e) => {
                 let offset = usize::try_from(parser.buffer_position()).unwrap_or(usize::MAX);
-                return Err(RdfInputError {
-                    position: Some(position_of(data, offset.min(data.len()))),
-                    message: with_hint(format!("RDF/XML: {e}"), data, RdfSyntax::RdfXml),
-                });
+                return Err(RdfInputError::new(
+                    Some(position_of(data, offset.min(data.len()))),
+                    with_hint(format!("RDF/XML: {e}"), data, RdfSyntax::RdfXml),
+                ));
             }
         }
     }
@@ -226,10 +200,7 @@ fn parse_rdf_xml(data: &[u8], base_iri: Option<&str>) -> Result<Vec<Triple>, Rdf
 }
 
 fn bad_base(base: &str, e: &dyn std::fmt::Display) -> RdfInputError {
-    RdfInputError {
-        position: None,
-        message: format!("base IRI {base:?} is not valid: {e}"),
-    }
+    RdfInputError::new(None, format!("base IRI {base:?} is not valid: {e}"))
 }
 
 /// Adds "this looks like X" when the input plainly is another syntax than

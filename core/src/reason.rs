@@ -44,6 +44,9 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::{Arc, OnceLock};
 
 mod engine;
+mod literals;
+
+pub use literals::{LiteralCause, LiteralSubject, literal_subjects};
 
 /// `kb:propertyConjunctionOf`.
 pub const PROPERTY_CONJUNCTION_OF: &str = "https://w3id.org/fleetkb#propertyConjunctionOf";

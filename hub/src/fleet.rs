@@ -14,11 +14,12 @@ use crate::index::{
     Trailers,
 };
 use crate::infer::Inferencer;
-use crate::metrics::Metrics;
+use crate::metrics::{FleetMetrics, Metrics};
 use crate::repo::{self, MAIN_REF, RepoError};
 use crate::writer::{self, EditJob, Expect, Job, PushJob, PushedItem, ResolveJob, Take};
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::{ItemKind, ItemRef, MemberId, commit_iri};
+use fleetkb_core::limits::{InputLimits, OverLimit};
 use fleetkb_core::patch::{Change, Dataset, Op, Patch};
 use fleetkb_core::validate::Violation;
 use git2::{Oid, Repository};
@@ -53,6 +54,14 @@ pub enum FleetError {
     BadRequest(String),
     #[error("{} item(s) break their shapes", .0.len())]
     Invalid(Vec<(String, Vec<Violation>)>),
+    /// An item would hold a literal or IRI longer than the hub's limit
+    /// (`--max-literal`); `at` says where in the request (`change 3`).
+    #[error("item {item}: {over}{} (the hub's --max-literal)", at.as_ref().map(|a| format!(" ({a})")).unwrap_or_default())]
+    TooLarge {
+        item: String,
+        over: OverLimit,
+        at: Option<String>,
+    },
     #[error("the item changed since the ETag the request names (now {current})")]
     Stale { current: String },
     #[error("conflict {0} is already resolved")]
@@ -73,6 +82,14 @@ pub enum FleetError {
     ResolutionClash(Box<ResolutionClash>),
     #[error("the hub is shutting down")]
     ShuttingDown,
+    /// A fleet could not be opened (at start or when its file appeared):
+    /// which fleet, which repository, and why.
+    #[error("fleet {fleet}: cannot open its repository {}: {source}", path.display())]
+    Open {
+        fleet: String,
+        path: PathBuf,
+        source: Box<FleetError>,
+    },
     #[error(transparent)]
     Repo(#[from] RepoError),
     #[error("store: {0}")]
@@ -139,6 +156,8 @@ pub struct FleetOptions {
     pub max_batch: usize,
     /// Where loading the store at start reports how far it got.
     pub progress: fleetkb_core::progress::Reporter,
+    /// What an item may hold; every write path refuses more.
+    pub limits: InputLimits,
 }
 
 impl Default for FleetOptions {
@@ -147,6 +166,7 @@ impl Default for FleetOptions {
             clock: system_clock,
             max_batch: 256,
             progress: fleetkb_core::progress::Reporter::silent(),
+            limits: InputLimits::DEFAULT,
         }
     }
 }
@@ -171,9 +191,12 @@ pub struct Fleet {
     writer: Mutex<Option<std::thread::JoinHandle<()>>>,
     pub(crate) events: tokio::sync::broadcast::Sender<Event>,
     live: Mutex<HashMap<String, Instant>>,
-    pub metrics: Arc<Metrics>,
+    /// This fleet's figures (shown only to its members).
+    pub metrics: Arc<FleetMetrics>,
     pub(crate) clock: Clock,
     pub(crate) inferencer: Inferencer,
+    /// What an item may hold (the hub's `--max-literal`).
+    pub limits: InputLimits,
 }
 
 impl std::fmt::Debug for Fleet {
@@ -197,6 +220,7 @@ fn seed_items() -> Vec<(ItemRef, CanonicalGraph)> {
 impl Fleet {
     /// Opens the fleet's repository under `data` (creating and seeding it on
     /// first start), rebuilds every index from it and starts the writer.
+    /// An error names the fleet and its repository ([`FleetError::Open`]).
     pub fn open(
         config: FleetConfig,
         data: &Path,
@@ -204,6 +228,20 @@ impl Fleet {
         options: FleetOptions,
     ) -> Result<Arc<Fleet>, FleetError> {
         let path = data.join(format!("{}.git", config.name));
+        let fleet = config.name.to_string();
+        Self::open_at(config, path.clone(), metrics, options).map_err(|source| FleetError::Open {
+            fleet,
+            path,
+            source: Box::new(source),
+        })
+    }
+
+    fn open_at(
+        config: FleetConfig,
+        path: PathBuf,
+        metrics: Arc<Metrics>,
+        options: FleetOptions,
+    ) -> Result<Arc<Fleet>, FleetError> {
         let (repo, _) = repo::open_or_init(&path)?;
         let mut refs = repo::read_refs(&repo)?;
         if !refs.contains_key(MAIN_REF) {
@@ -244,6 +282,7 @@ impl Fleet {
         .map_err(|e| FleetError::Store(format!("cannot start the inference thread: {e}")))?;
         let (events, _) = tokio::sync::broadcast::channel(1024);
         let (tx, rx) = mpsc::channel();
+        let metrics = metrics.fleet(config.name.as_str());
         let fleet = Arc::new(Fleet {
             current: RwLock::new(Arc::new(config.clone())),
             config,
@@ -259,6 +298,7 @@ impl Fleet {
             metrics,
             clock: options.clock,
             inferencer,
+            limits: options.limits,
         });
         let writer_repo = repo::open(&fleet.path)?;
         let for_thread = Arc::clone(&fleet);
@@ -601,6 +641,17 @@ impl Fleet {
             let item = base
                 .item_of_graph(graph)
                 .map_err(|e| FleetError::BadRequest(format!("change {}: {e}", n + 1)))?;
+            // Only what is added: deleting an oversized triple that is
+            // already stored is how it gets cleaned up.
+            if change.op == Op::Add
+                && let Err(over) = self.limits.check_quad(&change.quad)
+            {
+                return Err(FleetError::TooLarge {
+                    item: item.to_string(),
+                    over,
+                    at: Some(format!("change {}", n + 1)),
+                });
+            }
             if change.op == Op::Delete
                 && (matches!(change.quad.subject, NamedOrBlankNode::BlankNode(_))
                     || matches!(change.quad.object, Term::BlankNode(_)))
@@ -679,6 +730,13 @@ impl Fleet {
         let mut invalid = Vec::new();
         for (item, graph) in &items {
             if let Some(g) = graph {
+                self.limits
+                    .check_graph(g)
+                    .map_err(|over| FleetError::TooLarge {
+                        item: item.to_string(),
+                        over,
+                        at: None,
+                    })?;
                 let v = fleetkb_core::validate::validate_item(item.kind, g);
                 if !v.is_empty() {
                     invalid.push((item.to_string(), v));

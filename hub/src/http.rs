@@ -23,8 +23,9 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post, put};
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::{ItemId, ItemKind, ItemRef, MemberId, commit_of_iri};
+use fleetkb_core::limits::{InputLimits, OverLimit};
 use fleetkb_core::patch::Patch;
-use fleetkb_core::rdf_input::{RdfSyntax, parse_triples};
+use fleetkb_core::rdf_input::{RdfInputError, RdfSyntax, parse_triples_with};
 use git2::Oid;
 use oxigraph::io::{JsonLdProfileSet, RdfFormat, RdfParser, RdfSerializer};
 use serde::Deserialize;
@@ -205,6 +206,45 @@ impl ApiError {
         }
     }
 
+    /// `item_too_large` 413: a literal or IRI longer than the hub's
+    /// `--max-literal`, in `item` when known (else `null`, see
+    /// [`ApiError::for_item`]), with where it was found.
+    pub fn too_large(
+        item: Option<&str>,
+        over: &OverLimit,
+        at: Option<&str>,
+        position: Option<(u64, u64)>,
+    ) -> Self {
+        let mut message = match item {
+            Some(i) => format!("item {i}: {over}"),
+            None => over.to_string(),
+        };
+        if let Some(a) = at {
+            message.push_str(&format!(" ({a})"));
+        }
+        message.push_str("; the hub's --max-literal sets the limit");
+        ApiError {
+            details: vec![json!({
+                "item": item, "what": over.what, "bytes": over.bytes, "limit": over.limit,
+                "at": at, "line": position.map(|p| p.0), "column": position.map(|p| p.1),
+            })],
+            ..Self::new(StatusCode::PAYLOAD_TOO_LARGE, "item_too_large", message)
+        }
+    }
+
+    /// Names the item an `item_too_large` error is about, once the caller
+    /// knows it; any other error is returned as it is.
+    pub fn for_item(mut self, item: &str) -> Self {
+        if self.code == "item_too_large"
+            && let Some(d) = self.details.first_mut()
+            && d["item"].is_null()
+        {
+            d["item"] = json!(item);
+            self.message = format!("item {item}: {}", self.message);
+        }
+        self
+    }
+
     /// `internal` 500; the cause is logged, never sent.
     pub fn internal(cause: impl std::fmt::Display) -> Self {
         tracing::error!(error = %cause, "internal error");
@@ -257,6 +297,9 @@ impl From<FleetError> for ApiError {
                     )
                 }
             }
+            FleetError::TooLarge { item, over, at } => {
+                ApiError::too_large(Some(&item), &over, at.as_deref(), None)
+            }
             FleetError::Stale { current } => ApiError::new(
                 StatusCode::PRECONDITION_FAILED,
                 "precondition_failed",
@@ -278,9 +321,10 @@ impl From<FleetError> for ApiError {
                 })],
                 ..ApiError::new(StatusCode::CONFLICT, "conflict", text)
             },
-            e @ (FleetError::ShuttingDown | FleetError::Repo(_) | FleetError::Store(_)) => {
-                ApiError::internal(e)
-            }
+            e @ (FleetError::ShuttingDown
+            | FleetError::Repo(_)
+            | FleetError::Store(_)
+            | FleetError::Open { .. }) => ApiError::internal(e),
         }
     }
 }
@@ -307,14 +351,21 @@ pub fn caller(hub: &Hub, headers: &HeaderMap) -> ApiResult<Caller> {
     let token = value
         .to_str()
         .ok()
-        .and_then(|v| v.strip_prefix("Bearer "))
-        .map(str::trim)
-        .filter(|t| !t.is_empty())
+        .and_then(bearer_token)
         .ok_or_else(|| unauthorized("Authorization must be Bearer {token}"))?;
     hub.tokens()
         .lookup(token)
         .cloned()
         .ok_or_else(|| unauthorized("unknown token"))
+}
+
+/// The token of an `Authorization` value `Bearer {token}`; the scheme is
+/// case-insensitive (RFC 9110, section 11.1), so `bearer` and `BEARER`
+/// do too.
+fn bearer_token(value: &str) -> Option<&str> {
+    let (scheme, token) = value.trim_start().split_once(' ')?;
+    let token = token.trim();
+    (scheme.eq_ignore_ascii_case("bearer") && !token.is_empty()).then_some(token)
 }
 
 /// Checks that the token's member may do `need` in `fleet`.
@@ -442,27 +493,70 @@ pub fn app(state: AppState) -> Router {
         .with_state(state)
 }
 
-/// Counts and logs every request.
+/// Counts and logs every request; refuses a path that is not UTF-8 once
+/// percent-decoded with the API's JSON error, before any extractor
+/// answers it in plain text.
 async fn observe(State(hub): State<AppState>, req: Request, next: Next) -> Response {
     let started = Instant::now();
     let method = req.method().clone();
     let path = req.uri().path().to_owned();
-    let response = next.run(req).await;
+    let response = match non_utf8_segment(&path) {
+        Some(segment) => ApiError::bad_request(format!(
+            "the request path is not UTF-8 once percent-decoded (at {segment:?}); fleet, kind, item and conflict ids are UTF-8 text"
+        ))
+        .into_response(),
+        None => next.run(req).await,
+    };
     let status = response.status().as_u16();
     hub.metrics.count_request(method.as_str(), status);
     tracing::info!(%method, %path, status, micros = started.elapsed().as_micros() as u64, "request");
     response
 }
 
+/// The first segment of `path` whose percent-decoded bytes are not UTF-8,
+/// as written.
+fn non_utf8_segment(path: &str) -> Option<&str> {
+    fn hex(b: u8) -> Option<u8> {
+        (b as char).to_digit(16).map(|d| d as u8)
+    }
+    path.split('/').find(|segment| {
+        let raw = segment.as_bytes();
+        let mut bytes = Vec::with_capacity(raw.len());
+        let mut i = 0;
+        while i < raw.len() {
+            match (
+                raw[i],
+                raw.get(i + 1).copied().and_then(hex),
+                raw.get(i + 2).copied().and_then(hex),
+            ) {
+                (b'%', Some(h), Some(l)) => {
+                    bytes.push(h << 4 | l);
+                    i += 3;
+                }
+                (b, _, _) => {
+                    bytes.push(b);
+                    i += 1;
+                }
+            }
+        }
+        std::str::from_utf8(&bytes).is_err()
+    })
+}
+
 async fn healthz() -> &'static str {
     "ok\n"
 }
 
+/// Hub-wide figures for anyone; a member's token adds its own fleet's
+/// (never another's). A token that is given must be valid.
 async fn metrics(State(hub): State<AppState>, headers: HeaderMap) -> ApiResult {
-    caller(&hub, &headers)?;
+    let fleet = match headers.contains_key(header::AUTHORIZATION) {
+        true => Some(caller(&hub, &headers)?.fleet),
+        false => None,
+    };
     Ok((
         [(header::CONTENT_TYPE, "text/plain; version=0.0.4")],
-        hub.metrics.render(),
+        hub.metrics.render(fleet.as_ref().map(|f| f.as_str())),
     )
         .into_response())
 }
@@ -717,14 +811,17 @@ fn if_match(headers: &HeaderMap) -> ApiResult<Option<Expect>> {
 pub(crate) const MISSING_RDF_TYPE: &str = "Content-Type is missing; send text/turtle, application/n-triples, application/ld+json or application/rdf+xml";
 
 /// Reads an RDF body (Turtle, N-Triples, JSON-LD, RDF/XML by Content-Type)
-/// into canonical form.
+/// of `item` into canonical form, under the fleet's limits.
 async fn parse_rdf_body(
+    f: &Fleet,
     headers: &HeaderMap,
     body: Vec<u8>,
-    genid: String,
+    item: &str,
 ) -> ApiResult<CanonicalGraph> {
     let mime = media_type(headers).ok_or_else(|| ApiError::media_type(MISSING_RDF_TYPE))?;
-    parse_rdf_blocking(mime, body, genid).await
+    parse_rdf_blocking(mime, body, f.config.graph_base.genid_prefix(), f.limits)
+        .await
+        .map_err(|e| e.for_item(item))
 }
 
 /// [`parse_rdf`] on a blocking thread: parsing and skolemizing a large
@@ -734,29 +831,44 @@ pub(crate) async fn parse_rdf_blocking(
     mime: String,
     body: Vec<u8>,
     genid: String,
+    limits: InputLimits,
 ) -> ApiResult<CanonicalGraph> {
-    match tokio::task::spawn_blocking(move || parse_rdf(&mime, &body, &genid)).await {
+    match tokio::task::spawn_blocking(move || parse_rdf(&mime, &body, &genid, &limits)).await {
         Ok(r) => r,
         Err(e) => Err(ApiError::internal(e)),
     }
 }
 
 /// Reads an RDF body of media type `mime` into canonical form: 415 for a
-/// type that is not an RDF syntax, 400 `parse_error` with line and column.
-pub(crate) fn parse_rdf(mime: &str, body: &[u8], genid: &str) -> ApiResult<CanonicalGraph> {
+/// type that is not an RDF syntax, 400 `parse_error` with line and column,
+/// 413 `item_too_large` beyond `limits` (without the item: see
+/// [`ApiError::for_item`]).
+pub(crate) fn parse_rdf(
+    mime: &str,
+    body: &[u8],
+    genid: &str,
+    limits: &InputLimits,
+) -> ApiResult<CanonicalGraph> {
     let syntax = RdfSyntax::from_media_type(mime).ok_or_else(|| {
         ApiError::media_type(format!(
             "{mime} is not an RDF syntax the hub reads (text/turtle, application/n-triples, application/ld+json, application/rdf+xml)"
         ))
     })?;
-    let triples = parse_triples(body, syntax, None).map_err(|e| {
-        ApiError::parse(
+    let triples = parse_triples_with(body, syntax, None, limits).map_err(rdf_error)?;
+    Ok(CanonicalGraph::from_triples(triples, genid))
+}
+
+/// RDF that could not be read: 413 `item_too_large` when only a limit is
+/// broken, else 400 `parse_error`; both with line and column.
+fn rdf_error(e: RdfInputError) -> ApiError {
+    match &e.over_limit {
+        Some(over) => ApiError::too_large(None, over, None, e.position),
+        None => ApiError::parse(
             e.message.clone(),
             e.position.map(|p| p.0),
             e.position.map(|p| p.1),
-        )
-    })?;
-    Ok(CanonicalGraph::from_triples(triples, genid))
+        ),
+    }
 }
 
 async fn put_item(
@@ -769,7 +881,7 @@ async fn put_item(
     let item = item_ref(&kind, &id)?;
     let expect = if_match(&headers)?;
     let bytes = read_body(&headers, body, hub.max_body).await?;
-    let graph = parse_rdf_body(&headers, bytes, f.config.graph_base.genid_prefix()).await?;
+    let graph = parse_rdf_body(&f, &headers, bytes, &item.to_string()).await?;
     if graph.is_empty() {
         return Err(ApiError::bad_request(
             "the item has no triples; use DELETE to remove an item",
@@ -942,14 +1054,21 @@ async fn resolve(
     body: Body,
 ) -> ApiResult {
     let (f, caller) = authorize(&hub, &headers, &fleet, Need::Operate)?;
-    let (kind, state) = {
+    let (kind, item, state) = {
         let ix = f.index();
         let c = ix
             .conflicts
             .get(&id)
             .ok_or_else(|| ApiError::not_found(format!("no conflict {id}")))?;
-        (c.record.kind.clone(), c.record.state.clone())
+        (
+            c.record.kind.clone(),
+            c.record.item.clone(),
+            c.record.state.clone(),
+        )
     };
+    // The record names the item by id within its kind; errors name it
+    // as every other endpoint does, `{kind}/{id}`.
+    let item = format!("{kind}/{item}");
     if state != "open" {
         return Err(FleetError::AlreadyResolved(id).into());
     }
@@ -970,18 +1089,13 @@ async fn resolve(
         (Some("base"), None) => Take::Base,
         (None, Some(ttl)) => {
             let kind = parse_kind(&kind)?;
-            let triples = parse_triples(ttl.as_bytes(), RdfSyntax::Turtle, None).map_err(|e| {
-                ApiError::parse(
-                    e.message.clone(),
-                    e.position.map(|p| p.0),
-                    e.position.map(|p| p.1),
-                )
-            })?;
+            let triples = parse_triples_with(ttl.as_bytes(), RdfSyntax::Turtle, None, &f.limits)
+                .map_err(|e| rdf_error(e).for_item(&item))?;
             let graph = CanonicalGraph::from_triples(triples, &f.config.graph_base.genid_prefix());
             if !graph.is_empty() {
                 let v = fleetkb_core::validate::validate_item(kind, &graph);
                 if !v.is_empty() {
-                    return Err(FleetError::Invalid(vec![(format!("{kind}/?"), v)]).into());
+                    return Err(FleetError::Invalid(vec![(item, v)]).into());
                 }
             }
             Take::Edited(graph)
@@ -1038,7 +1152,7 @@ async fn put_live(
         None => 60,
     };
     let bytes = read_body(&headers, body, hub.max_body).await?;
-    let graph = parse_rdf_body(&headers, bytes, f.config.graph_base.genid_prefix()).await?;
+    let graph = parse_rdf_body(&f, &headers, bytes, &format!("live/{robot}")).await?;
     let member = MemberId::new(&robot).map_err(|e| ApiError::bad_request(e.to_string()))?;
     let graph_iri = f.config.graph_base.live_graph(&member);
     let triples = graph.len();

@@ -15,12 +15,18 @@
 //! costs about 6 µs a triple (seconds at a million triples), which is the
 //! lag a query can see. Nothing inferred is ever written to git: after a
 //! restart the first pass recomputes it from main.
+//!
+//! What the reasoner cannot conclude (facts about a literal value, which
+//! `reasonable` drops with an unnamed ERROR line each, silenced by the
+//! binary) is logged here instead: once per item and content, naming the
+//! item, at WARN when a literal sits where a resource is expected, else
+//! at INFO.
 
-use fleetkb_core::ids::{GraphBase, ItemKind};
-use fleetkb_core::reason::Reasoner;
+use fleetkb_core::ids::{GraphBase, ItemKind, ItemRef};
+use fleetkb_core::reason::{LiteralCause, Reasoner, literal_subjects};
 use oxigraph::model::{GraphNameRef, NamedNode, NamedOrBlankNode, Quad, Triple};
 use oxigraph::store::Store;
-use std::collections::HashSet;
+use std::collections::{BTreeMap, HashMap, HashSet};
 use std::sync::{Arc, Condvar, Mutex, mpsc};
 use std::time::{Duration, Instant};
 
@@ -137,6 +143,7 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 
 fn run(job: Job, rx: mpsc::Receiver<u64>, progress: Arc<(Mutex<Progress>, Condvar)>) {
     let mut current: HashSet<Triple> = HashSet::new();
+    let mut reported: HashMap<ItemRef, String> = HashMap::new();
     let mut next_start = Instant::now();
     while let Ok(mut seq) = rx.recv() {
         // Pace, then coalesce everything signalled meanwhile.
@@ -148,7 +155,7 @@ fn run(job: Job, rx: mpsc::Receiver<u64>, progress: Arc<(Mutex<Progress>, Condva
             seq = seq.max(s);
         }
         let started = Instant::now();
-        match pass(&job, &mut current) {
+        match pass(&job, &mut current, &mut reported) {
             Ok(diagnostics) => {
                 let mut p = lock(&progress.0);
                 p.done = p.done.max(seq);
@@ -171,9 +178,15 @@ fn run(job: Job, rx: mpsc::Receiver<u64>, progress: Arc<(Mutex<Progress>, Condva
 
 /// One pass: reason over the store's item graphs and swap the inferred
 /// graph to the result; returns the number of diagnostics.
-fn pass(job: &Job, current: &mut HashSet<Triple>) -> Result<usize, String> {
+fn pass(
+    job: &Job,
+    current: &mut HashSet<Triple>,
+    reported: &mut HashMap<ItemRef, String>,
+) -> Result<usize, String> {
     let mut ontology: Vec<Triple> = Vec::new();
     let mut data: Vec<Triple> = Vec::new();
+    // Which item each triple came from: (ontology?, end index, item).
+    let mut spans: Vec<(bool, usize, ItemRef)> = Vec::new();
     for graph in job.store.named_graphs() {
         let graph = graph.map_err(|e| e.to_string())?;
         let NamedOrBlankNode::NamedNode(g) = &graph else {
@@ -182,7 +195,8 @@ fn pass(job: &Job, current: &mut HashSet<Triple>) -> Result<usize, String> {
         let Ok(item) = job.graph_base.item_of_graph(g.as_str()) else {
             continue;
         };
-        let into = if item.kind == ItemKind::Ontology {
+        let is_ontology = item.kind == ItemKind::Ontology;
+        let into = if is_ontology {
             &mut ontology
         } else {
             &mut data
@@ -199,7 +213,9 @@ fn pass(job: &Job, current: &mut HashSet<Triple>) -> Result<usize, String> {
             } = quad.map_err(|e| e.to_string())?;
             into.push(Triple::new(subject, predicate, object));
         }
+        spans.push((is_ontology, into.len(), item));
     }
+    report_literal_subjects(job, &ontology, &data, &spans, reported);
     let inference = reasoner_for(&ontology).infer(&data);
     let new: HashSet<Triple> = inference.triples.into_iter().collect();
     let mut tx = job.store.start_transaction().map_err(|e| e.to_string())?;
@@ -213,6 +229,57 @@ fn pass(job: &Job, current: &mut HashSet<Triple>) -> Result<usize, String> {
     tx.commit().map_err(|e| e.to_string())?;
     *current = new;
     Ok(inference.diagnostics.len())
+}
+
+/// Logs, once per item and content, the literals the reasoner cannot use
+/// as subjects (see `fleetkb_core::reason::literal_subjects`).
+fn report_literal_subjects(
+    job: &Job,
+    ontology: &[Triple],
+    data: &[Triple],
+    spans: &[(bool, usize, ItemRef)],
+    reported: &mut HashMap<ItemRef, String>,
+) {
+    let mut by_item: BTreeMap<&ItemRef, (usize, LiteralCause, BTreeMap<&str, usize>)> =
+        BTreeMap::new();
+    let found = literal_subjects(&[ontology, data]);
+    for f in &found {
+        let is_ontology = f.part == 0;
+        // Spans of one part are in order: the first that ends past it.
+        let Some((_, _, item)) = spans
+            .iter()
+            .find(|(o, end, _)| *o == is_ontology && f.index < *end)
+        else {
+            continue;
+        };
+        let entry =
+            by_item
+                .entry(item)
+                .or_insert((0, LiteralCause::DatatypeRange, BTreeMap::new()));
+        entry.0 += 1;
+        entry.1 = entry.1.max(f.cause);
+        *entry.2.entry(f.property.as_str()).or_default() += 1;
+    }
+    let mut now: HashMap<ItemRef, String> = HashMap::new();
+    for (item, (count, worst, properties)) in by_item {
+        let list: Vec<String> = properties
+            .iter()
+            .map(|(p, n)| format!("<{p}> ({n})"))
+            .collect();
+        let line = list.join(", ");
+        if reported.get(item) != Some(&line) {
+            let item_name = item.to_string();
+            if worst.is_misuse() {
+                tracing::warn!(fleet = %job.fleet, item = %item_name, literals = count, properties = %line,
+                    "reasoning skips what OWL 2 RL concludes about {count} literal value(s) of this item: a literal where a resource is expected ({}); RDF cannot state facts about a literal", worst.name());
+            } else {
+                tracing::info!(fleet = %job.fleet, item = %item_name, literals = count, properties = %line,
+                    "reasoning skips the class a datatype range gives {count} literal value(s) of this item (RDF cannot state facts about a literal; nothing a query can ask is lost)");
+            }
+        }
+        now.insert(item.clone(), line);
+    }
+    *reported = now;
 }
 
 /// The bundled reasoner when main's ontology items are the bundled ones

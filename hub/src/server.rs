@@ -25,6 +25,8 @@ pub struct ServeOptions {
     pub data: PathBuf,
     pub fleets: PathBuf,
     pub max_body: usize,
+    /// What an item may hold (`--max-literal`), on every write path.
+    pub limits: fleetkb_core::limits::InputLimits,
     /// Time and size limits of SPARQL queries and updates.
     pub sparql: crate::sparql::SparqlLimits,
 }
@@ -155,6 +157,7 @@ pub async fn serve_with(
     let max_body = options.max_body;
     let fleet_options = FleetOptions {
         progress: extras.progress.clone(),
+        limits: options.limits,
         ..FleetOptions::default()
     };
     let mut hub =

@@ -64,9 +64,11 @@ Exit codes:
   2  bad usage, an invalid kind or id, or an unusable knowledge base";
 
 const SYNC_HELP: &str = "\
-Prints {pushed, pulled, head, conflicts[]} as JSON on stdout. A push that opened
-conflicts still succeeds: their ids are in `conflicts` and the items stay held
-until an operator resolves them.
+Prints {pushed, pulled, head, conflicts[], skipped[]} as JSON on stdout. A push
+that opened conflicts still succeeds: their ids are in `conflicts` and the items
+stay held until an operator resolves them. An item larger than the item limit
+(a literal or IRI over 1 MiB, from a hub that allows more) is not kept: it is
+listed in `skipped` and on stderr, and every other item syncs.
 
 Example:
   fleetkb agent sync --kb ./kb
@@ -116,7 +118,7 @@ pub enum AgentCommand {
     /// Push staged changes, then pull; JSON summary on stdout.
     #[command(after_help = SYNC_HELP)]
     Sync(KbArgs),
-    /// Base commit, staged changes and held conflicts, as JSON.
+    /// Base commit, staged changes, held conflicts and skipped items, as JSON.
     #[command(after_help = STATUS_HELP)]
     Status(KbArgs),
     /// SPARQL over the local knowledge, inference and models; JSON results.
@@ -206,9 +208,15 @@ pub fn run(command: AgentCommand) -> ExitCode {
     }
 }
 
+/// Opens the KB; every item it skips (too large to hold) is reported on
+/// stderr, and the command goes on without it.
 fn open(dir: &std::path::Path) -> Result<fleetkb_agent::kb::Kb, String> {
     use fleetkb_agent::kb::{Kb, SystemClock};
-    Kb::open(dir, std::sync::Arc::new(SystemClock)).map_err(|e| e.to_string())
+    let kb = Kb::open(dir, std::sync::Arc::new(SystemClock)).map_err(|e| e.to_string())?;
+    for s in kb.skipped() {
+        eprintln!("fleetkb: warning: {s}");
+    }
+    Ok(kb)
 }
 
 fn print_json(value: &serde_json::Value) -> ExitCode {
@@ -402,8 +410,13 @@ fn sync(args: &KbArgs) -> ExitCode {
         Err(e) => return super::fail(2, format!("agent sync: {e}")),
     };
     let base_before = kb.config().graph_base.clone();
+    // Reported by `open` already; what the pull skips anew is told below.
+    let told: Vec<fleetkb_agent::kb::Skipped> = kb.skipped().into_iter().cloned().collect();
     match client.sync(&mut kb) {
         Ok(summary) => {
+            for s in summary.skipped.iter().filter(|s| !told.contains(s)) {
+                eprintln!("fleetkb: agent sync: warning: {s}");
+            }
             if kb.config().graph_base != base_before {
                 eprintln!(
                     "fleetkb: agent sync: learned the fleet's graph base {} from the hub (the KB had {})",
@@ -493,6 +506,7 @@ fn status(args: &KbArgs) -> ExitCode {
         "staged": staged,
         "push_in_flight": fleetkb_agent::sync::has_outbox(&kb),
         "conflicts": held,
+        "skipped": kb.skipped(),
     }))
 }
 

@@ -55,6 +55,12 @@ pub struct ServeArgs {
     /// Largest request body accepted, in bytes.
     #[arg(long, default_value_t = 16 * 1024 * 1024)]
     pub max_body: usize,
+    /// Longest literal or IRI an item may hold, in bytes, on every write
+    /// (Turtle, RDF Patch, SPARQL Update, resolutions; more: 413
+    /// item_too_large). Agents hold items up to 1 MiB: raise it only for a
+    /// fleet whose robots never pull the larger items.
+    #[arg(long, default_value_t = fleetkb_core::limits::DEFAULT_MAX_LITERAL_BYTES)]
+    pub max_literal: usize,
     /// Longest a SPARQL query or update may run, in seconds (then 503 query_timeout).
     #[arg(long, default_value_t = 30)]
     pub query_timeout: u64,
@@ -67,9 +73,22 @@ pub struct ServeArgs {
     pub reload_poll: u64,
 }
 
-fn init_logging() {
+/// The log filter: `RUST_LOG`, else `info`; plus `reasonable=off` unless
+/// `RUST_LOG` names that crate. `reasonable` logs an ERROR line naming
+/// nothing for every conclusion about a literal it drops (~119 a pass for
+/// SOMA); the hub reports those once per item instead (`infer.rs`).
+fn log_filter(rust_log: Option<&str>) -> tracing_subscriber::EnvFilter {
     use tracing_subscriber::EnvFilter;
-    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
+    let given = rust_log.map(str::trim).filter(|v| !v.is_empty());
+    let mut directives = given.unwrap_or("info").to_owned();
+    if !directives.contains("reasonable") {
+        directives.push_str(",reasonable=off");
+    }
+    EnvFilter::try_new(&directives).unwrap_or_else(|_| EnvFilter::new("info,reasonable=off"))
+}
+
+fn init_logging() {
+    let filter = log_filter(std::env::var("RUST_LOG").ok().as_deref());
     let builder = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
@@ -95,6 +114,7 @@ pub fn run(command: HubCommand) -> ExitCode {
                 data: args.data,
                 fleets: args.fleets,
                 max_body: args.max_body,
+                limits: fleetkb_core::limits::InputLimits::with_max_literal_bytes(args.max_literal),
                 sparql: fleetkb_hub::sparql::SparqlLimits {
                     query_timeout: std::time::Duration::from_secs(args.query_timeout),
                     max_results: args.max_results,

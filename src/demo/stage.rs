@@ -235,6 +235,7 @@ impl EmbeddedHub {
             data,
             fleets,
             max_body: 16 * 1024 * 1024,
+            limits: fleetkb_core::limits::InputLimits::DEFAULT,
             sparql: fleetkb_hub::sparql::SparqlLimits::default(),
         };
         let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();

@@ -45,6 +45,7 @@ impl Hub {
             data: dir.path().join("data"),
             fleets,
             max_body: 16 * 1024 * 1024,
+            limits: fleetkb_core::limits::InputLimits::DEFAULT,
             sparql: SparqlLimits::default(),
         };
         let (ready_tx, ready_rx) = std::sync::mpsc::channel();

@@ -39,6 +39,11 @@ pub enum KbError {
     },
     #[error("{}: not a file the knowledge base knows ({why})", path.display())]
     UnexpectedFile { path: PathBuf, why: String },
+    #[error("item {item} is not staged: {over} (the fleet's item limit)")]
+    TooLarge {
+        item: fleetkb_core::ids::ItemRef,
+        over: fleetkb_core::limits::OverLimit,
+    },
     #[error("item {item} is not valid: {}", violations.iter().map(|v| v.message.as_str()).collect::<Vec<_>>().join("; "))]
     InvalidItem {
         item: ItemRef,

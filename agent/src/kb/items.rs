@@ -13,6 +13,7 @@ use super::KbError;
 use crate::fsio;
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::{ItemKind, ItemRef};
+use fleetkb_core::limits::{InputLimits, OverLimit};
 use fleetkb_core::rdf_input::RdfSyntax;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -72,39 +73,68 @@ fn walk(root: &Path) -> Result<Vec<(ItemRef, PathBuf)>, KbError> {
     Ok(out)
 }
 
+/// An item file read: its graph, or the limit it breaks (the file is
+/// otherwise fine, and is skipped rather than fatal).
+enum Read<T> {
+    Loaded(T),
+    Oversized(OverLimit),
+}
+
 fn parse_nt(
     path: &Path,
     text: &[u8],
     line_offset: u64,
     genid: &str,
-) -> Result<CanonicalGraph, KbError> {
-    CanonicalGraph::parse(text, RdfSyntax::NTriples, genid).map_err(|e| {
-        let (line, column) = e.position.unwrap_or((1, 1));
-        KbError::Corrupt {
-            path: path.to_owned(),
-            line: line + line_offset,
-            column,
-            message: e.message,
-        }
-    })
+    limits: &InputLimits,
+) -> Result<Read<CanonicalGraph>, KbError> {
+    match CanonicalGraph::parse_with(text, RdfSyntax::NTriples, genid, limits) {
+        Ok(g) => Ok(Read::Loaded(g)),
+        Err(e) => match e.over_limit {
+            Some(over) => Ok(Read::Oversized(over)),
+            None => {
+                let (line, column) = e.position.unwrap_or((1, 1));
+                Err(KbError::Corrupt {
+                    path: path.to_owned(),
+                    line: line + line_offset,
+                    column,
+                    message: e.message,
+                })
+            }
+        },
+    }
 }
 
-/// Every synced item.
+/// Items of a folder that were not loaded because they break the limits.
+pub(crate) type Oversized = Vec<(ItemRef, OverLimit)>;
+
+/// Every synced item within `limits`, and those beyond them.
 pub(crate) fn load_synced(
     root: &Path,
     genid: &str,
-) -> Result<BTreeMap<ItemRef, CanonicalGraph>, KbError> {
+    limits: &InputLimits,
+) -> Result<(BTreeMap<ItemRef, CanonicalGraph>, Oversized), KbError> {
     let mut out = BTreeMap::new();
+    let mut oversized = Vec::new();
     for (item, path) in walk(root)? {
         let data = fsio::read(&path)?;
-        out.insert(item, parse_nt(&path, &data, 0, genid)?);
+        match parse_nt(&path, &data, 0, genid, limits)? {
+            Read::Loaded(g) => {
+                out.insert(item, g);
+            }
+            Read::Oversized(over) => oversized.push((item, over)),
+        }
     }
-    Ok(out)
+    Ok((out, oversized))
 }
 
-/// Every staged change.
-pub(crate) fn load_staged(root: &Path, genid: &str) -> Result<BTreeMap<ItemRef, Staged>, KbError> {
+/// Every staged change within `limits`, and those beyond them.
+pub(crate) fn load_staged(
+    root: &Path,
+    genid: &str,
+    limits: &InputLimits,
+) -> Result<(BTreeMap<ItemRef, Staged>, Oversized), KbError> {
     let mut out = BTreeMap::new();
+    let mut oversized = Vec::new();
     for (item, path) in walk(root)? {
         let data = fsio::read(&path)?;
         let (header, rest) = match data.iter().position(|b| *b == b'\n') {
@@ -113,7 +143,13 @@ pub(crate) fn load_staged(root: &Path, genid: &str) -> Result<BTreeMap<ItemRef, 
         };
         let header = String::from_utf8_lossy(header);
         let change = match header.trim_end() {
-            PUT_HEADER => Staged::Put(parse_nt(&path, rest, 1, genid)?),
+            PUT_HEADER => match parse_nt(&path, rest, 1, genid, limits)? {
+                Read::Loaded(g) => Staged::Put(g),
+                Read::Oversized(over) => {
+                    oversized.push((item, over));
+                    continue;
+                }
+            },
             DELETE_HEADER if rest.iter().all(u8::is_ascii_whitespace) => Staged::Delete,
             DELETE_HEADER => {
                 return Err(KbError::Corrupt {
@@ -134,7 +170,7 @@ pub(crate) fn load_staged(root: &Path, genid: &str) -> Result<BTreeMap<ItemRef, 
         };
         out.insert(item, change);
     }
-    Ok(out)
+    Ok((out, oversized))
 }
 
 /// Writes a staged change's file.

@@ -30,6 +30,7 @@ mod events;
 mod items;
 mod model;
 mod rules;
+mod skipped;
 mod statements;
 mod terms;
 #[cfg(test)]
@@ -42,11 +43,13 @@ pub use error::KbError;
 pub use events::{Binding, Callback, Event, EventKind, SubscriptionId, Trigger};
 pub use items::Staged;
 pub use model::ModelId;
+pub use skipped::{Skipped, SkippedFrom};
 
 use crate::fsio::{self, Batch};
 use events::Subscription;
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::{ItemId, ItemKind, ItemRef};
+use fleetkb_core::limits::InputLimits;
 use fleetkb_core::ontology::Ontology;
 use fleetkb_core::rdf_input::{RdfSyntax, parse_triples};
 use fleetkb_core::vocab::xsd;
@@ -189,6 +192,13 @@ pub struct Kb {
     local_ontology: CanonicalGraph,
     synced: BTreeMap<ItemRef, CanonicalGraph>,
     staged: BTreeMap<ItemRef, Staged>,
+    /// What an item may hold: the core's limits, the hub's by default.
+    limits: InputLimits,
+    /// The hub's items not held here (beyond `limits`): recorded in
+    /// `sync/skipped.json`, or synced files found too large at open.
+    skipped: BTreeMap<ItemRef, Skipped>,
+    /// Staged files too large to load (left on disk, not pushed).
+    skipped_staged: BTreeMap<ItemRef, Skipped>,
     models: Vec<Model>,
     model_index: HashMap<ModelId, usize>,
     expiry: BinaryHeap<Reverse<(u64, usize, Fact)>>,
@@ -247,9 +257,23 @@ impl Kb {
         })?;
         let config = KbConfig::from_toml(&text, &config_path)?;
         let genid = config.graph_base.genid_prefix();
-        // Read everything before writing anything.
-        let synced = items::load_synced(&dir.join(SYNCED), &genid)?;
-        let staged = items::load_staged(&dir.join(STAGED), &genid)?;
+        // Read everything before writing anything. An item beyond the
+        // limits is skipped and reported, never fatal.
+        let limits = InputLimits::DEFAULT;
+        let (synced, oversized) = items::load_synced(&dir.join(SYNCED), &genid, &limits)?;
+        let mut skipped = skipped::load(dir)?;
+        for (item, over) in oversized {
+            let record = Skipped::new(&item, SkippedFrom::Synced, &over);
+            skipped.insert(item, record);
+        }
+        let (staged, oversized) = items::load_staged(&dir.join(STAGED), &genid, &limits)?;
+        let skipped_staged = oversized
+            .into_iter()
+            .map(|(item, over)| {
+                let record = Skipped::new(&item, SkippedFrom::Staged, &over);
+                (item, record)
+            })
+            .collect();
         let local_path = dir.join(LOCAL_ONTOLOGY);
         let local_ontology = if local_path.exists() {
             let data = fsio::read(&local_path)?;
@@ -307,6 +331,9 @@ impl Kb {
             local_ontology,
             synced,
             staged,
+            limits,
+            skipped,
+            skipped_staged,
             models: Vec::new(),
             model_index: HashMap::new(),
             expiry: BinaryHeap::new(),
@@ -422,6 +449,27 @@ impl Kb {
         &self.staged
     }
 
+    /// What an item may hold here; anything more is skipped.
+    pub fn limits(&self) -> &InputLimits {
+        &self.limits
+    }
+
+    /// Items not held because they break the limits: the hub's (pulled or
+    /// found in `synced/`), then staged files; for a person and for
+    /// `agent status`.
+    pub fn skipped(&self) -> Vec<&Skipped> {
+        self.skipped
+            .values()
+            .chain(self.skipped_staged.values())
+            .collect()
+    }
+
+    /// Whether the hub's version of `item` is not held here (so a pull
+    /// that touches it must fetch it whole).
+    pub fn skips(&self, item: &ItemRef) -> bool {
+        self.skipped.contains_key(item)
+    }
+
     /// An item as the robot sees it: staged if staged, else synced.
     pub fn item(&self, item: &ItemRef) -> Option<&CanonicalGraph> {
         match self.staged.get(item) {
@@ -441,6 +489,9 @@ impl Kb {
         graph: CanonicalGraph,
     ) -> Result<(), KbError> {
         let item = ItemRef::new(kind, id.clone());
+        if let Err(over) = self.limits.check_graph(&graph) {
+            return Err(KbError::TooLarge { item, over });
+        }
         let violations = fleetkb_core::validate::validate_item(kind, &graph);
         if !violations.is_empty() {
             return Err(KbError::InvalidItem { item, violations });
@@ -448,6 +499,7 @@ impl Kb {
         let change = Staged::Put(graph);
         self.settle()?;
         items::write_staged(&self.dir.join(STAGED), &item, &change)?;
+        self.skipped_staged.remove(&item);
         self.staged.insert(item.clone(), change);
         self.item_changed(&item)
     }
@@ -464,6 +516,7 @@ impl Kb {
             items::remove_staged(&self.dir.join(STAGED), &item)?;
             self.staged.remove(&item);
         }
+        self.skipped_staged.remove(&item);
         self.item_changed(&item)
     }
 
@@ -497,14 +550,25 @@ impl Kb {
         for item in done {
             batch.remove(&Path::new(STAGED).join(items::rel_path(item)));
         }
-        let config = pulled.map(|(changes, head)| self.add_pulled(&mut batch, changes, head));
+        let mut skipped = self.skipped.clone();
+        let screened = pulled.map(|(changes, head)| (self.screen(changes, &mut skipped), head));
+        let config = screened.as_ref().map(|(changes, head)| {
+            match skipped::file(&skipped) {
+                Some(bytes) => batch.put(Path::new(skipped::SKIPPED), bytes),
+                None => batch.remove(Path::new(skipped::SKIPPED)),
+            }
+            self.add_pulled(&mut batch, changes, head)
+        });
         let late = land(batch)?;
         // Memory follows the disk, even when the batch committed but could
         // not be completed now (its journal finishes it later).
         for item in done {
             self.staged.remove(item);
         }
-        let changes = pulled.map_or(&[][..], |(c, _)| c);
+        if screened.is_some() {
+            self.skipped = skipped;
+        }
+        let changes = screened.as_ref().map_or(&[][..], |(c, _)| &c[..]);
         for (item, graph) in changes {
             match graph {
                 Some(g) => {
@@ -522,6 +586,42 @@ impl Kb {
             done.iter().chain(changes.iter().map(|(i, _)| i)).collect();
         self.items_changed(touched.into_iter())?;
         late.map_or(Ok(()), Err)
+    }
+
+    /// The pulled changes as the KB keeps them: an item beyond the limits
+    /// becomes a deletion of the local copy and a record in `skipped`
+    /// (and one within them again loses its record); synced files found
+    /// too large at open are removed now, their records kept as the hub's.
+    fn screen(
+        &self,
+        changes: &[(ItemRef, Option<CanonicalGraph>)],
+        skipped: &mut BTreeMap<ItemRef, Skipped>,
+    ) -> Vec<(ItemRef, Option<CanonicalGraph>)> {
+        let mut out = Vec::with_capacity(changes.len());
+        for (item, graph) in changes {
+            let kept = match graph {
+                Some(g) => match self.limits.check_graph(g) {
+                    Ok(()) => Some(g.clone()),
+                    Err(over) => {
+                        skipped.insert(item.clone(), Skipped::new(item, SkippedFrom::Hub, &over));
+                        out.push((item.clone(), None));
+                        continue;
+                    }
+                },
+                None => None,
+            };
+            skipped.remove(item);
+            out.push((item.clone(), kept));
+        }
+        for (item, record) in skipped.iter_mut() {
+            if record.from == SkippedFrom::Synced {
+                record.from = SkippedFrom::Hub;
+                if !out.iter().any(|(i, _)| i == item) {
+                    out.push((item.clone(), None));
+                }
+            }
+        }
+        out
     }
 
     /// Finishes a batch that committed but could not be completed (an I/O

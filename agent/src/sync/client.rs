@@ -317,11 +317,13 @@ impl HubClient {
         match self.call(&what, req) {
             Ok((_, body)) => {
                 // The graph base only matters for blank nodes, which stored
-                // items never hold.
-                let graph = CanonicalGraph::parse(
+                // items never hold. No limits: the KB checks what it keeps
+                // and skips an item larger than it holds.
+                let graph = CanonicalGraph::parse_with(
                     body.as_bytes(),
                     RdfSyntax::NTriples,
                     "urn:fleetkb:genid:",
+                    &fleetkb_core::limits::InputLimits::UNLIMITED,
                 )
                 .map_err(|e| SyncError::Garbage {
                     what,

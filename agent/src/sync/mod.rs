@@ -71,6 +71,10 @@ pub struct SyncSummary {
     pub head: String,
     /// Open conflicts on items this robot holds at its own version.
     pub conflicts: Vec<String>,
+    /// Items the KB does not hold because they break the item limits
+    /// (the hub allows more, or a file in the folder): reported, not fatal.
+    #[serde(default)]
+    pub skipped: Vec<crate::kb::Skipped>,
 }
 
 /// An item kept at the robot's version while its conflict is open.
@@ -275,6 +279,7 @@ impl SyncClient {
             pulled: first_pull + pulled.changes.len(),
             head: pulled.head,
             conflicts: held.iter().map(|h| h.conflict.clone()).collect(),
+            skipped: kb.skipped().into_iter().cloned().collect(),
         })
     }
 
@@ -333,10 +338,15 @@ impl SyncClient {
             .filter_map(|(g, i)| kb.synced().get(i).map(|c| (g.clone(), c.clone())))
             .collect();
         let new = patch::apply(&old, &patch.changes, &base.genid_prefix());
+        // An item the KB skipped (too large) has no local version for the
+        // diff to apply to: it comes whole, and the KB checks it again.
         let changes: Vec<(ItemRef, Option<CanonicalGraph>)> = graphs
             .iter()
-            .map(|(g, i)| (i.clone(), new.get(g).cloned()))
-            .collect();
+            .map(|(g, i)| match kb.skips(i) {
+                true => Ok((i.clone(), self.hub.item(i)?)),
+                false => Ok((i.clone(), new.get(g).cloned())),
+            })
+            .collect::<Result<_, SyncError>>()?;
         Ok(Pulled {
             moved: since.as_deref() != Some(head.as_str()) || !changes.is_empty(),
             changes,

@@ -6,9 +6,12 @@
 //! comments, CDATA); it never decides whether the input is valid, so on
 //! anything it does not understand it moves on and leaves the verdict to
 //! the real parser. It must stay linear in the input and allocation-free
-//! apart from the entity table.
+//! apart from the entity table. It measures a string or IRI as the bytes
+//! it stands for (delimiters left out, escapes decoded), as
+//! [`crate::limits`] measures terms, so it never refuses a literal the
+//! exact check after parsing would accept.
 
-use super::{InputLimits, RdfSyntax};
+use super::{InputLimits, OverLimit, RdfSyntax};
 use std::collections::HashMap;
 
 /// A limit broken at a byte offset.
@@ -16,6 +19,8 @@ use std::collections::HashMap;
 pub(super) struct ScanError {
     pub offset: Option<usize>,
     pub message: String,
+    /// Set when a length limit is broken (not a nesting or syntax one).
+    pub over_limit: Option<OverLimit>,
 }
 
 pub(super) fn check(data: &[u8], syntax: RdfSyntax, limits: &InputLimits) -> Result<(), ScanError> {
@@ -38,16 +43,47 @@ fn too_deep(offset: usize, limits: &InputLimits, what: &str) -> ScanError {
             "{what} nested deeper than the limit of {} levels",
             limits.max_depth
         ),
+        over_limit: None,
     }
 }
 
-fn too_long(offset: usize, limits: &InputLimits, what: &str) -> ScanError {
+fn too_long(
+    offset: usize,
+    limits: &InputLimits,
+    what: &'static str,
+    bytes: Option<usize>,
+) -> ScanError {
     ScanError {
         offset: Some(offset),
         message: format!(
             "{what} longer than the limit of {} bytes starts here",
             limits.max_literal_bytes
         ),
+        over_limit: Some(OverLimit {
+            what,
+            bytes,
+            limit: limits.max_literal_bytes,
+        }),
+    }
+}
+
+/// The bytes the escape `\X...` at `i` stands for in Turtle or JSON
+/// (`\uXXXX` and `\UXXXXXXXX` as their UTF-8 length; a UTF-16 surrogate
+/// as half of the four bytes its pair makes), and its length as written.
+fn escape(data: &[u8], i: usize) -> (usize, usize) {
+    let hex = |n: usize| -> Option<u32> {
+        let digits = data.get(i + 2..i + 2 + n)?;
+        u32::from_str_radix(std::str::from_utf8(digits).ok()?, 16).ok()
+    };
+    let (value, written) = match data.get(i + 1) {
+        Some(b'u') => (hex(4), 6),
+        Some(b'U') => (hex(8), 10),
+        _ => return (1, 2),
+    };
+    match value {
+        Some(0xD800..=0xDFFF) => (2, written),
+        Some(c) => (char::from_u32(c).map_or(1, char::len_utf8), written),
+        None => (1, 2),
     }
 }
 
@@ -73,12 +109,20 @@ fn scan_turtle(data: &[u8], limits: &InputLimits) -> Result<(), ScanError> {
             }
             b'<' => {
                 let start = i;
+                let mut len = 0usize;
                 i += 1;
                 while i < data.len() && !matches!(data[i], b'>' | b'\n' | b'\r') {
-                    i += 1;
+                    if data[i] == b'\\' {
+                        let (l, w) = escape(data, i);
+                        len += l;
+                        i += w;
+                    } else {
+                        len += 1;
+                        i += 1;
+                    }
                 }
-                if i - start > limits.max_literal_bytes {
-                    return Err(too_long(start, limits, "an IRI"));
+                if len > limits.max_literal_bytes {
+                    return Err(too_long(start, limits, "an IRI", Some(len)));
                 }
                 i += 1;
             }
@@ -86,10 +130,15 @@ fn scan_turtle(data: &[u8], limits: &InputLimits) -> Result<(), ScanError> {
                 let start = i;
                 let long = data.get(i + 1) == Some(&q) && data.get(i + 2) == Some(&q);
                 i += if long { 3 } else { 1 };
+                let mut len = 0usize;
                 loop {
                     match data.get(i) {
                         None => break,
-                        Some(b'\\') => i += 2,
+                        Some(b'\\') => {
+                            let (l, w) = escape(data, i);
+                            len += l;
+                            i += w;
+                        }
                         Some(&c) if c == q => {
                             if !long {
                                 i += 1;
@@ -99,14 +148,18 @@ fn scan_turtle(data: &[u8], limits: &InputLimits) -> Result<(), ScanError> {
                                 i += 3;
                                 break;
                             }
+                            len += 1;
                             i += 1;
                         }
                         Some(b'\n' | b'\r') if !long => break,
-                        Some(_) => i += 1,
+                        Some(_) => {
+                            len += 1;
+                            i += 1;
+                        }
                     }
                 }
-                if i.min(data.len()) - start > limits.max_literal_bytes {
-                    return Err(too_long(start, limits, "a literal"));
+                if len > limits.max_literal_bytes {
+                    return Err(too_long(start, limits, "a literal", Some(len)));
                 }
             }
             b'[' | b'(' | b'{' => {
@@ -139,13 +192,21 @@ fn scan_json(data: &[u8], limits: &InputLimits) -> Result<(), ScanError> {
         match data[i] {
             b'"' => {
                 let start = i;
+                let mut len = 0usize;
                 i += 1;
                 while i < data.len() && data[i] != b'"' {
-                    i += if data[i] == b'\\' { 2 } else { 1 };
+                    if data[i] == b'\\' {
+                        let (l, w) = escape(data, i);
+                        len += l;
+                        i += w;
+                    } else {
+                        len += 1;
+                        i += 1;
+                    }
                 }
                 i += 1;
-                if i.min(data.len()) - start > limits.max_literal_bytes {
-                    return Err(too_long(start, limits, "a string"));
+                if len > limits.max_literal_bytes {
+                    return Err(too_long(start, limits, "a string", Some(len)));
                 }
             }
             b'[' | b'{' => {
@@ -185,7 +246,7 @@ fn scan_xml(data: &[u8], limits: &InputLimits) -> Result<(), ScanError> {
                 i += 1;
             }
             if text_len > limits.max_literal_bytes {
-                return Err(too_long(text_start, limits, "a text"));
+                return Err(too_long(text_start, limits, "a text", None));
             }
             continue;
         }
@@ -194,8 +255,9 @@ fn scan_xml(data: &[u8], limits: &InputLimits) -> Result<(), ScanError> {
             i = find_seq(data, i + 4, b"-->");
         } else if rest.starts_with(b"<![CDATA[") {
             let end = find_seq(data, i + 9, b"]]>");
-            if end - i > limits.max_literal_bytes {
-                return Err(too_long(i, limits, "a CDATA section"));
+            let len = end.saturating_sub(i + 12);
+            if len > limits.max_literal_bytes {
+                return Err(too_long(i, limits, "a CDATA section", Some(len)));
             }
             i = end;
         } else if rest.starts_with(b"<?") {
@@ -225,7 +287,12 @@ fn scan_xml(data: &[u8], limits: &InputLimits) -> Result<(), ScanError> {
                                 i += 1;
                             }
                             if len > limits.max_literal_bytes {
-                                return Err(too_long(value_start, limits, "an attribute value"));
+                                return Err(too_long(
+                                    value_start,
+                                    limits,
+                                    "an attribute value",
+                                    None,
+                                ));
                             }
                         }
                         i += 1;
@@ -255,6 +322,7 @@ fn scan_xml(data: &[u8], limits: &InputLimits) -> Result<(), ScanError> {
                 "the document ends inside {depth} unclosed element{} (truncated?)",
                 if depth == 1 { "" } else { "s" }
             ),
+            over_limit: None,
         });
     }
     Ok(())
@@ -313,6 +381,11 @@ fn scan_doctype<'a>(
                             String::from_utf8_lossy(name),
                             limits.max_literal_bytes
                         ),
+                        over_limit: Some(OverLimit {
+                            what: "an XML entity expansion",
+                            bytes: Some(len),
+                            limit: limits.max_literal_bytes,
+                        }),
                     });
                 }
                 entities.insert(name, len);

@@ -107,7 +107,7 @@ async fn read_graph(
             "multipart/form-data is not supported; send the graph as the body with its RDF media type",
         ));
     }
-    crate::http::parse_rdf_blocking(mime, body, f.config.graph_base.genid_prefix()).await
+    crate::http::parse_rdf_blocking(mime, body, f.config.graph_base.genid_prefix(), f.limits).await
 }
 
 /// Replaces (`merge` false) or extends (`merge` true) an item as one commit.
@@ -123,7 +123,9 @@ async fn write(
     let params = protocol::parse_params(raw.as_deref().unwrap_or(""))?;
     let item = target(&f, &params)?;
     let bytes = read_body(&headers, body, hub.max_body).await?;
-    let mut graph = read_graph(&f, &headers, bytes).await?;
+    let mut graph = read_graph(&f, &headers, bytes)
+        .await
+        .map_err(|e| e.for_item(&item.to_string()))?;
     let existing = f.index().item_at_head(&item);
     let mut expect = Vec::new();
     if merge && let Some(blob) = existing {
@@ -133,8 +135,15 @@ async fn write(
         // work: off the async workers, like the parse above.
         graph = tokio::task::spawn_blocking(move || {
             let (_, nt) = f2.item(&item2, None).map_err(ApiError::from)?;
-            let old = CanonicalGraph::parse(&nt, RdfSyntax::NTriples, &genid)
-                .map_err(ApiError::internal)?;
+            // Stored bytes: the limits applied when they came in (and
+            // the union is checked again by `edit`).
+            let old = CanonicalGraph::parse_with(
+                &nt,
+                RdfSyntax::NTriples,
+                &genid,
+                &fleetkb_core::limits::InputLimits::UNLIMITED,
+            )
+            .map_err(ApiError::internal)?;
             let mut triples = old.triples();
             triples.extend(graph.triples());
             Ok::<_, ApiError>(CanonicalGraph::from_triples(triples, &genid))
