@@ -206,6 +206,51 @@ fn huge_literals_are_refused_with_their_start() {
     assert_eq!(t.len(), 1);
 }
 
+/// Issue 10.3: one limit everywhere. A literal is measured by its value
+/// (no quotes, escapes decoded), so a literal of exactly the limit goes in
+/// however it is written, one byte more is refused in every syntax, and the
+/// error says it is the limit (not bad syntax) with what is too long.
+#[test]
+fn a_literal_is_measured_by_its_value_in_every_syntax() {
+    let limits = InputLimits::with_max_literal_bytes(1000);
+    let doc = |syntax: RdfSyntax, value: &str| match syntax {
+        RdfSyntax::JsonLd => format!("{{\"@id\": \"http://x/s\", \"http://x/p\": \"{value}\"}}"),
+        _ => format!("<http://x/s> <http://x/p> \"{value}\" .\n"),
+    };
+    for syntax in [RdfSyntax::Turtle, RdfSyntax::NTriples, RdfSyntax::JsonLd] {
+        // 500 `\n` and 500 `\u0041` escapes: 4000 bytes as written, 1000
+        // bytes of value.
+        let escaped = format!("{}{}", "\\n".repeat(500), "\\u0041".repeat(500));
+        let t = parse_triples_with(doc(syntax, &escaped).as_bytes(), syntax, None, &limits)
+            .unwrap_or_else(|e| panic!("{syntax}: a 1000-byte value is within the limit: {e}"));
+        assert_eq!(t.len(), 1);
+        let exact = "a".repeat(1000);
+        parse_triples_with(doc(syntax, &exact).as_bytes(), syntax, None, &limits)
+            .unwrap_or_else(|e| panic!("{syntax}: exactly the limit: {e}"));
+        let over = "a".repeat(1001);
+        let e = parse_triples_with(doc(syntax, &over).as_bytes(), syntax, None, &limits)
+            .expect_err("one byte over");
+        let o = e
+            .over_limit
+            .clone()
+            .unwrap_or_else(|| panic!("{syntax}: a limit error: {e}"));
+        assert_eq!((o.bytes, o.limit), (Some(1001), 1000), "{syntax}");
+        assert!(
+            e.message.contains("longer than the limit of 1000 bytes"),
+            "{e}"
+        );
+    }
+    // Broken syntax is not a limit error.
+    let e = parse_triples_with(
+        b"<http://x/s> <http://x/p> .",
+        RdfSyntax::Turtle,
+        None,
+        &limits,
+    )
+    .expect_err("bad Turtle");
+    assert_eq!(e.over_limit, None);
+}
+
 #[test]
 fn billion_laughs_is_refused_before_expansion() {
     let mut doc =

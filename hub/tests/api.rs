@@ -242,7 +242,11 @@ async fn api_walk_for_robot_operator_and_reader() {
     );
     let metrics = t.call("GET", "/metrics", Some("tok-viewer"), &[], "").await;
     assert!(metrics.text().contains("fleetkb_http_requests_total"));
-    assert!(metrics.text().contains("fleetkb_merge_conflicts_total 0"));
+    assert!(
+        metrics
+            .text()
+            .contains("fleetkb_merge_conflicts_total{fleet=\"lab\"} 0")
+    );
 }
 
 #[tokio::test]
@@ -343,10 +347,10 @@ async fn bad_requests_get_their_documented_error_and_change_nothing() {
             "unauthorized",
         ),
         case(
-            "no token on metrics",
+            "unknown token on metrics",
             "GET",
             "/metrics",
-            None,
+            Some("tok-nobody"),
             401,
             "unauthorized",
         ),

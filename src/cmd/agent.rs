@@ -208,12 +208,17 @@ pub fn run(command: AgentCommand) -> ExitCode {
     }
 }
 
-/// Opens the KB; every item it skips (too large to hold) is reported on
-/// stderr, and the command goes on without it.
+/// Opens the KB; every file in it that is too large to load is reported on
+/// stderr, and the command goes on without it. (The hub's items a sync
+/// skipped are reported by that sync and listed by `agent status`.)
 fn open(dir: &std::path::Path) -> Result<fleetkb_agent::kb::Kb, String> {
-    use fleetkb_agent::kb::{Kb, SystemClock};
+    use fleetkb_agent::kb::{Kb, SkippedFrom, SystemClock};
     let kb = Kb::open(dir, std::sync::Arc::new(SystemClock)).map_err(|e| e.to_string())?;
-    for s in kb.skipped() {
+    for s in kb
+        .skipped()
+        .into_iter()
+        .filter(|s| s.from != SkippedFrom::Hub)
+    {
         eprintln!("fleetkb: warning: {s}");
     }
     Ok(kb)

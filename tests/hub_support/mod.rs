@@ -17,11 +17,17 @@ pub struct HubProcess {
 
 /// Starts `fleetkb hub serve` and waits for its `listening on` line.
 pub fn start_hub(data: &Path, fleets: &Path) -> HubProcess {
+    start_hub_with(data, fleets, &[])
+}
+
+/// [`start_hub`] with more `hub serve` arguments.
+pub fn start_hub_with(data: &Path, fleets: &Path, args: &[&str]) -> HubProcess {
     let mut child = Command::new(env!("CARGO_BIN_EXE_fleetkb"))
         .args(["hub", "serve", "--listen", "127.0.0.1:0", "--data"])
         .arg(data)
         .arg("--fleets")
         .arg(fleets)
+        .args(args)
         .env("RUST_LOG", "warn")
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())

@@ -470,6 +470,17 @@ impl Kb {
         self.skipped.contains_key(item)
     }
 
+    /// The items whose synced file was found too large at open: the next
+    /// pull asks the hub for them whole (it may have fixed or deleted
+    /// them) and removes the file.
+    pub fn skipped_files(&self) -> Vec<ItemRef> {
+        self.skipped
+            .iter()
+            .filter(|(_, s)| s.from == SkippedFrom::Synced)
+            .map(|(i, _)| i.clone())
+            .collect()
+    }
+
     /// An item as the robot sees it: staged if staged, else synced.
     pub fn item(&self, item: &ItemRef) -> Option<&CanonicalGraph> {
         match self.staged.get(item) {

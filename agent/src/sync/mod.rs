@@ -340,13 +340,18 @@ impl SyncClient {
         let new = patch::apply(&old, &patch.changes, &base.genid_prefix());
         // An item the KB skipped (too large) has no local version for the
         // diff to apply to: it comes whole, and the KB checks it again.
-        let changes: Vec<(ItemRef, Option<CanonicalGraph>)> = graphs
+        let mut changes: Vec<(ItemRef, Option<CanonicalGraph>)> = graphs
             .iter()
             .map(|(g, i)| match kb.skips(i) {
                 true => Ok((i.clone(), self.hub.item(i)?)),
                 false => Ok((i.clone(), new.get(g).cloned())),
             })
             .collect::<Result<_, SyncError>>()?;
+        for item in kb.skipped_files() {
+            if !graphs.values().any(|i| *i == item) {
+                changes.push((item.clone(), self.hub.item(&item)?));
+            }
+        }
         Ok(Pulled {
             moved: since.as_deref() != Some(head.as_str()) || !changes.is_empty(),
             changes,
