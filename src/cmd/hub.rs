@@ -57,8 +57,8 @@ pub struct ServeArgs {
     pub max_body: usize,
     /// Longest literal or IRI an item may hold, in bytes, on every write
     /// (Turtle, RDF Patch, SPARQL Update, resolutions; more: 413
-    /// item_too_large). Agents hold items up to 1 MiB: raise it only for a
-    /// fleet whose robots never pull the larger items.
+    /// item_too_large). Agents hold items up to 1 MiB and skip larger ones
+    /// (saying so), so raise it only if robots need not hold them.
     #[arg(long, default_value_t = fleetkb_core::limits::DEFAULT_MAX_LITERAL_BYTES)]
     pub max_literal: usize,
     /// Longest a SPARQL query or update may run, in seconds (then 503 query_timeout).
