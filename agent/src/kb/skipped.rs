@@ -1,8 +1,9 @@
 //! Items the KB holds no copy of because they break the item limits
 //! (`fleetkb_core::limits`, the same on the hub and here): pulled from a
 //! hub that allows more, or found in the folder. They are reported (on
-//! stderr by every command, in `agent sync` and `agent status` JSON), never
-//! fatal: every other item, query and command works.
+//! stderr by the sync that skips one and by every command for a file in the
+//! folder; in `agent sync` and `agent status` JSON), never fatal: every
+//! other item, query and command works.
 //!
 //! The one thing to know: `sync/skipped.json` lists the hub's items this KB
 //! does not hold. A later pull that touches one of them cannot apply the
