@@ -73,6 +73,11 @@ pub enum FleetError {
     ResolutionClash(Box<ResolutionClash>),
     #[error("the hub is shutting down")]
     ShuttingDown,
+    /// The hub's disk (or quota) is full; the write changed nothing.
+    #[error(
+        "the hub's disk is full: the write was not stored and changed nothing; retry once space is freed"
+    )]
+    DiskFull,
     #[error(transparent)]
     Repo(#[from] RepoError),
     #[error("store: {0}")]

@@ -53,6 +53,9 @@ pub struct Hub {
     pub(crate) options: FleetOptions,
     /// One reload at a time (a SIGHUP and a file change may coincide).
     pub(crate) reloading: std::sync::Mutex<()>,
+    /// The data folder's lock: one hub per data folder, held while this
+    /// one lives.
+    _lock: crate::repo::DataLock,
 }
 
 impl Hub {
@@ -69,6 +72,7 @@ impl Hub {
                 source,
             })
         })?;
+        let lock = crate::repo::DataLock::acquire(data)?;
         let metrics = Arc::new(Metrics::default());
         let tokens = Tokens::new(&configs);
         let mut fleets = BTreeMap::new();
@@ -87,6 +91,7 @@ impl Hub {
             data: data.to_owned(),
             options,
             reloading: std::sync::Mutex::new(()),
+            _lock: lock,
         })
     }
 
@@ -205,6 +210,15 @@ impl ApiError {
         }
     }
 
+    /// `insufficient_storage` 507: the hub's disk is full; nothing changed.
+    pub fn insufficient_storage(message: impl Into<String>) -> Self {
+        Self::new(
+            StatusCode::INSUFFICIENT_STORAGE,
+            "insufficient_storage",
+            message,
+        )
+    }
+
     /// `internal` 500; the cause is logged, never sent.
     pub fn internal(cause: impl std::fmt::Display) -> Self {
         tracing::error!(error = %cause, "internal error");
@@ -278,6 +292,11 @@ impl From<FleetError> for ApiError {
                 })],
                 ..ApiError::new(StatusCode::CONFLICT, "conflict", text)
             },
+            FleetError::DiskFull => ApiError::insufficient_storage(text),
+            FleetError::Repo(e) if e.is_disk_full() => {
+                tracing::error!(error = %e, "the disk is full");
+                ApiError::insufficient_storage(FleetError::DiskFull.to_string())
+            }
             e @ (FleetError::ShuttingDown | FleetError::Repo(_) | FleetError::Store(_)) => {
                 ApiError::internal(e)
             }

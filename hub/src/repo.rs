@@ -23,17 +23,20 @@
 //! own handles never fail a lookup: libgit2 re-scans the pack folder on a
 //! miss, and a pack it has open stays readable after its unlink.
 
+mod deltas;
+mod lock;
 mod objects;
 mod pack;
 mod refs;
 mod repack;
 mod writer;
 
+pub use lock::DataLock;
+pub use refs::read_refs;
 pub use repack::{REPACK_THRESHOLD, RepackStats};
 pub use writer::RepoWriter;
 
 use git2::{ObjectType, Oid, Repository};
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// A git or file-system failure in the fleet repository.
@@ -46,14 +49,80 @@ pub enum RepoError {
         path: PathBuf,
         source: std::io::Error,
     },
+    /// The file system is full (or the quota spent): nothing was written.
+    #[error("{path}: the disk is full ({source}); nothing of the write was kept")]
+    DiskFull {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     #[error("repository {path} is damaged: {message}")]
     Damaged { path: PathBuf, message: String },
+    /// Another process holds the data folder.
+    #[error(
+        "the data folder {path} is in use by another hub ({holder}); stop that hub, or give this one another --data"
+    )]
+    Locked { path: PathBuf, holder: String },
+    /// `packed-refs.lock` exists while the hub runs: someone else writes refs.
+    #[error(
+        "{path} exists: another program (a git command?) is writing this repository's refs; the hub wrote nothing. If no git command runs there, delete the file"
+    )]
+    RefsLocked { path: PathBuf },
+    /// A loose ref file that would move one of the hub's refs.
+    #[error(
+        "{path}: this ref file, written outside the hub (e.g. by `git update-ref`), points {name} at {loose}, which {relation} the hub's {packed}; the hub only takes history it wrote itself. Delete the file to keep {packed}"
+    )]
+    LooseRef {
+        path: PathBuf,
+        name: String,
+        loose: String,
+        packed: String,
+        relation: &'static str,
+    },
+    /// Not enough free space to fold packs; nothing was written.
+    #[error(
+        "{path}: a repack needs {needed} bytes free and the disk has {free}; it waits for space"
+    )]
+    NoRoomToRepack {
+        path: PathBuf,
+        needed: u64,
+        free: u64,
+    },
+}
+
+impl RepoError {
+    /// Whether the disk (or quota) is full: the write may succeed once
+    /// space is freed, and changed nothing.
+    pub fn is_disk_full(&self) -> bool {
+        matches!(
+            self,
+            RepoError::DiskFull { .. } | RepoError::NoRoomToRepack { .. }
+        )
+    }
+}
+
+/// Whether an I/O error means the disk or the quota is full (ENOSPC,
+/// EDQUOT, EFBIG).
+fn disk_full(e: &std::io::Error) -> bool {
+    use std::io::ErrorKind;
+    matches!(
+        e.kind(),
+        ErrorKind::StorageFull | ErrorKind::QuotaExceeded | ErrorKind::FileTooLarge
+    )
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> RepoError + '_ {
-    move |source| RepoError::Io {
-        path: path.to_owned(),
-        source,
+    move |source| {
+        if disk_full(&source) {
+            RepoError::DiskFull {
+                path: path.to_owned(),
+                source,
+            }
+        } else {
+            RepoError::Io {
+                path: path.to_owned(),
+                source,
+            }
+        }
     }
 }
 
@@ -92,21 +161,6 @@ pub fn open_or_init(path: &Path) -> Result<(Repository, bool), RepoError> {
 /// Opens an existing fleet repository for reading.
 pub fn open(path: &Path) -> Result<Repository, RepoError> {
     Ok(Repository::open_bare(path)?)
-}
-
-/// The refs as the repository has them on disk: `refs/heads/main` and every
-/// `refs/robots/*`.
-pub fn read_refs(repo: &Repository) -> Result<BTreeMap<String, Oid>, RepoError> {
-    let mut out = BTreeMap::new();
-    for r in repo.references()? {
-        let r = r?;
-        if let (Ok(name), Some(target)) = (r.name(), r.target())
-            && (name == MAIN_REF || name.starts_with("refs/robots/"))
-        {
-            out.insert(name.to_owned(), target);
-        }
-    }
-    Ok(out)
 }
 
 /// One commit as read back at start.

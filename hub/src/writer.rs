@@ -222,20 +222,26 @@ pub fn run(fleet: Arc<Fleet>, repo: Repository, rx: mpsc::Receiver<Job>, max_bat
                 repack(&fleet, &mut w);
             }
             Err(e) => {
-                tracing::error!(fleet = %fleet.config.name, error = %e, "batch could not be made durable; nothing of it was published");
+                // A full disk is logged by the repository writer, once.
+                if !e.is_disk_full() {
+                    tracing::error!(fleet = %fleet.config.name, error = %e, "batch could not be made durable; nothing of it was published");
+                }
                 let _ = w.discard();
                 working = fleet.index().clone();
+                let failed = |what: &str| {
+                    if e.is_disk_full() {
+                        FleetError::DiskFull
+                    } else {
+                        FleetError::Store(format!("the {what} could not be made durable"))
+                    }
+                };
                 for r in batch.replies {
                     match r {
                         Reply::Push(tx, res) => {
-                            let _ = tx.send(res.and(Err(FleetError::Store(
-                                "the push could not be made durable".into(),
-                            ))));
+                            let _ = tx.send(res.and(Err(failed("push"))));
                         }
                         Reply::Commit(tx, res) => {
-                            let _ = tx.send(res.and(Err(FleetError::Store(
-                                "the commit could not be made durable".into(),
-                            ))));
+                            let _ = tx.send(res.and(Err(failed("commit"))));
                         }
                     }
                 }

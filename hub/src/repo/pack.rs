@@ -4,6 +4,7 @@
 use super::objects::TreeObj;
 use super::{RepoError, io_err};
 use git2::Oid;
+use std::collections::HashMap;
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -133,9 +134,10 @@ pub(super) fn ofs_delta_base(bytes: &[u8]) -> Option<(u64, usize)> {
     Some((ofs, i + 1))
 }
 
-/// A pack being written: a file, its SHA-1 so far, and its length.
+/// A pack being written: a temporary file (removed if the pack is never
+/// finished), its SHA-1 so far, and its length.
 pub(super) struct PackOut {
-    path: PathBuf,
+    temp: TempFile,
     file: std::io::BufWriter<File>,
     hash: sha1::Sha1,
     pub(super) pos: u64,
@@ -144,9 +146,9 @@ pub(super) struct PackOut {
 impl PackOut {
     pub(super) fn create(path: &Path) -> Result<PackOut, RepoError> {
         use sha2::Digest;
-        let file = File::create(path).map_err(io_err(path))?;
+        let (temp, file) = TempFile::create(path.to_owned())?;
         Ok(PackOut {
-            path: path.to_owned(),
+            temp,
             file: std::io::BufWriter::with_capacity(1 << 20, file),
             hash: sha1::Sha1::new(),
             pos: 0,
@@ -156,23 +158,39 @@ impl PackOut {
     pub(super) fn write(&mut self, bytes: &[u8]) -> Result<(), RepoError> {
         use sha2::Digest;
         self.hash.update(bytes);
-        self.file.write_all(bytes).map_err(io_err(&self.path))?;
+        self.file
+            .write_all(bytes)
+            .map_err(io_err(self.temp.path()))?;
         self.pos += bytes.len() as u64;
         Ok(())
     }
 
-    /// Appends the checksum and fsyncs; the checksum and the pack's length.
-    pub(super) fn finish(self) -> Result<([u8; 20], u64), RepoError> {
+    /// Appends the checksum and fsyncs: the file (still temporary), the
+    /// checksum and the pack's length.
+    pub(super) fn finish(self) -> Result<(TempFile, [u8; 20], u64), RepoError> {
         use sha2::Digest;
         let checksum: [u8; 20] = self.hash.finalize().into();
-        let mut file = self.file;
-        file.write_all(&checksum).map_err(io_err(&self.path))?;
+        let PackOut {
+            temp,
+            mut file,
+            pos,
+            ..
+        } = self;
+        file.write_all(&checksum).map_err(io_err(temp.path()))?;
         let file = file
             .into_inner()
-            .map_err(|e| io_err(&self.path)(e.into_error()))?;
-        file.sync_all().map_err(io_err(&self.path))?;
-        Ok((checksum, self.pos + 20))
+            .map_err(|e| io_err(temp.path())(e.into_error()))?;
+        file.sync_all().map_err(io_err(temp.path()))?;
+        Ok((temp, checksum, pos + 20))
     }
+}
+
+/// Writes `bytes` to a new temporary file and fsyncs it.
+pub(super) fn write_temp(path: PathBuf, bytes: &[u8]) -> Result<TempFile, RepoError> {
+    let (temp, mut f) = TempFile::create(path)?;
+    f.write_all(bytes).map_err(io_err(temp.path()))?;
+    f.sync_all().map_err(io_err(temp.path()))?;
+    Ok(temp)
 }
 
 /// A git delta turning `base` into `target`: runs of entries both trees
@@ -350,34 +368,224 @@ pub(super) fn pack_object_header(out: &mut Vec<u8>, kind: u8, size: u64) {
     out.push(byte);
 }
 
-/// `data` as a zlib stream of stored (uncompressed) deflate blocks.
-pub(super) fn zlib_stored(out: &mut Vec<u8>, data: &[u8]) {
-    out.extend_from_slice(&[0x78, 0x01]);
-    let mut chunks = data.chunks(65_535).peekable();
-    if chunks.peek().is_none() {
-        out.extend_from_slice(&[1, 0, 0, 0xff, 0xff]);
-    }
-    while let Some(chunk) = chunks.next() {
-        out.push(u8::from(chunks.peek().is_none()));
-        let len = chunk.len() as u16;
-        out.extend_from_slice(&len.to_le_bytes());
-        out.extend_from_slice(&(!len).to_le_bytes());
-        out.extend_from_slice(chunk);
-    }
-    let (mut a, mut b) = (1u32, 0u32);
-    for chunk in data.chunks(5552) {
-        for x in chunk {
-            a += u32::from(*x);
-            b += a;
-        }
-        a %= 65_521;
-        b %= 65_521;
-    }
-    out.extend_from_slice(&((b << 16) | a).to_be_bytes());
-}
-
 pub(super) fn sync_dir(dir: &Path) -> Result<(), RepoError> {
     File::open(dir)
         .and_then(|f| f.sync_all())
         .map_err(io_err(dir))
+}
+/// zlib level of entries written on the push path: a push waits for it, so
+/// the fastest (still about 5x smaller than stored for N-Triples).
+pub(super) const PUSH_LEVEL: u32 = 1;
+
+/// zlib level of what a repack writes anew (deltas, recompressed entries).
+pub(super) const REPACK_LEVEL: u32 = 6;
+
+/// `data` as a zlib stream at `level` (0 to 9).
+pub(super) fn zlib(out: &mut Vec<u8>, data: &[u8], level: u32) {
+    let mut z = flate2::write::ZlibEncoder::new(out, flate2::Compression::new(level));
+    // Writing into a Vec cannot fail.
+    z.write_all(data).expect("writing to memory");
+    z.finish().expect("writing to memory");
+}
+
+/// The inflated bytes of a zlib stream that should hold `size` bytes.
+pub(super) fn inflate(stream: &[u8], size: usize) -> Option<Vec<u8>> {
+    use std::io::Read;
+    let mut out = Vec::with_capacity(size);
+    flate2::read::ZlibDecoder::new(stream)
+        .take(size as u64 + 1)
+        .read_to_end(&mut out)
+        .ok()?;
+    (out.len() == size).then_some(out)
+}
+
+/// Whether a zlib stream starts with a stored (uncompressed) deflate
+/// block, as every entry the hub wrote before it compressed did.
+pub(super) fn starts_stored(stream: &[u8]) -> bool {
+    stream.len() > 2 && stream[2] & 0b110 == 0
+}
+
+/// The inflated size a pack entry's header gives.
+pub(super) fn entry_size(entry: &[u8]) -> Option<u64> {
+    let first = *entry.first()?;
+    let mut size = u64::from(first & 0x0f);
+    let mut shift = 4;
+    let mut i = 0;
+    let mut c = first;
+    while c & 0x80 != 0 {
+        i += 1;
+        c = *entry.get(i)?;
+        size |= u64::from(c & 0x7f).checked_shl(shift)?;
+        shift += 7;
+    }
+    Some(size)
+}
+
+/// A git delta turning `base` into `target`, for text-like blobs: every
+/// line of the target found in the base becomes a copy, extended byte by
+/// byte for as long as both agree; the rest is inserted. N-Triples items
+/// are sorted lines, so an edit costs about the lines it changed.
+pub(super) fn blob_delta(base: &[u8], target: &[u8], out: &mut Vec<u8>) {
+    /// Lines shorter than this are not looked up (a copy costs up to 8 bytes).
+    const MIN_LINE: usize = 8;
+    push_varint(out, base.len() as u64);
+    push_varint(out, target.len() as u64);
+    let mut lines: HashMap<&[u8], usize> = HashMap::new();
+    let mut at = 0;
+    for line in base.split_inclusive(|b| *b == b'\n') {
+        if line.len() >= MIN_LINE {
+            lines.entry(line).or_insert(at);
+        }
+        at += line.len();
+    }
+    let mut inserted = 0; // start of the target bytes not yet emitted
+    let mut j = 0;
+    while j < target.len() {
+        let end = target[j..]
+            .iter()
+            .position(|b| *b == b'\n')
+            .map_or(target.len(), |p| j + p + 1);
+        let found = (end - j >= MIN_LINE)
+            .then(|| lines.get(&target[j..end]))
+            .flatten();
+        match found {
+            Some(&from) => {
+                let mut len = end - j;
+                while from + len < base.len()
+                    && j + len < target.len()
+                    && base[from + len] == target[j + len]
+                {
+                    len += 1;
+                }
+                insert_run(out, &target[inserted..j]);
+                push_copy(out, from, len);
+                j += len;
+                inserted = j;
+            }
+            None => j = end,
+        }
+    }
+    insert_run(out, &target[inserted..]);
+}
+
+fn insert_run(out: &mut Vec<u8>, bytes: &[u8]) {
+    for chunk in bytes.chunks(127) {
+        out.push(chunk.len() as u8);
+        out.extend_from_slice(chunk);
+    }
+}
+
+/// `base` with a git delta applied (`None`: the delta does not fit it).
+#[cfg(test)]
+pub(super) fn apply_delta(base: &[u8], delta: &[u8]) -> Option<Vec<u8>> {
+    fn varint(d: &[u8], i: &mut usize) -> Option<u64> {
+        let mut n = 0u64;
+        let mut shift = 0;
+        loop {
+            let b = *d.get(*i)?;
+            *i += 1;
+            n |= u64::from(b & 0x7f) << shift;
+            if b & 0x80 == 0 {
+                return Some(n);
+            }
+            shift += 7;
+        }
+    }
+    let mut i = 0;
+    if varint(delta, &mut i)? != base.len() as u64 {
+        return None;
+    }
+    let size = varint(delta, &mut i)? as usize;
+    let mut out = Vec::with_capacity(size);
+    while i < delta.len() {
+        let op = delta[i];
+        i += 1;
+        if op & 0x80 != 0 {
+            let mut off = 0usize;
+            let mut len = 0usize;
+            for k in 0..4 {
+                if op & (1 << k) != 0 {
+                    off |= usize::from(*delta.get(i)?) << (8 * k);
+                    i += 1;
+                }
+            }
+            for k in 0..3 {
+                if op & (0x10 << k) != 0 {
+                    len |= usize::from(*delta.get(i)?) << (8 * k);
+                    i += 1;
+                }
+            }
+            if len == 0 {
+                len = 0x10000;
+            }
+            out.extend_from_slice(base.get(off..off + len)?);
+        } else if op > 0 {
+            out.extend_from_slice(delta.get(i..i + op as usize)?);
+            i += op as usize;
+        } else {
+            return None;
+        }
+    }
+    (out.len() == size).then_some(out)
+}
+
+/// A file this module is writing: removed when dropped unless [`kept`].
+///
+/// [`kept`]: TempFile::kept
+#[derive(Debug)]
+pub(super) struct TempFile {
+    path: PathBuf,
+    keep: bool,
+}
+
+impl TempFile {
+    /// Creates (truncates) `path`.
+    pub(super) fn create(path: PathBuf) -> Result<(TempFile, File), RepoError> {
+        let file = File::create(&path).map_err(io_err(&path))?;
+        Ok((TempFile { path, keep: false }, file))
+    }
+
+    /// Takes charge of a file the caller has just created.
+    pub(super) fn adopt(path: PathBuf) -> TempFile {
+        TempFile { path, keep: false }
+    }
+
+    pub(super) fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Renames the file to `target`; it is no longer removed.
+    pub(super) fn rename_to(mut self, target: &Path) -> Result<(), RepoError> {
+        std::fs::rename(&self.path, target).map_err(io_err(target))?;
+        self.keep = true;
+        Ok(())
+    }
+
+    /// Leaves the file where it is (a test stopping as a crash would).
+    pub(super) fn kept(mut self) {
+        self.keep = true;
+    }
+}
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        if !self.keep {
+            let _ = std::fs::remove_file(&self.path);
+        }
+    }
+}
+
+/// Bytes free for this process on the file system holding `path`, if the
+/// platform tells.
+pub(super) fn free_space(path: &Path) -> Option<u64> {
+    #[cfg(unix)]
+    {
+        let s = rustix::fs::statvfs(path).ok()?;
+        Some(s.f_bavail.saturating_mul(s.f_frsize))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = path;
+        None
+    }
 }

@@ -1,15 +1,29 @@
-//! Refs on disk: only ever `packed-refs`.
+//! Refs on disk: the hub keeps its refs (`refs/heads/main`,
+//! `refs/robots/*`) only in `packed-refs`, never as loose files.
+//!
+//! `packed-refs` is replaced through `packed-refs.lock`, created
+//! exclusively as git does: a lock the hub did not make means another
+//! program writes refs, and the write is refused rather than racing it. A
+//! loose ref file under the hub's names can only come from a git tool, and
+//! git prefers it to `packed-refs`; at start [`read_refs`] folds such a
+//! file away when it would roll the ref back (or equals it), and refuses to
+//! start when it would move the ref anywhere else.
 
-use super::RepoError;
-use super::pack::sync_dir;
-use git2::Oid;
+use super::pack::{TempFile, sync_dir};
+use super::{MAIN_REF, RepoError, io_err};
+use git2::{Oid, Repository};
 use std::collections::BTreeMap;
-use std::fs::File;
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// Replaces `packed-refs` with exactly `refs`, durably: lock file, fsync,
-/// rename, fsync of the folder.
+/// Whether a ref name is one of the hub's.
+fn is_hub_ref(name: &str) -> bool {
+    name == MAIN_REF || name.starts_with("refs/robots/")
+}
+
+/// Replaces `packed-refs` with exactly `refs`, durably: lock file (created
+/// exclusively; removed again on any failure), fsync, rename, fsync of the
+/// folder.
 pub(super) fn write_packed_refs(
     git_dir: &Path,
     refs: &BTreeMap<String, Oid>,
@@ -20,11 +34,138 @@ pub(super) fn write_packed_refs(
     }
     let lock = git_dir.join("packed-refs.lock");
     let target = git_dir.join("packed-refs");
+    let mut f = match std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&lock)
     {
-        let mut f = File::create(&lock).map_err(super::io_err(&lock))?;
-        f.write_all(text.as_bytes()).map_err(super::io_err(&lock))?;
-        f.sync_all().map_err(super::io_err(&lock))?;
-    }
-    std::fs::rename(&lock, &target).map_err(super::io_err(&target))?;
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            return Err(RepoError::RefsLocked { path: lock });
+        }
+        Err(e) => return Err(io_err(&lock)(e)),
+    };
+    let temp = TempFile::adopt(lock.clone());
+    f.write_all(text.as_bytes()).map_err(io_err(&lock))?;
+    f.sync_all().map_err(io_err(&lock))?;
+    drop(f);
+    temp.rename_to(&target)?;
     sync_dir(git_dir)
+}
+
+/// Removes a `packed-refs.lock` left behind when the writer starts (a
+/// crash mid-write, or a git command killed while it held it), saying so:
+/// nothing else writes the hub's refs while its data folder is locked.
+pub(super) fn clear_stale_lock(git_dir: &Path) -> Result<(), RepoError> {
+    let lock = git_dir.join("packed-refs.lock");
+    let Ok(meta) = std::fs::metadata(&lock) else {
+        return Ok(());
+    };
+    let age = meta
+        .modified()
+        .ok()
+        .and_then(|m| m.elapsed().ok())
+        .map_or_else(
+            || "of unknown age".to_owned(),
+            |d| format!("{} s old", d.as_secs()),
+        );
+    tracing::warn!(file = %lock.display(), bytes = meta.len(), age = %age, "a stale packed-refs.lock was left by a crash or a killed git command; removing it (the refs in packed-refs stand)");
+    match std::fs::remove_file(&lock) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(io_err(&lock)(e)),
+    }
+}
+
+/// The hub's refs as `packed-refs` holds them (peeled lines and other refs
+/// skipped).
+fn read_packed(git_dir: &Path) -> Result<BTreeMap<String, Oid>, RepoError> {
+    let path = git_dir.join("packed-refs");
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(BTreeMap::new()),
+        Err(e) => return Err(io_err(&path)(e)),
+    };
+    let mut out = BTreeMap::new();
+    for (n, line) in text.lines().enumerate() {
+        if line.starts_with('#') || line.starts_with('^') || line.is_empty() {
+            continue;
+        }
+        let damaged = || RepoError::Damaged {
+            path: path.clone(),
+            message: format!("line {} of packed-refs is not `<id> <ref>`", n + 1),
+        };
+        let (id, name) = line.split_once(' ').ok_or_else(damaged)?;
+        let id = Oid::from_str(id).map_err(|_| damaged())?;
+        if is_hub_ref(name) {
+            out.insert(name.to_owned(), id);
+        }
+    }
+    Ok(out)
+}
+
+/// Loose ref files under the hub's names: `refs/heads/main` and every
+/// file below `refs/robots/`.
+fn loose_files(git_dir: &Path) -> Result<Vec<(String, PathBuf)>, RepoError> {
+    let mut out = Vec::new();
+    let main = git_dir.join(MAIN_REF);
+    if main.is_file() {
+        out.push((MAIN_REF.to_owned(), main));
+    }
+    let mut stack = vec![("refs/robots".to_owned(), git_dir.join("refs/robots"))];
+    while let Some((name, dir)) = stack.pop() {
+        let entries = match std::fs::read_dir(&dir) {
+            Ok(e) => e,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+            Err(e) => return Err(io_err(&dir)(e)),
+        };
+        for e in entries {
+            let e = e.map_err(io_err(&dir))?;
+            let child = format!("{name}/{}", e.file_name().to_string_lossy());
+            if e.path().is_dir() {
+                stack.push((child, e.path()));
+            } else if !child.ends_with(".lock") {
+                out.push((child, e.path()));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The refs the hub starts from: `refs/heads/main` and every
+/// `refs/robots/*` in `packed-refs`. A loose file for one of them (a git
+/// tool's) that equals the packed ref or points at one of its ancestors
+/// (it would roll the ref back) is removed, with a warning; one that points
+/// anywhere else is an error naming it, and nothing changes.
+pub fn read_refs(repo: &Repository) -> Result<BTreeMap<String, Oid>, RepoError> {
+    let git_dir = repo.path();
+    let packed = read_packed(git_dir)?;
+    let mut stale = Vec::new();
+    for (name, path) in loose_files(git_dir)? {
+        let text = std::fs::read_to_string(&path).map_err(io_err(&path))?;
+        let loose = Oid::from_str(text.trim()).ok();
+        let packed_id = packed.get(&name).copied();
+        let relation = match (loose, packed_id) {
+            (Some(l), Some(p)) if l == p => None,
+            (Some(l), Some(p)) if repo.graph_descendant_of(p, l).unwrap_or(false) => None,
+            (Some(_), Some(_)) => Some("is not an ancestor of"),
+            (Some(_), None) => Some("is unknown to"),
+            (None, _) => Some("(not a commit id) would replace"),
+        };
+        if let Some(relation) = relation {
+            return Err(RepoError::LooseRef {
+                path,
+                name,
+                loose: text.trim().to_owned(),
+                packed: packed_id.map_or_else(|| "(none)".to_owned(), |p| p.to_string()),
+                relation,
+            });
+        }
+        stale.push((name, path, loose, packed_id));
+    }
+    for (name, path, loose, packed_id) in stale {
+        tracing::warn!(file = %path.display(), r#ref = %name, loose = ?loose, kept = ?packed_id, "a loose ref file written outside the hub would have rolled the ref back; removed it, the hub's ref stands");
+        std::fs::remove_file(&path).map_err(io_err(&path))?;
+    }
+    Ok(packed)
 }

@@ -1,35 +1,111 @@
 //! Folding packs together (see the invariants in [`super`]).
+//!
+//! When: above [`REPACK_THRESHOLD`] packs, or when the packs besides the
+//! largest hold more than a quarter of its bytes (each push's pack holds
+//! the whole new version of what it changed; folding turns those into
+//! deltas, so storage follows the changes, not the versions). Never without
+//! the free space the new pack needs (the folded bytes plus a quarter and
+//! 1 MiB), and after a failure not again before a back-off (1 s, doubling
+//! to 5 min), so a full disk is not filled again by a temporary pack.
 
+use super::deltas::{Group, base_index, plan};
+use super::objects::TreeObj;
 use super::pack::{
-    PackFiles, PackOut, crc32, crc32_continue, entry_header, list_packs, ofs_delta_base,
-    ofs_delta_offset, orphan_files, pack_index, pack_object_header, read_pack_index, sync_dir,
-    zlib_stored,
+    PackFiles, PackOut, REPACK_LEVEL, blob_delta, crc32, crc32_continue, entry_header, entry_size,
+    free_space, inflate, list_packs, ofs_delta_base, ofs_delta_offset, orphan_files, pack_index,
+    pack_object_header, read_pack_index, starts_stored, sync_dir, tree_delta, write_temp, zlib,
 };
 use super::writer::RepoWriter;
 use super::{RepoError, io_err};
 use git2::{ObjectType, Oid, Repository};
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::fs::File;
-use std::io::Write;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// When a repack may next be tried after failures.
+#[derive(Debug, Default)]
+pub(super) struct Backoff {
+    failures: u32,
+    not_before: Option<Instant>,
+}
+
+/// The first wait after a failed repack; it doubles up to [`BACKOFF_MAX`].
+const BACKOFF_FIRST: Duration = Duration::from_secs(1);
+const BACKOFF_MAX: Duration = Duration::from_secs(300);
+
+impl Backoff {
+    fn ready(&self) -> bool {
+        self.not_before.is_none_or(|t| Instant::now() >= t)
+    }
+
+    fn failed(&mut self) -> Duration {
+        let wait = BACKOFF_FIRST
+            .saturating_mul(1 << self.failures.min(16))
+            .min(BACKOFF_MAX);
+        self.failures += 1;
+        self.not_before = Some(Instant::now() + wait);
+        wait
+    }
+
+    fn succeeded(&mut self) {
+        *self = Backoff::default();
+    }
+}
+
+/// Whether packs of these sizes call for a repack at `threshold` packs.
+fn due(sizes: &[u64], threshold: usize) -> bool {
+    if sizes.len() < 2 {
+        return false;
+    }
+    let largest = sizes.iter().copied().max().unwrap_or(0);
+    let rest: u64 = sizes.iter().sum::<u64>() - largest;
+    sizes.len() > threshold.max(1) || rest > (largest / 4).max(REPACK_MIN_REST)
+}
+
+/// Bytes the packs besides the largest must pass before their size alone
+/// calls for a repack (below it, only the count does).
+const REPACK_MIN_REST: u64 = 64 << 10;
+
+/// Free bytes a repack of `bytes` needs.
+fn room_needed(bytes: u64) -> u64 {
+    bytes + bytes / 4 + (1 << 20)
+}
 
 impl RepoWriter<'_> {
-    /// Folds packs together when there are more than `threshold` of them;
-    /// call between batches (objects made since the last flush are not in
-    /// any pack yet, so nothing happens while there are some).
+    /// Folds packs together when they call for it (see the module
+    /// documentation); call between batches (objects made since the last
+    /// flush are not in any pack yet, so nothing happens while there are
+    /// some). `Ok(None)`: nothing was due, or it waits for its back-off.
+    /// An error left the repository as it was, and starts a back-off.
     pub fn repack_if_needed(&mut self, threshold: usize) -> Result<Option<RepackStats>, RepoError> {
-        if self.packs <= threshold.max(1) || !self.pending.is_empty() {
+        if !self.pending.is_empty()
+            || !due(&self.pack_sizes, threshold)
+            || !self.repack_backoff.ready()
+        {
             return Ok(None);
         }
-        self.repack(RepackStop::Done).map(Some)
+        match self.repack(RepackStop::Done) {
+            Ok(stats) => {
+                self.repack_backoff.succeeded();
+                Ok(Some(stats))
+            }
+            Err(e) => {
+                let wait = self.repack_backoff.failed();
+                tracing::warn!(repository = %self.path.display(), error = %e, retry_in_s = wait.as_secs(), "repack failed or has no room; the packs stay as they are");
+                Err(e)
+            }
+        }
     }
 
     /// Folds the small packs (all of them but a geometric run of large ones)
-    /// into one new pack, durably, then removes them. Entries are copied as
-    /// they are stored (deltas keep their base, at its new place), so a
-    /// repack costs a copy of the folded bytes, not a recompression.
+    /// into one new pack, durably, then removes them. Versions of a path
+    /// become deltas of earlier ones ([`super::deltas`]); other entries are
+    /// copied as they are stored (deltas keep their base, at its new
+    /// place; stored, uncompressed ones of older hubs are compressed).
     /// `stop` ends it early, as a crash would (for tests).
-    fn repack(&mut self, stop: RepackStop) -> Result<RepackStats, RepoError> {
-        let started = std::time::Instant::now();
+    pub(super) fn repack(&mut self, stop: RepackStop) -> Result<RepackStats, RepoError> {
+        let started = Instant::now();
         let dir = self.path.join("objects").join("pack");
         let mut packs = list_packs(&dir)?;
         // Leftovers of an interrupted write or repack: unindexed, unread.
@@ -37,54 +113,73 @@ impl RepoWriter<'_> {
             std::fs::remove_file(&orphan).map_err(io_err(&orphan))?;
         }
         let fold = packs_to_fold(&mut packs);
+        let folded_bytes: u64 = fold.iter().map(|p| p.size).sum();
+        let needed = room_needed(folded_bytes);
+        if let Some(free) = free_space(&dir)
+            && free < needed
+        {
+            return Err(RepoError::NoRoomToRepack {
+                path: dir,
+                needed,
+                free,
+            });
+        }
         let mut indexes = Vec::with_capacity(fold.len());
-        let mut unique: HashMap<Oid, ()> = HashMap::new();
+        let mut unique: HashSet<Oid> = HashSet::new();
         for p in &fold {
             let idx = read_pack_index(&p.idx)?;
-            for (id, _, _) in &idx {
-                unique.insert(*id, ());
-            }
+            unique.extend(idx.iter().map(|e| e.0));
             indexes.push(idx);
         }
         let count = u32::try_from(unique.len())
             .map_err(|_| self.damaged("too many objects to repack".into()))?;
+        let groups = plan(self.repo(), &unique)?;
         drop(unique);
-        let tmp_pack = dir.join("tmp_repack_pack");
-        let mut out = PackOut::create(&tmp_pack)?;
+        // Removed on any failure below (the guard's drop), so a full disk
+        // is not left full.
+        let mut out = PackOut::create(&dir.join("tmp_repack_pack"))?;
         let mut header = Vec::with_capacity(12);
         header.extend_from_slice(b"PACK");
         header.extend_from_slice(&2u32.to_be_bytes());
         header.extend_from_slice(&count.to_be_bytes());
         out.write(&header)?;
-        // Per object written: its offset in the new pack and delta depth.
-        let mut written: HashMap<Oid, (u64, u32)> = HashMap::with_capacity(count as usize);
-        let mut index: Vec<(Oid, u32, u64)> = Vec::with_capacity(count as usize);
+        let mut w = Written {
+            at: HashMap::with_capacity(count as usize),
+            index: Vec::with_capacity(count as usize),
+            deltified: 0,
+        };
+        for g in &groups {
+            self.write_group(g, &mut out, &mut w)?;
+        }
         let mut entry = Vec::new();
         for (p, idx) in fold.iter().zip(indexes) {
-            self.copy_pack(p, idx, &mut out, &mut written, &mut index, &mut entry)?;
+            self.copy_pack(p, idx, &mut out, &mut w, &mut entry)?;
         }
-        if index.len() != count as usize {
-            return Err(self.damaged(format!("repack wrote {} objects of {count}", index.len())));
+        if w.index.len() != count as usize {
+            return Err(self.damaged(format!("repack wrote {} objects of {count}", w.index.len())));
         }
-        let (checksum, bytes) = out.finish()?;
-        let idx_bytes = pack_index(&mut index, &checksum);
+        let (tmp_pack, checksum, bytes) = out.finish()?;
+        let idx_bytes = pack_index(&mut w.index, &checksum);
         let name = crate::config::hex(&checksum);
-        let tmp_idx = dir.join("tmp_repack_idx");
-        {
-            let mut f = File::create(&tmp_idx).map_err(io_err(&tmp_idx))?;
-            f.write_all(&idx_bytes).map_err(io_err(&tmp_idx))?;
-            f.sync_all().map_err(io_err(&tmp_idx))?;
-        }
+        let tmp_idx = write_temp(dir.join("tmp_repack_idx"), &idx_bytes)?;
         if stop == RepackStop::BeforeRename {
+            tmp_pack.kept();
+            tmp_idx.kept();
             return Ok(RepackStats::default());
         }
         let new_pack = dir.join(format!("pack-{name}.pack"));
-        std::fs::rename(&tmp_pack, &new_pack).map_err(io_err(&new_pack))?;
+        tmp_pack.rename_to(&new_pack)?;
         if stop == RepackStop::BetweenRenames {
+            tmp_idx.kept();
             return Ok(RepackStats::default());
         }
         let new_idx = dir.join(format!("pack-{name}.idx"));
-        std::fs::rename(&tmp_idx, &new_idx).map_err(io_err(&new_idx))?;
+        if let Err(e) = tmp_idx.rename_to(&new_idx) {
+            if !fold.iter().any(|p| p.pack == new_pack) {
+                let _ = std::fs::remove_file(&new_pack);
+            }
+            return Err(e);
+        }
         // The new pack is durable before any old one goes.
         sync_dir(&dir)?;
         let mut removed = 0;
@@ -103,15 +198,85 @@ impl RepoWriter<'_> {
             removed += 1;
         }
         sync_dir(&dir)?;
-        self.packs = list_packs(&dir)?.len();
-        self.fresh = Some(Repository::open_bare(&self.path)?);
+        self.pack_sizes = list_packs(&dir)?.iter().map(|p| p.size).collect();
+        // The old handle keeps the removed packs open, holding their space.
+        self.handle = Repository::open_bare(&self.path)?;
         Ok(RepackStats {
             folded: fold.len(),
+            folded_bytes,
             objects: count as usize,
+            deltified: w.deltified,
             bytes,
-            packs_after: self.packs,
+            packs_after: self.pack_sizes.len(),
             elapsed: started.elapsed(),
         })
+    }
+
+    /// Writes one path's versions: the first whole, each other as a delta
+    /// of its base version ([`base_index`]) when that is less than half its
+    /// size and the chain stays within [`MAX_DELTA_DEPTH`].
+    fn write_group(&self, g: &Group, out: &mut PackOut, w: &mut Written) -> Result<(), RepoError> {
+        let odb = self.repo().odb()?;
+        // Per level t: the latest version whose index is a multiple of 16^t.
+        let mut last: Vec<(Oid, Arc<[u8]>)> = Vec::new();
+        let mut entry = Vec::new();
+        let mut delta = Vec::new();
+        for (k, id) in g.versions.iter().enumerate() {
+            let object = odb.read(*id)?;
+            let data: Arc<[u8]> = object.data().into();
+            let kind = if g.tree { 2 } else { 3 };
+            let start = out.pos;
+            entry.clear();
+            let mut depth = 0;
+            if k > 0 {
+                let level = ((k.trailing_zeros() / 4) as usize).min(last.len() - 1);
+                let (base_id, base) = &last[level];
+                debug_assert_eq!(g.versions[base_index(k)], *base_id);
+                if let Some(&(base_at, base_depth)) = w.at.get(base_id)
+                    && base_depth < MAX_DELTA_DEPTH
+                    && base.len() < u32::MAX as usize
+                {
+                    delta.clear();
+                    if g.tree {
+                        if let (Some(b), Some(t)) = (
+                            TreeObj::parse(Arc::clone(base)),
+                            TreeObj::parse(Arc::clone(&data)),
+                        ) {
+                            tree_delta(&b, &t, &mut delta);
+                        }
+                    } else {
+                        blob_delta(base, &data, &mut delta);
+                    }
+                    if !delta.is_empty() && delta.len() < data.len() / 2 {
+                        pack_object_header(&mut entry, 6, delta.len() as u64);
+                        ofs_delta_offset(&mut entry, start - base_at);
+                        zlib(&mut entry, &delta, REPACK_LEVEL);
+                        depth = base_depth + 1;
+                        w.deltified += 1;
+                    }
+                }
+            }
+            if entry.is_empty() {
+                pack_object_header(&mut entry, kind, data.len() as u64);
+                zlib(&mut entry, &data, REPACK_LEVEL);
+            }
+            out.write(&entry)?;
+            w.index.push((*id, crc32(&entry), start));
+            w.at.insert(*id, (start, depth));
+            let levels = if k == 0 {
+                1 + (usize::BITS as usize) / 4
+            } else {
+                1 + (k.trailing_zeros() / 4) as usize
+            };
+            for t in 0..levels.min(1 + (usize::BITS as usize) / 4) {
+                if t < last.len() {
+                    last[t] = (*id, Arc::clone(&data));
+                } else {
+                    last.push((*id, Arc::clone(&data)));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Copies one pack's entries into the new pack, skipping objects it
@@ -121,8 +286,7 @@ impl RepoWriter<'_> {
         p: &PackFiles,
         mut idx: Vec<(Oid, u32, u64)>,
         out: &mut PackOut,
-        written: &mut HashMap<Oid, (u64, u32)>,
-        index: &mut Vec<(Oid, u32, u64)>,
+        w: &mut Written,
         entry: &mut Vec<u8>,
     ) -> Result<(), RepoError> {
         use std::io::Read;
@@ -156,17 +320,30 @@ impl RepoWriter<'_> {
             if crc32(entry) != *crc {
                 return Err(damaged(format!("entry {id} fails its CRC")));
             }
-            if written.contains_key(id) {
+            if w.at.contains_key(id) {
                 continue;
             }
             let start = out.pos;
             let (kind, header_len) =
                 entry_header(entry).ok_or_else(|| damaged(format!("entry {id} has no header")))?;
             if (1..=4).contains(&kind) {
-                // A whole object: copied byte for byte, CRC unchanged.
-                out.write(entry)?;
-                index.push((*id, *crc, start));
-                written.insert(*id, (start, 0));
+                // A whole object: copied byte for byte, CRC unchanged, unless
+                // an older hub stored it uncompressed.
+                let stream = &entry[header_len..];
+                let recompressed = starts_stored(stream)
+                    .then(|| entry_size(entry))
+                    .flatten()
+                    .and_then(|size| inflate(stream, usize::try_from(size).ok()?))
+                    .map(|data| {
+                        let mut e = entry[..header_len].to_vec();
+                        zlib(&mut e, &data, REPACK_LEVEL);
+                        e
+                    })
+                    .filter(|e| e.len() < entry.len());
+                let bytes = recompressed.as_deref().unwrap_or(entry);
+                out.write(bytes)?;
+                w.index.push((*id, crc32(bytes), start));
+                w.at.insert(*id, (start, 0));
                 continue;
             }
             if kind == 6 {
@@ -175,17 +352,29 @@ impl RepoWriter<'_> {
                 let base = off
                     .checked_sub(ofs)
                     .and_then(|b| at_offset.get(&b))
-                    .and_then(|b| written.get(b));
+                    .and_then(|b| w.at.get(b));
                 if let Some(&(base_at, base_depth)) = base
                     && base_depth < MAX_DELTA_DEPTH
                 {
                     let mut head = entry[..header_len].to_vec();
                     ofs_delta_offset(&mut head, start - base_at);
-                    let data = &entry[header_len + ofs_len..];
+                    let stream = &entry[header_len + ofs_len..];
+                    let recompressed = starts_stored(stream)
+                        .then(|| entry_size(entry))
+                        .flatten()
+                        .and_then(|size| inflate(stream, usize::try_from(size).ok()?))
+                        .map(|data| {
+                            let mut z = Vec::new();
+                            zlib(&mut z, &data, REPACK_LEVEL);
+                            z
+                        })
+                        .filter(|z| z.len() < stream.len());
+                    let data = recompressed.as_deref().unwrap_or(stream);
                     out.write(&head)?;
                     out.write(data)?;
-                    index.push((*id, crc32_continue(crc32(&head), data), start));
-                    written.insert(*id, (start, base_depth + 1));
+                    w.index
+                        .push((*id, crc32_continue(crc32(&head), data), start));
+                    w.at.insert(*id, (start, base_depth + 1));
                     continue;
                 }
             }
@@ -199,15 +388,25 @@ impl RepoWriter<'_> {
                 ObjectType::Tag => 4,
                 other => return Err(damaged(format!("{id} is a {other}"))),
             };
-            let mut whole = Vec::with_capacity(object.len() + 32);
+            let mut whole = Vec::with_capacity(object.len() / 2 + 32);
             pack_object_header(&mut whole, kind, object.len() as u64);
-            zlib_stored(&mut whole, object.data());
+            zlib(&mut whole, object.data(), REPACK_LEVEL);
             out.write(&whole)?;
-            index.push((*id, crc32(&whole), start));
-            written.insert(*id, (start, 0));
+            w.index.push((*id, crc32(&whole), start));
+            w.at.insert(*id, (start, 0));
         }
         Ok(())
     }
+}
+
+/// What a repack has written so far.
+struct Written {
+    /// Per object: its offset in the new pack and its delta depth.
+    at: HashMap<Oid, (u64, u32)>,
+    /// Index entries: id, CRC-32, offset.
+    index: Vec<(Oid, u32, u64)>,
+    /// Objects made deltas of an earlier version.
+    deltified: usize,
 }
 
 /// Pack count above which the writer folds packs together: every object
@@ -215,14 +414,14 @@ impl RepoWriter<'_> {
 /// slow down with the count; a repack costs a copy of the folded packs.
 pub const REPACK_THRESHOLD: usize = 64;
 
-/// Longest delta chain a repack makes (a delta whose base is itself a
-/// delta, when an object was in two packs); longer ones are stored whole.
-const MAX_DELTA_DEPTH: u32 = 16;
+/// Longest delta chain a repack makes (as git's `pack.depth`); a version
+/// whose base is this deep is stored whole.
+const MAX_DELTA_DEPTH: u32 = 50;
 
 /// Where a repack stops, as a crash would there (tests only).
 #[cfg_attr(not(test), allow(dead_code))]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum RepackStop {
+pub(super) enum RepackStop {
     BeforeRename,
     BetweenRenames,
     MidRemoval,
@@ -234,8 +433,12 @@ enum RepackStop {
 pub struct RepackStats {
     /// Packs folded into the new one.
     pub folded: usize,
+    /// Bytes of the packs folded.
+    pub folded_bytes: u64,
     /// Objects in the new pack.
     pub objects: usize,
+    /// Objects stored as deltas of an earlier version of their path.
+    pub deltified: usize,
     /// Bytes of the new pack.
     pub bytes: u64,
     /// Packs in the folder afterwards.

@@ -3,15 +3,13 @@
 
 use super::objects::{BLOB_MODE, Kind, TREE_MODE, TreeObj, git_order, object_id};
 use super::pack::{
-    crc32, list_packs, ofs_delta_offset, orphan_files, pack_index, pack_object_header, sync_dir,
-    tree_delta, zlib_stored,
+    PUSH_LEVEL, crc32, list_packs, ofs_delta_offset, orphan_files, pack_index, pack_object_header,
+    sync_dir, tree_delta, write_temp, zlib,
 };
 use super::refs::write_packed_refs;
 use super::{Author, RepoError, io_err, read_blob};
 use git2::{ObjectType, Oid, Repository, Signature, Time};
 use std::collections::{BTreeMap, HashMap, VecDeque};
-use std::fs::File;
-use std::io::Write;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -71,17 +69,25 @@ impl TreeCache {
 /// and its index are written directly, later versions of a folder stored
 /// as deltas against its first version in the pack.
 pub struct RepoWriter<'r> {
-    pub(super) repo: &'r Repository,
-    /// A handle opened after the last repack: `repo` keeps the removed
-    /// packs open (and their disk space held), so reads go through this.
-    pub(super) fresh: Option<Repository>,
-    /// Packs in the folder (index files), counted at start and kept since.
-    pub(super) packs: usize,
+    /// The handle reads go through, opened by the writer itself and
+    /// replaced after each repack: a handle keeps the packs it has read
+    /// open, and a removed pack's disk space is only freed when the last
+    /// handle on it closes.
+    pub(super) handle: Repository,
+    /// The caller's handle, only borrowed (never read through, see `handle`).
+    pub(super) _caller: std::marker::PhantomData<&'r Repository>,
+    /// Sizes of the packs in the folder, counted at start and kept since.
+    pub(super) pack_sizes: Vec<u64>,
     pub(super) path: PathBuf,
     /// Objects created since the last flush, in creation order.
     pub(super) pending: Vec<Pending>,
     pub(super) by_id: HashMap<Oid, usize>,
     pub(super) trees: TreeCache,
+    /// When the repack may next be tried, after failures (see
+    /// [`RepoWriter::repack_if_needed`]).
+    pub(super) repack_backoff: super::repack::Backoff,
+    /// Since when writes have failed for a full disk (logged once).
+    pub(super) disk_full_since: Option<std::time::Instant>,
 }
 
 impl std::fmt::Debug for RepoWriter<'_> {
@@ -102,7 +108,8 @@ enum Edit<'a> {
 }
 
 impl<'r> RepoWriter<'r> {
-    /// A writer over `repo`.
+    /// A writer over `repo`. Only one may exist per repository (the data
+    /// folder's lock, [`super::DataLock`], sees to it across processes).
     pub fn new(repo: &'r Repository) -> Result<Self, RepoError> {
         let path = repo.path().to_owned();
         let dir = path.join("objects").join("pack");
@@ -113,21 +120,24 @@ impl<'r> RepoWriter<'r> {
                 std::fs::remove_file(&orphan).map_err(io_err(&orphan))?;
             }
         }
-        let packs = list_packs(&dir)?.len();
+        super::refs::clear_stale_lock(&path)?;
+        let pack_sizes = list_packs(&dir)?.iter().map(|p| p.size).collect();
         Ok(RepoWriter {
-            repo,
-            fresh: None,
-            packs,
+            handle: Repository::open_bare(&path)?,
+            _caller: std::marker::PhantomData,
+            pack_sizes,
             path,
             pending: Vec::new(),
             by_id: HashMap::new(),
             trees: TreeCache::default(),
+            repack_backoff: super::repack::Backoff::default(),
+            disk_full_since: None,
         })
     }
 
     /// The repository (a handle that sees the packs as they are now).
     pub fn repo(&self) -> &Repository {
-        self.fresh.as_ref().unwrap_or(self.repo)
+        &self.handle
     }
 
     fn add(&mut self, kind: Kind, data: Arc<[u8]>, folder: Option<String>) -> Oid {
@@ -339,11 +349,29 @@ impl<'r> RepoWriter<'r> {
 
     /// Makes every object created since the last flush durable as one pack,
     /// then publishes `refs` (the complete set of refs) durably.
+    ///
+    /// A failure leaves no file behind (temporary files are removed) and
+    /// the refs as they were; a full disk is [`RepoError::is_disk_full`],
+    /// logged once until a flush succeeds again.
     pub fn flush(&mut self, refs: &BTreeMap<String, Oid>) -> Result<(), RepoError> {
-        if !self.pending.is_empty() {
-            self.write_pack()?;
+        let result = if self.pending.is_empty() {
+            Ok(())
+        } else {
+            self.write_pack()
         }
-        write_packed_refs(&self.path, refs)
+        .and_then(|()| write_packed_refs(&self.path, refs));
+        match (&result, self.disk_full_since) {
+            (Err(e), None) if e.is_disk_full() => {
+                tracing::error!(repository = %self.path.display(), error = %e, "the disk is full: writes are refused (507) until space is freed; nothing acknowledged is lost");
+                self.disk_full_since = Some(std::time::Instant::now());
+            }
+            (Ok(()), Some(since)) => {
+                tracing::info!(repository = %self.path.display(), after_s = since.elapsed().as_secs(), "the disk has room again: writes resume");
+                self.disk_full_since = None;
+            }
+            _ => {}
+        }
+        result
     }
 
     /// Drops the objects created since the last flush (a failed batch).
@@ -361,10 +389,11 @@ impl<'r> RepoWriter<'r> {
     }
 
     /// Writes the pending objects as one pack with its index, fsyncs both
-    /// and the folder. Objects are zlib "stored" (no compression: CPU is
-    /// what a push waits for); a folder's later trees are deltas against
+    /// and the folder. Objects are compressed at zlib's fastest level (CPU
+    /// is what a push waits for); a folder's later trees are deltas against
     /// its first tree in the pack, so a commit costs the entries it
-    /// changed, not the folder's size.
+    /// changed, not the folder's size. Blobs become deltas of their earlier
+    /// versions when packs are folded ([`super::repack`]).
     fn write_pack(&mut self) -> Result<(), RepoError> {
         let count = u32::try_from(self.pending.len())
             .map_err(|_| self.damaged("too many objects in one batch".into()))?;
@@ -389,7 +418,7 @@ impl<'r> RepoWriter<'r> {
                         if delta.len() < p.data.len() / 2 {
                             pack_object_header(&mut pack, 6, delta.len() as u64);
                             ofs_delta_offset(&mut pack, start - base_at);
-                            zlib_stored(&mut pack, &delta);
+                            zlib(&mut pack, &delta, PUSH_LEVEL);
                             stored = true;
                         }
                     }
@@ -403,7 +432,7 @@ impl<'r> RepoWriter<'r> {
             }
             if !stored {
                 pack_object_header(&mut pack, p.kind as u8, p.data.len() as u64);
-                zlib_stored(&mut pack, &p.data);
+                zlib(&mut pack, &p.data, PUSH_LEVEL);
             }
             index.push((p.id, crc32(&pack[start as usize..]), start));
         }
@@ -415,30 +444,29 @@ impl<'r> RepoWriter<'r> {
         let idx = pack_index(&mut index, &checksum);
         let name = crate::config::hex(&checksum);
         let dir = self.path.join("objects").join("pack");
-        let mut files = Vec::new();
-        for (ext, bytes) in [("pack", &pack), ("idx", &idx)] {
-            // Not `*.idx`: git reads every such file as an index, and a
-            // crash mid-write would leave a truncated one that fails fsck.
-            let tmp = dir.join(format!("tmp_{ext}_{name}"));
-            let mut f = File::create(&tmp).map_err(io_err(&tmp))?;
-            f.write_all(bytes).map_err(io_err(&tmp))?;
-            f.sync_all().map_err(io_err(&tmp))?;
-            files.push((tmp, dir.join(format!("pack-{name}.{ext}"))));
-        }
+        // Not `*.idx`: git reads every such file as an index, and a crash
+        // mid-write would leave a truncated one that fails fsck. A failure
+        // removes both (the guards' drop).
+        let tmp_pack = write_temp(dir.join(format!("tmp_pack_{name}")), &pack)?;
+        let tmp_idx = write_temp(dir.join(format!("tmp_idx_{name}")), &idx)?;
         // The pack before its index: readers find packs by their index.
-        for (tmp, target) in files {
-            std::fs::rename(&tmp, &target).map_err(io_err(&target))?;
+        tmp_pack.rename_to(&dir.join(format!("pack-{name}.pack")))?;
+        let renamed = tmp_idx.rename_to(&dir.join(format!("pack-{name}.idx")));
+        if let Err(e) = renamed {
+            // An unindexed pack is an orphan; take its space back now.
+            let _ = std::fs::remove_file(dir.join(format!("pack-{name}.pack")));
+            return Err(e);
         }
         sync_dir(&dir)?;
         self.pending.clear();
         self.by_id.clear();
-        self.packs += 1;
+        self.pack_sizes.push(pack.len() as u64);
         Ok(())
     }
 
     /// Packs in the repository, as this writer counts them.
     pub fn pack_count(&self) -> usize {
-        self.packs
+        self.pack_sizes.len()
     }
 }
 
