@@ -589,3 +589,120 @@ pub(super) fn free_space(path: &Path) -> Option<u64> {
         None
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn blob_deltas_rebuild_the_target_and_cost_what_changed() {
+        let base: String = (0..5_000)
+            .map(|i| format!("<http://x/s{i}> <http://x/p> \"value {i}\" .\n"))
+            .collect();
+        let mut target = base.replace("\"value 2500\"", "\"changed\"");
+        target.push_str("<http://x/new> <http://x/p> \"appended\" .\n");
+        target.insert_str(0, "<http://x/a> <http://x/p> \"first\" .\n");
+        let mut delta = Vec::new();
+        blob_delta(base.as_bytes(), target.as_bytes(), &mut delta);
+        assert_eq!(
+            apply_delta(base.as_bytes(), &delta).as_deref(),
+            Some(target.as_bytes())
+        );
+        assert!(delta.len() < 300, "{} bytes of delta", delta.len());
+        // Unrelated, binary and empty contents still round-trip.
+        for (b, t) in [
+            (&b""[..], &b"x"[..]),
+            (b"abc", b""),
+            (
+                b"\x00\x01\x02 no newline at all",
+                b"\x00\x01\x02 no newline",
+            ),
+            (b"line one is long enough\n", b"line one is long enough\n"),
+        ] {
+            let mut d = Vec::new();
+            blob_delta(b, t, &mut d);
+            assert_eq!(apply_delta(b, &d).as_deref(), Some(t), "{b:?} -> {t:?}");
+        }
+    }
+
+    #[test]
+    fn compressed_entries_inflate_back_and_stored_ones_are_recognised() {
+        let data = b"<http://x/a> <http://x/p> \"v\" .\n".repeat(200);
+        let mut z = Vec::new();
+        zlib(&mut z, &data, PUSH_LEVEL);
+        assert!(z.len() < data.len() / 5, "{} of {}", z.len(), data.len());
+        assert!(!starts_stored(&z));
+        assert_eq!(inflate(&z, data.len()).as_deref(), Some(&data[..]));
+        assert_eq!(
+            inflate(&z, data.len() + 1),
+            None,
+            "a size mismatch is refused"
+        );
+        let mut stored = Vec::new();
+        zlib(&mut stored, &data, 0);
+        assert!(starts_stored(&stored));
+        let mut entry = Vec::new();
+        pack_object_header(&mut entry, 3, 1_000_000);
+        assert_eq!(entry_size(&entry), Some(1_000_000));
+    }
+
+    /// Offsets past 2 GiB go to the index's 64-bit table; the reader and
+    /// git's own `show-index` find them, without writing a 2 GiB pack.
+    #[test]
+    fn pack_index_offsets_past_2_gib_round_trip() {
+        let offsets = [
+            12u64,
+            0x7fff_ffff,
+            0x8000_0000,
+            0xffff_ffff,
+            0x1_0000_0000,
+            5 << 40,
+        ];
+        let mut entries: Vec<(Oid, u32, u64)> = offsets
+            .iter()
+            .enumerate()
+            .map(|(i, off)| {
+                let mut id = [0u8; 20];
+                id[0] = (i * 41) as u8;
+                id[19] = i as u8;
+                (Oid::from_bytes(&id).expect("20 bytes"), i as u32 * 7, *off)
+            })
+            .collect();
+        let idx = pack_index(&mut entries, &[7u8; 20]);
+        let dir = tempfile::tempdir().expect("temp dir");
+        let path = dir.path().join("pack-x.idx");
+        std::fs::write(&path, &idx).expect("write");
+        let mut back = read_pack_index(&path).expect("read");
+        back.sort_by_key(|e| e.2);
+        let mut want = entries.clone();
+        want.sort_by_key(|e| e.2);
+        assert_eq!(back, want);
+        if let Ok(out) = std::process::Command::new("git")
+            .args(["show-index"])
+            .env("GIT_CONFIG_GLOBAL", "/dev/null")
+            .stdin(std::fs::File::open(&path).expect("open"))
+            .output()
+        {
+            let text = String::from_utf8_lossy(&out.stdout);
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            for (id, _, off) in &want {
+                assert!(text.contains(&format!("{off} {id}")), "{off} {id}:\n{text}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_temporary_file_is_removed_unless_renamed() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let t = write_temp(dir.path().join("tmp_a"), b"x").expect("write");
+        drop(t);
+        assert!(!dir.path().join("tmp_a").exists());
+        let t = write_temp(dir.path().join("tmp_b"), b"x").expect("write");
+        t.rename_to(&dir.path().join("b")).expect("rename");
+        assert!(dir.path().join("b").exists());
+    }
+}

@@ -148,9 +148,11 @@ impl RepoWriter<'_> {
             index: Vec::with_capacity(count as usize),
             deltified: 0,
         };
+        let src = Sources::new(&fold, &indexes)?;
         for g in &groups {
-            self.write_group(g, &mut out, &mut w)?;
+            self.write_group(g, &src, &mut out, &mut w)?;
         }
+        drop(src);
         let mut entry = Vec::new();
         for (p, idx) in fold.iter().zip(indexes) {
             self.copy_pack(p, idx, &mut out, &mut w, &mut entry)?;
@@ -214,65 +216,126 @@ impl RepoWriter<'_> {
 
     /// Writes one path's versions: the first whole, each other as a delta
     /// of its base version ([`base_index`]) when that is less than half its
-    /// size and the chain stays within [`MAX_DELTA_DEPTH`].
-    fn write_group(&self, g: &Group, out: &mut PackOut, w: &mut Written) -> Result<(), RepoError> {
+    /// size and the chain stays within [`MAX_DELTA_DEPTH`]. An entry that is
+    /// already stored that way (a version folded before, at the same index)
+    /// is copied, not recomputed, so folding small packs onto a pack of a
+    /// path's versions costs the new versions only.
+    fn write_group(
+        &self,
+        g: &Group,
+        src: &Sources,
+        out: &mut PackOut,
+        w: &mut Written,
+    ) -> Result<(), RepoError> {
         let odb = self.repo().odb()?;
-        // Per level t: the latest version whose index is a multiple of 16^t.
-        let mut last: Vec<(Oid, Arc<[u8]>)> = Vec::new();
+        // Per level t: the latest version whose index is a multiple of 16^t,
+        // and its bytes once read.
+        let mut last: Vec<(Oid, Option<Arc<[u8]>>)> = Vec::new();
         let mut entry = Vec::new();
         let mut delta = Vec::new();
+        let levels_of = |k: usize| {
+            let all = 1 + (usize::BITS as usize) / 4;
+            if k == 0 {
+                all
+            } else {
+                (1 + (k.trailing_zeros() / 4) as usize).min(all)
+            }
+        };
         for (k, id) in g.versions.iter().enumerate() {
-            let object = odb.read(*id)?;
-            let data: Arc<[u8]> = object.data().into();
-            let kind = if g.tree { 2 } else { 3 };
             let start = out.pos;
-            entry.clear();
-            let mut depth = 0;
-            if k > 0 {
-                let level = ((k.trailing_zeros() / 4) as usize).min(last.len() - 1);
-                let (base_id, base) = &last[level];
-                debug_assert_eq!(g.versions[base_index(k)], *base_id);
-                if let Some(&(base_at, base_depth)) = w.at.get(base_id)
-                    && base_depth < MAX_DELTA_DEPTH
-                    && base.len() < u32::MAX as usize
+            let stored = src.entry(*id)?;
+            let mut data: Option<Arc<[u8]>> = None;
+            let mut written = None;
+            if k == 0 {
+                if let Some((kind, head_len, bytes, _)) = &stored
+                    && (1..=4).contains(kind)
+                    && !starts_stored(&bytes[*head_len..])
                 {
-                    delta.clear();
-                    if g.tree {
-                        if let (Some(b), Some(t)) = (
-                            TreeObj::parse(Arc::clone(base)),
-                            TreeObj::parse(Arc::clone(&data)),
-                        ) {
-                            tree_delta(&b, &t, &mut delta);
-                        }
+                    out.write(bytes)?;
+                    written = Some((crc32(bytes), 0));
+                }
+            } else {
+                let level = ((k.trailing_zeros() / 4) as usize).min(last.len() - 1);
+                let base_id = last[level].0;
+                debug_assert_eq!(g.versions[base_index(k)], base_id);
+                if let Some(&(base_at, base_depth)) = w.at.get(&base_id)
+                    && base_depth < MAX_DELTA_DEPTH
+                {
+                    if let Some((6, head_len, bytes, Some(was))) = &stored
+                        && *was == base_id
+                    {
+                        // Already a delta of this base: re-point it.
+                        let (_, ofs_len) =
+                            ofs_delta_base(&bytes[*head_len..]).ok_or_else(|| {
+                                self.damaged(format!("entry {id} has a bad delta offset"))
+                            })?;
+                        let mut head = bytes[..*head_len].to_vec();
+                        ofs_delta_offset(&mut head, start - base_at);
+                        let rest = &bytes[head_len + ofs_len..];
+                        out.write(&head)?;
+                        out.write(rest)?;
+                        written = Some((crc32_continue(crc32(&head), rest), base_depth + 1));
                     } else {
-                        blob_delta(base, &data, &mut delta);
-                    }
-                    if !delta.is_empty() && delta.len() < data.len() / 2 {
-                        pack_object_header(&mut entry, 6, delta.len() as u64);
-                        ofs_delta_offset(&mut entry, start - base_at);
-                        zlib(&mut entry, &delta, REPACK_LEVEL);
-                        depth = base_depth + 1;
-                        w.deltified += 1;
+                        let base = match &last[level].1 {
+                            Some(b) => Arc::clone(b),
+                            None => {
+                                let b: Arc<[u8]> = odb.read(base_id)?.data().into();
+                                last[level].1 = Some(Arc::clone(&b));
+                                b
+                            }
+                        };
+                        let target: Arc<[u8]> = odb.read(*id)?.data().into();
+                        delta.clear();
+                        if base.len() < u32::MAX as usize {
+                            if g.tree {
+                                if let (Some(b), Some(t)) = (
+                                    TreeObj::parse(Arc::clone(&base)),
+                                    TreeObj::parse(Arc::clone(&target)),
+                                ) {
+                                    tree_delta(&b, &t, &mut delta);
+                                }
+                            } else {
+                                blob_delta(&base, &target, &mut delta);
+                            }
+                        }
+                        if !delta.is_empty() && delta.len() < target.len() / 2 {
+                            entry.clear();
+                            pack_object_header(&mut entry, 6, delta.len() as u64);
+                            ofs_delta_offset(&mut entry, start - base_at);
+                            zlib(&mut entry, &delta, REPACK_LEVEL);
+                            out.write(&entry)?;
+                            written = Some((crc32(&entry), base_depth + 1));
+                        }
+                        data = Some(target);
                     }
                 }
             }
-            if entry.is_empty() {
-                pack_object_header(&mut entry, kind, data.len() as u64);
-                zlib(&mut entry, &data, REPACK_LEVEL);
-            }
-            out.write(&entry)?;
-            w.index.push((*id, crc32(&entry), start));
-            w.at.insert(*id, (start, depth));
-            let levels = if k == 0 {
-                1 + (usize::BITS as usize) / 4
-            } else {
-                1 + (k.trailing_zeros() / 4) as usize
+            let (crc, depth) = match written {
+                Some(x) => x,
+                None => {
+                    let bytes = match data.take() {
+                        Some(d) => d,
+                        None => odb.read(*id)?.data().into(),
+                    };
+                    entry.clear();
+                    pack_object_header(&mut entry, if g.tree { 2 } else { 3 }, bytes.len() as u64);
+                    zlib(&mut entry, &bytes, REPACK_LEVEL);
+                    out.write(&entry)?;
+                    data = Some(bytes);
+                    (crc32(&entry), 0)
+                }
             };
-            for t in 0..levels.min(1 + (usize::BITS as usize) / 4) {
+            if depth > 0 {
+                w.deltified += 1;
+            }
+            w.index.push((*id, crc, start));
+            w.at.insert(*id, (start, depth));
+            for t in 0..levels_of(k) {
+                let slot = (*id, data.clone());
                 if t < last.len() {
-                    last[t] = (*id, Arc::clone(&data));
+                    last[t] = slot;
                 } else {
-                    last.push((*id, Arc::clone(&data)));
+                    last.push(slot);
                 }
             }
         }
@@ -396,6 +459,66 @@ impl RepoWriter<'_> {
             w.at.insert(*id, (start, 0));
         }
         Ok(())
+    }
+}
+
+/// Where each folded object is stored in the packs being folded.
+struct Sources {
+    files: Vec<(std::path::PathBuf, File)>,
+    /// Per object: pack number, offset, entry length.
+    at: HashMap<Oid, (usize, u64, u64)>,
+    /// Per pack: the object at each offset.
+    by_offset: Vec<HashMap<u64, Oid>>,
+}
+
+impl Sources {
+    fn new(fold: &[PackFiles], indexes: &[Vec<(Oid, u32, u64)>]) -> Result<Sources, RepoError> {
+        let mut s = Sources {
+            files: Vec::new(),
+            at: HashMap::new(),
+            by_offset: Vec::new(),
+        };
+        for (n, (p, idx)) in fold.iter().zip(indexes).enumerate() {
+            let file = File::open(&p.pack).map_err(io_err(&p.pack))?;
+            let mut offs: Vec<(u64, Oid)> = idx.iter().map(|e| (e.2, e.0)).collect();
+            offs.sort_unstable();
+            let end = p.size.saturating_sub(20);
+            for (i, (off, id)) in offs.iter().enumerate() {
+                let next = offs.get(i + 1).map_or(end, |e| e.0);
+                s.at.entry(*id)
+                    .or_insert((n, *off, next.saturating_sub(*off)));
+            }
+            s.by_offset
+                .push(offs.into_iter().map(|(o, id)| (o, id)).collect());
+            s.files.push((p.pack.clone(), file));
+        }
+        Ok(s)
+    }
+
+    /// An object's stored entry: its type, header length, bytes and (for
+    /// an `OFS_DELTA`) its base.
+    #[allow(clippy::type_complexity)]
+    fn entry(&self, id: Oid) -> Result<Option<(u8, usize, Vec<u8>, Option<Oid>)>, RepoError> {
+        use std::io::{Read, Seek, SeekFrom};
+        let Some(&(n, off, len)) = self.at.get(&id) else {
+            return Ok(None);
+        };
+        let (path, file) = &self.files[n];
+        let mut bytes = vec![0u8; len as usize];
+        let mut f = file;
+        f.seek(SeekFrom::Start(off)).map_err(io_err(path))?;
+        f.read_exact(&mut bytes).map_err(io_err(path))?;
+        let Some((kind, head_len)) = entry_header(&bytes) else {
+            return Ok(None);
+        };
+        let base = if kind == 6 {
+            ofs_delta_base(&bytes[head_len..])
+                .and_then(|(ofs, _)| off.checked_sub(ofs))
+                .and_then(|b| self.by_offset[n].get(&b).copied())
+        } else {
+            None
+        };
+        Ok(Some((kind, head_len, bytes, base)))
     }
 }
 
@@ -561,6 +684,89 @@ mod tests {
                 other => panic!("unexpected {other}"),
             };
             assert_eq!(object_id(kind, o.data()), *id);
+        }
+    }
+
+    fn dir_bytes(path: &Path) -> u64 {
+        std::fs::read_dir(path)
+            .expect("dir")
+            .filter_map(Result::ok)
+            .map(|e| e.metadata().map_or(0, |m| m.len()))
+            .sum()
+    }
+
+    /// An item of 2,000 lines edited 200 times, each edit its own pack as a
+    /// push makes it: the folded repository costs about the edits, within
+    /// 2x of what `git gc --aggressive` makes of the same history, and
+    /// every version reads back.
+    #[test]
+    fn storage_grows_with_the_changes_not_the_versions() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let path = dir.path().join("f.git");
+        let (repo, _) = open_or_init(&path).expect("init");
+        let mut w = RepoWriter::new(&repo).expect("writer");
+        let author = Author {
+            name: "r1".into(),
+            email: "r1@x.invalid".into(),
+            time: 1_700_000_000,
+        };
+        let mut lines: Vec<String> = (0..2_000)
+            .map(|i| format!("<http://x/item> <http://x/p{i}> \"value {i}\" .\n"))
+            .collect();
+        let mut tree = w.empty_tree().expect("empty");
+        let mut parents = Vec::new();
+        let mut refs = BTreeMap::new();
+        let mut versions = Vec::new();
+        let mut raw = 0usize;
+        for n in 0..200 {
+            lines[(n * 37) % 2_000] = format!("<http://x/item> <http://x/q> \"edit {n}\" .\n");
+            let text = lines.concat();
+            raw += text.len();
+            let blob = w.blob(text.as_bytes()).expect("blob");
+            versions.push((blob, text));
+            tree = w
+                .update_tree(tree, &[("experiences/big.nt".into(), Some(blob))])
+                .expect("tree");
+            let c = w
+                .commit(tree, &parents, &author, &format!("edit {n}\n"))
+                .expect("commit");
+            parents = vec![c];
+            refs.insert(MAIN_REF.to_owned(), c);
+            w.flush(&refs).expect("flush");
+            w.repack_if_needed(REPACK_THRESHOLD).expect("repack");
+        }
+        let ours = dir_bytes(&path.join("objects/pack"));
+        assert!(
+            ours * 40 < raw as u64,
+            "{ours} bytes for {raw} bytes of versions"
+        );
+        let other = open(&path).expect("open");
+        for (blob, text) in &versions {
+            assert_eq!(
+                other.find_blob(*blob).expect("version").content(),
+                text.as_bytes()
+            );
+        }
+        git_ok(&path, &["fsck", "--full", "--strict", "--no-dangling"]);
+        let copy = dir.path().join("gc.git");
+        git_ok(
+            dir.path(),
+            &[
+                "clone",
+                "--quiet",
+                "--bare",
+                "--no-local",
+                "f.git",
+                "gc.git",
+            ],
+        );
+        git_ok(&copy, &["gc", "--quiet", "--aggressive", "--prune=now"]);
+        if copy.join("objects/pack").exists() {
+            let theirs = dir_bytes(&copy.join("objects/pack"));
+            assert!(
+                theirs > 0 && ours <= 2 * theirs,
+                "fleetkb {ours} bytes, git gc --aggressive {theirs}"
+            );
         }
     }
 
