@@ -169,3 +169,95 @@ pub fn read_refs(repo: &Repository) -> Result<BTreeMap<String, Oid>, RepoError> 
     }
     Ok(packed)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Author, RepoWriter, open, open_or_init, robot_ref};
+    use super::*;
+
+    /// A repository whose main has two commits (`first`, then `second`).
+    fn two_commits(dir: &Path) -> (PathBuf, Oid, Oid) {
+        let path = dir.join("f.git");
+        let (repo, _) = open_or_init(&path).expect("init");
+        let mut w = RepoWriter::new(&repo).expect("writer");
+        let author = Author {
+            name: "r1".into(),
+            email: "r1@x.invalid".into(),
+            time: 1_700_000_000,
+        };
+        let tree = w.empty_tree().expect("tree");
+        let first = w.commit(tree, &[], &author, "first\n").expect("commit");
+        let second = w
+            .commit(tree, &[first], &author, "second\n")
+            .expect("commit");
+        let mut refs = BTreeMap::new();
+        refs.insert(MAIN_REF.to_owned(), second);
+        refs.insert(robot_ref("r1"), first);
+        w.flush(&refs).expect("flush");
+        (path, first, second)
+    }
+
+    #[test]
+    fn a_loose_ref_written_by_git_never_rolls_main_back() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let (path, first, second) = two_commits(dir.path());
+        // What `git update-ref refs/heads/main <old>` leaves.
+        std::fs::write(path.join(MAIN_REF), format!("{first}\n")).expect("loose ref");
+        let repo = open(&path).expect("open");
+        assert_eq!(repo.refname_to_id(MAIN_REF).expect("git's view"), first);
+        let refs = read_refs(&repo).expect("refs");
+        assert_eq!(refs[MAIN_REF], second, "main stays where the hub put it");
+        assert!(
+            !path.join(MAIN_REF).exists(),
+            "the loose file is folded away"
+        );
+        let repo = open(&path).expect("open");
+        assert_eq!(repo.refname_to_id(MAIN_REF).expect("git's view"), second);
+    }
+
+    #[test]
+    fn a_loose_ref_moving_a_hub_ref_elsewhere_stops_the_start_naming_it() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let (path, _, second) = two_commits(dir.path());
+        // A robot ref moved past the hub's (a descendant it never wrote).
+        let file = path.join("refs/robots/r1");
+        std::fs::create_dir_all(file.parent().expect("parent")).expect("dir");
+        std::fs::write(&file, format!("{second}\n")).expect("loose ref");
+        let err = read_refs(&open(&path).expect("open")).expect_err("refused");
+        let text = err.to_string();
+        assert!(text.contains("refs/robots/r1"), "{text}");
+        assert!(text.contains(&second.to_string()), "{text}");
+        assert!(file.exists(), "nothing is changed");
+        std::fs::write(&file, "not an id\n").expect("loose ref");
+        assert!(read_refs(&open(&path).expect("open")).is_err());
+    }
+
+    #[test]
+    fn packed_refs_lock_is_created_exclusively_and_a_stale_one_cleared_at_start() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let (path, first, second) = two_commits(dir.path());
+        let lock = path.join("packed-refs.lock");
+        std::fs::write(&lock, "held by a git command\n").expect("lock");
+        let mut refs = BTreeMap::new();
+        refs.insert(MAIN_REF.to_owned(), first);
+        let err = write_packed_refs(&path, &refs).expect_err("refused");
+        assert!(matches!(err, RepoError::RefsLocked { .. }), "{err}");
+        assert_eq!(
+            std::fs::read_to_string(&lock).expect("lock kept"),
+            "held by a git command\n"
+        );
+        assert_eq!(
+            read_refs(&open(&path).expect("open")).expect("refs")[MAIN_REF],
+            second
+        );
+        // A writer starting finds it stale (the data folder is its own).
+        let repo = open(&path).expect("open");
+        let mut w = RepoWriter::new(&repo).expect("writer");
+        assert!(!lock.exists());
+        w.flush(&refs).expect("flush");
+        assert_eq!(
+            read_refs(&open(&path).expect("open")).expect("refs")[MAIN_REF],
+            first
+        );
+    }
+}
