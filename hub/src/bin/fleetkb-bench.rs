@@ -3,6 +3,9 @@
 //! restart time of a large fleet. Prints figures and ratios from one run.
 //! `--packs` instead measures reads, restart and `git clone` against the
 //! number of pushes a fleet has taken one batch (one pack) at a time.
+//! `--storage` edits one 1 MB item 1,000 times (a push each) and compares
+//! the repository's size with `git gc --aggressive` and libgit2's
+//! `PackBuilder` on the same history.
 //!
 //! Pushes go through `Fleet::push` (the same path as `POST /changes` after
 //! parsing) with real fsyncs on a temporary folder. `--smoke` shrinks every
@@ -420,6 +423,192 @@ async fn packs_bench(smoke: bool) {
     }
 }
 
+fn folder_bytes(dir: &std::path::Path) -> u64 {
+    let mut total = 0;
+    let mut stack = vec![dir.to_owned()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).into_iter().flatten().flatten() {
+            match e.metadata() {
+                Ok(m) if m.is_dir() => stack.push(e.path()),
+                Ok(m) => total += m.len(),
+                Err(_) => {}
+            }
+        }
+    }
+    total
+}
+
+fn mib(bytes: u64) -> String {
+    format!("{:.2} MiB", bytes as f64 / (1 << 20) as f64)
+}
+
+/// `--storage`: one item of `triples` triples (about 1 MB of N-Triples)
+/// created, then edited `edits` times, one triple changed per push; the
+/// repository's objects against `git gc --aggressive` and libgit2's
+/// `PackBuilder` over the same history, and what the objects cost
+/// uncompressed and without deltas (how the hub stored them before).
+async fn storage_bench(smoke: bool) {
+    let (edits, triples) = if smoke { (30, 400) } else { (1_000, 8_000) };
+    let s = setup(1);
+    let (fleet, tokens) = open(&s);
+    let caller = tokens.lookup("tok-r0").expect("member").clone();
+    let graph = NamedNode::new(format!("{BASE}experiences/big")).expect("iri");
+    let regraph = |c: Change| Change {
+        op: c.op,
+        quad: Quad::new(
+            c.quad.subject,
+            c.quad.predicate,
+            c.quad.object,
+            GraphName::NamedNode(graph.clone()),
+        ),
+    };
+    let subject = NamedNode::new("http://example.org/run/big").expect("iri");
+    let note = |k: usize| Change {
+        op: Op::Add,
+        quad: Quad::new(
+            subject.clone(),
+            NamedNode::new(vocab::rdfs::COMMENT).expect("iri"),
+            Literal::new_simple_literal(format!("edit {k}")),
+            GraphName::NamedNode(graph.clone()),
+        ),
+    };
+    let mut first: Vec<Change> = experience("r0", 0, triples)
+        .into_iter()
+        .map(regraph)
+        .collect();
+    first.push(note(0));
+    let mut prev = fleet.head().expect("root");
+    let started = Instant::now();
+    let out = fleet
+        .push(&caller, "urn:storage:0".into(), prev, first)
+        .await
+        .expect("create");
+    prev = fleet.known_commit(&out.head).expect("head");
+    let first_commit = prev;
+    for k in 1..=edits {
+        let mut old = note(k - 1);
+        old.op = Op::Delete;
+        let out = fleet
+            .push(
+                &caller,
+                format!("urn:storage:{k}"),
+                prev,
+                vec![old, note(k)],
+            )
+            .await
+            .expect("edit");
+        prev = fleet.known_commit(&out.head).expect("head");
+    }
+    let push_rate = (edits + 1) as f64 / started.elapsed().as_secs_f64();
+    let item = fleet
+        .config
+        .graph_base
+        .item_of_graph(graph.as_str())
+        .expect("item");
+    let size = fleet.item(&item, None).expect("item").1.len();
+    let path = fleet.path().to_owned();
+    fleet.shutdown();
+    drop(fleet);
+    let ours = folder_bytes(&path.join("objects"));
+    let packs = pack_count(&path);
+    // Restart, and reads at main and at the first version.
+    let t = Instant::now();
+    let (fleet, _) = open(&s);
+    let restart = t.elapsed();
+    let t = Instant::now();
+    fleet.item(&item, None).expect("read at main");
+    let read_main = t.elapsed();
+    let t = Instant::now();
+    fleet
+        .item(&item, Some(first_commit))
+        .expect("read at the first version");
+    let read_old = t.elapsed();
+    fleet.shutdown();
+    drop(fleet);
+    // The objects as they are, uncompressed and without deltas.
+    let repo = git2::Repository::open_bare(&path).expect("repo");
+    let mut raw = 0u64;
+    repo.odb()
+        .expect("odb")
+        .foreach(|id| {
+            if let Ok((len, _)) = repo.odb().and_then(|o| o.read_header(*id)) {
+                raw += len as u64 + 32;
+            }
+            true
+        })
+        .expect("objects");
+    // libgit2's own packer over the same history.
+    let t = Instant::now();
+    let mut pb = repo.packbuilder().expect("packbuilder");
+    let mut walk = repo.revwalk().expect("walk");
+    for r in fleetkb_hub::repo::read_refs(&repo).expect("refs").values() {
+        walk.push(*r).expect("push");
+    }
+    pb.insert_walk(&mut walk).expect("insert");
+    let mut buf = git2::Buf::new();
+    pb.write_buf(&mut buf).expect("pack");
+    let libgit2 = buf.len() as u64;
+    let libgit2_s = t.elapsed().as_secs_f64();
+    drop(pb);
+    drop(walk);
+    drop(repo);
+    // git gc --aggressive on a copy.
+    let copy = tempfile::tempdir().expect("temp dir");
+    let gc_repo = copy.path().join("gc.git");
+    let git = |dir: &std::path::Path, args: &[&str]| {
+        std::process::Command::new("git")
+            .args(args)
+            .current_dir(dir)
+            .env("GIT_CONFIG_GLOBAL", "/dev/null")
+            .env("GIT_CONFIG_NOSYSTEM", "1")
+            .status()
+            .is_ok_and(|s| s.success())
+    };
+    let t = Instant::now();
+    let gc = (git(
+        copy.path(),
+        &[
+            "clone",
+            "--quiet",
+            "--bare",
+            "--no-local",
+            path.to_str().expect("utf-8 path"),
+            "gc.git",
+        ],
+    ) && git(&gc_repo, &["gc", "--quiet", "--aggressive", "--prune=now"]))
+    .then(|| folder_bytes(&gc_repo.join("objects")));
+    let gc_s = t.elapsed().as_secs_f64();
+    println!(
+        "storage after {edits} edits of a {} item (one push each; {push_rate:.0} pushes/s):",
+        mib(size as u64)
+    );
+    match gc {
+        Some(gc) => println!(
+            "  fleetkb {} in {packs} pack(s) | git gc --aggressive {} ({gc_s:.1} s): {:.2}x (target <= 2x)",
+            mib(ours),
+            mib(gc),
+            ours as f64 / gc.max(1) as f64
+        ),
+        None => println!(
+            "  fleetkb {} in {packs} pack(s) | git gc --aggressive: git not available",
+            mib(ours)
+        ),
+    }
+    println!(
+        "  libgit2 PackBuilder {} ({libgit2_s:.1} s): {:.2}x | uncompressed, no deltas (as the hub stored objects before) {}: {:.1}x",
+        mib(libgit2),
+        ours as f64 / libgit2.max(1) as f64,
+        mib(raw),
+        ours as f64 / raw.max(1) as f64
+    );
+    println!(
+        "  restart {:.3} s | read at main {:.2} ms | at the first version {:.2} ms",
+        restart.as_secs_f64(),
+        read_main.as_secs_f64() * 1e3,
+        read_old.as_secs_f64() * 1e3
+    );
+}
+
 fn main() {
     let smoke = std::env::args().any(|a| a == "--smoke");
     let runtime = tokio::runtime::Builder::new_multi_thread()
@@ -429,6 +618,10 @@ fn main() {
     runtime.block_on(async {
         if std::env::args().any(|a| a == "--packs") {
             packs_bench(smoke).await;
+            return;
+        }
+        if std::env::args().any(|a| a == "--storage") {
+            storage_bench(smoke).await;
             return;
         }
         let only_pushes = std::env::args().any(|a| a == "--pushes");
