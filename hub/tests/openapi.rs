@@ -360,6 +360,7 @@ fn status_number(name: &str) -> u16 {
         "UNPROCESSABLE_ENTITY" => 422,
         "INTERNAL_SERVER_ERROR" => 500,
         "SERVICE_UNAVAILABLE" => 503,
+        "INSUFFICIENT_STORAGE" => 507,
         other => panic!("StatusCode::{other}: add it here and to x-error-codes"),
     }
 }
