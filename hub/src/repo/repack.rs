@@ -488,8 +488,7 @@ impl Sources {
                 s.at.entry(*id)
                     .or_insert((n, *off, next.saturating_sub(*off)));
             }
-            s.by_offset
-                .push(offs.into_iter().map(|(o, id)| (o, id)).collect());
+            s.by_offset.push(offs.into_iter().collect());
             s.files.push((p.pack.clone(), file));
         }
         Ok(s)
