@@ -448,7 +448,19 @@ fn mib(bytes: u64) -> String {
 /// `PackBuilder` over the same history, and what the objects cost
 /// uncompressed and without deltas (how the hub stored them before).
 async fn storage_bench(smoke: bool) {
+    let arg = |name: &str| {
+        let args: Vec<String> = std::env::args().collect();
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1))
+            .and_then(|v| v.parse::<usize>().ok())
+    };
     let (edits, triples) = if smoke { (30, 400) } else { (1_000, 8_000) };
+    // `--edits N`, `--triples N`: another history of the same shape.
+    let (edits, triples) = (
+        arg("--edits").unwrap_or(edits),
+        arg("--triples").unwrap_or(triples),
+    );
     let s = setup(1);
     let (fleet, tokens) = open(&s);
     let caller = tokens.lookup("tok-r0").expect("member").clone();
