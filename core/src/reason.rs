@@ -52,6 +52,13 @@ const OWL_NOTHING: &str = "http://www.w3.org/2002/07/owl#Nothing";
 const OWL_SAME_AS: &str = "http://www.w3.org/2002/07/owl#sameAs";
 const OWL_EQUIVALENT_PROPERTY: &str = "http://www.w3.org/2002/07/owl#equivalentProperty";
 const OWL_INVERSE_FUNCTIONAL: &str = "http://www.w3.org/2002/07/owl#InverseFunctionalProperty";
+/// Transitive properties whose closure is not materialized: chains of
+/// them grow with the data they order (the steps of a plan), so their
+/// closure is quadratic in it (a 1,500-step chain would be 1.1 million
+/// triples). Their `owl:TransitiveProperty` declaration is withheld from
+/// every path; a query asks for the closure with a property path
+/// (`?a kb:dependsOn+ ?b`), which SPARQL evaluates on demand.
+pub const PATH_ONLY: &[&str] = &["https://w3id.org/fleetkb#dependsOn"];
 /// Rounds of rule application before giving up (each round only adds).
 const MAX_RULE_ROUNDS: usize = 32;
 
@@ -88,7 +95,7 @@ pub struct Inference {
 /// share that work.
 #[derive(Debug, Clone, Default)]
 pub struct Reasoner {
-    tbox: Vec<Triple>,
+    tbox: Arc<Vec<Triple>>,
     compiled: OnceLock<Arc<engine::Compiled>>,
 }
 
@@ -96,7 +103,7 @@ impl Reasoner {
     /// A reasoner over these ontology triples.
     pub fn new(tbox: Vec<Triple>) -> Self {
         Self {
-            tbox,
+            tbox: Arc::new(tbox),
             compiled: OnceLock::new(),
         }
     }
@@ -113,7 +120,7 @@ impl Reasoner {
         &self.tbox
     }
 
-    fn compiled(&self) -> &engine::Compiled {
+    fn compiled(&self) -> &Arc<engine::Compiled> {
         self.compiled
             .get_or_init(|| Arc::new(engine::Compiled::build(&self.tbox)))
     }
@@ -121,14 +128,14 @@ impl Reasoner {
     /// Reasons over the ontology and `data` together: the triples entailed
     /// that neither states, and the inconsistencies found.
     ///
-    /// Instance data is materialized over the compiled ontology
-    /// ([`Reasoner::infer_fast`]); data that changes the ontology itself
-    /// (`rdfs:subClassOf`, `owl:inverseOf`, ... triples) is reasoned over
-    /// with one full `reasonable` pass ([`Reasoner::infer_full`]). Both give
-    /// the same answer.
+    /// Instance data is materialized over the compiled ontology; schema
+    /// triples in the data (`rdfs:subClassOf`, `owl:inverseOf`, ...) are
+    /// compiled with the ontology first (the TBox part only, which is
+    /// small). Only what the tables do not cover (`owl:sameAs`, a derived
+    /// schema triple) takes one full `reasonable` pass
+    /// ([`Reasoner::infer_full`]). Every way gives the same answer.
     pub fn infer(&self, data: &[Triple]) -> Inference {
-        self.infer_fast(data)
-            .unwrap_or_else(|| self.infer_full(data))
+        self.materialize(data).inference()
     }
 
     /// [`Reasoner::infer`] on the compiled ontology only: `None` when the
@@ -136,7 +143,9 @@ impl Reasoner {
     /// uses something the compiled tables do not cover (`owl:sameAs`
     /// between its terms, irregular RDF lists).
     pub fn infer_fast(&self, data: &[Triple]) -> Option<Inference> {
-        self.fast_layer(data).map(|layer| layer.inference())
+        let mut layer = fast_layer(Arc::clone(self.compiled()), data)?;
+        let _ = layer.refresh_clashes();
+        Some(layer.inference())
     }
 
     /// [`Reasoner::infer`] by one `reasonable` pass over the ontology and
@@ -150,103 +159,226 @@ impl Reasoner {
         closure_of(&asserted)
     }
 
-    /// A materialization of `data` to add facts to: each
-    /// [`Materialization::add`] returns only what the added facts entail,
-    /// at a cost that depends on them rather than on the data already in.
-    pub fn materialize(&self, data: &[Triple]) -> Materialization<'_> {
+    /// A materialization of `data` to add facts to and remove facts from:
+    /// each [`Materialization::add`] and [`Materialization::remove`]
+    /// returns only what changed, at a cost that depends on the facts
+    /// changed (and the facts around them) rather than on the data
+    /// already in.
+    pub fn materialize(&self, data: &[Triple]) -> Materialization {
         let mut m = Materialization {
-            reasoner: self,
-            data: Vec::new(),
-            state: State::Full(Inference::default()),
+            tbox: Arc::clone(&self.tbox),
+            base: Arc::clone(self.compiled()),
+            compiled: Arc::clone(self.compiled()),
+            schema: Vec::new(),
+            state: State::Full {
+                data: Vec::new(),
+                inference: Inference::default(),
+            },
         };
-        m.data = data.to_vec();
-        m.state = match self.fast_layer(data) {
-            Some(mut layer) => {
-                layer.reserve_headroom();
-                State::Fast(Box::new(layer))
-            }
-            None => State::Full(self.infer_full(data)),
-        };
+        let (schema, instances) = split_schema(data, &[]);
+        m.rebuild(schema, instances);
         m
-    }
-
-    fn fast_layer(&self, data: &[Triple]) -> Option<engine::Layer<'_>> {
-        let compiled = self.compiled();
-        if !compiled.supported() {
-            return None;
-        }
-        let mut layer = engine::Layer::new(compiled, true);
-        let fresh = layer.assert_triples(data);
-        layer.queue_asserted(&fresh);
-        layer.saturate().ok()?;
-        layer.refresh_clashes();
-        Some(layer)
     }
 }
 
-/// What adding facts to a [`Materialization`] changed.
+/// A layer over `compiled` with `data` asserted and saturated; `None` when
+/// the compiled tables cannot answer for it.
+fn fast_layer(
+    compiled: Arc<engine::Compiled>,
+    data: &[Triple],
+) -> Option<engine::Layer<Arc<engine::Compiled>>> {
+    if !compiled.supported() {
+        return None;
+    }
+    let mut layer = engine::Layer::new(compiled, true);
+    let fresh = layer.assert_triples(data);
+    layer.queue_asserted(&fresh);
+    layer.saturate().ok()?;
+    Some(layer)
+}
+
+/// Splits data into the triples that belong to the ontology's tables
+/// (schema predicates, property characteristics, and the RDF lists that
+/// schema triples point at, found from `known` and the data) and the
+/// instance triples.
+fn split_schema(data: &[Triple], known: &[Triple]) -> (Vec<Triple>, Vec<Triple>) {
+    let mut schema: Vec<Triple> = Vec::new();
+    let mut rest: Vec<&Triple> = Vec::new();
+    for t in data {
+        if engine::is_schema_triple(t) {
+            schema.push(t.clone());
+        } else {
+            rest.push(t);
+        }
+    }
+    // List cells hang from schema objects (owl:intersectionOf ( ... )).
+    let mut heads: HashSet<Term> = schema
+        .iter()
+        .chain(known)
+        .map(|t| t.object.clone())
+        .collect();
+    heads.extend(
+        schema
+            .iter()
+            .chain(known)
+            .filter(|t| matches!(t.predicate.as_str(), RDF_FIRST | RDF_REST))
+            .map(|t| Term::from(t.subject.clone())),
+    );
+    loop {
+        let before = rest.len();
+        rest.retain(|t| {
+            let cell = matches!(t.predicate.as_str(), RDF_FIRST | RDF_REST)
+                && heads.contains(&Term::from(t.subject.clone()));
+            if cell {
+                schema.push((*t).clone());
+                heads.insert(t.object.clone());
+            }
+            !cell
+        });
+        if rest.len() == before {
+            break;
+        }
+    }
+    (schema, rest.into_iter().cloned().collect())
+}
+
+const RDF_FIRST: &str = "http://www.w3.org/1999/02/22-rdf-syntax-ns#first";
+const RDF_REST: &str = "http://www.w3.org/1999/02/22-rdf-syntax-ns#rest";
+
+/// What adding or removing facts in a [`Materialization`] changed.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct Delta {
-    /// Triples inferred now that were not before, sorted by N-Triples line.
+    /// Triples inferred now that were not before, sorted by N-Triples line
+    /// (after a removal: removed triples that still follow from the rest).
     pub inferred: Vec<Triple>,
     /// Added triples that were inferred before: they are asserted now, so
     /// [`Materialization::inference`] no longer lists them. Sorted.
     pub now_asserted: Vec<Triple>,
+    /// Triples inferred before that no longer follow (after a removal).
+    /// Sorted.
+    pub lost: Vec<Triple>,
     /// Diagnostics found now that were not before (a functional property
     /// clash that gained a value is reported again, with every value).
     pub diagnostics: Vec<Diagnostic>,
-    /// True when the added facts changed the ontology and everything was
-    /// reasoned over again (the answer is the same, only slower).
+    /// Diagnostics that no longer hold. Sorted.
+    pub resolved: Vec<Diagnostic>,
+    /// True when the change touched the ontology part of the data (schema
+    /// triples): the tables were compiled again and the instance data
+    /// materialized over them (the answer is the same, only slower).
     pub recomputed: bool,
 }
 
 /// Data materialized over a [`Reasoner`]'s ontology, kept to add facts to
-/// (monotone additions; to remove facts, materialize again).
-pub struct Materialization<'r> {
-    reasoner: &'r Reasoner,
-    /// Everything asserted so far, for a full pass when one is needed.
-    data: Vec<Triple>,
-    state: State<'r>,
+/// and remove facts from.
+pub struct Materialization {
+    tbox: Arc<Vec<Triple>>,
+    /// The reasoner's tables (its ontology alone), shared.
+    base: Arc<engine::Compiled>,
+    /// The tables in use: the reasoner's, or its ontology with the data's
+    /// schema triples compiled in.
+    compiled: Arc<engine::Compiled>,
+    /// The data's schema triples, sorted, unique.
+    schema: Vec<Triple>,
+    state: State,
 }
 
-enum State<'r> {
+enum State {
     /// Instance data over the compiled ontology.
-    Fast(Box<engine::Layer<'r>>),
-    /// The data changed the ontology: every addition is a full pass.
-    Full(Inference),
+    Fast(Box<engine::Layer<Arc<engine::Compiled>>>),
+    /// What the tables do not cover: every change is a full pass.
+    Full {
+        /// Everything asserted, unique.
+        data: Vec<Triple>,
+        inference: Inference,
+    },
 }
 
-impl std::fmt::Debug for Materialization<'_> {
+impl std::fmt::Debug for Materialization {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Materialization")
-            .field("asserted", &self.data.len())
+            .field("schema", &self.schema.len())
             .field("incremental", &self.is_incremental())
             .finish_non_exhaustive()
     }
 }
 
-impl Materialization<'_> {
-    /// Whether additions are incremental (false once data changed the
-    /// ontology: each addition is then a full pass).
+impl Materialization {
+    /// Whether changes are incremental (false when the data uses what the
+    /// compiled tables do not cover: each change is then a full pass).
     pub fn is_incremental(&self) -> bool {
         matches!(self.state, State::Fast(_))
     }
 
     /// Everything inferred so far: what [`Reasoner::infer`] returns for all
-    /// the data added.
+    /// the data asserted.
     pub fn inference(&self) -> Inference {
         match &self.state {
             State::Fast(layer) => layer.inference(),
-            State::Full(inference) => inference.clone(),
+            State::Full { inference, .. } => inference.clone(),
         }
+    }
+
+    /// Everything asserted, schema triples included (unsorted).
+    fn asserted(&self) -> Vec<Triple> {
+        match &self.state {
+            State::Fast(layer) => {
+                let mut all = layer.asserted_triples();
+                all.extend(self.schema.iter().cloned());
+                all
+            }
+            State::Full { data, .. } => data.clone(),
+        }
+    }
+
+    /// Compiles the ontology with `schema` and materializes `instances`
+    /// over it (or, when the tables cannot, one full pass).
+    fn rebuild(&mut self, mut schema: Vec<Triple>, instances: Vec<Triple>) {
+        schema.sort_by_cached_key(line_of);
+        schema.dedup();
+        if schema.is_empty() {
+            self.compiled = Arc::clone(&self.base);
+        } else if schema != self.schema || Arc::ptr_eq(&self.compiled, &self.base) {
+            let mut tbox: Vec<Triple> = self.tbox.as_ref().clone();
+            tbox.extend(schema.iter().cloned());
+            self.compiled = Arc::new(engine::Compiled::build(&tbox));
+        }
+        self.schema = schema;
+        self.state = match fast_layer(Arc::clone(&self.compiled), &instances) {
+            Some(mut layer) => {
+                let _ = layer.refresh_clashes();
+                layer.reserve_headroom();
+                State::Fast(Box::new(layer))
+            }
+            None => {
+                let mut data = instances;
+                data.extend(self.schema.iter().cloned());
+                let inference = Reasoner {
+                    tbox: Arc::clone(&self.tbox),
+                    compiled: OnceLock::new(),
+                }
+                .infer_full(&data);
+                State::Full { data, inference }
+            }
+        };
+    }
+
+    /// Reasons over `all` from the start and reports the difference.
+    fn recompute(&mut self, all: Vec<Triple>, changed: &[Triple]) -> Delta {
+        let before = self.inference();
+        let (schema, instances) = split_schema(&all, &[]);
+        self.rebuild(schema, instances);
+        difference(&before, &self.inference(), changed)
     }
 
     /// Adds facts; returns what they entail that was not entailed before.
     pub fn add(&mut self, added: &[Triple]) -> Delta {
-        self.data.extend_from_slice(added);
-        if let State::Fast(layer) = &mut self.state {
+        let (schema, instances) = split_schema(added, &self.schema);
+        let new_schema = schema
+            .iter()
+            .any(|t| self.schema.binary_search_by_key(&line_of(t), line_of).is_err());
+        if let (State::Fast(layer), false) = (&mut self.state, new_schema) {
             let mark = layer.mark();
-            let fresh = layer.assert_triples(added);
+            let fresh = layer.assert_triples(&instances);
             let now_asserted = layer.previously_inferred(&fresh);
             layer.queue_asserted(&fresh);
             if layer.saturate().is_ok() {
@@ -256,29 +388,66 @@ impl Materialization<'_> {
                     inferred,
                     now_asserted,
                     diagnostics,
-                    recomputed: false,
+                    ..Delta::default()
                 };
             }
         }
-        // A full pass over everything; the delta is the difference.
-        let before = match &self.state {
-            State::Full(inference) => inference.clone(),
-            State::Fast(_) => {
-                let old = &self.data[..self.data.len() - added.len()];
-                self.reasoner.infer(old)
-            }
-        };
-        let after = self.reasoner.infer_full(&self.data);
-        let delta = difference(&before, &after, added);
-        self.state = State::Full(after);
-        delta
+        // After an abort the layer holds part of `added`: what is asserted
+        // counts, once.
+        let mut all = self.asserted();
+        all.extend(added.iter().cloned());
+        dedup_triples(&mut all);
+        self.recompute(all, added)
     }
+
+    /// Removes asserted facts; returns what no longer follows (and what
+    /// still does though it is no longer asserted).
+    pub fn remove(&mut self, removed: &[Triple]) -> Delta {
+        let (schema, instances) = split_schema(removed, &self.schema);
+        let schema_gone = schema
+            .iter()
+            .any(|t| self.schema.binary_search_by_key(&line_of(t), line_of).is_ok());
+        if let (State::Fast(layer), false) = (&mut self.state, schema_gone) {
+            let facts = layer.known_facts(&instances);
+            // Cannot fail: every fact it fires was accepted before.
+            if let Ok(r) = layer.retract(&facts) {
+                let shown = |facts: &[engine::Fact]| layer.triples_of(&layer.shown_sorted(facts));
+                let mut resolved = r.resolved;
+                resolved.sort();
+                let retracted: HashSet<engine::Fact> = facts.iter().copied().collect();
+                let left: Vec<engine::Fact> = r
+                    .left
+                    .into_iter()
+                    .filter(|f| !retracted.contains(f))
+                    .collect();
+                return Delta {
+                    inferred: layer.triples_of(&layer.inferred_among(&r.still_entailed)),
+                    lost: shown(&left),
+                    diagnostics: r.found,
+                    resolved,
+                    ..Delta::default()
+                };
+            }
+        }
+        let gone: HashSet<&Triple> = removed.iter().collect();
+        let mut all = self.asserted();
+        all.retain(|t| !gone.contains(t));
+        dedup_triples(&mut all);
+        // A removed triple that still follows shows up as newly inferred.
+        self.recompute(all, &[])
+    }
+}
+
+fn dedup_triples(all: &mut Vec<Triple>) {
+    let mut seen: HashSet<Triple> = HashSet::with_capacity(all.len());
+    all.retain(|t| seen.insert(t.clone()));
 }
 
 fn difference(before: &Inference, after: &Inference, added: &[Triple]) -> Delta {
     let old: HashSet<&Triple> = before.triples.iter().collect();
     let new: HashSet<&Triple> = after.triples.iter().collect();
     let old_diagnostics: BTreeSet<&Diagnostic> = before.diagnostics.iter().collect();
+    let new_diagnostics: BTreeSet<&Diagnostic> = after.diagnostics.iter().collect();
     let mut now_asserted: Vec<Triple> = added
         .iter()
         .filter(|t| old.contains(t) && !new.contains(t))
@@ -286,6 +455,7 @@ fn difference(before: &Inference, after: &Inference, added: &[Triple]) -> Delta 
         .collect();
     now_asserted.sort_by_cached_key(line_of);
     now_asserted.dedup();
+    let asserted_now: HashSet<&Triple> = now_asserted.iter().collect();
     Delta {
         inferred: after
             .triples
@@ -293,11 +463,23 @@ fn difference(before: &Inference, after: &Inference, added: &[Triple]) -> Delta 
             .filter(|t| !old.contains(t))
             .cloned()
             .collect(),
+        lost: before
+            .triples
+            .iter()
+            .filter(|t| !new.contains(t) && !asserted_now.contains(t))
+            .cloned()
+            .collect(),
         now_asserted,
         diagnostics: after
             .diagnostics
             .iter()
             .filter(|d| !old_diagnostics.contains(d))
+            .cloned()
+            .collect(),
+        resolved: before
+            .diagnostics
+            .iter()
+            .filter(|d| !new_diagnostics.contains(d))
             .cloned()
             .collect(),
         recomputed: true,
@@ -346,6 +528,9 @@ fn run_full(asserted: &[&Triple]) -> Option<FullRun> {
                 }
                 (rdf::TYPE, OWL_INVERSE_FUNCTIONAL) => {
                     inverse_functional.insert(s.as_str().to_owned());
+                    continue;
+                }
+                (rdf::TYPE, owl::TRANSITIVE_PROPERTY) if PATH_ONLY.contains(&s.as_str()) => {
                     continue;
                 }
                 (PROPERTY_CONJUNCTION_OF, _) => {

@@ -214,10 +214,10 @@ fn adding_facts_one_by_one_gives_what_reasoning_from_scratch_gives() {
     assert_eq!(delta.diagnostics.len(), 1, "{:?}", delta.diagnostics);
     assert!(delta.diagnostics[0].message.contains("has 2 values"));
 
-    // Adding schema recomputes, and still agrees.
+    // Adding schema compiles it with the ontology, and stays incremental.
     let schema = turtle("ex:Teapot rdfs:subClassOf kb:Cup . ex:t a ex:Teapot .");
     let delta = m.add(&schema);
-    assert!(delta.recomputed && !m.is_incremental());
+    assert!(delta.recomputed && m.is_incremental());
     assert!(
         delta
             .inferred
@@ -226,11 +226,9 @@ fn adding_facts_one_by_one_gives_what_reasoning_from_scratch_gives() {
     );
 }
 
-#[test]
-fn each_compiled_rule_agrees_with_the_full_pass() {
-    // (rule, ontology, instance data); each case must infer something or
-    // report something, and both paths must agree.
-    let cases = [
+/// The rule table, one case per rule: (rule, ontology, instance data).
+/// Each case must infer something or report something.
+const RULE_CASES: [(&str, &str, &str); 14] = [
         (
             "cls-hv1, cls-hv2",
             "ex:Red owl:onProperty ex:colour ; owl:hasValue ex:red .",
@@ -301,18 +299,97 @@ fn each_compiled_rule_agrees_with_the_full_pass() {
              ex:pointedBy owl:inverseOf ex:points .",
             "ex:tom ex:stares ex:cup . ex:cup ex:pointedBy ex:tom .",
         ),
+        (
+            "schema in the data: a subclass, an inverse, a transitive property",
+            "ex:Mug rdfs:subClassOf ex:Cup .",
+            "ex:Mug rdfs:subClassOf ex:Tableware . ex:m1 a ex:Mug . ex:holds owl:inverseOf ex:heldBy .
+             ex:r ex:holds ex:m1 . ex:isAt a owl:TransitiveProperty . ex:a ex:isAt ex:b . ex:b ex:isAt ex:c .",
+        ),
+        (
+            "kb:dependsOn is not closed (queries use kb:dependsOn+)",
+            "kb:dependsOn a owl:TransitiveProperty ; rdfs:domain kb:Step .",
+            "ex:s3 kb:dependsOn ex:s2 . ex:s2 kb:dependsOn ex:s1 .",
+        ),
     ];
-    for (rule, tbox, data) in cases {
-        let reasoner = Reasoner::new(turtle(&format!(
-            "@prefix rdf: <http://www.w3.org/1999/02/22-rdf-syntax-ns#> . {tbox}"
-        )));
+
+fn rule_reasoner(tbox: &str) -> Reasoner {
+    Reasoner::new(turtle(&format!(
+        "@prefix rdf: <http://www.w3.org/1999/02/22-rdf-syntax-ns#> . {tbox}"
+    )))
+}
+
+#[test]
+fn each_compiled_rule_agrees_with_the_full_pass() {
+    // Both paths must agree on every rule.
+    for (rule, tbox, data) in RULE_CASES {
+        let reasoner = rule_reasoner(tbox);
         let data = turtle(data);
         let alone = reasoner.infer_full(&[]);
-        let inference = check(rule, &reasoner, &data);
+        let inference = match reasoner.infer_fast(&data) {
+            Some(_) => check(rule, &reasoner, &data),
+            None => {
+                // Schema in the data: compiled with the ontology.
+                let inference = reasoner.infer(&data);
+                assert_eq!(inference, reasoner.infer_full(&data), "{rule}");
+                inference
+            }
+        };
         assert!(
             inference.triples.len() > alone.triples.len()
                 || inference.diagnostics.len() > alone.diagnostics.len(),
             "{rule}: the data entails something"
         );
+    }
+}
+
+/// The rule table, incrementally: for every rule and every fact of its
+/// case, adding the fact to the rest gives what reasoning over all of it
+/// from scratch gives, and removing it again gives back the closure
+/// (triples and diagnostics) from before, exactly. What one step changed
+/// is what the deltas say.
+#[test]
+fn adding_then_removing_a_fact_gives_back_the_closure_for_every_rule() {
+    for (rule, tbox, data) in RULE_CASES {
+        let reasoner = rule_reasoner(tbox);
+        let data = turtle(data);
+        let all = reasoner.infer_full(&data);
+        for (i, fact) in data.iter().enumerate() {
+            let mut rest = data.clone();
+            rest.remove(i);
+            let without = reasoner.infer_full(&rest);
+            let mut m = reasoner.materialize(&rest);
+            assert_eq!(m.inference(), without, "{rule}: without {fact}");
+            let added = m.add(std::slice::from_ref(fact));
+            assert_eq!(m.inference(), all, "{rule}: after adding {fact}");
+            check_delta(&without, &all, &added, rule, fact);
+            let removed = m.remove(std::slice::from_ref(fact));
+            assert_eq!(m.inference(), without, "{rule}: after removing {fact}");
+            check_delta(&all, &without, &removed, rule, fact);
+            assert!(m.is_incremental(), "{rule}: stays incremental");
+        }
+    }
+}
+
+/// The delta of one step is the difference between the two inferences.
+fn check_delta(
+    before: &fleetkb_core::reason::Inference,
+    after: &fleetkb_core::reason::Inference,
+    delta: &fleetkb_core::reason::Delta,
+    rule: &str,
+    fact: &Triple,
+) {
+    let old: HashSet<&Triple> = before.triples.iter().collect();
+    let new: HashSet<&Triple> = after.triples.iter().collect();
+    let gained: HashSet<&Triple> = new.difference(&old).copied().collect();
+    let lost: HashSet<&Triple> = old.difference(&new).copied().collect();
+    let said_gained: HashSet<&Triple> = delta.inferred.iter().collect();
+    let said_lost: HashSet<&Triple> = delta.lost.iter().chain(&delta.now_asserted).collect();
+    assert_eq!(said_gained, gained, "{rule}: gained with {fact}");
+    assert_eq!(said_lost, lost, "{rule}: lost with {fact}");
+    for d in &delta.diagnostics {
+        assert!(after.diagnostics.contains(d), "{rule}: {d} is reported");
+    }
+    for d in &delta.resolved {
+        assert!(!after.diagnostics.contains(d), "{rule}: {d} is resolved");
     }
 }

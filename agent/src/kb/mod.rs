@@ -8,8 +8,9 @@
 //! The one thing to know before changing it: the in-memory oxigraph
 //! [`Store`] is a *projection*. The truth is the KB folder (items, staged
 //! changes, model snapshots and journals, see `items` and `model`) plus,
-//! for each model, the asserted facts and their closure held in
-//! [`rules::FactIndex`]. Every mutation goes through [`Kb::mutate`] (memory
+//! for each model, the asserted facts, their materialization by
+//! `fleetkb_core::reason` (the rule set the hub uses too) and a copy of the
+//! closure in [`facts::FactIndex`]. Every mutation goes through [`Kb::mutate`] (memory
 //! only, reversible) and then [`Kb::commit`] (store, journal, events), in
 //! that order, so a refused `safe_add` or a failed write leaves nothing
 //! behind. Graphs in the store:
@@ -19,6 +20,7 @@
 //! | `{graph_base}{kind}/{id}` | an item: the staged version if any, else the synced one (ontology items fall back to the bundled ontology) |
 //! | `{graph_base}models/{agent}` | what the model asserts |
 //! | `{graph_base}inferred/{agent}` | what the model's reasoning adds |
+//! | `{graph_base}inferred` | what reasoning adds to the items (with the ontology, and the items' own schema triples), as the hub's graph of that name |
 //! | `{graph_base}local/ontology` | the robot's own ontology extensions |
 //! | `{graph_base}local/ontology-inferred` | what reasoning adds to the ontology alone |
 
@@ -27,9 +29,9 @@ mod clock;
 mod config;
 mod error;
 mod events;
+mod facts;
 mod items;
 mod model;
-mod rules;
 mod statements;
 mod terms;
 #[cfg(test)]
@@ -54,7 +56,8 @@ use model::{Meta, Model};
 use oxigraph::model::{GraphName, NamedNode, Quad, Term, Triple};
 use oxigraph::sparql::{PreparedSparqlQuery, QueryResults, SparqlEvaluator};
 use oxigraph::store::Store;
-use rules::{FactIndex, View};
+use facts::{FactIndex, View};
+use fleetkb_core::reason::{Materialization, Reasoner};
 use statements::{PREFIXES, Syntax, Tok};
 use std::cmp::Reverse;
 use std::collections::{BTreeMap, BTreeSet, BinaryHeap, HashMap, HashSet};
@@ -68,10 +71,6 @@ const SYNCED: &str = "synced";
 const STAGED: &str = "staged";
 const MODELS: &str = "models";
 const LOCAL_ONTOLOGY: &str = "local/ontology.nt";
-
-/// The least time between two full reasoning passes over one model on
-/// [`Kb::tick`]; the incremental rules run on every change regardless.
-pub const FULL_REASONING_INTERVAL_MS: u64 = 2_000;
 
 /// A pull to record: the items it changes (`None`: deleted) and the
 /// commit it was made at.
@@ -169,8 +168,18 @@ struct Delta {
     entered: Vec<Fact>,
     /// Facts that left the closure.
     left: Vec<Fact>,
-    /// Facts of the full reasoner dropped by a retraction.
-    deep_dropped: Vec<Fact>,
+}
+
+/// The fleet's items reasoned over together, as the hub reasons over main.
+struct ItemsReasoning {
+    /// How many items state each triple (a triple leaves the reasoning
+    /// when the last item stating it does).
+    counts: HashMap<Triple, u32>,
+    reasoning: Materialization,
+    /// Triples whose count went from 0 to 1 or from 1 to 0 since the last
+    /// [`Kb::reason_over_items`].
+    pending_add: Vec<Triple>,
+    pending_remove: Vec<Triple>,
 }
 
 /// A robot's local knowledge base, open on its folder.
@@ -184,7 +193,10 @@ pub struct Kb {
     syntax: Syntax,
     /// Closure of the ontology alone; every model sits on it.
     base: FactIndex,
-    tbox: Vec<Triple>,
+    /// The ontology (fleet items, bundled, the robot's own) compiled once
+    /// for every model and the items.
+    reasoner: Reasoner,
+    items_reasoning: ItemsReasoning,
     tbox_graphs: Vec<NamedNode>,
     local_ontology: CanonicalGraph,
     synced: BTreeMap<ItemRef, CanonicalGraph>,
@@ -194,7 +206,6 @@ pub struct Kb {
     expiry: BinaryHeap<Reverse<(u64, usize, Fact)>>,
     subscriptions: Vec<Subscription>,
     next_subscription: u64,
-    full_reasoning: bool,
     /// Where storing many items and reasoning over the ontology report.
     progress: fleetkb_core::progress::Reporter,
 }
@@ -302,7 +313,13 @@ impl Kb {
             terms,
             vocab,
             base: FactIndex::default(),
-            tbox: Vec::new(),
+            reasoner: Reasoner::default(),
+            items_reasoning: ItemsReasoning {
+                counts: HashMap::new(),
+                reasoning: Reasoner::default().materialize(&[]),
+                pending_add: Vec::new(),
+                pending_remove: Vec::new(),
+            },
             tbox_graphs: Vec::new(),
             local_ontology,
             synced,
@@ -312,7 +329,6 @@ impl Kb {
             expiry: BinaryHeap::new(),
             subscriptions: Vec::new(),
             next_subscription: 1,
-            full_reasoning: true,
             progress: fleetkb_core::progress::Reporter::silent(),
         };
         let items: BTreeSet<ItemRef> = kb.synced.keys().chain(kb.staged.keys()).cloned().collect();
@@ -338,9 +354,6 @@ impl Kb {
         kb.rebuild_tbox()?;
         for mi in compact {
             kb.compact_model(mi)?;
-        }
-        for mi in 0..kb.models.len() {
-            kb.deep_pass(mi)?;
         }
         Ok(kb)
     }
@@ -369,13 +382,6 @@ impl Kb {
     /// of the caller's work: the KB updates, the caller finishes.
     pub fn set_progress(&mut self, progress: fleetkb_core::progress::Reporter) {
         self.progress = progress;
-    }
-
-    /// Turns the full reasoning pass of `fleetkb_core::reason` (run on open,
-    /// on [`Kb::tick`] for changed models and by [`Kb::reason_fully`]) on or
-    /// off; the incremental rules always run.
-    pub fn set_full_reasoning(&mut self, on: bool) {
-        self.full_reasoning = on;
     }
 
     /// The robot's own model.
@@ -576,7 +582,58 @@ impl Kb {
         if ontology {
             self.progress.update("reasoning over the ontology", 0, None);
             self.rebuild_tbox()?;
+        } else {
+            self.reason_over_items()?;
         }
+        Ok(())
+    }
+
+    /// Brings the items' reasoning and its graph `{graph_base}inferred` up
+    /// to date with the triples items gained or lost since the last call.
+    fn reason_over_items(&mut self) -> Result<(), KbError> {
+        let r = &mut self.items_reasoning;
+        let gone = std::mem::take(&mut r.pending_remove);
+        let new = std::mem::take(&mut r.pending_add);
+        let mut deltas = Vec::new();
+        if !gone.is_empty() {
+            deltas.push(r.reasoning.remove(&gone));
+        }
+        if !new.is_empty() {
+            deltas.push(r.reasoning.add(&new));
+        }
+        if deltas.is_empty() {
+            return Ok(());
+        }
+        let g = NamedNode::new_unchecked(self.config.graph_base.inferred_graph());
+        let mut tx = self.store.start_transaction()?;
+        for d in &deltas {
+            for t in d.lost.iter().chain(&d.now_asserted) {
+                tx.remove(t.as_ref().in_graph(g.as_ref()));
+            }
+            for t in &d.inferred {
+                tx.insert(t.as_ref().in_graph(g.as_ref()));
+            }
+        }
+        tx.commit()?;
+        Ok(())
+    }
+
+    /// Reasons over every item's triples from the start (the ontology
+    /// changed) and rewrites `{graph_base}inferred`.
+    fn rebuild_items_reasoning(&mut self) -> Result<(), KbError> {
+        let r = &mut self.items_reasoning;
+        r.pending_add.clear();
+        r.pending_remove.clear();
+        let all: Vec<Triple> = r.counts.keys().cloned().collect();
+        r.reasoning = self.reasoner.materialize(&all);
+        let g = NamedNode::new_unchecked(self.config.graph_base.inferred_graph());
+        self.store.clear_graph(g.as_ref())?;
+        let inferred = r.reasoning.inference().triples;
+        self.store.extend(
+            inferred
+                .into_iter()
+                .map(|t| Quad::new(t.subject, t.predicate, t.object, g.clone())),
+        )?;
         Ok(())
     }
 
@@ -596,17 +653,48 @@ impl Kb {
         None
     }
 
+    /// Rewrites an item's graph; a non-ontology item's triples that came or
+    /// went are queued for the items' reasoning.
     fn refresh_item_graph(&mut self, item: &ItemRef) -> Result<(), KbError> {
         let graph = NamedNode::new_unchecked(self.config.graph_base.item_graph(item));
+        let counted = item.kind != ItemKind::Ontology;
+        let mut old: HashSet<Triple> = HashSet::new();
+        if counted {
+            for q in self
+                .store
+                .quads_for_pattern(None, None, None, Some(graph.as_ref().into()))
+            {
+                old.insert(Triple::from(q?));
+            }
+        }
         self.store.clear_graph(graph.as_ref())?;
-        if let Some(content) = self.item_content(item) {
-            let g = GraphName::NamedNode(graph);
-            self.store.extend(
-                content
-                    .triples()
-                    .into_iter()
-                    .map(|t| Quad::new(t.subject, t.predicate, t.object, g.clone())),
-            )?;
+        let new: HashSet<Triple> = self
+            .item_content(item)
+            .map(|c| c.triples().into_iter().collect())
+            .unwrap_or_default();
+        let g = GraphName::NamedNode(graph);
+        self.store.extend(
+            new.iter()
+                .map(|t| Quad::new(t.subject.clone(), t.predicate.clone(), t.object.clone(), g.clone())),
+        )?;
+        if counted {
+            let r = &mut self.items_reasoning;
+            for t in old.difference(&new) {
+                if let Some(n) = r.counts.get_mut(t) {
+                    *n -= 1;
+                    if *n == 0 {
+                        r.counts.remove(t);
+                        r.pending_remove.push(t.clone());
+                    }
+                }
+            }
+            for t in new.difference(&old) {
+                let n = r.counts.entry(t.clone()).or_insert(0);
+                *n += 1;
+                if *n == 1 {
+                    r.pending_add.push(t.clone());
+                }
+            }
         }
         Ok(())
     }
@@ -684,23 +772,32 @@ impl Kb {
         graphs.push(local_graph);
         graphs.push(local_inferred.clone());
 
-        let mut seeds: Vec<Fact> = tbox.iter().map(|t| self.terms.fact_of(t)).collect();
-        let asserted: HashSet<Fact> = seeds.iter().copied().collect();
+        let bundled = Reasoner::bundled();
+        let same = {
+            let mine: HashSet<&Triple> = tbox.iter().collect();
+            let theirs: HashSet<&Triple> = bundled.tbox().iter().collect();
+            mine == theirs
+        };
+        let reasoner = if same {
+            bundled.clone()
+        } else {
+            Reasoner::new(tbox.clone())
+        };
+        // The ontology's closure: what it states, what it entails alone.
+        let mut base = FactIndex::default();
+        let mut asserted: HashSet<Fact> = HashSet::new();
+        for t in &tbox {
+            let f = self.terms.fact_of(t);
+            asserted.insert(f);
+            base.insert(f);
+        }
         for p in Ontology::bundled().functional_properties() {
             let p = self.terms.intern_iri(p);
-            seeds.push([p, self.vocab.type_, self.vocab.functional]);
+            base.insert([p, self.vocab.type_, self.vocab.functional]);
         }
-        for t in fleetkb_core::reason::infer(&tbox) {
-            seeds.push(self.terms.fact_of(&t));
+        for t in reasoner.infer(&[]).triples {
+            base.insert(self.terms.fact_of(&t));
         }
-        let mut base = FactIndex::default();
-        rules::saturate(
-            &FactIndex::default(),
-            &mut base,
-            seeds,
-            &self.vocab,
-            &self.terms,
-        );
         self.store.clear_graph(local_inferred.as_ref())?;
         let mut tx = self.store.start_transaction()?;
         for f in base.iter() {
@@ -712,21 +809,36 @@ impl Kb {
         }
         tx.commit()?;
         self.base = base;
-        self.tbox = tbox;
+        self.reasoner = reasoner;
         self.tbox_graphs = graphs;
+        self.rebuild_items_reasoning()?;
         for mi in 0..self.models.len() {
             self.rebuild_model(mi)?;
         }
         Ok(())
     }
 
-    /// Recomputes one model's closure from its asserted and deep facts and
+    /// Recomputes one model's materialization from its asserted facts and
     /// rewrites its graphs in the store.
     fn rebuild_model(&mut self, mi: usize) -> Result<(), KbError> {
-        let m = &mut self.models[mi];
+        let triples: Vec<Triple> = self.models[mi]
+            .asserted
+            .keys()
+            .filter_map(|f| self.terms.triple(*f))
+            .collect();
+        let reasoning = self.reasoner.materialize(&triples);
         let mut closure = FactIndex::default();
-        let seeds: Vec<Fact> = m.asserted.keys().chain(m.deep.iter()).copied().collect();
-        rules::saturate(&self.base, &mut closure, seeds, &self.vocab, &self.terms);
+        for f in self.models[mi].asserted.keys() {
+            closure.insert(*f);
+        }
+        for t in reasoning.inference().triples {
+            let f = self.terms.fact_of(&t);
+            if !self.base.contains(&f) {
+                closure.insert(f);
+            }
+        }
+        let m = &mut self.models[mi];
+        m.reasoning = reasoning;
         m.closure = closure;
         self.store.clear_graph(m.graph.as_ref())?;
         self.store.clear_graph(m.inferred.as_ref())?;
@@ -742,7 +854,6 @@ impl Kb {
             }
         }
         tx.commit()?;
-        self.models[mi].deep_dirty = true;
         self.fire_events(mi, None, None)
     }
 
@@ -753,7 +864,12 @@ impl Kb {
         if let Some(i) = self.model_index.get(id) {
             return *i;
         }
-        let m = Model::new(id.clone(), self.model_graph(id), self.inferred_graph(id));
+        let m = Model::new(
+            id.clone(),
+            self.model_graph(id),
+            self.inferred_graph(id),
+            self.reasoner.materialize(&[]),
+        );
         self.models.push(m);
         let i = self.models.len() - 1;
         self.model_index.insert(id.clone(), i);
@@ -999,33 +1115,11 @@ impl Kb {
     }
 
     /// Expires facts whose memory profile ran out (their consequences and
-    /// "became false" events follow) and runs the full reasoner over models
-    /// changed since the last pass, at most once per model every
-    /// [`FULL_REASONING_INTERVAL_MS`]. Call it periodically (e.g. at 10 Hz);
-    /// every other operation expires facts lazily too.
+    /// "became false" events follow). Call it periodically (e.g. at 10 Hz);
+    /// every other operation expires facts lazily too. Reasoning needs no
+    /// tick: every change is reasoned over in full before it returns.
     pub fn tick(&mut self) -> Result<(), KbError> {
-        self.expire_due()?;
-        let now = self.clock.now_ms();
-        for mi in 0..self.models.len() {
-            let m = &self.models[mi];
-            let due = m
-                .deep_at_ms
-                .is_none_or(|t| now.saturating_sub(t) >= FULL_REASONING_INTERVAL_MS);
-            if m.deep_dirty && due {
-                self.deep_pass(mi)?;
-            }
-        }
-        Ok(())
-    }
-
-    /// Runs the full reasoner (`fleetkb_core::reason::infer`) over one
-    /// model now.
-    pub fn reason_fully(&mut self, model: &ModelId) -> Result<(), KbError> {
-        self.expire_due()?;
-        match self.model_index.get(model) {
-            Some(&mi) => self.deep_pass(mi),
-            None => Ok(()),
-        }
+        self.expire_due()
     }
 
     /// How many facts a model asserts and how many its reasoning adds.
@@ -1133,22 +1227,10 @@ impl Kb {
             }
         }
         if !delta.retracted.is_empty() {
-            // The full reasoner's facts may rest on what went; drop them
-            // rather than keep a stale one (the next pass brings back those
-            // that still hold).
-            let deep_gone: Vec<Fact> = m.deep.drain().collect();
-            delta.deep_dropped = deep_gone.clone();
-            let (asserted, deep) = (&m.asserted, &m.deep);
-            let keeps = |f: &Fact| asserted.contains_key(f) || deep.contains(f);
-            delta.left = rules::retract(
-                &self.base,
-                &mut m.closure,
-                delta.retracted.iter().map(|(f, _)| *f).chain(deep_gone),
-                &keeps,
-                &self.vocab,
-                &self.terms,
-            );
+            let gone: Vec<Fact> = delta.retracted.iter().map(|(f, _)| *f).collect();
+            delta.left = self.reason_remove(mi, &gone);
         }
+        let m = &mut self.models[mi];
         let new_meta = Meta {
             profile,
             added_ms: now,
@@ -1177,32 +1259,65 @@ impl Kb {
             }
         }
         if !fresh.is_empty() {
-            delta.entered =
-                rules::saturate(&self.base, &mut m.closure, fresh, &self.vocab, &self.terms);
+            delta.entered = self.reason_add(mi, &fresh);
         }
         delta
+    }
+
+    /// Asserts facts (already in the model's asserted map) in its
+    /// reasoning; returns the facts that entered its closure.
+    fn reason_add(&mut self, mi: usize, facts: &[Fact]) -> Vec<Fact> {
+        let triples: Vec<Triple> = facts.iter().filter_map(|f| self.terms.triple(*f)).collect();
+        let m = &mut self.models[mi];
+        let d = m.reasoning.add(&triples);
+        let mut entered = Vec::new();
+        for f in facts {
+            if m.closure.insert(*f) {
+                entered.push(*f);
+            }
+        }
+        for t in &d.inferred {
+            let f = self.terms.fact_of(t);
+            if !self.base.contains(&f) && m.closure.insert(f) {
+                entered.push(f);
+            }
+        }
+        entered
+    }
+
+    /// Retracts facts (already gone from the model's asserted map) from
+    /// its reasoning; returns the facts that left its closure.
+    fn reason_remove(&mut self, mi: usize, facts: &[Fact]) -> Vec<Fact> {
+        let triples: Vec<Triple> = facts.iter().filter_map(|f| self.terms.triple(*f)).collect();
+        let m = &mut self.models[mi];
+        let d = m.reasoning.remove(&triples);
+        let still: HashSet<Fact> = d.inferred.iter().map(|t| self.terms.fact_of(t)).collect();
+        let mut gone: Vec<Fact> = facts
+            .iter()
+            .copied()
+            .filter(|f| !still.contains(f) || self.base.contains(f))
+            .collect();
+        gone.extend(d.lost.iter().map(|t| self.terms.fact_of(t)));
+        let mut left = Vec::new();
+        for f in gone {
+            if !m.asserted.contains_key(&f) && m.closure.remove(&f) && !self.base.contains(&f) {
+                left.push(f);
+            }
+        }
+        left
     }
 
     /// Undoes a [`Kb::mutate`] that has not been committed.
     fn rollback(&mut self, mi: usize, delta: Delta) {
         let m = &mut self.models[mi];
-        m.deep.extend(delta.deep_dropped.iter().copied());
         for (f, old) in &delta.refreshed {
             m.asserted.insert(*f, *old);
         }
         for f in &delta.asserted {
             m.asserted.remove(f);
         }
-        let (asserted, deep) = (&m.asserted, &m.deep);
-        let keeps = |f: &Fact| asserted.contains_key(f) || deep.contains(f);
-        rules::retract(
-            &self.base,
-            &mut m.closure,
-            delta.asserted.iter().copied(),
-            &keeps,
-            &self.vocab,
-            &self.terms,
-        );
+        self.reason_remove(mi, &delta.asserted);
+        let m = &mut self.models[mi];
         let back: Vec<Fact> = delta
             .retracted
             .iter()
@@ -1210,9 +1325,8 @@ impl Kb {
                 m.asserted.insert(*f, *meta);
                 *f
             })
-            .chain(delta.deep_dropped.iter().copied())
             .collect();
-        rules::saturate(&self.base, &mut m.closure, back, &self.vocab, &self.terms);
+        self.reason_add(mi, &back);
     }
 
     /// Writes a mutation through: the store's graphs, the model's journal,
@@ -1300,7 +1414,6 @@ impl Kb {
         for f in &touched {
             predicates.insert(f[1]);
         }
-        self.models[mi].deep_dirty = true;
         let additions_only = delta.retracted.is_empty() && delta.left.is_empty();
         let added: Vec<Fact> = delta
             .asserted
@@ -1427,59 +1540,6 @@ impl Kb {
             let delta = self.mutate(mi, facts, Vec::new(), Profile::LongTerm);
             self.commit(mi, delta)?;
         }
-        Ok(())
-    }
-
-    /// Runs `fleetkb_core::reason::infer` over a model and the ontology and
-    /// keeps what it adds beyond the incremental rules as the model's
-    /// "deep" facts.
-    fn deep_pass(&mut self, mi: usize) -> Result<(), KbError> {
-        self.models[mi].deep_dirty = false;
-        self.models[mi].deep_at_ms = Some(self.clock.now_ms());
-        if !self.full_reasoning {
-            return Ok(());
-        }
-        let mut input = self.tbox.clone();
-        input.extend(
-            self.models[mi]
-                .asserted
-                .keys()
-                .filter_map(|f| self.terms.triple(*f)),
-        );
-        let inferred: Vec<Fact> = fleetkb_core::reason::infer(&input)
-            .iter()
-            .map(|t| self.terms.fact_of(t))
-            .collect();
-        let m = &mut self.models[mi];
-        // Keep only what the incremental rules do not already give, so that
-        // removals stay exact for everything the rules cover.
-        let found: HashSet<Fact> = inferred
-            .into_iter()
-            .filter(|f| !self.base.contains(f) && (m.deep.contains(f) || !m.closure.contains(f)))
-            .collect();
-        if found == m.deep {
-            return Ok(());
-        }
-        let stale: Vec<Fact> = m.deep.difference(&found).copied().collect();
-        let fresh: Vec<Fact> = found.difference(&m.deep).copied().collect();
-        m.deep = found;
-        let mut delta = Delta::default();
-        if !stale.is_empty() {
-            let (asserted, deep) = (&m.asserted, &m.deep);
-            let keeps = |f: &Fact| asserted.contains_key(f) || deep.contains(f);
-            delta.left = rules::retract(
-                &self.base,
-                &mut m.closure,
-                stale,
-                &keeps,
-                &self.vocab,
-                &self.terms,
-            );
-        }
-        delta.entered =
-            rules::saturate(&self.base, &mut m.closure, fresh, &self.vocab, &self.terms);
-        self.commit(mi, delta)?;
-        self.models[mi].deep_dirty = false;
         Ok(())
     }
 

@@ -11,7 +11,8 @@
 
 use super::KbError;
 use super::clock::Profile;
-use super::rules::FactIndex;
+use super::facts::FactIndex;
+use fleetkb_core::reason::Materialization;
 use super::terms::{Fact, Interner};
 use crate::fsio;
 use fleetkb_core::ids::{IdError, ItemId};
@@ -88,32 +89,32 @@ pub(crate) struct Model {
     pub(crate) graph: NamedNode,
     pub(crate) inferred: NamedNode,
     pub(crate) asserted: HashMap<Fact, Meta>,
-    /// Facts the full reasoner (`fleetkb_core::reason`) added beyond the
-    /// incremental rules; recomputed as a whole.
-    pub(crate) deep: HashSet<Fact>,
-    /// Asserted, deep and derived facts together.
+    /// The model's asserted facts materialized over the ontology, kept
+    /// incrementally (`fleetkb_core::reason`, the hub's rule set).
+    pub(crate) reasoning: Materialization,
+    /// Asserted and inferred facts together, as the agent's ids: a copy
+    /// of what `reasoning` holds, updated from its deltas.
     pub(crate) closure: FactIndex,
     pub(crate) journal: Option<File>,
     pub(crate) journal_lines: usize,
-    /// Changed since the last full reasoning pass.
-    pub(crate) deep_dirty: bool,
-    /// When the last full reasoning pass ran (clock milliseconds).
-    pub(crate) deep_at_ms: Option<u64>,
 }
 
 impl Model {
-    pub(crate) fn new(id: ModelId, graph: NamedNode, inferred: NamedNode) -> Self {
+    pub(crate) fn new(
+        id: ModelId,
+        graph: NamedNode,
+        inferred: NamedNode,
+        reasoning: Materialization,
+    ) -> Self {
         Self {
             id,
             graph,
             inferred,
             asserted: HashMap::new(),
-            deep: HashSet::new(),
+            reasoning,
             closure: FactIndex::default(),
             journal: None,
             journal_lines: 0,
-            deep_dirty: true,
-            deep_at_ms: None,
         }
     }
 }

@@ -22,9 +22,7 @@ fn config() -> KbConfig {
 }
 
 fn open(dir: &Path) -> Result<Kb, KbError> {
-    let mut kb = Kb::open(dir, Arc::new(ManualClock::new(0)))?;
-    kb.set_full_reasoning(false);
-    Ok(kb)
+    Kb::open(dir, Arc::new(ManualClock::new(0)))
 }
 
 fn object(id: &str, label: &str) -> (ItemRef, CanonicalGraph) {

@@ -27,6 +27,7 @@ use super::{Diagnostic, Inference};
 use oxigraph::model::{Literal, NamedNodeRef, Term, TermRef, Triple};
 use std::collections::{BTreeMap, BTreeSet, HashSet};
 use std::hash::Hasher;
+use std::ops::Deref;
 
 /// An interned term.
 pub(super) type Id = u32;
@@ -246,6 +247,64 @@ impl Store {
         self.out.entry((s, p)).or_default().push(o);
         self.inn.entry((p, o)).or_default().push(s);
     }
+
+    fn unindex(&mut self, (s, p, o): Fact) {
+        drop_value(&mut self.out, (s, p), o);
+        drop_value(&mut self.inn, (p, o), s);
+    }
+}
+
+/// Removes one `value` from the list under `key` (order is not kept).
+fn drop_value<K: std::hash::Hash + Eq, V: PartialEq + Copy>(
+    map: &mut FastMap<K, Vec<V>>,
+    key: K,
+    value: V,
+) {
+    if let Some(list) = map.get_mut(&key) {
+        if let Some(i) = list.iter().position(|&x| x == value) {
+            list.swap_remove(i);
+        }
+        if list.is_empty() {
+            map.remove(&key);
+        }
+    }
+}
+
+/// Facts by the nodes they touch: their subject, and their object unless
+/// the fact is a typing (a class is not a node any rule derives about
+/// from its instances). Every rule's head shares its subject or object
+/// with such a node of one of its body facts, which is what lets a
+/// removal re-derive by re-firing the facts around the removed ones.
+type NodeIndex = FastMap<Id, Vec<Fact>>;
+
+fn node_keys((s, p, o): Fact) -> [Id; 2] {
+    if p == TYPE || o == s { [s, NONE] } else { [s, o] }
+}
+
+fn index_node(nodes: &mut NodeIndex, f: Fact) {
+    for n in node_keys(f) {
+        if n != NONE {
+            nodes.entry(n).or_default().push(f);
+        }
+    }
+}
+
+fn unindex_node(nodes: &mut NodeIndex, f: Fact) {
+    for n in node_keys(f) {
+        if n != NONE {
+            drop_value(nodes, n, f);
+        }
+    }
+}
+
+impl Store {
+    fn node_index(&self) -> NodeIndex {
+        let mut nodes = NodeIndex::default();
+        for &f in &self.facts {
+            index_node(&mut nodes, f);
+        }
+        nodes
+    }
 }
 
 /// Which datatype a property's range is, for the checks `reasonable` makes.
@@ -339,6 +398,9 @@ pub(super) struct Compiled {
     diagnostics: Vec<Diagnostic>,
     /// Functional property clashes in the ontology alone.
     clashes: BTreeMap<ClashKey, Diagnostic>,
+    /// The ontology closure's facts by node, built on a layer's first
+    /// removal.
+    nodes: std::sync::OnceLock<NodeIndex>,
 }
 
 impl std::fmt::Debug for Compiled {
@@ -369,7 +431,12 @@ impl Compiled {
             output_set: FastSet::default(),
             diagnostics: Vec::new(),
             clashes: BTreeMap::new(),
+            nodes: std::sync::OnceLock::new(),
         }
+    }
+
+    fn nodes(&self) -> &NodeIndex {
+        self.nodes.get_or_init(|| self.store.node_index())
     }
 
     /// Whether the fast path can be used with this ontology.
@@ -755,6 +822,19 @@ impl Compiled {
     }
 }
 
+/// Whether a data triple belongs in the ontology's tables: a schema
+/// predicate (`rdfs:subClassOf`, `owl:inverseOf`, ...) or a property
+/// characteristic (`p a owl:TransitiveProperty`).
+pub(super) fn is_schema_triple(t: &Triple) -> bool {
+    let p = t.predicate.as_str();
+    if VOCAB[SCHEMA_FIRST as usize..=SCHEMA_LAST as usize].contains(&p) {
+        return true;
+    }
+    p == VOCAB[TYPE as usize]
+        && matches!(&t.object, Term::NamedNode(o)
+            if VOCAB[META_FIRST as usize..=META_LAST as usize].contains(&o.as_str()))
+}
+
 fn is_container_membership(text: &str) -> bool {
     text.strip_prefix('<')
         .and_then(|t| t.strip_suffix('>'))
@@ -820,8 +900,8 @@ const PROP_SUPS_DONE: u8 = 2;
 
 /// Instance data materialized over a compiled ontology: the facts the
 /// ontology's closure does not hold.
-pub(super) struct Layer<'c> {
-    c: &'c Compiled,
+pub(super) struct Layer<C: Deref<Target = Compiled>> {
+    c: C,
     dict: Dict,
     store: Store,
     /// Facts the caller asserted (in this layer or in the ontology's).
@@ -831,6 +911,9 @@ pub(super) struct Layer<'c> {
     diagnostics: BTreeSet<Diagnostic>,
     /// Diagnostics in the order they were found (for deltas).
     diagnostic_log: Vec<Diagnostic>,
+    /// Diagnostics by the nodes of the fact whose firing found them, so a
+    /// removal re-checks only the nodes it touched.
+    diagnostic_nodes: FastMap<Id, Vec<Diagnostic>>,
     /// Functional clash keys touched, with their current diagnostic.
     clashes: FastMap<ClashKey, Option<Diagnostic>>,
     touched_now: Vec<ClashKey>,
@@ -838,13 +921,35 @@ pub(super) struct Layer<'c> {
     /// The last subject typed `owl:Thing`.
     last_thing: Id,
     check_schema: bool,
+    /// The fact being fired (its nodes key the diagnostics it finds).
+    firing: Fact,
+    /// While a removal over-deletes: the heads rules draw, collected
+    /// instead of added.
+    collecting: Option<Vec<Fact>>,
+    /// This layer's facts by node, built on the first removal.
+    nodes: Option<NodeIndex>,
+    /// Inside [`Layer::retract`].
+    retracting: bool,
 }
 
-impl<'c> Layer<'c> {
-    pub(super) fn new(c: &'c Compiled, check_schema: bool) -> Self {
+/// What [`Layer::retract`] changed.
+pub(super) struct Retraction {
+    /// Facts that left the layer (retracted facts included), unsorted.
+    pub(super) left: Vec<Fact>,
+    /// Retracted facts that still follow from the rest.
+    pub(super) still_entailed: Vec<Fact>,
+    /// Diagnostics found now that were not before.
+    pub(super) found: Vec<Diagnostic>,
+    /// Diagnostics that no longer hold.
+    pub(super) resolved: Vec<Diagnostic>,
+}
+
+impl<C: Deref<Target = Compiled> + Clone> Layer<C> {
+    pub(super) fn new(c: C, check_schema: bool) -> Self {
+        let offset = c.base_len();
         Layer {
             c,
-            dict: Dict::with_offset(c.base_len()),
+            dict: Dict::with_offset(offset),
             store: Store::default(),
             asserted: FastSet::default(),
             new_facts: Vec::new(),
@@ -855,6 +960,11 @@ impl<'c> Layer<'c> {
             queue: Vec::new(),
             last_thing: NONE,
             check_schema,
+            diagnostic_nodes: FastMap::default(),
+            firing: (NONE, NONE, NONE),
+            collecting: None,
+            nodes: None,
+            retracting: false,
         }
     }
 
@@ -912,11 +1022,20 @@ impl<'c> Layer<'c> {
     /// Adds a derived fact unless it is known.
     #[inline]
     fn add(&mut self, f: Fact, flags: u8) {
+        if let Some(heads) = &mut self.collecting {
+            if self.store.facts.contains(&f) && !self.asserted.contains(&f) {
+                heads.push(f);
+            }
+            return;
+        }
         if self.c.store.facts.contains(&f) || !self.store.facts.insert(f) {
             return;
         }
         if self.c.prop(f.1).is_some_and(|r| r.indexed) {
             self.store.index(f);
+        }
+        if let Some(nodes) = &mut self.nodes {
+            index_node(nodes, f);
         }
         self.new_facts.push(f);
         self.queue.push((f, flags));
@@ -954,25 +1073,198 @@ impl<'c> Layer<'c> {
     }
 
     fn diagnose(&mut self, rule: &str, message: String) {
+        if self.collecting.is_some() {
+            return;
+        }
         let d = Diagnostic {
             rule: rule.to_owned(),
             message,
         };
         if self.diagnostics.insert(d.clone()) {
+            for n in node_keys(self.firing) {
+                if n != NONE {
+                    self.diagnostic_nodes.entry(n).or_default().push(d.clone());
+                }
+            }
             self.diagnostic_log.push(d);
         }
     }
 
+    /// The id of a term this layer or the ontology knows, without interning.
+    fn lookup(&self, t: TermRef<'_>) -> Option<Id> {
+        let h = term_hash(t);
+        self.c.dict.find(t, h).or_else(|| self.dict.find(t, h))
+    }
+
+    /// The facts of triples, those whose terms are all known.
+    pub(super) fn known_facts(&self, data: &[Triple]) -> Vec<Fact> {
+        data.iter()
+            .filter_map(|t| {
+                Some((
+                    self.lookup(t.subject.as_ref().into())?,
+                    self.lookup(t.predicate.as_ref().into())?,
+                    self.lookup(t.object.as_ref())?,
+                ))
+            })
+            .collect()
+    }
+
+    /// Everything asserted in this layer, as triples.
+    pub(super) fn asserted_triples(&self) -> Vec<Triple> {
+        self.asserted
+            .iter()
+            .filter_map(|&(s, p, o)| {
+                let s = match self.term(s) {
+                    Term::NamedNode(n) => oxigraph::model::NamedOrBlankNode::from(n.clone()),
+                    Term::BlankNode(b) => b.clone().into(),
+                    Term::Literal(_) => return None,
+                };
+                let Term::NamedNode(p) = self.term(p) else {
+                    return None;
+                };
+                Some(Triple::new(s, p.clone(), self.term(o).clone()))
+            })
+            .collect()
+    }
+
+    /// Retracts asserted facts and everything that no longer follows,
+    /// by delete and rederive: over-delete every fact with a derivation
+    /// through a retracted one (the rules fired in collecting mode against
+    /// the old closure), remove them, then re-fire every remaining fact
+    /// around the removed ones' nodes, which brings back each removed fact
+    /// that still has a derivation, and saturate. Diagnostics of those
+    /// nodes are dropped and found again the same way, functional clashes
+    /// of the touched keys recomputed; nothing else is looked at.
+    pub(super) fn retract(&mut self, gone: &[Fact]) -> Result<Retraction, Abort> {
+        let c = self.c.clone();
+        // Every fact fired below was accepted when it came in (or is the
+        // ontology's own): no schema check, no abort.
+        let check = std::mem::replace(&mut self.check_schema, false);
+        self.retracting = true;
+        let result = self.retract_unchecked(&c, gone);
+        self.check_schema = check;
+        self.retracting = false;
+        result
+    }
+
+    fn retract_unchecked(&mut self, c: &Compiled, gone: &[Fact]) -> Result<Retraction, Abort> {
+        if self.nodes.is_none() {
+            self.nodes = Some(self.store.node_index());
+        }
+        let mut doomed: FastSet<Fact> = FastSet::default();
+        let mut queue: Vec<Fact> = Vec::new();
+        let mut retracted: Vec<Fact> = Vec::new();
+        for &f in gone {
+            if self.asserted.remove(&f) {
+                retracted.push(f);
+                if self.store.facts.contains(&f) && doomed.insert(f) {
+                    queue.push(f);
+                }
+            }
+        }
+        // 1. Over-delete.
+        self.collecting = Some(Vec::new());
+        let mut result = Ok(());
+        while let Some(f) = queue.pop() {
+            if let Err(e) = self.fire(c, f, 0) {
+                result = Err(e);
+                break;
+            }
+            let heads = std::mem::take(self.collecting.as_mut().expect("collecting"));
+            for h in heads {
+                if doomed.insert(h) {
+                    queue.push(h);
+                }
+            }
+        }
+        self.collecting = None;
+        result?;
+        let mut nodes: BTreeSet<Id> = BTreeSet::new();
+        for &f in &doomed {
+            self.store.facts.remove(&f);
+            if c.prop(f.1).is_some_and(|r| r.indexed) {
+                self.store.unindex(f);
+            }
+            if let Some(index) = &mut self.nodes {
+                unindex_node(index, f);
+            }
+            nodes.extend(node_keys(f).into_iter().filter(|&n| n != NONE));
+            if let Some(r) = c.prop(f.1) {
+                if r.functional {
+                    self.touched_now.push((false, f.0, f.1));
+                }
+                if r.inverse_functional {
+                    self.touched_now.push((true, f.2, f.1));
+                }
+            }
+        }
+        if !doomed.is_empty() {
+            self.new_facts.retain(|f| !doomed.contains(f));
+        }
+        self.last_thing = NONE;
+        let mut dropped: BTreeSet<Diagnostic> = BTreeSet::new();
+        for n in &nodes {
+            for d in self.diagnostic_nodes.remove(n).unwrap_or_default() {
+                if self.diagnostics.remove(&d) {
+                    dropped.insert(d);
+                }
+            }
+        }
+        // 2. Rederive around the removed facts' nodes.
+        let log_mark = self.diagnostic_log.len();
+        let mut around: Vec<Fact> = Vec::new();
+        for n in &nodes {
+            if let Some(fs) = self.nodes.as_ref().and_then(|index| index.get(n)) {
+                around.extend_from_slice(fs);
+            }
+            if let Some(fs) = c.nodes().get(n) {
+                around.extend_from_slice(fs);
+            }
+        }
+        for f in around {
+            self.fire(c, f, 0)?;
+        }
+        self.saturate()?;
+        let mut found: Vec<Diagnostic> = self.diagnostic_log[log_mark..]
+            .iter()
+            .filter(|d| !dropped.contains(*d))
+            .cloned()
+            .collect();
+        let (fresh, gone) = self.refresh_clashes_both();
+        found.extend(fresh);
+        dropped.extend(gone);
+        found.sort();
+        found.dedup();
+        let resolved = dropped
+            .into_iter()
+            .filter(|d| !self.diagnostics.contains(d))
+            .collect();
+        let left = doomed
+            .into_iter()
+            .filter(|f| !self.store.facts.contains(f))
+            .collect();
+        let still_entailed = retracted
+            .into_iter()
+            .filter(|f| self.has(*f))
+            .collect();
+        Ok(Retraction {
+            left,
+            still_entailed,
+            found,
+            resolved,
+        })
+    }
+
     /// Applies every rule to the queued facts until nothing new appears.
     pub(super) fn saturate(&mut self) -> Result<(), Abort> {
+        let c = self.c.clone();
         while let Some((f, flags)) = self.queue.pop() {
-            self.fire(f, flags)?;
+            self.fire(&c, f, flags)?;
         }
         Ok(())
     }
 
-    fn fire(&mut self, f: Fact, flags: u8) -> Result<(), Abort> {
-        let c = self.c;
+    fn fire(&mut self, c: &Compiled, f: Fact, flags: u8) -> Result<(), Abort> {
         let (s, p, o) = f;
         let base = c.base_len();
         if self.check_schema {
@@ -987,8 +1279,9 @@ impl<'c> Layer<'c> {
                 return Err(Abort::Schema);
             }
         }
+        self.firing = f;
         // Facts of one subject come in runs: skip the lookup for the last.
-        if self.last_thing != s {
+        if self.last_thing != s || self.collecting.is_some() {
             self.add((s, TYPE, THING), 0);
             self.last_thing = s;
         }
@@ -997,7 +1290,7 @@ impl<'c> Layer<'c> {
             let ill = match l.datatype().as_str() {
                 XSD_INTEGER => !integer_ok(lex),
                 XSD_INT => !int_ok(lex),
-                RDF_XML_LITERAL => return Err(Abort::XmlLiteral),
+                RDF_XML_LITERAL if !self.retracting => return Err(Abort::XmlLiteral),
                 _ => false,
             };
             if ill {
@@ -1012,18 +1305,17 @@ impl<'c> Layer<'c> {
             }
         }
         if let Some(r) = c.prop(p) {
-            self.fire_property(f, flags, r);
+            self.fire_property(c, f, flags, r);
         }
         if p == TYPE
             && let Some(r) = c.class(o)
         {
-            self.fire_class(s, o, flags, r);
+            self.fire_class(c, s, o, flags, r);
         }
         Ok(())
     }
 
-    fn fire_property(&mut self, f: Fact, flags: u8, r: &'c PropRules) {
-        let c = self.c;
+    fn fire_property<'a>(&mut self, c: &'a Compiled, f: Fact, flags: u8, r: &'a PropRules) {
         let (s, p, o) = f;
         for &d in &r.domain {
             self.add((s, TYPE, d), 0);
@@ -1127,8 +1419,7 @@ impl<'c> Layer<'c> {
         }
     }
 
-    fn fire_class(&mut self, s: Id, class: Id, flags: u8, r: &'c ClassRules) {
-        let c = self.c;
+    fn fire_class<'a>(&mut self, c: &'a Compiled, s: Id, class: Id, flags: u8, r: &'a ClassRules) {
         if flags & CLASS_SUPS_DONE == 0 {
             for &d in &r.sup {
                 self.add((s, TYPE, d), CLASS_SUPS_DONE);
@@ -1215,24 +1506,36 @@ impl<'c> Layer<'c> {
     /// Recomputes the functional diagnostics of the keys touched since the
     /// last call; returns those that are new.
     pub(super) fn refresh_clashes(&mut self) -> Vec<Diagnostic> {
+        self.refresh_clashes_both().0
+    }
+
+    /// [`Layer::refresh_clashes`], and the clashes that no longer hold as
+    /// they were.
+    fn refresh_clashes_both(&mut self) -> (Vec<Diagnostic>, Vec<Diagnostic>) {
         let mut keys = std::mem::take(&mut self.touched_now);
         keys.sort_unstable();
         keys.dedup();
         let mut fresh = Vec::new();
+        let mut gone = Vec::new();
         for k in keys {
             let now = self.clash(k);
             let before = match self.clashes.get(&k) {
-                Some(d) => d.as_ref(),
-                None => self.c.clashes.get(&k),
+                Some(d) => d.clone(),
+                None => self.c.clashes.get(&k).cloned(),
             };
             if let Some(d) = &now
-                && before != Some(d)
+                && before.as_ref() != Some(d)
             {
                 fresh.push(d.clone());
             }
+            if let Some(b) = before
+                && now.as_ref() != Some(&b)
+            {
+                gone.push(b);
+            }
             self.clashes.insert(k, now);
         }
-        fresh
+        (fresh, gone)
     }
 
     /// Whether a fact belongs in an inference's output: a named subject and
@@ -1305,7 +1608,7 @@ impl<'c> Layer<'c> {
     }
 
     /// New output facts among `facts` (derived, not asserted), sorted.
-    fn shown_sorted(&self, facts: &[Fact]) -> Vec<Fact> {
+    pub(super) fn shown_sorted(&self, facts: &[Fact]) -> Vec<Fact> {
         let mut out: Vec<Fact> = facts
             .iter()
             .copied()
@@ -1339,7 +1642,7 @@ impl<'c> Layer<'c> {
     /// The inference over the ontology and everything asserted so far.
     pub(super) fn inference(&self) -> Inference {
         let new = self.shown_sorted(&self.new_facts);
-        let c = self.c;
+        let c = &*self.c;
         let base: Vec<usize> = (0..c.output.len())
             .filter(|&i| self.asserted.is_empty() || !self.asserted.contains(&c.output[i]))
             .collect();
@@ -1394,6 +1697,20 @@ impl<'c> Layer<'c> {
         diagnostics.sort();
         diagnostics.dedup();
         (self.triples_of(&new), diagnostics)
+    }
+
+    /// Of facts no longer asserted but still held, those the inference
+    /// shows as inferred, sorted.
+    pub(super) fn inferred_among(&self, facts: &[Fact]) -> Vec<Fact> {
+        let mut out: Vec<Fact> = facts
+            .iter()
+            .copied()
+            .filter(|f| {
+                self.c.output_set.contains(f) || (self.store.facts.contains(f) && self.shown(*f))
+            })
+            .collect();
+        self.sort_by_line(&mut out);
+        out
     }
 
     /// Of facts about to be asserted, those the inference showed as
