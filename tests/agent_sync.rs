@@ -426,3 +426,81 @@ fn a_commit_event_from_the_hub_triggers_a_pull() {
     assert_eq!(summary.pulled, 1);
     assert_eq!(summary.head, v["head"].as_str().expect("head"));
 }
+
+/// `agent query` with an ASK, through the real binary.
+fn ask(kb: &str, q: &str) -> bool {
+    let o = fleetkb(&["agent", "query", "--kb", kb, q]);
+    assert!(o.status.success(), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("SPARQL JSON");
+    v["boolean"].as_bool().expect("an ASK answer")
+}
+
+/// Issue 11, point 4: a robot stages `Mug rdfs:subClassOf Tableware` and an
+/// object typing `m1` a Mug; `agent query "ASK { m1 a Tableware }"` was
+/// false before and after sync, since the agent never reasoned over items.
+/// Items are reasoned over with the rule set the hub uses, schema triples
+/// in items included, and follow every change.
+#[test]
+fn a_class_staged_in_an_item_is_reasoned_over_locally_before_and_after_sync() {
+    let f = Fixture::new();
+    let r1 = f.init("r1");
+    let put_item = |id: &str, body: &str| {
+        let file = f.root.join(format!("{id}.ttl"));
+        std::fs::write(
+            &file,
+            format!(
+                "@prefix kb: <https://w3id.org/fleetkb#> .
+                 @prefix rdfs: <http://www.w3.org/2000/01/rdf-schema#> .
+                 @prefix o: <https://kb.example.org/demo/objects/> .
+                 @prefix my: <https://kb.example.org/demo/classes#> .
+                 {body}"
+            ),
+        )
+        .expect("write");
+        let o = fleetkb(&[
+            "agent",
+            "put",
+            "--kb",
+            &r1,
+            "objects",
+            id,
+            &file.display().to_string(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o));
+    };
+    let tableware = |x: &str| {
+        ask(
+            &r1,
+            &format!(
+                "ASK {{ <https://kb.example.org/demo/objects/{x}> a <https://kb.example.org/demo/classes#Tableware> }}"
+            ),
+        )
+    };
+    put_item(
+        "mug",
+        "o:mug-sig a kb:ObjectSignature ; kb:describes o:m1 ; rdfs:label \"mug\"@en .
+         my:Mug rdfs:subClassOf my:Tableware .
+         o:m1 a my:Mug .",
+    );
+    assert!(tableware("m1"), "staged: the item's own class hierarchy applies");
+    let (o, _) = sync(&r1);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(tableware("m1"), "after sync");
+    // Another item's object is typed through the first item's schema.
+    put_item(
+        "cup2",
+        "o:cup2-sig a kb:ObjectSignature ; kb:describes o:c2 ; rdfs:label \"cup\"@en .
+         o:c2 a my:Mug .",
+    );
+    assert!(tableware("c2"), "schema of one item, data of another");
+    // The schema triple goes: what rested on it goes with it.
+    put_item(
+        "mug",
+        "o:mug-sig a kb:ObjectSignature ; kb:describes o:m1 ; rdfs:label \"mug\"@en .
+         o:m1 a my:Mug .",
+    );
+    assert!(!tableware("m1") && !tableware("c2"), "retracted with the schema");
+    let (o, _) = sync(&r1);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(!tableware("c2"), "and after sync");
+}

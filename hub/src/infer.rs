@@ -6,18 +6,21 @@
 //! The writer acknowledges a push once it is durable and published, then
 //! only *signals* this thread; the thread coalesces every signal that came
 //! in meanwhile into one pass over the store's item graphs as they are at
-//! that moment, with `fleetkb_core::reason::Reasoner` (which reasons over
-//! everything at once; it offers no incremental mode), and swaps the result
-//! in with one store transaction (only the triples that changed). Passes
-//! are paced: after a pass of T the next starts no sooner than
-//! `max(2T, 20 ms)` later, so reasoning takes at most a third of a core and
-//! never the writer's. On a fresh fleet a pass takes milliseconds; a pass
-//! costs about 6 µs a triple (seconds at a million triples), which is the
-//! lag a query can see. Nothing inferred is ever written to git: after a
-//! restart the first pass recomputes it from main.
+//! that moment, and swaps the result in with one store transaction (only
+//! the triples that changed). Reasoning is the same incremental
+//! materialization the agent keeps (`fleetkb_core::reason::Materialization`,
+//! one rule set for both sides): a pass hands it only the triples that
+//! items gained and lost since the last pass, so its reasoning costs what
+//! changed, not the fleet's size (reading the item graphs to find what
+//! changed still costs their size). A change of the ontology items
+//! materializes again from the start. Passes are paced: after a pass of T
+//! the next starts no sooner than `max(2T, 20 ms)` later, so reasoning
+//! takes at most a third of a core and never the writer's. Nothing
+//! inferred is ever written to git: after a restart the first pass
+//! recomputes it from main.
 
 use fleetkb_core::ids::{GraphBase, ItemKind};
-use fleetkb_core::reason::Reasoner;
+use fleetkb_core::reason::{Materialization, Reasoner};
 use oxigraph::model::{GraphNameRef, NamedNode, NamedOrBlankNode, Quad, Triple};
 use oxigraph::store::Store;
 use std::collections::HashSet;
@@ -135,8 +138,16 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
+/// The materialization kept between passes, with what it was made from.
+struct Kept {
+    ontology: HashSet<Triple>,
+    data: HashSet<Triple>,
+    reasoning: Materialization,
+}
+
 fn run(job: Job, rx: mpsc::Receiver<u64>, progress: Arc<(Mutex<Progress>, Condvar)>) {
     let mut current: HashSet<Triple> = HashSet::new();
+    let mut kept: Option<Kept> = None;
     let mut next_start = Instant::now();
     while let Ok(mut seq) = rx.recv() {
         // Pace, then coalesce everything signalled meanwhile.
@@ -148,7 +159,7 @@ fn run(job: Job, rx: mpsc::Receiver<u64>, progress: Arc<(Mutex<Progress>, Condva
             seq = seq.max(s);
         }
         let started = Instant::now();
-        match pass(&job, &mut current) {
+        match pass(&job, &mut current, &mut kept) {
             Ok(diagnostics) => {
                 let mut p = lock(&progress.0);
                 p.done = p.done.max(seq);
@@ -171,9 +182,13 @@ fn run(job: Job, rx: mpsc::Receiver<u64>, progress: Arc<(Mutex<Progress>, Condva
 
 /// One pass: reason over the store's item graphs and swap the inferred
 /// graph to the result; returns the number of diagnostics.
-fn pass(job: &Job, current: &mut HashSet<Triple>) -> Result<usize, String> {
-    let mut ontology: Vec<Triple> = Vec::new();
-    let mut data: Vec<Triple> = Vec::new();
+fn pass(
+    job: &Job,
+    current: &mut HashSet<Triple>,
+    kept: &mut Option<Kept>,
+) -> Result<usize, String> {
+    let mut ontology: HashSet<Triple> = HashSet::new();
+    let mut data: HashSet<Triple> = HashSet::new();
     for graph in job.store.named_graphs() {
         let graph = graph.map_err(|e| e.to_string())?;
         let NamedOrBlankNode::NamedNode(g) = &graph else {
@@ -197,10 +212,35 @@ fn pass(job: &Job, current: &mut HashSet<Triple>) -> Result<usize, String> {
                 object,
                 ..
             } = quad.map_err(|e| e.to_string())?;
-            into.push(Triple::new(subject, predicate, object));
+            into.insert(Triple::new(subject, predicate, object));
         }
     }
-    let inference = reasoner_for(&ontology).infer(&data);
+    let inference = match kept {
+        Some(k) if k.ontology == ontology => {
+            let gone: Vec<Triple> = k.data.difference(&data).cloned().collect();
+            let came: Vec<Triple> = data.difference(&k.data).cloned().collect();
+            if !gone.is_empty() {
+                k.reasoning.remove(&gone);
+            }
+            if !came.is_empty() {
+                k.reasoning.add(&came);
+            }
+            k.data = data;
+            k.reasoning.inference()
+        }
+        _ => {
+            let list: Vec<Triple> = ontology.iter().cloned().collect();
+            let all: Vec<Triple> = data.iter().cloned().collect();
+            let reasoning = reasoner_for(&list).materialize(&all);
+            let inference = reasoning.inference();
+            *kept = Some(Kept {
+                ontology,
+                data,
+                reasoning,
+            });
+            inference
+        }
+    };
     let new: HashSet<Triple> = inference.triples.into_iter().collect();
     let mut tx = job.store.start_transaction().map_err(|e| e.to_string())?;
     let g = GraphNameRef::NamedNode(job.inferred.as_ref());

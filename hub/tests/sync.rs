@@ -792,3 +792,88 @@ async fn the_inferred_graph_follows_main_and_is_rebuilt_after_a_restart() {
         .expect("push");
     assert!(!says_artifact(&fleet), "retracted with its premise");
 }
+
+/// Issue 10, point 4(e): a 1,500-link `kb:dependsOn` chain made 1.1 M
+/// inferred triples, 67 s of reasoning and +560 MB. `kb:dependsOn` is not
+/// closed by materialization (`fleetkb_core::reason::PATH_ONLY`): the push
+/// is acknowledged, the inferred graph stays linear in the chain, and a
+/// property path still answers the whole closure.
+#[tokio::test]
+async fn a_long_depends_on_chain_is_not_closed_into_a_quadratic_inferred_graph() {
+    use oxigraph::model::{GraphName, GraphNameRef, Literal, NamedNode, Quad};
+    let t = TestHub::new(1);
+    let fleet = t.fleet();
+    let root = fleet.head().expect("root");
+    let graph = GraphName::NamedNode(NamedNode::new(graph_of("plans/chain")).expect("iri"));
+    let kb = |l: &str| NamedNode::new(format!("https://w3id.org/fleetkb#{l}")).expect("iri");
+    let mut changes = create("plans/chain", "chain");
+    let links = 1_500;
+    let mut previous = ex("chain/step");
+    for i in 0..links {
+        let step = ex(&format!("chain/s{i}"));
+        for (s, p, o) in [
+            (ex("chain"), kb("hasStep"), step.clone().into()),
+            (step.clone(), kb("order"), Literal::from(i as i64 + 2).into()),
+            (step.clone(), kb("invokes"), kb("grasp").into()),
+            (step.clone(), kb("performedBy"), ex("chain/role").into()),
+            (step.clone(), kb("dependsOn"), previous.clone().into()),
+        ] {
+            let o: oxigraph::model::Term = o;
+            changes.push(fleetkb_core::patch::Change {
+                op: Op::Add,
+                quad: Quad::new(s, p, o, graph.clone()),
+            });
+        }
+        previous = step;
+    }
+    let pushed = fleet
+        .push(&t.caller("r1"), "urn:chain:1".into(), root, changes)
+        .await
+        .expect("the push is acknowledged");
+    assert_eq!(pushed.head.len(), 40, "{pushed:?}");
+    assert!(
+        fleet.wait_inferred(std::time::Duration::from_secs(120)),
+        "the inferred graph catches up"
+    );
+    let inferred = NamedNode::new(format!("{GRAPH_BASE}inferred")).expect("iri");
+    let in_inferred = |p: Option<&NamedNode>| {
+        fleet
+            .store()
+            .quads_for_pattern(
+                None,
+                p.map(NamedNode::as_ref),
+                None,
+                Some(GraphNameRef::NamedNode(inferred.as_ref())),
+            )
+            .count()
+    };
+    let total = in_inferred(None);
+    eprintln!("a {links}-link kb:dependsOn chain: {total} inferred triples");
+    assert!(
+        total < 10 * links,
+        "linear in the chain, not quadratic: {total}"
+    );
+    assert_eq!(in_inferred(Some(&kb("dependsOn"))), 0, "not closed");
+    // The closure, on demand.
+    let query = format!(
+        "SELECT (COUNT(?x) AS ?n) WHERE {{ GRAPH <{}> {{ <{}> <{}>+ ?x }} }}",
+        graph_of("plans/chain"),
+        ex(&format!("chain/s{}", links - 1)).as_str(),
+        kb("dependsOn").as_str()
+    );
+    let results = oxigraph::sparql::SparqlEvaluator::new()
+        .parse_query(&query)
+        .expect("query")
+        .on_store(fleet.store())
+        .execute()
+        .expect("runs");
+    let oxigraph::sparql::QueryResults::Solutions(mut rows) = results else {
+        panic!("solutions");
+    };
+    let row = rows.next().expect("one row").expect("row");
+    assert_eq!(
+        row.get("n").map(ToString::to_string),
+        Some(format!("\"{links}\"^^<http://www.w3.org/2001/XMLSchema#integer>")),
+        "every earlier step through the path"
+    );
+}

@@ -7,7 +7,7 @@
 //! (the one rule set the hub uses too); `Kb` copies its deltas in, so the
 //! categorization and consistency checks read it without a query.
 
-use super::terms::{Fact, Id, Interner, Vocab};
+use super::terms::{Fact, Id};
 use std::collections::{HashMap, HashSet};
 
 /// A set of facts indexed by subject-predicate, predicate-object and

@@ -18,7 +18,7 @@ use crate::fsio;
 use fleetkb_core::ids::{IdError, ItemId};
 use oxigraph::io::{RdfFormat, RdfParser};
 use oxigraph::model::{NamedNode, Term};
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
 use std::fmt;
 use std::fs::File;
 use std::io::Write;

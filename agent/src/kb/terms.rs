@@ -1,12 +1,12 @@
-//! Interning of RDF terms into dense `u32` ids, so that the rule engine and
-//! the fact indexes hash and compare integers instead of strings.
+//! Interning of RDF terms into dense `u32` ids, so that the fact indexes
+//! hash and compare integers instead of strings.
 //!
 //! Ids are never reused or freed while a [`super::Kb`] is open: a fact that
 //! expires leaves its terms interned. That keeps every id valid for the
 //! life of the base (no dangling ids in indexes or subscriptions) at the
 //! cost of memory for terms that are seen once; reopening the base drops them.
 
-use fleetkb_core::vocab::{kb, owl, rdf, rdfs};
+use fleetkb_core::vocab::{owl, rdf, rdfs};
 use oxigraph::model::{NamedNode, NamedNodeRef, NamedOrBlankNodeRef, QuadRef, Term, TermRef};
 use std::collections::HashMap;
 
@@ -50,17 +50,6 @@ impl Interner {
         &self.terms[id as usize]
     }
 
-    /// Whether the id names an IRI or a blank node (something that can be
-    /// a subject), not a literal.
-    pub(crate) fn is_resource(&self, id: Id) -> bool {
-        matches!(self.term(id), Term::NamedNode(_) | Term::BlankNode(_))
-    }
-
-    /// Whether the id names an IRI (something that can be a predicate).
-    pub(crate) fn is_iri(&self, id: Id) -> bool {
-        matches!(self.term(id), Term::NamedNode(_))
-    }
-
     /// The quad of a fact in a graph; `None` when the fact cannot be
     /// written as RDF (a literal subject or a non-IRI predicate).
     pub(crate) fn quad<'a>(&'a self, f: Fact, graph: NamedNodeRef<'a>) -> Option<QuadRef<'a>> {
@@ -98,7 +87,7 @@ impl Interner {
     }
 }
 
-/// Ids of the vocabulary the rule engine and the consistency checks use.
+/// Ids of the vocabulary the categorization and consistency checks use.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Vocab {
     pub(crate) type_: Id,
@@ -106,17 +95,11 @@ pub(crate) struct Vocab {
     pub(crate) sub_property_of: Id,
     pub(crate) domain: Id,
     pub(crate) range: Id,
-    pub(crate) equivalent_class: Id,
-    pub(crate) equivalent_property: Id,
-    pub(crate) inverse_of: Id,
     pub(crate) symmetric: Id,
     pub(crate) transitive: Id,
     pub(crate) functional: Id,
     pub(crate) disjoint_with: Id,
     pub(crate) nothing: Id,
-    pub(crate) looks_at: Id,
-    pub(crate) points_at: Id,
-    pub(crate) focuses_on: Id,
     pub(crate) label: Id,
     pub(crate) rdfs_class: Id,
     pub(crate) owl_class: Id,
@@ -134,17 +117,11 @@ impl Vocab {
             sub_property_of: i.intern_iri(rdfs::SUB_PROPERTY_OF),
             domain: i.intern_iri(rdfs::DOMAIN),
             range: i.intern_iri(rdfs::RANGE),
-            equivalent_class: i.intern_iri(owl::EQUIVALENT_CLASS),
-            equivalent_property: i.intern_iri("http://www.w3.org/2002/07/owl#equivalentProperty"),
-            inverse_of: i.intern_iri(owl::INVERSE_OF),
             symmetric: i.intern_iri(owl::SYMMETRIC_PROPERTY),
             transitive: i.intern_iri(owl::TRANSITIVE_PROPERTY),
             functional: i.intern_iri(owl::FUNCTIONAL_PROPERTY),
             disjoint_with: i.intern_iri("http://www.w3.org/2002/07/owl#disjointWith"),
             nothing: i.intern_iri("http://www.w3.org/2002/07/owl#Nothing"),
-            looks_at: i.intern_iri(kb::LOOKS_AT),
-            points_at: i.intern_iri(kb::POINTS_AT),
-            focuses_on: i.intern_iri(kb::FOCUSES_ON),
             label: i.intern_iri(rdfs::LABEL),
             rdfs_class: i.intern_iri(rdfs::CLASS),
             owl_class: i.intern_iri(owl::CLASS),
