@@ -482,7 +482,10 @@ fn a_class_staged_in_an_item_is_reasoned_over_locally_before_and_after_sync() {
          my:Mug rdfs:subClassOf my:Tableware .
          o:m1 a my:Mug .",
     );
-    assert!(tableware("m1"), "staged: the item's own class hierarchy applies");
+    assert!(
+        tableware("m1"),
+        "staged: the item's own class hierarchy applies"
+    );
     let (o, _) = sync(&r1);
     assert!(o.status.success(), "{}", text(&o));
     assert!(tableware("m1"), "after sync");
@@ -499,7 +502,10 @@ fn a_class_staged_in_an_item_is_reasoned_over_locally_before_and_after_sync() {
         "o:mug-sig a kb:ObjectSignature ; kb:describes o:m1 ; rdfs:label \"mug\"@en .
          o:m1 a my:Mug .",
     );
-    assert!(!tableware("m1") && !tableware("c2"), "retracted with the schema");
+    assert!(
+        !tableware("m1") && !tableware("c2"),
+        "retracted with the schema"
+    );
     let (o, _) = sync(&r1);
     assert!(o.status.success(), "{}", text(&o));
     assert!(!tableware("c2"), "and after sync");

@@ -373,9 +373,11 @@ impl Materialization {
     /// Adds facts; returns what they entail that was not entailed before.
     pub fn add(&mut self, added: &[Triple]) -> Delta {
         let (schema, instances) = split_schema(added, &self.schema);
-        let new_schema = schema
-            .iter()
-            .any(|t| self.schema.binary_search_by_key(&line_of(t), line_of).is_err());
+        let new_schema = schema.iter().any(|t| {
+            self.schema
+                .binary_search_by_key(&line_of(t), line_of)
+                .is_err()
+        });
         if let (State::Fast(layer), false) = (&mut self.state, new_schema) {
             let mark = layer.mark();
             let fresh = layer.assert_triples(&instances);
@@ -404,9 +406,11 @@ impl Materialization {
     /// still does though it is no longer asserted).
     pub fn remove(&mut self, removed: &[Triple]) -> Delta {
         let (schema, instances) = split_schema(removed, &self.schema);
-        let schema_gone = schema
-            .iter()
-            .any(|t| self.schema.binary_search_by_key(&line_of(t), line_of).is_ok());
+        let schema_gone = schema.iter().any(|t| {
+            self.schema
+                .binary_search_by_key(&line_of(t), line_of)
+                .is_ok()
+        });
         if let (State::Fast(layer), false) = (&mut self.state, schema_gone) {
             let facts = layer.known_facts(&instances);
             // Cannot fail: every fact it fires was accepted before.

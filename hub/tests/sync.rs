@@ -813,7 +813,11 @@ async fn a_long_depends_on_chain_is_not_closed_into_a_quadratic_inferred_graph()
         let step = ex(&format!("chain/s{i}"));
         for (s, p, o) in [
             (ex("chain"), kb("hasStep"), step.clone().into()),
-            (step.clone(), kb("order"), Literal::from(i as i64 + 2).into()),
+            (
+                step.clone(),
+                kb("order"),
+                Literal::from(i as i64 + 2).into(),
+            ),
             (step.clone(), kb("invokes"), kb("grasp").into()),
             (step.clone(), kb("performedBy"), ex("chain/role").into()),
             (step.clone(), kb("dependsOn"), previous.clone().into()),
@@ -873,7 +877,9 @@ async fn a_long_depends_on_chain_is_not_closed_into_a_quadratic_inferred_graph()
     let row = rows.next().expect("one row").expect("row");
     assert_eq!(
         row.get("n").map(ToString::to_string),
-        Some(format!("\"{links}\"^^<http://www.w3.org/2001/XMLSchema#integer>")),
+        Some(format!(
+            "\"{links}\"^^<http://www.w3.org/2001/XMLSchema#integer>"
+        )),
         "every earlier step through the path"
     );
 }

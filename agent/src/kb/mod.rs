@@ -47,17 +47,17 @@ pub use model::ModelId;
 
 use crate::fsio::{self, Batch};
 use events::Subscription;
+use facts::{FactIndex, View};
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::{ItemId, ItemKind, ItemRef};
 use fleetkb_core::ontology::Ontology;
 use fleetkb_core::rdf_input::{RdfSyntax, parse_triples};
+use fleetkb_core::reason::{Materialization, Reasoner};
 use fleetkb_core::vocab::xsd;
 use model::{Meta, Model};
 use oxigraph::model::{GraphName, NamedNode, Quad, Term, Triple};
 use oxigraph::sparql::{PreparedSparqlQuery, QueryResults, SparqlEvaluator};
 use oxigraph::store::Store;
-use facts::{FactIndex, View};
-use fleetkb_core::reason::{Materialization, Reasoner};
 use statements::{PREFIXES, Syntax, Tok};
 use std::cmp::Reverse;
 use std::collections::{BTreeMap, BTreeSet, BinaryHeap, HashMap, HashSet};
@@ -673,10 +673,14 @@ impl Kb {
             .map(|c| c.triples().into_iter().collect())
             .unwrap_or_default();
         let g = GraphName::NamedNode(graph);
-        self.store.extend(
-            new.iter()
-                .map(|t| Quad::new(t.subject.clone(), t.predicate.clone(), t.object.clone(), g.clone())),
-        )?;
+        self.store.extend(new.iter().map(|t| {
+            Quad::new(
+                t.subject.clone(),
+                t.predicate.clone(),
+                t.object.clone(),
+                g.clone(),
+            )
+        }))?;
         if counted {
             let r = &mut self.items_reasoning;
             for t in old.difference(&new) {

@@ -12,10 +12,10 @@
 use super::KbError;
 use super::clock::Profile;
 use super::facts::FactIndex;
-use fleetkb_core::reason::Materialization;
 use super::terms::{Fact, Interner};
 use crate::fsio;
 use fleetkb_core::ids::{IdError, ItemId};
+use fleetkb_core::reason::Materialization;
 use oxigraph::io::{RdfFormat, RdfParser};
 use oxigraph::model::{NamedNode, Term};
 use std::collections::HashMap;

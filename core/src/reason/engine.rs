@@ -278,7 +278,11 @@ fn drop_value<K: std::hash::Hash + Eq, V: PartialEq + Copy>(
 type NodeIndex = FastMap<Id, Vec<Fact>>;
 
 fn node_keys((s, p, o): Fact) -> [Id; 2] {
-    if p == TYPE || o == s { [s, NONE] } else { [s, o] }
+    if p == TYPE || o == s {
+        [s, NONE]
+    } else {
+        [s, o]
+    }
 }
 
 fn index_node(nodes: &mut NodeIndex, f: Fact) {
@@ -1243,10 +1247,7 @@ impl<C: Deref<Target = Compiled> + Clone> Layer<C> {
             .into_iter()
             .filter(|f| !self.store.facts.contains(f))
             .collect();
-        let still_entailed = retracted
-            .into_iter()
-            .filter(|f| self.has(*f))
-            .collect();
+        let still_entailed = retracted.into_iter().filter(|f| self.has(*f)).collect();
         Ok(Retraction {
             left,
             still_entailed,
