@@ -209,6 +209,36 @@ fn main() {
         times[times.len() / 2].as_secs_f64() / closure.as_secs_f64().max(1e-9)
     );
 
+    // And removing each again (delete and rederive), latest first.
+    let mut removed_times: Vec<Duration> = Vec::new();
+    let mut lost = 0;
+    for i in (0..adds).rev() {
+        let x = iri(format!("{EX}new{i}"));
+        let fact = match i % 3 {
+            0 => Triple::new(x, ty.clone(), kb("Mug")),
+            1 => Triple::new(x, kb("isOn"), iri(format!("{EX}table{i}"))),
+            _ => Triple::new(
+                iri(format!("{EX}human{i}")),
+                kb("pointsAt"),
+                iri(format!("{EX}obj{i}")),
+            ),
+        };
+        let start = Instant::now();
+        let delta = m.remove(std::slice::from_ref(&fact));
+        removed_times.push(start.elapsed());
+        assert!(!delta.recomputed);
+        lost += delta.lost.len();
+    }
+    removed_times.sort();
+    println!(
+        "incremental: removing one fact again: median {:.3} ms, max {:.3} ms ({:.1} inferences withdrawn each; {} withdrawn, {} added)",
+        ms(removed_times[removed_times.len() / 2]),
+        ms(removed_times[removed_times.len() - 1]),
+        lost as f64 / adds as f64,
+        lost,
+        inferred
+    );
+
     let plan = big_plan(plan_triples);
     let mut violations = 0;
     let validate = median(runs, || {

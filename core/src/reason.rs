@@ -17,14 +17,22 @@
 //!   second value is reported as a [`Diagnostic`] instead, like the merge
 //!   reports it as a conflict.
 //!
-//! Two paths give the same answer. The full pass runs `reasonable` over
-//! ontology and data together ([`Reasoner::infer_full`]). The fast path
-//! (module `engine`) runs `reasonable` on the ontology once per
-//! [`Reasoner`], compiles the closure into lookup tables, and materializes
-//! instance data over them ([`Reasoner::infer_fast`], and incrementally
-//! [`Reasoner::materialize`]); data that would change the tables (schema
-//! triples) goes the full way. Neither applies property chains
+//! This is the one rule set of fleetkb: the hub's inferred graph and the
+//! agent's (per model, and over the items it holds) are both kept by a
+//! [`Materialization`]. `reasonable` closes the ontology once per
+//! [`Reasoner`]; module `engine` compiles that closure into lookup tables
+//! and materializes instance data over them, incrementally both ways
+//! ([`Materialization::add`] is semi-naive, [`Materialization::remove`] is
+//! delete and rederive). Schema triples in the data are compiled with the
+//! ontology (the TBox part only) and the instances materialized again over
+//! the new tables. `reasonable` itself stays for three things: closing the
+//! TBox, what the tables do not cover (`owl:sameAs`, a schema triple the
+//! data entails: one full pass, [`Materialization::is_incremental`] false),
+//! and as the reference every path is tested against
+//! ([`Reasoner::infer_full`]). Neither applies property chains
 //! (`prp-spo2`): the workspace builds `reasonable` without that feature.
+//! The transitive properties of [`PATH_ONLY`] (`kb:dependsOn`) are not
+//! closed on any path: their closure is quadratic in a chain's length.
 //!
 //! The one thing to know before changing it: [`Reasoner::infer`] returns
 //! only new triples, sorted by their N-Triples line, without the noise every
@@ -135,7 +143,7 @@ impl Reasoner {
     /// schema triple) takes one full `reasonable` pass
     /// ([`Reasoner::infer_full`]). Every way gives the same answer.
     pub fn infer(&self, data: &[Triple]) -> Inference {
-        self.materialize(data).inference()
+        self.materialize_with(data, false).inference()
     }
 
     /// [`Reasoner::infer`] on the compiled ontology only: `None` when the
@@ -165,6 +173,12 @@ impl Reasoner {
     /// changed (and the facts around them) rather than on the data
     /// already in.
     pub fn materialize(&self, data: &[Triple]) -> Materialization {
+        self.materialize_with(data, true)
+    }
+
+    /// [`Reasoner::materialize`]; with `headroom`, room is reserved for as
+    /// many facts again (worth it only when facts will be added).
+    fn materialize_with(&self, data: &[Triple], headroom: bool) -> Materialization {
         let mut m = Materialization {
             tbox: Arc::clone(&self.tbox),
             base: Arc::clone(self.compiled()),
@@ -176,7 +190,7 @@ impl Reasoner {
             },
         };
         let (schema, instances) = split_schema(data, &[]);
-        m.rebuild(schema, instances);
+        m.rebuild(schema, instances, headroom);
         m
     }
 }
@@ -332,7 +346,7 @@ impl Materialization {
 
     /// Compiles the ontology with `schema` and materializes `instances`
     /// over it (or, when the tables cannot, one full pass).
-    fn rebuild(&mut self, mut schema: Vec<Triple>, instances: Vec<Triple>) {
+    fn rebuild(&mut self, mut schema: Vec<Triple>, instances: Vec<Triple>, headroom: bool) {
         schema.sort_by_cached_key(line_of);
         schema.dedup();
         if schema.is_empty() {
@@ -346,7 +360,9 @@ impl Materialization {
         self.state = match fast_layer(Arc::clone(&self.compiled), &instances) {
             Some(mut layer) => {
                 let _ = layer.refresh_clashes();
-                layer.reserve_headroom();
+                if headroom {
+                    layer.reserve_headroom();
+                }
                 State::Fast(Box::new(layer))
             }
             None => {
@@ -366,7 +382,7 @@ impl Materialization {
     fn recompute(&mut self, all: Vec<Triple>, changed: &[Triple]) -> Delta {
         let before = self.inference();
         let (schema, instances) = split_schema(&all, &[]);
-        self.rebuild(schema, instances);
+        self.rebuild(schema, instances, true);
         difference(&before, &self.inference(), changed)
     }
 

@@ -14,9 +14,20 @@
 //! builds `reasonable` without its `prp-spo2` feature, so neither path
 //! applies chains.
 //!
+//! A [`Layer`] adds facts semi-naively (each new fact fires the rules of
+//! its property and class against the indexes) and removes them by delete
+//! and rederive ([`Layer::retract`]): the same rule code runs in a
+//! collecting mode to over-delete, then the facts around the removed
+//! ones' nodes are fired again. That works because every rule's head
+//! shares its subject or object with a node of one of its body facts
+//! ([`node_keys`]); a new rule must keep that true, and core's
+//! `reason_fast` test checks add-then-remove for every rule.
+//!
 //! The one thing to know before changing it: the tables are only valid while
-//! the data adds no schema. Any data or derived triple that would change
-//! them (`rdfs:subClassOf`, `owl:inverseOf`, list cells of the ontology,
+//! the data adds no schema. Asserted schema triples are routed to the
+//! tables by the caller ([`is_schema_triple`], then the TBox part is
+//! compiled again); a derived triple that would change them
+//! (`rdfs:subClassOf`, `owl:inverseOf`, list cells of the ontology,
 //! `owl:sameAs`, a property typed `owl:TransitiveProperty`, ...) aborts the
 //! fast path with [`Abort`], and the caller reasons with the full
 //! `reasonable` pass instead. The compiled ontology checks itself once: the
