@@ -49,7 +49,6 @@ fn main() {
     let dir = tmp.path().join("kb");
     Kb::create(&dir, &config).expect("create KB");
     let mut kb = Kb::open(&dir, Arc::new(SystemClock)).expect("open KB");
-    kb.set_full_reasoning(false);
     let client = SyncClient::new(kb.config()).expect("client");
     client.sync(&mut kb).expect("first sync");
     let mut times = Vec::new();
