@@ -30,6 +30,9 @@ fn ok(repo: &Path, args: &[&str]) {
     );
 }
 
+/// `actions/put` where the hub keeps it: `{kind}/{shard}/{id}.nt`, the
+/// path git hands the driver as `%P`.
+const PUT: &str = "actions/37/put.nt";
 const S: &str = "<https://kb.example.org/demo/actions/put>";
 const TYPE: &str = "<http://www.w3.org/1999/02/22-rdf-syntax-ns#type>";
 const KB: &str = "https://w3id.org/fleetkb#";
@@ -78,8 +81,8 @@ fn repo_with_branches(base: &str, ours: &str, theirs: &str, driver: bool) -> tem
         );
         ok(repo, &["config", "merge.fleetkb.driver", &command]);
     }
-    std::fs::create_dir(repo.join("actions")).expect("mkdir");
-    let item = repo.join("actions/put.nt");
+    let item = repo.join(PUT);
+    std::fs::create_dir_all(item.parent().expect("folder")).expect("mkdir");
     std::fs::write(&item, base).expect("write");
     ok(repo, &["add", "-A"]);
     ok(repo, &["commit", "-q", "-m", "base"]);
@@ -111,7 +114,7 @@ fn git_merge_uses_the_driver_to_merge_item_sets() {
         with_driver.path(),
         &["merge", "-q", "robot", "-m", "merge robot"],
     );
-    let merged = std::fs::read_to_string(with_driver.path().join("actions/put.nt")).expect("read");
+    let merged = std::fs::read_to_string(with_driver.path().join(PUT)).expect("read");
     assert_eq!(merged, put_item(&["place", "set", "sit"], 2));
     let log = git(with_driver.path(), &["log", "--format=%s", "-1"]);
     assert_eq!(String::from_utf8_lossy(&log.stdout).trim(), "merge robot");
@@ -119,6 +122,8 @@ fn git_merge_uses_the_driver_to_merge_item_sets() {
 
 #[test]
 fn git_merge_stops_on_a_real_clash_and_leaves_the_candidate() {
+    let put = fleetkb_core::ids::ItemRef::parse("actions", "put").expect("item");
+    assert_eq!(put.repo_path(), PUT, "the driver sees the hub's own paths");
     let base = put_item(&["place"], 2);
     let ours = put_item(&["place"], 3);
     let theirs = put_item(&["place"], 4);
@@ -127,12 +132,12 @@ fn git_merge_stops_on_a_real_clash_and_leaves_the_candidate() {
     assert!(!out.status.success(), "a clash must stop the merge");
     let text =
         String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
-    assert!(text.contains("actions/put.nt"), "{text}");
-    let candidate = std::fs::read_to_string(repo.path().join("actions/put.nt")).expect("read");
+    assert!(text.contains(PUT), "{text}");
+    let candidate = std::fs::read_to_string(repo.path().join(PUT)).expect("read");
     assert!(
         candidate.contains("\"3\"^^") && candidate.contains("\"4\"^^"),
         "{candidate}"
     );
     let status = git(repo.path(), &["status", "--porcelain"]);
-    assert!(String::from_utf8_lossy(&status.stdout).contains("UU actions/put.nt"));
+    assert!(String::from_utf8_lossy(&status.stdout).contains(&format!("UU {PUT}")));
 }

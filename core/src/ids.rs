@@ -211,17 +211,57 @@ impl ItemRef {
         Ok(Self::new(kind.parse()?, ItemId::new(id)?))
     }
 
-    /// The item's file in the fleet repository: `{kind}/{id}.nt`.
+    /// The item's shard: the first two hex digits of the SHA-256 of its
+    /// id's UTF-8 bytes, the folder between kind and file in the fleet
+    /// repository (so no git tree a commit rewrites grows with the fleet).
+    pub fn shard(&self) -> String {
+        use sha2::Digest;
+        let digest = sha2::Sha256::digest(self.id.as_str().as_bytes());
+        format!("{:02x}", digest[0])
+    }
+
+    /// The item's file in the fleet repository: `{kind}/{shard}/{id}.nt`.
     pub fn repo_path(&self) -> String {
+        format!("{}/{}/{}.nt", self.kind, self.shard(), self.id)
+    }
+
+    /// Where the earlier flat layout kept the item: `{kind}/{id}.nt`. Only
+    /// for reading history and moving old repositories.
+    pub fn flat_repo_path(&self) -> String {
         format!("{}/{}.nt", self.kind, self.id)
     }
 
-    /// The item from a repository path `{kind}/{id}.nt`, if it is one.
-    pub fn from_repo_path(path: &str) -> Option<Self> {
-        let (kind, file) = path.split_once('/')?;
-        let id = file.strip_suffix(".nt")?;
-        Self::parse(kind, id).ok()
+    /// The item stored at a repository path, in either layout, with the
+    /// layout it is in. A sharded path whose shard is not the id's names
+    /// no item.
+    pub fn locate_repo_path(path: &str) -> Option<(Self, RepoLayout)> {
+        let (kind, rest) = path.split_once('/')?;
+        let (shard, file) = match rest.split_once('/') {
+            Some((shard, file)) => (Some(shard), file),
+            None => (None, rest),
+        };
+        let item = Self::parse(kind, file.strip_suffix(".nt")?).ok()?;
+        match shard {
+            None => Some((item, RepoLayout::Flat)),
+            Some(s) if s == item.shard() => Some((item, RepoLayout::Sharded)),
+            Some(_) => None,
+        }
     }
+
+    /// The item from a repository path, `{kind}/{shard}/{id}.nt` or the
+    /// earlier flat `{kind}/{id}.nt`, if it is one.
+    pub fn from_repo_path(path: &str) -> Option<Self> {
+        Self::locate_repo_path(path).map(|(item, _)| item)
+    }
+}
+
+/// The two layouts of item files in a fleet repository.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RepoLayout {
+    /// `{kind}/{shard}/{id}.nt`, what the hub writes.
+    Sharded,
+    /// `{kind}/{id}.nt`, the earlier layout, moved when the hub opens it.
+    Flat,
 }
 
 impl fmt::Display for ItemRef {
@@ -341,6 +381,33 @@ mod tests {
         }
         assert!(GraphBase::new("relative/").is_err());
         assert!(GraphBase::new("https://kb.example.org/demo").is_err());
+    }
+
+    #[test]
+    fn repo_paths_are_sharded_by_the_ids_sha256_and_the_flat_layout_still_reads() {
+        let item = ItemRef::parse("actions", "put").expect("valid item");
+        // SHA-256("put") = 373cb2c6...
+        assert_eq!(item.shard(), "37");
+        assert_eq!(item.repo_path(), "actions/37/put.nt");
+        assert_eq!(
+            ItemRef::locate_repo_path("actions/37/put.nt"),
+            Some((item.clone(), RepoLayout::Sharded))
+        );
+        assert_eq!(
+            ItemRef::locate_repo_path("actions/put.nt"),
+            Some((item.clone(), RepoLayout::Flat))
+        );
+        assert_eq!(item.flat_repo_path(), "actions/put.nt");
+        for not_an_item in [
+            "actions/2e/put.nt",
+            "actions/37/put.ttl",
+            "widgets/37/put.nt",
+            "actions/37/x/put.nt",
+            "conflicts/000001/record.json",
+            "actions",
+        ] {
+            assert_eq!(ItemRef::from_repo_path(not_an_item), None, "{not_an_item}");
+        }
     }
 
     #[test]

@@ -288,7 +288,7 @@ fn render(ontology: &[(&str, Graph)], schemas: &[(&str, Graph)]) -> String {
     out.push_str("## Items and their spine\n\n");
     out.push_str(
         "An item is one named graph, `{graph_base}{kind}/{id}`, and one file in the fleet \
-         repository. Every item but an `ontology` item holds exactly one root resource typed \
+         repository, `{kind}/{shard}/{id}.nt` ([repository.md](repository.md)). Every item but an `ontology` item holds exactly one root resource typed \
          with its kind's class (the one-root rule, checked in Rust since SHACL core cannot say \
          it); the shapes of `schemas/{kind}.ttl` state the rest. Pushed, edited and merged \
          items must conform; `fleetkb check FILE --kind K` checks a file.\n\n",

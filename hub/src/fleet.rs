@@ -231,6 +231,14 @@ impl Fleet {
             refs.insert(MAIN_REF.to_owned(), root);
             w.flush(&refs)?;
         }
+        // A repository from before the sharded layout is moved first, so
+        // that main's tree is in one layout before anything indexes it.
+        crate::layout::move_to_sharded(
+            &repo,
+            &mut refs,
+            (options.clock)(),
+            config.name.as_str(),
+        )?;
         drop(repo);
         let repo = repo::open(&path)?;
         let index = build_index(&repo, &refs)?;
@@ -382,14 +390,10 @@ impl Fleet {
         let genid = self.config.graph_base.genid_prefix();
         self.with_repo(|r| {
             let mut out = Dataset::new();
-            for kind in ItemKind::ALL {
-                for (name, blob) in repo::list_folder(r, tree, kind.as_str())? {
-                    let Some(item) = ItemRef::from_repo_path(&format!("{kind}/{name}")) else {
-                        continue;
-                    };
-                    let graph = stored_graph(r, blob, &item, &genid)?;
-                    out.insert(self.config.graph_base.item_graph(&item), graph);
-                }
+            // Either layout: a commit from before the move is flat.
+            for (item, blob) in tree_items(r, tree)? {
+                let graph = stored_graph(r, blob, &item, &genid)?;
+                out.insert(self.config.graph_base.item_graph(&item), graph);
             }
             Ok(out)
         })
@@ -816,13 +820,14 @@ fn stored_graph(
         .map_err(|e| FleetError::Store(format!("stored {item}: {e}")))
 }
 
-/// The item stored at a repository path, if the path is where this hub
-/// stores that item.
-fn item_of_path(path: &str) -> Option<ItemRef> {
-    let (kind, rest) = path.split_once('/')?;
-    let id = rest.rsplit('/').next()?.strip_suffix(".nt")?;
-    let item = ItemRef::parse(kind, id).ok()?;
-    (item.repo_path() == path).then_some(item)
+/// Every item file of a tree, in either layout (a commit from before the
+/// move to `{kind}/{shard}/{id}.nt` is flat): item and blob.
+pub(crate) fn tree_items(repo: &Repository, tree: Oid) -> Result<Vec<(ItemRef, Oid)>, FleetError> {
+    let kinds: Vec<&str> = ItemKind::ALL.iter().map(|k| k.as_str()).collect();
+    Ok(repo::tree_blobs(repo, tree, &kinds)?
+        .into_iter()
+        .filter_map(|(path, blob)| Some((ItemRef::from_repo_path(&path)?, blob)))
+        .collect())
 }
 
 /// The items that differ between two trees, read from git (for commits
@@ -834,7 +839,7 @@ fn tree_delta(
 ) -> Result<Vec<(ItemRef, Option<Oid>)>, FleetError> {
     Ok(repo::diff_blobs(repo, old, new)?
         .into_iter()
-        .filter_map(|(path, blob)| Some((item_of_path(&path)?, blob)))
+        .filter_map(|(path, blob)| Some((ItemRef::from_repo_path(&path)?, blob)))
         .collect())
 }
 
@@ -980,11 +985,7 @@ fn build_index(repo: &Repository, refs: &BTreeMap<String, Oid>) -> Result<Index,
 /// item the trailers lost is put back, one they named (with a blob that
 /// may not even exist) but the tree lacks is dropped, each with a warning.
 fn cross_check(repo: &Repository, tree: Oid, ix: &mut Index) -> Result<(), FleetError> {
-    let kinds: Vec<&str> = ItemKind::ALL.iter().map(|k| k.as_str()).collect();
-    let on_tree: BTreeMap<ItemRef, Oid> = repo::tree_blobs(repo, tree, &kinds)?
-        .into_iter()
-        .filter_map(|(path, blob)| Some((item_of_path(&path)?, blob)))
-        .collect();
+    let on_tree: BTreeMap<ItemRef, Oid> = tree_items(repo, tree)?.into_iter().collect();
     let mut repairs: Vec<(ItemRef, Option<Oid>)> = Vec::new();
     for (item, blob) in &on_tree {
         if ix.head_items.get(item) != Some(blob) {

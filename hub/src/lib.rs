@@ -15,6 +15,7 @@ pub mod fleet;
 pub mod http;
 pub mod index;
 pub mod infer;
+pub mod layout;
 pub mod metrics;
 pub mod openapi;
 pub mod reload;

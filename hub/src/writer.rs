@@ -493,6 +493,10 @@ fn push(
         };
         theirs_blobs.push(blob);
         if blob != p.base {
+            // A base from before the move to the sharded layout still has
+            // the item at its flat path; the robot's commit must not hold
+            // it twice (removing a path that is absent changes nothing).
+            tree_changes.push((p.item.flat_repo_path(), None));
             tree_changes.push((p.item.repo_path(), blob));
             own_items.push((p.item.clone(), blob));
             added += p.added;

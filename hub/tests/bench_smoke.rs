@@ -15,3 +15,19 @@ fn benchmark_smoke_mode_runs() {
     assert!(stdout.contains("pushes/s"), "{stdout}");
     assert!(stdout.contains("restart"), "{stdout}");
 }
+
+#[test]
+fn scale_benchmark_smoke_mode_runs_over_http() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_fleetkb-bench"))
+        .args(["--scale", "--smoke"])
+        .output()
+        .expect("bench runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("KiB added/push"), "{stdout}");
+    assert!(stdout.contains("target <= 1.25x"), "{stdout}");
+}

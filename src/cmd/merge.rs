@@ -40,8 +40,8 @@ pub struct MergeArgs {
     /// The item's kind; validates the merged item against its shapes.
     #[arg(long)]
     pub kind: Option<ItemKind>,
-    /// The item's repository path (`{kind}/{id}.nt`, git's %P); sets the
-    /// kind when --kind is absent.
+    /// The item's repository path (`{kind}/{shard}/{id}.nt`, or the earlier
+    /// flat `{kind}/{id}.nt`; git's %P); sets the kind when --kind is absent.
     #[arg(long)]
     pub path: Option<String>,
     /// Write the result to this file instead of stdout (git's %A). On a
@@ -50,7 +50,7 @@ pub struct MergeArgs {
     pub output: Option<PathBuf>,
     /// An ontology file (Turtle, N-Triples, RDF/XML or JSON-LD, by its
     /// extension) whose functional properties count besides the bundled
-    /// ontology's, e.g. the fleet's own `ontology/*.nt`; may be repeated.
+    /// ontology's, e.g. the fleet's own `ontology/*/*.nt`; may be repeated.
     #[arg(long)]
     pub ontology: Vec<PathBuf>,
     /// Graph base under which blank nodes are skolemized.

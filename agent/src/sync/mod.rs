@@ -230,7 +230,7 @@ impl SyncClient {
             let sent = sent_versions(kb, &patch, &items, &genid);
             let done: Vec<ItemRef> = items
                 .iter()
-                .filter(|i| !held_items.contains(i.repo_path().trim_end_matches(".nt")))
+                .filter(|i| !held_items.contains(i.to_string().as_str()))
                 .filter(|i| {
                     let staged = match kb.staged().get(*i) {
                         Some(Staged::Put(g)) => Some(g.clone()),

@@ -3,6 +3,9 @@
 //! restart time of a large fleet. Prints figures and ratios from one run.
 //! `--packs` instead measures reads, restart and `git clone` against the
 //! number of pushes a fleet has taken one batch (one pack) at a time.
+//! `--scale` measures what a push costs on a small and on a large fleet,
+//! over real HTTP (see [`scale_bench`]): latency, throughput at 1 and 64
+//! robots and bytes added to the repository per push, with the ratios.
 //!
 //! Pushes go through `Fleet::push` (the same path as `POST /changes` after
 //! parsing) with real fsyncs on a temporary folder. `--smoke` shrinks every
@@ -10,13 +13,16 @@
 
 use fleetkb_core::patch::{Change, Op};
 use fleetkb_core::vocab;
-use fleetkb_hub::auth::Tokens;
+use fleetkb_hub::auth::{Caller, Tokens};
 use fleetkb_hub::config::{NewMember, add_member_with_token, load_fleets};
 use fleetkb_hub::fleet::{Fleet, FleetOptions};
 use fleetkb_hub::metrics::Metrics;
 use oxigraph::model::{GraphName, Literal, NamedNode, Quad, Term};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+
+mod http1;
+mod scale;
 
 const BASE: &str = "https://kb.example.org/bench/";
 
@@ -165,13 +171,10 @@ async fn pushes(robots: usize, per_robot: usize) -> (f64, Duration, Duration) {
     )
 }
 
-/// A fleet of about `triples` triples in 20-triple items, then 5 pushes of
-/// 20 triples; returns the time of `changes_since` over those 100 triples
-/// and the restart time.
-async fn large(triples: usize, rounds: usize) -> (Duration, Duration) {
-    let s = setup(1);
-    let (fleet, tokens) = open(&s);
-    let caller = tokens.lookup("tok-r0").expect("member").clone();
+/// Grows a fleet by about `triples` triples of 20-triple experience items,
+/// in pushes of 5,000 items (through `Fleet::push`, not HTTP: 50,000
+/// HTTP pushes would take longer than the measurement); returns main's head.
+async fn fill(fleet: &Arc<Fleet>, caller: &Caller, triples: usize) -> git2::Oid {
     let items = triples / 20;
     let chunk = 5_000;
     let mut n = 0;
@@ -183,11 +186,22 @@ async fn large(triples: usize, rounds: usize) -> (Duration, Duration) {
         }
         n = (n + chunk).min(items);
         let out = fleet
-            .push(&caller, format!("urn:bulk:{n}"), prev, changes)
+            .push(caller, format!("urn:bulk:{n}"), prev, changes)
             .await
             .expect("bulk");
         prev = fleet.known_commit(&out.head).expect("head");
     }
+    prev
+}
+
+/// A fleet of about `triples` triples in 20-triple items, then 5 pushes of
+/// 20 triples; returns the time of `changes_since` over those 100 triples
+/// and the restart time.
+async fn large(triples: usize, rounds: usize) -> (Duration, Duration) {
+    let s = setup(1);
+    let (fleet, tokens) = open(&s);
+    let caller = tokens.lookup("tok-r0").expect("member").clone();
+    let mut prev = fill(&fleet, &caller, triples).await;
     let since = prev;
     for i in 0..5 {
         let out = fleet
@@ -427,6 +441,22 @@ fn main() {
         .build()
         .expect("runtime");
     runtime.block_on(async {
+        if std::env::args().any(|a| a == "--scale") {
+            // `--large N` picks the large fleet's size (triples).
+            let args: Vec<String> = std::env::args().collect();
+            let large = args
+                .iter()
+                .position(|a| a == "--large")
+                .and_then(|i| args.get(i + 1))
+                .map(|v| v.parse().expect("--large takes a number of triples"));
+            let plan = if smoke {
+                scale::Plan { small: 2_000, large: large.unwrap_or(10_000), sequential: 5, robots: 4, per_robot: 3 }
+            } else {
+                scale::Plan { small: 10_000, large: large.unwrap_or(1_000_000), sequential: 100, robots: 64, per_robot: 20 }
+            };
+            scale::bench(plan).await;
+            return;
+        }
         if std::env::args().any(|a| a == "--packs") {
             packs_bench(smoke).await;
             return;
