@@ -205,6 +205,9 @@ impl Fleet {
     ) -> Result<Arc<Fleet>, FleetError> {
         let path = data.join(format!("{}.git", config.name));
         let (repo, _) = repo::open_or_init(&path)?;
+        if repo::pack_loose_refs(&repo)? {
+            tracing::info!(fleet = %config.name, "loose refs folded into packed-refs, where the hub keeps them");
+        }
         let mut refs = repo::read_refs(&repo)?;
         if !refs.contains_key(MAIN_REF) {
             let mut w = repo::RepoWriter::new(&repo)?;

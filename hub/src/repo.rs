@@ -1422,6 +1422,41 @@ fn write_packed_refs(git_dir: &Path, refs: &BTreeMap<String, Oid>) -> Result<(),
     sync_dir(git_dir)
 }
 
+/// Folds loose `refs/heads/main` and `refs/robots/*` files (a repository
+/// written by git tools) into `packed-refs`, durably, then removes them: a
+/// loose ref shadows `packed-refs`, where the writer publishes, so a push
+/// would seem lost at the next start. True when there were any.
+pub fn pack_loose_refs(repo: &Repository) -> Result<bool, RepoError> {
+    let git_dir = repo.path();
+    let mut loose = Vec::new();
+    let main = git_dir.join(MAIN_REF);
+    if main.is_file() {
+        loose.push(main);
+    }
+    let robots = git_dir.join("refs/robots");
+    if robots.is_dir() {
+        for e in std::fs::read_dir(&robots).map_err(io_err(&robots))? {
+            let e = e.map_err(io_err(&robots))?;
+            if e.path().is_file() {
+                loose.push(e.path());
+            }
+        }
+    }
+    if loose.is_empty() {
+        return Ok(false);
+    }
+    write_packed_refs(git_dir, &read_refs(repo)?)?;
+    for path in &loose {
+        std::fs::remove_file(path).map_err(io_err(path))?;
+    }
+    for dir in [git_dir.join("refs/heads"), robots] {
+        if dir.is_dir() {
+            sync_dir(&dir)?;
+        }
+    }
+    Ok(true)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -390,21 +390,32 @@ async fn an_old_repository_opens_and_its_forged_lines_are_not_history() {
         hub,
         dir,
     };
-    assert_eq!(t.head(), forged);
+    // The flat repository was moved to the sharded layout by one commit
+    // on top of the forged one (hub/tests/layout.rs tests the move).
+    let moved = t.head();
+    assert_ne!(moved, forged);
     let fleet = t.fleet();
+    let move_parent = fleet
+        .with_repo(|r| Ok(r.find_commit(git2::Oid::from_str(&moved).expect("oid"))?.parent_id(0)?))
+        .expect("the move's parent");
+    assert_eq!(move_parent.to_string(), forged);
     assert_eq!(fleet.items(None), vec![item("objects/cup")]);
     assert_eq!(item_text(&fleet, "objects/cup"), cup);
     let log = t
         .call("GET", "/fleets/lab/log", Some("tok-op"), &[], "")
         .await
         .json();
+    assert!(
+        log[0]["message"].as_str().expect("text").contains("sharded layout"),
+        "{log}"
+    );
     assert_eq!(
-        log[0]["message"],
+        log[1]["message"],
         json!(
             "put objects/cup\n\nFleetkb-Item: objects/cup -\nFleetkb-Item: objects/ghost 0123456789abcdef0123456789abcdef01234567\nFleetkb-Patch-Id: urn:forged"
         )
     );
-    assert_eq!(log[1]["added"], json!(3));
+    assert_eq!(log[2]["added"], json!(3));
     // The old push id still answers r1's retry with its first result (old
     // records kept no digest), and is r1's only.
     let retry = post_patch(&t, "r1", patch_text("urn:old:1", &forged, vec![])).await;
@@ -427,6 +438,13 @@ async fn an_old_repository_opens_and_its_forged_lines_are_not_history() {
     .await;
     assert_eq!(other.status, 201, "{}", other.text());
     assert!(!item_text(&fleet, "objects/fork").is_empty());
+    // The repository's main was a loose ref (`pack-refs` without
+    // `--prune`), which would shadow the hub's packed-refs: every push
+    // would be lost at the next start, and the move made again.
+    let head = t.head();
+    let t = t.restart();
+    assert_eq!(t.head(), head, "a restart lost pushes");
+    assert!(!item_text(&t.fleet(), "objects/fork").is_empty());
 }
 
 // Point 2: push ids.

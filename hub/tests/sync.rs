@@ -5,6 +5,7 @@
 mod common;
 
 use common::*;
+use fleetkb_core::ids::ItemRef;
 use fleetkb_core::patch::Op;
 use serde_json::json;
 
@@ -590,10 +591,13 @@ async fn a_fleet_repository_clones_with_git_and_shows_items_and_history() {
         "clone: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let put = std::fs::read_to_string(clone.join("actions/put.nt")).expect("item file in clone");
+    // Items are where the layout of docs/reference/repository.md puts them.
+    let put = std::fs::read_to_string(clone.join("actions/37/put.nt")).expect("item file in clone");
     assert_eq!(put, item_text(&fleet, "actions/put"));
     assert!(put.ends_with(" .\n"));
-    assert!(clone.join("objects/cup.nt").exists());
+    let cup = ItemRef::parse("objects", "cup").expect("item").repo_path();
+    assert!(clone.join(cup).exists());
+    assert!(!clone.join("objects/cup.nt").exists(), "no flat files");
     let log =
         String::from_utf8_lossy(&git(&clone, &["log", "--format=%an %s"]).stdout).into_owned();
     assert!(log.contains("r1 push from r1"), "{log}");
@@ -665,7 +669,7 @@ async fn a_new_fleet_is_seeded_with_the_bundled_ontology_and_keeps_it_across_res
     );
     assert_eq!(
         String::from_utf8_lossy(&out.stdout),
-        "ontology/commonsense.nt\nontology/fleetkb.nt\n"
+        "ontology/22/commonsense.nt\nontology/a6/fleetkb.nt\n"
     );
     let t = t.restart();
     check(&t);
