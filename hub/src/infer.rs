@@ -4,20 +4,24 @@
 //!
 //! The one thing to know before changing it: the inferred graph lags main.
 //! The writer acknowledges a push once it is durable and published, then
-//! only *signals* this thread; the thread coalesces every signal that came
-//! in meanwhile into one pass over the store's item graphs as they are at
-//! that moment, with `fleetkb_core::reason::Reasoner` (which reasons over
-//! everything at once; it offers no incremental mode), and swaps the result
-//! in with one store transaction (only the triples that changed). Passes
-//! are paced: after a pass of T the next starts no sooner than
-//! `max(2T, 20 ms)` later, so reasoning takes at most a third of a core and
-//! never the writer's. On a fresh fleet a pass takes milliseconds; a pass
-//! costs about 6 µs a triple (seconds at a million triples), which is the
-//! lag a query can see. Nothing inferred is ever written to git: after a
-//! restart the first pass recomputes it from main.
+//! only *signals* this thread with what the batch changed ([`Changes`]);
+//! the thread coalesces every signal that came in meanwhile. When they only
+//! added triples to non-ontology items (a robot's new experience, the usual
+//! push), it adds them to the materialization it keeps
+//! (`fleetkb_core::reason::Materialization`, over the bundled ontology) and
+//! writes only what they entail: a cost of the change, not of the fleet.
+//! Anything else (a triple removed, an ontology item changed, a fleet with
+//! its own ontology) is one full pass over the store's item graphs as they
+//! are at that moment with `fleetkb_core::reason::Reasoner`, which costs
+//! about 6 µs a triple (seconds at a million triples). Either way the
+//! result is swapped in with one store transaction (only the triples that
+//! changed). Passes are paced: after a pass of T the next starts no sooner
+//! than `max(2T, 20 ms)` later, so reasoning takes at most a third of a
+//! core and never the writer's. Nothing inferred is ever written to git:
+//! after a restart the first pass recomputes it from main.
 
 use fleetkb_core::ids::{GraphBase, ItemKind};
-use fleetkb_core::reason::Reasoner;
+use fleetkb_core::reason::{Materialization, Reasoner};
 use oxigraph::model::{GraphNameRef, NamedNode, NamedOrBlankNode, Quad, Triple};
 use oxigraph::store::Store;
 use std::collections::HashSet;
@@ -41,11 +45,31 @@ struct Progress {
     stopped: bool,
 }
 
+/// What one published batch changed in the store's item graphs.
+#[derive(Debug, Default)]
+pub struct Changes {
+    /// Triples now in non-ontology item graphs that were not before.
+    pub added: Vec<Triple>,
+    /// A triple was removed or an ontology item changed: only a full pass
+    /// is sound then (a materialization only grows).
+    pub full: bool,
+}
+
+impl Changes {
+    /// Changes that need a full pass.
+    pub fn full() -> Changes {
+        Changes {
+            added: Vec::new(),
+            full: true,
+        }
+    }
+}
+
 /// The handle the fleet keeps on its inference thread.
 #[derive(Debug)]
 pub struct Inferencer {
     progress: Arc<(Mutex<Progress>, Condvar)>,
-    tx: Mutex<Option<mpsc::Sender<u64>>>,
+    tx: Mutex<Option<mpsc::Sender<(u64, Changes)>>>,
     handle: Mutex<Option<std::thread::JoinHandle<()>>>,
 }
 
@@ -77,19 +101,19 @@ impl Inferencer {
             tx: Mutex::new(Some(tx)),
             handle: Mutex::new(Some(handle)),
         };
-        inferencer.changed();
+        inferencer.changed(Changes::full());
         Ok(inferencer)
     }
 
-    /// Tells the thread that main's items changed in the store.
-    pub fn changed(&self) {
+    /// Tells the thread that main's items changed in the store, and how.
+    pub fn changed(&self, changes: Changes) {
         let seq = {
             let mut p = lock(&self.progress.0);
             p.requested += 1;
             p.requested
         };
         if let Some(tx) = lock(&self.tx).as_ref() {
-            let _ = tx.send(seq);
+            let _ = tx.send((seq, changes));
         }
     }
 
@@ -113,8 +137,8 @@ impl Inferencer {
         p.done >= target
     }
 
-    /// Triples in the inferred graph and reasoner diagnostics, as of the
-    /// last pass.
+    /// Triples in the inferred graph, and reasoner diagnostics: those of
+    /// the last full pass plus those additions found since.
     pub fn stats(&self) -> (usize, usize) {
         let p = lock(&self.progress.0);
         (p.triples, p.diagnostics)
@@ -135,33 +159,51 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-fn run(job: Job, rx: mpsc::Receiver<u64>, progress: Arc<(Mutex<Progress>, Condvar)>) {
+fn run(
+    job: Job,
+    rx: mpsc::Receiver<(u64, Changes)>,
+    progress: Arc<(Mutex<Progress>, Condvar)>,
+) {
     let mut current: HashSet<Triple> = HashSet::new();
+    // Kept between passes when the fleet reasons with the bundled ontology.
+    let mut kept: Option<Materialization<'static>> = None;
     let mut next_start = Instant::now();
-    while let Ok(mut seq) = rx.recv() {
+    while let Ok((mut seq, first)) = rx.recv() {
         // Pace, then coalesce everything signalled meanwhile.
         let now = Instant::now();
         if next_start > now {
             std::thread::sleep(next_start - now);
         }
-        while let Ok(s) = rx.try_recv() {
+        let (mut full, mut added) = (first.full, first.added);
+        while let Ok((s, c)) = rx.try_recv() {
             seq = seq.max(s);
+            full |= c.full;
+            added.extend(c.added);
         }
         let started = Instant::now();
-        match pass(&job, &mut current) {
+        let outcome = match kept.as_mut() {
+            Some(m) if !full => add_pass(&job, &mut current, m, &added),
+            _ => full_pass(&job, &mut current, &mut kept),
+        };
+        match outcome {
             Ok(diagnostics) => {
                 let mut p = lock(&progress.0);
                 p.done = p.done.max(seq);
                 p.triples = current.len();
-                p.diagnostics = diagnostics;
+                p.diagnostics = match diagnostics {
+                    Diagnostics::Total(n) => n,
+                    Diagnostics::More(n) => p.diagnostics + n,
+                };
             }
             Err(e) => {
+                // The next signal makes a full pass from the store.
+                kept = None;
                 tracing::error!(fleet = %job.fleet, error = %e, "inference pass failed; the inferred graph keeps its previous content");
             }
         }
         progress.1.notify_all();
         let took = started.elapsed();
-        tracing::debug!(fleet = %job.fleet, micros = took.as_micros() as u64, triples = current.len(), "inference pass");
+        tracing::debug!(fleet = %job.fleet, micros = took.as_micros() as u64, full, added = added.len(), triples = current.len(), "inference pass");
         next_start = Instant::now() + (took * 2).max(MIN_GAP);
     }
     let mut p = lock(&progress.0);
@@ -169,9 +211,21 @@ fn run(job: Job, rx: mpsc::Receiver<u64>, progress: Arc<(Mutex<Progress>, Condva
     progress.1.notify_all();
 }
 
-/// One pass: reason over the store's item graphs and swap the inferred
-/// graph to the result; returns the number of diagnostics.
-fn pass(job: &Job, current: &mut HashSet<Triple>) -> Result<usize, String> {
+/// Reasoner diagnostics a pass reports: all of them, or those it added.
+enum Diagnostics {
+    Total(usize),
+    More(usize),
+}
+
+/// A full pass: reason over the store's item graphs and swap the inferred
+/// graph to the result. With the bundled ontology the materialization is
+/// kept for the additions that follow.
+fn full_pass(
+    job: &Job,
+    current: &mut HashSet<Triple>,
+    kept: &mut Option<Materialization<'static>>,
+) -> Result<Diagnostics, String> {
+    *kept = None;
     let mut ontology: Vec<Triple> = Vec::new();
     let mut data: Vec<Triple> = Vec::new();
     for graph in job.store.named_graphs() {
@@ -200,7 +254,15 @@ fn pass(job: &Job, current: &mut HashSet<Triple>) -> Result<usize, String> {
             into.push(Triple::new(subject, predicate, object));
         }
     }
-    let inference = reasoner_for(&ontology).infer(&data);
+    let inference = match reasoner_for(&ontology) {
+        std::borrow::Cow::Borrowed(bundled) => {
+            let m = bundled.materialize(&data);
+            let inference = m.inference();
+            *kept = Some(m);
+            inference
+        }
+        std::borrow::Cow::Owned(own) => own.infer(&data),
+    };
     let new: HashSet<Triple> = inference.triples.into_iter().collect();
     let mut tx = job.store.start_transaction().map_err(|e| e.to_string())?;
     let g = GraphNameRef::NamedNode(job.inferred.as_ref());
@@ -212,7 +274,39 @@ fn pass(job: &Job, current: &mut HashSet<Triple>) -> Result<usize, String> {
     }
     tx.commit().map_err(|e| e.to_string())?;
     *current = new;
-    Ok(inference.diagnostics.len())
+    Ok(Diagnostics::Total(inference.diagnostics.len()))
+}
+
+/// An addition-only pass: what `added` entails on top of the kept
+/// materialization goes in, and inferred triples now asserted go out.
+fn add_pass(
+    job: &Job,
+    current: &mut HashSet<Triple>,
+    m: &mut Materialization<'static>,
+    added: &[Triple],
+) -> Result<Diagnostics, String> {
+    if added.is_empty() {
+        return Ok(Diagnostics::More(0));
+    }
+    let delta = m.add(added);
+    let mut tx = job.store.start_transaction().map_err(|e| e.to_string())?;
+    let g = GraphNameRef::NamedNode(job.inferred.as_ref());
+    for t in &delta.now_asserted {
+        if current.contains(t) {
+            tx.remove(t.as_ref().in_graph(g));
+        }
+    }
+    for t in &delta.inferred {
+        if !current.contains(t) {
+            tx.insert(t.as_ref().in_graph(g));
+        }
+    }
+    tx.commit().map_err(|e| e.to_string())?;
+    for t in &delta.now_asserted {
+        current.remove(t);
+    }
+    current.extend(delta.inferred);
+    Ok(Diagnostics::More(delta.diagnostics.len()))
 }
 
 /// The bundled reasoner when main's ontology items are the bundled ones

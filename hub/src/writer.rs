@@ -21,12 +21,13 @@ use crate::index::{
 };
 use crate::repo::{Author, MAIN_REF, REPACK_THRESHOLD, RepoWriter, robot_ref};
 use fleetkb_core::canonical::CanonicalGraph;
-use fleetkb_core::ids::ItemRef;
+use fleetkb_core::ids::{ItemKind, ItemRef};
 use fleetkb_core::merge::{ItemMerge, MergeRules, merge_item};
 use git2::{Oid, Repository};
 use oxigraph::io::{RdfFormat, RdfParser};
-use oxigraph::model::NamedNode;
-use std::collections::BTreeMap;
+use oxigraph::model::{GraphNameRef, NamedNode, Triple};
+use crate::infer::Changes;
+use std::collections::{BTreeMap, HashMap, HashSet};
 use std::sync::{Arc, mpsc};
 use tokio::sync::oneshot;
 
@@ -260,11 +261,12 @@ fn repack(fleet: &Fleet, w: &mut RepoWriter<'_>) {
 }
 
 fn publish(fleet: &Fleet, batch: Batch) {
-    if let Err(e) = update_store(fleet, &batch.store) {
+    let changes = update_store(fleet, &batch.store).unwrap_or_else(|e| {
         tracing::error!(fleet = %fleet.config.name, error = %e, "store update failed");
-    }
+        Changes::full()
+    });
     if !batch.store.is_empty() {
-        fleet.inferencer.changed();
+        fleet.inferencer.changed(changes);
     }
     {
         let mut ix = fleet.index.write().unwrap_or_else(|e| e.into_inner());
@@ -287,14 +289,31 @@ fn publish(fleet: &Fleet, batch: Batch) {
     }
 }
 
-fn update_store(fleet: &Fleet, changes: &[(String, Option<String>)]) -> Result<(), String> {
+/// Replaces each changed item graph in the store, in one transaction, and
+/// tells what changed for the inference thread: the triples added to
+/// non-ontology items, or that only a full pass will do (a triple removed,
+/// an ontology item changed). Reading a graph's old triples costs that
+/// item, not the fleet.
+fn update_store(fleet: &Fleet, changes: &[(String, Option<String>)]) -> Result<Changes, String> {
+    let mut out = Changes::default();
     if changes.is_empty() {
-        return Ok(());
+        return Ok(out);
     }
+    // A graph's content as of this batch so far (an item may change twice).
+    let mut latest: HashMap<&str, HashSet<Triple>> = HashMap::new();
     let mut tx = fleet.store.start_transaction().map_err(|e| e.to_string())?;
     for (graph, content) in changes {
         let g = NamedNode::new_unchecked(graph.clone());
+        let old = match latest.remove(graph.as_str()) {
+            Some(old) => old,
+            None => fleet
+                .store
+                .quads_for_pattern(None, None, None, Some(GraphNameRef::NamedNode(g.as_ref())))
+                .map(|q| q.map(Triple::from).map_err(|e| e.to_string()))
+                .collect::<Result<_, _>>()?,
+        };
         tx.clear_graph(g.as_ref()).map_err(|e| e.to_string())?;
+        let mut new = HashSet::new();
         if let Some(text) = content {
             for quad in RdfParser::from_format(RdfFormat::NTriples)
                 .with_default_graph(g.clone())
@@ -302,10 +321,26 @@ fn update_store(fleet: &Fleet, changes: &[(String, Option<String>)]) -> Result<(
             {
                 let quad = quad.map_err(|e| e.to_string())?;
                 tx.insert(quad.as_ref());
+                new.insert(Triple::from(quad));
             }
         }
+        let ontology = fleet
+            .config
+            .graph_base
+            .item_of_graph(graph)
+            .is_ok_and(|i| i.kind == ItemKind::Ontology);
+        if !out.full {
+            if (ontology && old != new) || !old.is_subset(&new) {
+                out.full = true;
+                out.added.clear();
+            } else {
+                out.added.extend(new.difference(&old).cloned());
+            }
+        }
+        latest.insert(graph.as_str(), new);
     }
-    tx.commit().map_err(|e| e.to_string())
+    tx.commit().map_err(|e| e.to_string())?;
+    Ok(out)
 }
 
 fn process(fleet: &Fleet, w: &mut RepoWriter<'_>, ix: &mut Index, batch: &mut Batch, job: Job) {
@@ -374,7 +409,6 @@ fn author_of(fleet: &Fleet, caller: &Caller) -> Author {
 /// (read from the published store, one index lookup): a fleet that
 /// versions its ontology merges by its own, not the bundled one.
 fn fleet_functional(fleet: &Fleet) -> std::collections::HashSet<String> {
-    use fleetkb_core::ids::ItemKind;
     use fleetkb_core::vocab::{owl, rdf};
     use oxigraph::model::{GraphName, NamedNodeRef, NamedOrBlankNode};
     let rdf_type = NamedNodeRef::new_unchecked(rdf::TYPE);

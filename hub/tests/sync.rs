@@ -796,3 +796,62 @@ async fn the_inferred_graph_follows_main_and_is_rebuilt_after_a_restart() {
         .expect("push");
     assert!(!says_artifact(&fleet), "retracted with its premise");
 }
+
+/// Issue 18: additions are reasoned over incrementally (only what they
+/// entail is computed); the inferred graph must still be exactly what a
+/// full pass over main gives, which a restart computes.
+#[tokio::test]
+async fn incrementally_inferred_triples_are_what_a_full_pass_gives() {
+    use oxigraph::model::{GraphNameRef, NamedNode, Quad};
+    let t = TestHub::new(2);
+    let fleet = t.fleet();
+    let inferred = NamedNode::new(format!("{GRAPH_BASE}inferred")).expect("iri");
+    let kb = |l: &str| NamedNode::new(format!("https://w3id.org/fleetkb#{l}")).expect("iri");
+    let a = NamedNode::new(fleetkb_core::vocab::rdf::TYPE).expect("iri");
+    let snapshot = |fleet: &fleetkb_hub::fleet::Fleet| {
+        assert!(fleet.wait_inferred(std::time::Duration::from_secs(30)));
+        let mut lines: Vec<String> = fleet
+            .store()
+            .quads_for_pattern(None, None, None, Some(GraphNameRef::NamedNode(inferred.as_ref())))
+            .map(|q| q.expect("store").to_string())
+            .collect();
+        lines.sort();
+        lines
+    };
+    let mut prev = fleet.head().expect("root");
+    for (n, (robot, class)) in [("r1", "Mug"), ("r2", "Plate"), ("r1", "Cup"), ("r2", "Mug")]
+        .into_iter()
+        .enumerate()
+    {
+        let item = format!("experiences/run-{n}");
+        let thing = ex(&format!("thing-{n}"));
+        let graph = oxigraph::model::GraphName::NamedNode(
+            NamedNode::new(graph_of(&item)).expect("iri"),
+        );
+        let mut changes = create(&item, &format!("run-{n}"));
+        for (s, p, o) in [
+            (thing.clone(), a.clone(), kb(class)),
+            (ex(&format!("run-{n}")), kb("participant"), thing.clone()),
+        ] {
+            changes.push(fleetkb_core::patch::Change {
+                op: Op::Add,
+                quad: Quad::new(s, p, o, graph.clone()),
+            });
+        }
+        let out = fleet
+            .push(&t.caller(robot), format!("urn:inc:{n}"), prev, changes)
+            .await
+            .expect("push");
+        prev = fleet.known_commit(&out.head).expect("head");
+        // Wait between pushes, so that each is its own incremental pass.
+        snapshot(&fleet);
+    }
+    let incremental = snapshot(&fleet);
+    let artifact = format!("<http://example.org/thing-0> <{}> <https://w3id.org/fleetkb#Artifact>", fleetkb_core::vocab::rdf::TYPE);
+    assert!(
+        incremental.iter().any(|l| l.starts_with(&artifact)),
+        "{incremental:#?}"
+    );
+    let t = t.restart();
+    assert_eq!(snapshot(&t.fleet()), incremental);
+}
