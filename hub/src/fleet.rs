@@ -236,12 +236,7 @@ impl Fleet {
         }
         // A repository from before the sharded layout is moved first, so
         // that main's tree is in one layout before anything indexes it.
-        crate::layout::move_to_sharded(
-            &repo,
-            &mut refs,
-            (options.clock)(),
-            config.name.as_str(),
-        )?;
+        crate::layout::move_to_sharded(&repo, &mut refs, (options.clock)(), config.name.as_str())?;
         drop(repo);
         let repo = repo::open(&path)?;
         let index = build_index(&repo, &refs)?;

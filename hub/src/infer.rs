@@ -159,11 +159,7 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-fn run(
-    job: Job,
-    rx: mpsc::Receiver<(u64, Changes)>,
-    progress: Arc<(Mutex<Progress>, Condvar)>,
-) {
+fn run(job: Job, rx: mpsc::Receiver<(u64, Changes)>, progress: Arc<(Mutex<Progress>, Condvar)>) {
     let mut current: HashSet<Triple> = HashSet::new();
     // Kept between passes when the fleet reasons with the bundled ontology.
     let mut kept: Option<Materialization<'static>> = None;

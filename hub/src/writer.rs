@@ -19,6 +19,7 @@ use crate::index::{
     AppliedPatch, ConflictCommits, ConflictEntry, ConflictRecord, Index, MainEntry, PatchRecord,
     PushOutcome, ReasonJson, ResolutionJson, Trailers,
 };
+use crate::infer::Changes;
 use crate::repo::{Author, MAIN_REF, REPACK_THRESHOLD, RepoWriter, robot_ref};
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::{ItemKind, ItemRef};
@@ -26,7 +27,6 @@ use fleetkb_core::merge::{ItemMerge, MergeRules, merge_item};
 use git2::{Oid, Repository};
 use oxigraph::io::{RdfFormat, RdfParser};
 use oxigraph::model::{GraphNameRef, NamedNode, Triple};
-use crate::infer::Changes;
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::sync::{Arc, mpsc};
 use tokio::sync::oneshot;

@@ -396,7 +396,10 @@ async fn an_old_repository_opens_and_its_forged_lines_are_not_history() {
     assert_ne!(moved, forged);
     let fleet = t.fleet();
     let move_parent = fleet
-        .with_repo(|r| Ok(r.find_commit(git2::Oid::from_str(&moved).expect("oid"))?.parent_id(0)?))
+        .with_repo(|r| {
+            Ok(r.find_commit(git2::Oid::from_str(&moved).expect("oid"))?
+                .parent_id(0)?)
+        })
         .expect("the move's parent");
     assert_eq!(move_parent.to_string(), forged);
     assert_eq!(fleet.items(None), vec![item("objects/cup")]);
@@ -406,7 +409,10 @@ async fn an_old_repository_opens_and_its_forged_lines_are_not_history() {
         .await
         .json();
     assert!(
-        log[0]["message"].as_str().expect("text").contains("sharded layout"),
+        log[0]["message"]
+            .as_str()
+            .expect("text")
+            .contains("sharded layout"),
         "{log}"
     );
     assert_eq!(

@@ -83,7 +83,13 @@ fn flat_fleet(dir: &Path, items: usize) -> String {
     std::fs::create_dir_all(&data).expect("data");
     ok(
         &data,
-        &["clone", "-q", "--bare", work.to_str().expect("utf-8"), "lab.git"],
+        &[
+            "clone",
+            "-q",
+            "--bare",
+            work.to_str().expect("utf-8"),
+            "lab.git",
+        ],
     );
     let bare = data.join("lab.git");
     ok(&bare, &["update-ref", "refs/robots/r1", &seed]);
@@ -128,7 +134,10 @@ async fn a_flat_repository_is_moved_by_one_commit_and_loses_no_item() {
         "one commit on top of the old head"
     );
     let who = ok(&bare, &["log", "-1", "--format=%an <%ae>%n%s", "main"]);
-    assert!(who.starts_with("fleetkb-hub <hub@fleetkb.invalid>"), "{who}");
+    assert!(
+        who.starts_with("fleetkb-hub <hub@fleetkb.invalid>"),
+        "{who}"
+    );
     assert!(who.contains("sharded layout"), "{who}");
 
     // Every item moved, with the same bytes, and nothing else.
@@ -146,7 +155,11 @@ async fn a_flat_repository_is_moved_by_one_commit_and_loses_no_item() {
         diff.lines().all(|l| l.starts_with("R100")),
         "only renames: {diff}"
     );
-    assert!(git(&bare, &["fsck", "--full", "--no-dangling"]).status.success());
+    assert!(
+        git(&bare, &["fsck", "--full", "--no-dangling"])
+            .status
+            .success()
+    );
 
     // The hub serves, lists and queries every item.
     assert_eq!(fleet.items(None).len(), before.len());
@@ -155,13 +168,20 @@ async fn a_flat_repository_is_moved_by_one_commit_and_loses_no_item() {
         assert!(!bytes.is_empty());
     }
     let old = fleet.known_commit(&old_head).expect("old head is history");
-    let dataset = fleet.tree_at(old).expect("an old commit reads in its layout");
+    let dataset = fleet
+        .tree_at(old)
+        .expect("an old commit reads in its layout");
     assert_eq!(dataset.len(), before.len());
 
     // A robot whose base predates the move still pushes; its own commit
     // holds the item once, at its sharded path.
     let out = t
-        .push("r1", "urn:layout:1", old, vec![add("objects/i-3", "objects/i-3", "moved")])
+        .push(
+            "r1",
+            "urn:layout:1",
+            old,
+            vec![add("objects/i-3", "objects/i-3", "moved")],
+        )
         .await;
     assert!(out.conflicts.is_empty());
     let own = items_at(&bare, &out.commit);
@@ -235,7 +255,9 @@ fn killing_the_hub_during_the_move_leaves_old_or_new_never_a_mix() {
             .expect("child");
         let stdout = child.stdout.take().expect("stdout");
         let mut lines = std::io::BufReader::new(stdout).lines();
-        let ready = lines.by_ref().any(|l| l.is_ok_and(|l| l.ends_with("opening")));
+        let ready = lines
+            .by_ref()
+            .any(|l| l.is_ok_and(|l| l.ends_with("opening")));
         assert!(ready, "the child never started");
         let started = std::time::Instant::now();
         if round == 0 {
@@ -248,21 +270,35 @@ fn killing_the_hub_during_the_move_leaves_old_or_new_never_a_mix() {
         }
         let bare = dir.path().join("data/lab.git");
         let items = main_items(&bare);
-        let flat = items.values().filter(|(l, _)| *l == RepoLayout::Flat).count();
+        let flat = items
+            .values()
+            .filter(|(l, _)| *l == RepoLayout::Flat)
+            .count();
         assert!(
             flat == 0 || flat == items.len(),
             "round {round}: {flat} of {} items flat: a mix",
             items.len()
         );
-        assert_eq!(blobs(&items), before, "round {round}: items lost or changed");
+        assert_eq!(
+            blobs(&items),
+            before,
+            "round {round}: items lost or changed"
+        );
         assert!(
-            git(&bare, &["fsck", "--full", "--no-dangling"]).status.success(),
+            git(&bare, &["fsck", "--full", "--no-dangling"])
+                .status
+                .success(),
             "round {round}: fsck"
         );
-        *seen.entry(if flat == 0 { "moved" } else { "old" }).or_default() += 1;
+        *seen
+            .entry(if flat == 0 { "moved" } else { "old" })
+            .or_default() += 1;
         // Whatever the kill left, the next open finishes the move.
         let hub = open_hub(dir.path(), 64 * 1024);
-        assert_eq!(hub.fleets.get("lab").expect("lab").items(None).len(), before.len());
+        assert_eq!(
+            hub.fleets.get("lab").expect("lab").items(None).len(),
+            before.len()
+        );
         hub.shutdown();
         let items = main_items(&bare);
         assert!(items.values().all(|(l, _)| *l == RepoLayout::Sharded));

@@ -812,7 +812,12 @@ async fn incrementally_inferred_triples_are_what_a_full_pass_gives() {
         assert!(fleet.wait_inferred(std::time::Duration::from_secs(30)));
         let mut lines: Vec<String> = fleet
             .store()
-            .quads_for_pattern(None, None, None, Some(GraphNameRef::NamedNode(inferred.as_ref())))
+            .quads_for_pattern(
+                None,
+                None,
+                None,
+                Some(GraphNameRef::NamedNode(inferred.as_ref())),
+            )
             .map(|q| q.expect("store").to_string())
             .collect();
         lines.sort();
@@ -825,9 +830,8 @@ async fn incrementally_inferred_triples_are_what_a_full_pass_gives() {
     {
         let item = format!("experiences/run-{n}");
         let thing = ex(&format!("thing-{n}"));
-        let graph = oxigraph::model::GraphName::NamedNode(
-            NamedNode::new(graph_of(&item)).expect("iri"),
-        );
+        let graph =
+            oxigraph::model::GraphName::NamedNode(NamedNode::new(graph_of(&item)).expect("iri"));
         let mut changes = create(&item, &format!("run-{n}"));
         for (s, p, o) in [
             (thing.clone(), a.clone(), kb(class)),
@@ -847,7 +851,10 @@ async fn incrementally_inferred_triples_are_what_a_full_pass_gives() {
         snapshot(&fleet);
     }
     let incremental = snapshot(&fleet);
-    let artifact = format!("<http://example.org/thing-0> <{}> <https://w3id.org/fleetkb#Artifact>", fleetkb_core::vocab::rdf::TYPE);
+    let artifact = format!(
+        "<http://example.org/thing-0> <{}> <https://w3id.org/fleetkb#Artifact>",
+        fleetkb_core::vocab::rdf::TYPE
+    );
     assert!(
         incremental.iter().any(|l| l.starts_with(&artifact)),
         "{incremental:#?}"

@@ -115,8 +115,7 @@ fn rate(mut latencies: Vec<Duration>, elapsed: Duration) -> Rate {
 async fn one_size(triples: usize, plan: &Plan) -> Figures {
     let s = setup(plan.robots);
     let configs = load_fleets(&s.fleets).expect("configs");
-    let hub =
-        Arc::new(Hub::open(configs, &s.data, 1 << 20, FleetOptions::default()).expect("hub"));
+    let hub = Arc::new(Hub::open(configs, &s.data, 1 << 20, FleetOptions::default()).expect("hub"));
     let fleet = hub.fleets.get("bench").expect("fleet");
     let caller = hub.tokens().lookup("tok-r0").expect("member").clone();
     let t = Instant::now();
