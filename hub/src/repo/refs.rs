@@ -135,16 +135,27 @@ fn loose_files(git_dir: &Path) -> Result<Vec<(String, PathBuf)>, RepoError> {
 /// The refs the hub starts from: `refs/heads/main` and every
 /// `refs/robots/*` in `packed-refs`. A loose file for one of them (a git
 /// tool's) that equals the packed ref or points at one of its ancestors
-/// (it would roll the ref back) is removed, with a warning; one that points
-/// anywhere else is an error naming it, and nothing changes.
+/// (it would roll the ref back) is removed, with a warning; a loose ref
+/// `packed-refs` lacks altogether (a repository written by git tools, or
+/// by a hub from before refs were packed) is adopted: written into
+/// `packed-refs`, durably, then its file removed, since a loose file would
+/// shadow what the writer publishes there. One that points anywhere else
+/// is an error naming it, and nothing changes.
 pub fn read_refs(repo: &Repository) -> Result<BTreeMap<String, Oid>, RepoError> {
     let git_dir = repo.path();
-    let packed = read_packed(git_dir)?;
+    let mut packed = read_packed(git_dir)?;
     let mut stale = Vec::new();
+    let mut adopted = Vec::new();
     for (name, path) in loose_files(git_dir)? {
         let text = std::fs::read_to_string(&path).map_err(io_err(&path))?;
         let loose = Oid::from_str(text.trim()).ok();
         let packed_id = packed.get(&name).copied();
+        if let (Some(l), None) = (loose, packed_id) {
+            if repo.find_commit(l).is_ok() {
+                adopted.push((name, path, l));
+                continue;
+            }
+        }
         let relation = match (loose, packed_id) {
             (Some(l), Some(p)) if l == p => None,
             (Some(l), Some(p)) if repo.graph_descendant_of(p, l).unwrap_or(false) => None,
@@ -162,6 +173,16 @@ pub fn read_refs(repo: &Repository) -> Result<BTreeMap<String, Oid>, RepoError> 
             });
         }
         stale.push((name, path, loose, packed_id));
+    }
+    if !adopted.is_empty() {
+        for (name, _, id) in &adopted {
+            packed.insert(name.clone(), *id);
+        }
+        write_packed_refs(git_dir, &packed)?;
+        for (name, path, id) in adopted {
+            tracing::info!(file = %path.display(), r#ref = %name, id = %id, "a loose ref packed-refs lacked is adopted into packed-refs, where the hub keeps its refs");
+            std::fs::remove_file(&path).map_err(io_err(&path))?;
+        }
     }
     for (name, path, loose, packed_id) in stale {
         tracing::warn!(file = %path.display(), r#ref = %name, loose = ?loose, kept = ?packed_id, "a loose ref file written outside the hub would have rolled the ref back; removed it, the hub's ref stands");
