@@ -73,6 +73,12 @@ pub enum FleetError {
     ResolutionClash(Box<ResolutionClash>),
     #[error("the hub is shutting down")]
     ShuttingDown,
+    /// A queue or limit is full; the client may retry after `retry_after` s.
+    #[error("{what}; retry in {retry_after} s")]
+    Busy { what: String, retry_after: u64 },
+    /// The fleet's writer failed (see [`crate::supervisor`]).
+    #[error("the fleet's writer is down ({0}); see the hub's log")]
+    WriterDown(String),
     #[error(transparent)]
     Repo(#[from] RepoError),
     #[error("store: {0}")]
@@ -139,6 +145,8 @@ pub struct FleetOptions {
     pub max_batch: usize,
     /// Where loading the store at start reports how far it got.
     pub progress: fleetkb_core::progress::Reporter,
+    /// Most writes waiting for the writer; more are refused with 503.
+    pub queue: usize,
 }
 
 impl Default for FleetOptions {
@@ -147,6 +155,7 @@ impl Default for FleetOptions {
             clock: system_clock,
             max_batch: 256,
             progress: fleetkb_core::progress::Reporter::silent(),
+            queue: crate::supervisor::DEFAULT_QUEUE,
         }
     }
 }
@@ -167,7 +176,9 @@ pub struct Fleet {
     /// Bumped by the writer after a repack: older handles hold removed
     /// packs open, so they are dropped rather than pooled again.
     pack_generation: std::sync::atomic::AtomicU64,
-    jobs: Mutex<Option<mpsc::Sender<Job>>>,
+    jobs: Mutex<Option<mpsc::SyncSender<Job>>>,
+    /// The writer's queue bound, restarts and health.
+    pub supervisor: crate::supervisor::Supervisor,
     writer: Mutex<Option<std::thread::JoinHandle<()>>>,
     pub(crate) events: tokio::sync::broadcast::Sender<Event>,
     live: Mutex<HashMap<String, Instant>>,
@@ -243,7 +254,8 @@ impl Fleet {
         )
         .map_err(|e| FleetError::Store(format!("cannot start the inference thread: {e}")))?;
         let (events, _) = tokio::sync::broadcast::channel(1024);
-        let (tx, rx) = mpsc::channel();
+        let supervisor = crate::supervisor::Supervisor::new(options.queue);
+        let (tx, rx) = supervisor.channel();
         let fleet = Arc::new(Fleet {
             current: RwLock::new(Arc::new(config.clone())),
             config,
@@ -253,6 +265,7 @@ impl Fleet {
             readers: Mutex::new(vec![(0, repo)]),
             pack_generation: std::sync::atomic::AtomicU64::new(0),
             jobs: Mutex::new(Some(tx)),
+            supervisor,
             writer: Mutex::new(None),
             events,
             live: Mutex::new(HashMap::new()),
@@ -260,12 +273,11 @@ impl Fleet {
             clock: options.clock,
             inferencer,
         });
-        let writer_repo = repo::open(&fleet.path)?;
         let for_thread = Arc::clone(&fleet);
         let max_batch = options.max_batch.max(1);
         let handle = std::thread::Builder::new()
             .name(format!("writer-{}", fleet.config.name))
-            .spawn(move || writer::run(for_thread, writer_repo, rx, max_batch))
+            .spawn(move || crate::supervisor::supervise(for_thread, rx, max_batch))
             .map_err(|e| FleetError::Store(format!("cannot start the writer thread: {e}")))?;
         *lock(&fleet.writer) = Some(handle);
         Ok(fleet)
@@ -531,9 +543,15 @@ impl Fleet {
 
     fn send(&self, job: Job) -> Result<(), FleetError> {
         match lock(&self.jobs).as_ref() {
-            Some(tx) => tx.send(job).map_err(|_| FleetError::ShuttingDown),
+            Some(tx) => self.supervisor.send(tx, job),
             None => Err(FleetError::ShuttingDown),
         }
+    }
+
+    /// Makes the writer thread panic (tests of its supervision).
+    #[doc(hidden)]
+    pub fn crash_writer(&self) -> Result<(), FleetError> {
+        self.send(Job::Crash)
     }
 
     /// Applies a parsed patch as `caller`'s push: checks graphs, ids and
@@ -568,7 +586,7 @@ impl Fleet {
             items,
             reply,
         }))?;
-        let out = wait.await.map_err(|_| FleetError::ShuttingDown)?;
+        let out = wait.await.map_err(|_| self.supervisor.gone())?;
         self.metrics
             .observe_push(started.elapsed(), out.as_ref().ok());
         out
@@ -696,7 +714,7 @@ impl Fleet {
             message,
             reply,
         }))?;
-        wait.await.map_err(|_| FleetError::ShuttingDown)?
+        wait.await.map_err(|_| self.supervisor.gone())?
     }
 
     /// Resolves an open conflict by taking a side or an edited item.
@@ -717,7 +735,7 @@ impl Fleet {
             if_match,
             reply,
         }))?;
-        wait.await.map_err(|_| FleetError::ShuttingDown)?
+        wait.await.map_err(|_| self.supervisor.gone())?
     }
 
     /// Replaces a robot's live graph; it expires after `ttl`.

@@ -159,6 +159,8 @@ pub struct ApiError {
     pub code: &'static str,
     pub message: String,
     pub details: Vec<Value>,
+    /// Seconds for a `Retry-After` header (503 `unavailable`).
+    pub retry_after: Option<u64>,
 }
 
 impl ApiError {
@@ -169,6 +171,16 @@ impl ApiError {
             code,
             message: message.into(),
             details: Vec::new(),
+            retry_after: None,
+        }
+    }
+
+    /// `unavailable` 503 with `Retry-After`: a queue or limit of the hub is
+    /// full, or a fleet's writer is down; nothing was changed.
+    pub fn unavailable(message: impl Into<String>, retry_after: u64) -> Self {
+        ApiError {
+            retry_after: Some(retry_after),
+            ..Self::new(StatusCode::SERVICE_UNAVAILABLE, "unavailable", message)
         }
     }
 
@@ -219,7 +231,11 @@ impl ApiError {
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         let body = json!({"error": self.code, "message": self.message, "details": self.details});
-        (self.status, axum::Json(body)).into_response()
+        let mut response = (self.status, axum::Json(body)).into_response();
+        if let Some(s) = self.retry_after {
+            response.headers_mut().insert(header::RETRY_AFTER, HeaderValue::from(s));
+        }
+        response
     }
 }
 
@@ -278,6 +294,8 @@ impl From<FleetError> for ApiError {
                 })],
                 ..ApiError::new(StatusCode::CONFLICT, "conflict", text)
             },
+            FleetError::Busy { what, retry_after } => ApiError::unavailable(what, retry_after),
+            e @ FleetError::WriterDown(_) => ApiError::unavailable(e.to_string(), 5),
             e @ (FleetError::ShuttingDown | FleetError::Repo(_) | FleetError::Store(_)) => {
                 ApiError::internal(e)
             }
@@ -379,7 +397,14 @@ pub async fn read_body(headers: &HeaderMap, body: Body, limit: usize) -> ApiResu
         {
             Err(too_large())
         }
-        Err(e) => Err(ApiError::bad_request(format!("cannot read the body: {e}"))),
+        Err(e) => match crate::connections::body_timed_out(e.as_ref()) {
+            Some(t) => Err(ApiError::new(
+                StatusCode::REQUEST_TIMEOUT,
+                "request_timeout",
+                t.to_string(),
+            )),
+            None => Err(ApiError::bad_request(format!("cannot read the body: {e}"))),
+        },
     }
 }
 
@@ -454,15 +479,53 @@ async fn observe(State(hub): State<AppState>, req: Request, next: Next) -> Respo
     response
 }
 
-async fn healthz() -> &'static str {
-    "ok\n"
+/// `ok` while every fleet's writer runs; 503 naming each fleet whose
+/// writer is restarting or down (see [`crate::supervisor`]).
+async fn healthz(State(hub): State<AppState>) -> Response {
+    use crate::supervisor::WriterHealth;
+    let mut problems = Vec::new();
+    for f in hub.fleets.values() {
+        match f.supervisor.health() {
+            WriterHealth::Running => {}
+            WriterHealth::Restarting { error, failures } => problems.push(format!(
+                "fleet {}: writer restarting after {failures} failure(s): {error}",
+                f.config.name
+            )),
+            WriterHealth::Down { error } => problems.push(format!(
+                "fleet {}: writer down, writes are refused: {error}",
+                f.config.name
+            )),
+        }
+    }
+    if problems.is_empty() {
+        "ok\n".into_response()
+    } else {
+        (
+            StatusCode::SERVICE_UNAVAILABLE,
+            format!("unhealthy\n{}\n", problems.join("\n")),
+        )
+            .into_response()
+    }
 }
 
 async fn metrics(State(hub): State<AppState>, headers: HeaderMap) -> ApiResult {
-    caller(&hub, &headers)?;
+    let who = caller(&hub, &headers)?;
+    let mut text = hub.metrics.render();
+    text.push_str(&format!(
+        "# HELP fleetkb_sparql_running SPARQL evaluations running now.\n# TYPE fleetkb_sparql_running gauge\nfleetkb_sparql_running {}\n",
+        hub.sparql.running.now()
+    ));
+    if let Some(f) = hub.fleets.get(who.fleet.as_str()) {
+        let (name, s) = (&f.config.name, &f.supervisor);
+        text.push_str(&format!(
+            "# HELP fleetkb_writer_queued Writes waiting for the fleet's writer.\n# TYPE fleetkb_writer_queued gauge\nfleetkb_writer_queued{{fleet=\"{name}\"}} {}\n# HELP fleetkb_writer_restarts_total Times the fleet's writer was started again after a failure.\n# TYPE fleetkb_writer_restarts_total counter\nfleetkb_writer_restarts_total{{fleet=\"{name}\"}} {}\n",
+            s.queued(),
+            s.restarts()
+        ));
+    }
     Ok((
         [(header::CONTENT_TYPE, "text/plain; version=0.0.4")],
-        hub.metrics.render(),
+        text,
     )
         .into_response())
 }

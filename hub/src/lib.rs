@@ -10,6 +10,7 @@
 
 pub mod auth;
 pub mod config;
+pub mod connections;
 pub mod console;
 pub mod fleet;
 pub mod http;
@@ -21,4 +22,5 @@ pub mod reload;
 pub mod repo;
 pub mod server;
 pub mod sparql;
+pub mod supervisor;
 pub mod writer;

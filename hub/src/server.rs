@@ -11,7 +11,7 @@
 
 use crate::config::{ConfigError, load_fleets, uses_demo_tokens};
 use crate::fleet::{FleetError, FleetOptions};
-use crate::http::{Hub, app};
+use crate::http::Hub;
 use crate::reload::Fingerprint;
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -27,6 +27,10 @@ pub struct ServeOptions {
     pub max_body: usize,
     /// Time and size limits of SPARQL queries and updates.
     pub sparql: crate::sparql::SparqlLimits,
+    /// Connection, header and body limits ([`crate::connections`]).
+    pub connections: crate::connections::ConnLimits,
+    /// Most writes waiting for a fleet's writer ([`crate::supervisor`]).
+    pub write_queue: usize,
 }
 
 /// What `hub serve` may be given beyond [`ServeOptions`]: when the fleet
@@ -155,6 +159,7 @@ pub async fn serve_with(
     let max_body = options.max_body;
     let fleet_options = FleetOptions {
         progress: extras.progress.clone(),
+        queue: options.write_queue,
         ..FleetOptions::default()
     };
     let mut hub =
@@ -235,13 +240,17 @@ pub async fn serve_with(
         })
     };
     let stopping = hub.stopping.clone();
-    let result = axum::serve(listener, app(Arc::clone(&hub)))
-        .with_graceful_shutdown(async move {
+    let result = crate::connections::serve(
+        listener,
+        Arc::clone(&hub),
+        options.connections,
+        async move {
             stop.await;
             tracing::info!("shutting down: finishing in-flight requests");
             stopping.send_replace(true);
-        })
-        .await;
+        },
+    )
+    .await;
     sweeper.abort();
     watcher.abort();
     let closing = Arc::clone(&hub);

@@ -27,7 +27,7 @@ use git2::{Oid, Repository};
 use oxigraph::io::{RdfFormat, RdfParser};
 use oxigraph::model::NamedNode;
 use std::collections::BTreeMap;
-use std::sync::{Arc, mpsc};
+use std::sync::mpsc;
 use tokio::sync::oneshot;
 
 /// One item of a push, applied to its base in the request handler.
@@ -115,6 +115,10 @@ pub enum Job {
     Push(PushJob),
     Edit(EditJob),
     Resolve(ResolveJob),
+    /// Makes the writer thread panic, so tests can check that it is
+    /// restarted and that `/healthz` reports it meanwhile.
+    #[doc(hidden)]
+    Crash,
 }
 
 /// A change to the index, applied to the working copy at once and to the
@@ -177,16 +181,19 @@ struct Batch {
 }
 
 /// The writer thread's body: runs until every sender is gone and the queue
-/// is drained.
-pub fn run(fleet: Arc<Fleet>, repo: Repository, rx: mpsc::Receiver<Job>, max_batch: usize) {
-    let mut w = match RepoWriter::new(&repo) {
-        Ok(w) => w,
-        Err(e) => {
-            tracing::error!(fleet = %fleet.config.name, error = %e, "writer cannot start");
-            return;
-        }
-    };
+/// is drained; an error means it could not start. It is run (and, after
+/// a panic or a failed start, run again) by [`crate::supervisor`].
+pub fn run(
+    fleet: &Fleet,
+    repo: Repository,
+    rx: &mpsc::Receiver<Job>,
+    max_batch: usize,
+) -> Result<(), crate::repo::RepoError> {
+    let mut w = RepoWriter::new(&repo)?;
+    // From the published index: after a restart, whatever the failed run
+    // had not published is forgotten (it was never acknowledged).
     let mut working = fleet.index().clone();
+    fleet.supervisor.started();
     while let Ok(first) = rx.recv() {
         let mut jobs = vec![first];
         while jobs.len() < max_batch {
@@ -196,10 +203,11 @@ pub fn run(fleet: Arc<Fleet>, repo: Repository, rx: mpsc::Receiver<Job>, max_bat
             }
         }
         let mut batch = Batch::default();
+        fleet.supervisor.dequeued(jobs.len());
         let t0 = std::time::Instant::now();
         let n_jobs = jobs.len();
         for job in jobs {
-            process(&fleet, &mut w, &mut working, &mut batch, job);
+            process(fleet, &mut w, &mut working, &mut batch, job);
         }
         let t1 = std::time::Instant::now();
         let durable = if batch.updates.is_empty() {
@@ -218,8 +226,9 @@ pub fn run(fleet: Arc<Fleet>, repo: Repository, rx: mpsc::Receiver<Job>, max_bat
         tracing::debug!(fleet = %fleet.config.name, jobs = n_jobs, process_us = (t1 - t0).as_micros() as u64, flush_us = (t2 - t1).as_micros() as u64, "batch");
         match durable {
             Ok(()) => {
-                publish(&fleet, batch);
-                repack(&fleet, &mut w);
+                publish(fleet, batch);
+                fleet.supervisor.batch_done();
+                repack(fleet, &mut w);
             }
             Err(e) => {
                 tracing::error!(fleet = %fleet.config.name, error = %e, "batch could not be made durable; nothing of it was published");
@@ -242,6 +251,7 @@ pub fn run(fleet: Arc<Fleet>, repo: Repository, rx: mpsc::Receiver<Job>, max_bat
             }
         }
     }
+    Ok(())
 }
 
 /// Folds the fleet's packs when there are too many; a failure leaves the
@@ -345,6 +355,7 @@ fn process(fleet: &Fleet, w: &mut RepoWriter<'_>, ix: &mut Index, batch: &mut Ba
             finish(ix, batch, local, res.is_ok());
             batch.replies.push(Reply::Commit(reply, res));
         }
+        Job::Crash => panic!("writer fault injected by a test"),
     }
 }
 

@@ -549,6 +549,7 @@ async fn runaway_queries_and_updates_stop_at_the_time_limit_and_change_nothing()
     let hub = TestHub::new(SparqlLimits {
         query_timeout: Duration::from_millis(500),
         max_results: 100_000,
+        ..SparqlLimits::DEFAULT
     });
     hub.put_ontology("big", &many_triples(2000)).await;
     let head = hub.head();
@@ -600,6 +601,7 @@ async fn results_over_the_size_limit_are_refused_not_truncated() {
     let hub = TestHub::new(SparqlLimits {
         query_timeout: Duration::from_secs(30),
         max_results: 10,
+        ..SparqlLimits::DEFAULT
     });
     hub.put_ontology("big", &many_triples(50)).await;
     let cases: &[(&str, StatusCode)] = &[

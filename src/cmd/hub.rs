@@ -61,6 +61,35 @@ pub struct ServeArgs {
     /// Most rows or triples a SPARQL result may hold (more: 400 bad_request).
     #[arg(long, default_value_t = 100_000)]
     pub max_results: usize,
+    /// Most solutions an ORDER BY may sort, or an update's WHERE may give
+    /// (more: 400 bad_request); both are held in memory whole.
+    #[arg(long, default_value_t = 1_000_000)]
+    pub max_sorted: usize,
+    /// Most connections served at once; when all are taken the longest-idle
+    /// one is closed, and when none is idle /healthz still answers and other
+    /// requests get 503 unavailable. Keep it below `ulimit -n`.
+    #[arg(long, default_value_t = 512)]
+    pub max_connections: usize,
+    /// Longest wait, in seconds, for a request's headers (then the
+    /// connection is closed).
+    #[arg(long, default_value_t = 10)]
+    pub header_timeout: u64,
+    /// Seconds a connection may sit with no request in flight before it is
+    /// closed.
+    #[arg(long, default_value_t = 60)]
+    pub idle_timeout: u64,
+    /// Longest gap, in seconds, between a request body's bytes (then 408
+    /// request_timeout); also the grace period before --min-body-rate applies.
+    #[arg(long, default_value_t = 10)]
+    pub body_timeout: u64,
+    /// Slowest average rate, in bytes per second, a request body may arrive at
+    /// after --body-timeout seconds (then 408 request_timeout).
+    #[arg(long, default_value_t = 1024)]
+    pub min_body_rate: u64,
+    /// Most writes (pushes, edits, resolutions) waiting for a fleet's writer;
+    /// more are refused with 503 unavailable and Retry-After.
+    #[arg(long, default_value_t = 1024)]
+    pub write_queue: usize,
     /// How often, in seconds, to check the fleets folder for changed files
     /// and reload them; 0: only on SIGHUP.
     #[arg(long, default_value_t = 2)]
@@ -98,7 +127,16 @@ pub fn run(command: HubCommand) -> ExitCode {
                 sparql: fleetkb_hub::sparql::SparqlLimits {
                     query_timeout: std::time::Duration::from_secs(args.query_timeout),
                     max_results: args.max_results,
+                    max_sorted: args.max_sorted,
                 },
+                connections: fleetkb_hub::connections::ConnLimits {
+                    max_connections: args.max_connections,
+                    header_timeout: std::time::Duration::from_secs(args.header_timeout),
+                    idle_timeout: std::time::Duration::from_secs(args.idle_timeout),
+                    body_timeout: std::time::Duration::from_secs(args.body_timeout),
+                    min_body_rate: args.min_body_rate,
+                },
+                write_queue: args.write_queue,
             };
             let ready = |addr| {
                 let mut out = std::io::stdout();

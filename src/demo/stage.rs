@@ -236,6 +236,8 @@ impl EmbeddedHub {
             fleets,
             max_body: 16 * 1024 * 1024,
             sparql: fleetkb_hub::sparql::SparqlLimits::default(),
+            connections: fleetkb_hub::connections::ConnLimits::DEFAULT,
+            write_queue: fleetkb_hub::supervisor::DEFAULT_QUEUE,
         };
         let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
         let (ready_tx, ready_rx) = mpsc::channel::<SocketAddr>();

@@ -46,6 +46,8 @@ impl Hub {
             fleets,
             max_body: 16 * 1024 * 1024,
             sparql: SparqlLimits::default(),
+            connections: fleetkb_hub::connections::ConnLimits::DEFAULT,
+            write_queue: fleetkb_hub::supervisor::DEFAULT_QUEUE,
         };
         let (ready_tx, ready_rx) = std::sync::mpsc::channel();
         let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();

@@ -23,6 +23,7 @@
 //! `details: [{"max_results": N}]`, never silently truncated.
 
 pub mod gsp;
+pub mod guard;
 pub mod protocol;
 pub mod query;
 pub mod reasoning;
@@ -41,13 +42,18 @@ pub struct SparqlLimits {
     pub query_timeout: Duration,
     /// Most solutions (SELECT) or triples (CONSTRUCT, DESCRIBE) a result may hold.
     pub max_results: usize,
+    /// Most solutions an `ORDER BY` may sort, or an update's `WHERE` may
+    /// give (both are held in memory whole); see [`guard`].
+    pub max_sorted: usize,
 }
 
 impl SparqlLimits {
-    /// The documented defaults: 30 seconds, 100,000 results.
+    /// The documented defaults: 30 seconds, 100,000 results, 1,000,000
+    /// solutions sorted.
     pub const DEFAULT: SparqlLimits = SparqlLimits {
         query_timeout: Duration::from_secs(30),
         max_results: 100_000,
+        max_sorted: 1_000_000,
     };
 }
 
@@ -63,6 +69,8 @@ impl Default for SparqlLimits {
 pub struct SparqlState {
     pub limits: SparqlLimits,
     pub(crate) snapshots: snapshot::SnapshotCache,
+    /// Evaluations running now (queries and updates' `WHERE`s).
+    pub running: guard::Running,
 }
 
 impl SparqlState {

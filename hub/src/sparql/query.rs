@@ -5,7 +5,7 @@
 //! response starts, so that an over-limit result or a timeout is a proper
 //! JSON error with its status, never a truncated 200.
 
-use super::SparqlLimits;
+use super::{SparqlLimits, guard};
 use super::protocol::{self, Deadline, Params};
 use crate::http::{ApiError, AppState, Need, authorize};
 use axum::body::Body;
@@ -16,7 +16,8 @@ use fleetkb_core::ids::commit_of_iri;
 use oxigraph::io::{RdfFormat, RdfSerializer};
 use oxigraph::model::{GraphName, NamedNode, NamedOrBlankNode};
 use oxigraph::sparql::results::{QueryResultsFormat, QueryResultsSerializer};
-use oxigraph::sparql::{QueryEvaluationError, QueryResults, SparqlEvaluator};
+use oxigraph::sparql::{QueryEvaluationError, QueryResults};
+use spargebra::SparqlParser;
 use oxigraph::store::Store;
 use std::time::Instant;
 
@@ -142,18 +143,16 @@ async fn answer(
     };
     let limits = hub.sparql.limits;
     let deadline = Deadline::for_request(&request.params, limits.query_timeout)?;
-    let mut evaluator = SparqlEvaluator::new()
-        .with_cancellation_token(deadline.token.clone())
+    let mut parser = SparqlParser::new()
         .with_base_iri(f.config.graph_base.as_str())
         .map_err(ApiError::internal)?;
     for (prefix, ns) in fleetkb_core::vocab::PREDECLARED_PREFIXES {
-        evaluator = evaluator
-            .with_prefix(prefix, ns)
-            .map_err(ApiError::internal)?;
+        parser = parser.with_prefix(prefix, ns).map_err(ApiError::internal)?;
     }
-    let mut prepared = evaluator
+    let query = parser
         .parse_query(&request.query)
         .map_err(|e| protocol::syntax_error(&e))?;
+    let mut prepared = guard::evaluator(&deadline, &limits).for_query(guard::guard_query(query));
     let defaults = request
         .default_graphs
         .iter()
@@ -178,20 +177,23 @@ async fn answer(
     let (results_mime, results_format) = protocol::results_format(&headers, &formats);
     let (_, graph_format) = protocol::graph_format(&headers, &formats);
     let (body, mime) = protocol::run_limited(&deadline, move || {
+        let running = &work_hub.sparql.running;
         let store = match commit {
-            Some(c) => work_hub.sparql.snapshots.store_at(&f, c)?,
+            Some(c) => work_hub.sparql.snapshots.store_at(&f, c, &work_deadline)?,
             // The live store's inferred graph is kept by the fleet's
             // inferencer (crate::infer) and may lag main by one pass.
             None => f.store().clone(),
         };
-        evaluate(
-            &store,
-            prepared,
-            limits,
-            &work_deadline,
-            (results_mime, results_format),
-            graph_format,
-        )
+        guard::run(running, &work_deadline, || {
+            evaluate(
+                &store,
+                prepared,
+                limits,
+                &work_deadline,
+                (results_mime, results_format),
+                graph_format,
+            )
+        })
     })
     .await?;
     hub.metrics.observe_query(started.elapsed());

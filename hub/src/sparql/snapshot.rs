@@ -4,54 +4,156 @@
 //!
 //! A commit's content never changes, so a cached store is never stale;
 //! it holds no live graphs, which are not versioned.
+//!
+//! The one thing to know before changing it: a cold build costs a full
+//! store and a reasoning pass, so it is bounded three ways. Requests for
+//! the same commit share one build (single flight: later ones wait for
+//! it, within their own deadline); at most [`MAX_BUILDS`] different
+//! commits are built at once, and a request for another one is answered
+//! `unavailable` 503 with `Retry-After` at once; a build that outlives its
+//! request's deadline still finishes and is cached, so the retry is warm.
 
+use super::protocol::Deadline;
 use super::reasoning;
 use crate::fleet::{Fleet, FleetError};
+use crate::http::ApiError;
 use git2::Oid;
 use oxigraph::model::{GraphName, NamedNode, Quad};
 use oxigraph::store::Store;
-use std::collections::VecDeque;
-use std::sync::Mutex;
+use std::collections::{HashMap, VecDeque};
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::Instant;
 
 /// How many past-commit stores are kept.
 pub const CACHED: usize = 4;
 
-/// Recently used stores of past commits, most recent last.
+/// How many past-commit stores may be built at once.
+pub const MAX_BUILDS: usize = 2;
+
+/// Seconds a client is told to wait when [`MAX_BUILDS`] are running.
+pub const RETRY_AFTER_SECONDS: u64 = 2;
+
+type Key = (String, Oid);
+
+/// One build in flight, which requests for the same commit wait on.
+#[derive(Default)]
+struct Flight {
+    done: Mutex<Option<Result<Store, String>>>,
+    ready: Condvar,
+}
+
+#[derive(Default)]
+struct Inner {
+    /// Recently used stores, most recent last.
+    entries: VecDeque<(Key, Store)>,
+    building: HashMap<Key, Arc<Flight>>,
+}
+
+/// Recently used stores of past commits and the builds in flight.
 #[derive(Default)]
 pub struct SnapshotCache {
-    entries: Mutex<VecDeque<(String, Oid, Store)>>,
+    inner: Mutex<Inner>,
 }
 
 impl std::fmt::Debug for SnapshotCache {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let n = self.entries.lock().map(|e| e.len()).unwrap_or(0);
-        f.debug_struct("SnapshotCache").field("stores", &n).finish()
+        let inner = self.lock();
+        f.debug_struct("SnapshotCache")
+            .field("stores", &inner.entries.len())
+            .field("building", &inner.building.len())
+            .finish()
     }
 }
 
+enum Role {
+    Cached(Store),
+    Wait(Arc<Flight>),
+    Build(Arc<Flight>),
+}
+
 impl SnapshotCache {
-    /// The store of `fleet` at `commit`, built on first use.
-    pub fn store_at(&self, fleet: &Fleet, commit: Oid) -> Result<Store, FleetError> {
-        let name = fleet.config.name.to_string();
-        {
-            let mut entries = self.entries.lock().unwrap_or_else(|e| e.into_inner());
-            if let Some(pos) = entries
-                .iter()
-                .position(|(f, c, _)| *f == name && *c == commit)
-            {
-                let entry = entries.remove(pos).expect("the position was just found");
-                let store = entry.2.clone();
-                entries.push_back(entry);
-                return Ok(store);
+    fn lock(&self) -> std::sync::MutexGuard<'_, Inner> {
+        self.inner.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// How many builds run now.
+    pub fn building(&self) -> usize {
+        self.lock().building.len()
+    }
+
+    /// The store of `fleet` at `commit`, built on first use, within the
+    /// request's deadline.
+    pub fn store_at(
+        &self,
+        fleet: &Fleet,
+        commit: Oid,
+        deadline: &Deadline,
+    ) -> Result<Store, ApiError> {
+        let key = (fleet.config.name.to_string(), commit);
+        let role = {
+            let mut inner = self.lock();
+            if let Some(pos) = inner.entries.iter().position(|(k, _)| *k == key) {
+                let entry = inner.entries.remove(pos).expect("the position was just found");
+                let store = entry.1.clone();
+                inner.entries.push_back(entry);
+                Role::Cached(store)
+            } else if let Some(flight) = inner.building.get(&key) {
+                Role::Wait(Arc::clone(flight))
+            } else if inner.building.len() >= MAX_BUILDS {
+                return Err(ApiError::unavailable(
+                    format!(
+                        "{MAX_BUILDS} stores of past commits are being built; query commit {commit} again shortly"
+                    ),
+                    RETRY_AFTER_SECONDS,
+                ));
+            } else {
+                let flight = Arc::new(Flight::default());
+                inner.building.insert(key.clone(), Arc::clone(&flight));
+                Role::Build(flight)
+            }
+        };
+        match role {
+            Role::Cached(store) => Ok(store),
+            Role::Wait(flight) => wait(&flight, deadline),
+            Role::Build(flight) => {
+                // A panic must not keep the slot taken for good.
+                let built = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    build(fleet, commit).map_err(|e| e.to_string())
+                }))
+                .unwrap_or_else(|_| Err("building the store panicked".to_owned()));
+                let mut inner = self.lock();
+                inner.building.remove(&key);
+                if let Ok(store) = &built {
+                    inner.entries.push_back((key, store.clone()));
+                    while inner.entries.len() > CACHED {
+                        inner.entries.pop_front();
+                    }
+                }
+                drop(inner);
+                *flight.done.lock().unwrap_or_else(|e| e.into_inner()) = Some(built.clone());
+                flight.ready.notify_all();
+                built.map_err(|e| ApiError::from(FleetError::Store(e)))
             }
         }
-        let store = build(fleet, commit)?;
-        let mut entries = self.entries.lock().unwrap_or_else(|e| e.into_inner());
-        entries.push_back((name, commit, store.clone()));
-        while entries.len() > CACHED {
-            entries.pop_front();
+    }
+}
+
+/// Waits for another request's build of the same commit.
+fn wait(flight: &Flight, deadline: &Deadline) -> Result<Store, ApiError> {
+    let mut done = flight.done.lock().unwrap_or_else(|e| e.into_inner());
+    loop {
+        if let Some(result) = done.as_ref() {
+            return result
+                .clone()
+                .map_err(|e| ApiError::from(FleetError::Store(e)));
         }
-        Ok(store)
+        deadline.check()?;
+        let left = deadline.at.saturating_duration_since(Instant::now());
+        done = flight
+            .ready
+            .wait_timeout(done, left)
+            .unwrap_or_else(|e| e.into_inner())
+            .0;
     }
 }
 

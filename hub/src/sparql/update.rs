@@ -14,6 +14,7 @@
 //! `CLEAR`/`DROP ALL` and `NAMED` mean every item graph (never the inferred
 //! or live graphs).
 
+use super::SparqlLimits;
 use super::protocol::{self, Deadline, Params};
 use crate::fleet::{Fleet, FleetError};
 use crate::http::{ApiError, AppState, Need, authorize};
@@ -27,8 +28,8 @@ use fleetkb_core::ids::{GraphBase, ItemRef};
 use oxigraph::model::{
     BlankNode, GraphName, GraphNameRef, Literal, NamedNode, NamedOrBlankNode, Quad, Term, Triple,
 };
-use oxigraph::sparql::{QueryDataset, QueryResults, QuerySolution, SparqlEvaluator, Variable};
-use oxigraph::store::{Store, Transaction};
+use oxigraph::sparql::{QueryDataset, QueryResults, QuerySolution, Variable};
+use oxigraph::store::Store;
 use serde_json::json;
 use spargebra::algebra::GraphTarget;
 use spargebra::term::{
@@ -36,7 +37,7 @@ use spargebra::term::{
     QuadPattern, TermPattern,
 };
 use spargebra::{GraphUpdateOperation, SparqlParser, Update};
-use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::collections::{BTreeMap, HashMap, HashSet};
 
 /// How many times an update re-runs when another commit changed one of its
 /// items between evaluation and commit.
@@ -114,8 +115,18 @@ pub async fn update_post(
     for attempt in 1..=ATTEMPTS {
         let (work_f, work_update, work_using, work_deadline) =
             (f.clone(), update.clone(), using.clone(), deadline.clone());
+        let work_hub = hub.clone();
         let plan = protocol::run_limited(&deadline, move || {
-            plan(&work_f, &work_update, work_using.as_ref(), &work_deadline)
+            let running = &work_hub.sparql.running;
+            super::guard::run(running, &work_deadline, || {
+                plan(
+                &work_f,
+                &work_update,
+                work_using.as_ref(),
+                    &limits,
+                    &work_deadline,
+                )
+            })
         })
         .await?;
         let names: Vec<String> = plan.items.iter().map(|(i, _)| i.to_string()).collect();
@@ -263,38 +274,193 @@ fn store_err(e: impl std::fmt::Display) -> ApiError {
     ApiError::internal(format!("store: {e}"))
 }
 
-fn has_quads(tx: &Transaction<'_>, graph: &NamedNode) -> bool {
-    tx.quads_for_pattern(None, None, None, Some(graph.as_ref().into()))
+fn store_has_quads(store: &Store, graph: &NamedNode) -> bool {
+    store
+        .quads_for_pattern(None, None, None, Some(graph.as_ref().into()))
         .next()
         .is_some()
 }
 
-fn item_graphs(tx: &Transaction<'_>, base: &GraphBase) -> Result<Vec<NamedNode>, ApiError> {
-    let mut out = Vec::new();
-    for g in tx.named_graphs() {
-        if let NamedOrBlankNode::NamedNode(n) = g.map_err(store_err)?
-            && base.item_of_graph(n.as_str()).is_ok()
-            && has_quads(tx, &n)
-        {
-            out.push(n);
-        }
-    }
-    Ok(out)
+/// One graph the update touched: its content now, and as first read.
+struct Touched {
+    now: HashSet<Triple>,
+    read: Vec<Triple>,
 }
 
-/// Evaluates `update` on a throw-away transaction of the fleet's store and
+/// The update's view of the fleet: the live store, read without any lock
+/// (every read is a snapshot), plus the graphs the update changed so far.
+/// Pushes keep committing meanwhile: the store's one write transaction is
+/// never taken here. A `WHERE` that follows a change is evaluated on a
+/// private copy (the fork) made then, since it must see that change.
+struct Working<'a> {
+    store: &'a Store,
+    base: &'a GraphBase,
+    graphs: BTreeMap<String, (NamedNode, Touched)>,
+    /// Main's blob of each touched item, read before its content.
+    heads: BTreeMap<ItemRef, Option<git2::Oid>>,
+    fleet: &'a Fleet,
+    changed: bool,
+    fork: Option<Store>,
+}
+
+impl<'a> Working<'a> {
+    fn new(fleet: &'a Fleet) -> Self {
+        Working {
+            store: fleet.store(),
+            base: &fleet.config.graph_base,
+            graphs: BTreeMap::new(),
+            heads: BTreeMap::new(),
+            fleet,
+            changed: false,
+            fork: None,
+        }
+    }
+
+    /// The touched graph, read on first use. The index is read before the
+    /// store (which the writer publishes first), so the `If-Match` taken
+    /// here is never newer than the content read: a commit in between
+    /// makes the update re-run rather than be overwritten.
+    fn touch(&mut self, graph: &NamedNode) -> Result<&mut HashSet<Triple>, ApiError> {
+        if !self.graphs.contains_key(graph.as_str()) {
+            let item = item_of(self.base, graph)?;
+            let head = self.fleet.index().item_at_head(&item);
+            self.heads.insert(item, head);
+            let read = graph_triples(self.store, graph)?;
+            let now = read.iter().cloned().collect();
+            self.graphs.insert(
+                graph.as_str().to_owned(),
+                (graph.clone(), Touched { now, read }),
+            );
+        }
+        Ok(&mut self
+            .graphs
+            .get_mut(graph.as_str())
+            .expect("inserted above")
+            .1
+            .now)
+    }
+
+    fn has_quads(&self, graph: &NamedNode) -> bool {
+        match self.graphs.get(graph.as_str()) {
+            Some((_, t)) => !t.now.is_empty(),
+            None => store_has_quads(self.store, graph),
+        }
+    }
+
+    /// Every non-empty item graph.
+    fn item_graphs(&self) -> Result<Vec<NamedNode>, ApiError> {
+        let mut out = Vec::new();
+        for g in self.store.named_graphs() {
+            if let NamedOrBlankNode::NamedNode(n) = g.map_err(store_err)?
+                && self.base.item_of_graph(n.as_str()).is_ok()
+                && !self.graphs.contains_key(n.as_str())
+                && store_has_quads(self.store, &n)
+            {
+                out.push(n);
+            }
+        }
+        for (g, t) in self.graphs.values() {
+            if !t.now.is_empty() {
+                out.push(g.clone());
+            }
+        }
+        Ok(out)
+    }
+
+    fn insert(&mut self, q: &Quad) -> Result<(), ApiError> {
+        let GraphName::NamedNode(g) = &q.graph_name else {
+            return Err(default_graph_refused("INSERT"));
+        };
+        let t = Triple::new(q.subject.clone(), q.predicate.clone(), q.object.clone());
+        self.touch(g)?.insert(t);
+        self.changed = true;
+        if let Some(fork) = &self.fork {
+            fork.insert(q).map_err(store_err)?;
+        }
+        Ok(())
+    }
+
+    fn remove(&mut self, q: &Quad) -> Result<(), ApiError> {
+        let GraphName::NamedNode(g) = &q.graph_name else {
+            return Err(default_graph_refused("DELETE"));
+        };
+        let t = Triple::new(q.subject.clone(), q.predicate.clone(), q.object.clone());
+        self.touch(g)?.remove(&t);
+        self.changed = true;
+        if let Some(fork) = &self.fork {
+            fork.remove(q).map_err(store_err)?;
+        }
+        Ok(())
+    }
+
+    fn clear(&mut self, g: &NamedNode) -> Result<(), ApiError> {
+        self.touch(g)?.clear();
+        self.changed = true;
+        if let Some(fork) = &self.fork {
+            fork.clear_graph(g.as_ref()).map_err(store_err)?;
+        }
+        Ok(())
+    }
+
+    /// Evaluates a `WHERE`: on the live store while nothing changed yet,
+    /// else on the fork.
+    fn solutions(
+        &mut self,
+        pattern: &spargebra::algebra::GraphPattern,
+        update: &Update,
+        spec: QueryDataset,
+        limits: &SparqlLimits,
+        deadline: &Deadline,
+    ) -> Result<Vec<QuerySolution>, ApiError> {
+        if self.changed && self.fork.is_none() {
+            self.fork = Some(self.make_fork(deadline)?);
+        }
+        let store = self.fork.as_ref().unwrap_or(self.store);
+        solutions(store, pattern, update, spec, limits, deadline)
+    }
+
+    /// A private store with the live store's quads and the changes so far;
+    /// costs a copy of the store, paid only by updates whose `WHERE`
+    /// follows a change in the same request.
+    fn make_fork(&self, deadline: &Deadline) -> Result<Store, ApiError> {
+        let fork = Store::new().map_err(store_err)?;
+        let mut loader = fork.bulk_loader();
+        let mut batch = Vec::with_capacity(4096);
+        for q in self.store.iter() {
+            let q = q.map_err(store_err)?;
+            if let GraphName::NamedNode(g) = &q.graph_name
+                && self.graphs.contains_key(g.as_str())
+            {
+                continue;
+            }
+            batch.push(q);
+            if batch.len() == 4096 {
+                deadline.check()?;
+                loader
+                    .load_quads(std::mem::take(&mut batch))
+                    .map_err(store_err)?;
+            }
+        }
+        for (g, t) in self.graphs.values() {
+            batch.extend(t.now.iter().map(|t| t.clone().in_graph(g.clone())));
+        }
+        loader.load_quads(batch).map_err(store_err)?;
+        loader.commit().map_err(store_err)?;
+        Ok(fork)
+    }
+}
+
+/// Evaluates `update` against the fleet's store (never locking it) and
 /// returns the changed items.
 pub fn plan(
     fleet: &Fleet,
     update: &Update,
     using: Option<&QueryDataset>,
+    limits: &SparqlLimits,
     deadline: &Deadline,
 ) -> Result<Plan, ApiError> {
     let base = &fleet.config.graph_base;
-    let store = fleet.store();
-    // Never committed: dropping it rolls every change back.
-    let mut tx = store.start_transaction().map_err(store_err)?;
-    let mut touched: BTreeSet<NamedNode> = BTreeSet::new();
+    let mut w = Working::new(fleet);
     for op in &update.operations {
         deadline.check()?;
         match op {
@@ -310,13 +476,7 @@ pub fn plan(
                         Term::BlankNode(b) => fresh(b, &mut bnodes).into(),
                         o => o.clone(),
                     };
-                    tx.insert(&Quad::new(
-                        subject,
-                        q.predicate.clone(),
-                        object,
-                        graph.clone(),
-                    ));
-                    touched.insert(graph);
+                    w.insert(&Quad::new(subject, q.predicate.clone(), object, graph))?;
                 }
             }
             GraphUpdateOperation::DeleteData { data } => {
@@ -325,13 +485,12 @@ pub fn plan(
                     let Some(object) = ground_term(&q.object) else {
                         continue;
                     };
-                    tx.remove(&Quad::new(
+                    w.remove(&Quad::new(
                         q.subject.clone(),
                         q.predicate.clone(),
                         object,
-                        graph.clone(),
-                    ));
-                    touched.insert(graph);
+                        graph,
+                    ))?;
                 }
             }
             GraphUpdateOperation::DeleteInsert {
@@ -349,7 +508,7 @@ pub fn plan(
                         spec
                     }
                 };
-                let solutions = solutions(&tx, pattern, update, spec, deadline)?;
+                let solutions = w.solutions(pattern, update, spec, limits, deadline)?;
                 let mut removals = Vec::new();
                 let mut additions = Vec::new();
                 for solution in &solutions {
@@ -369,16 +528,15 @@ pub fn plan(
                     match &q.graph_name {
                         GraphName::NamedNode(g) => {
                             item_of(base, g)?;
-                            touched.insert(g.clone());
                         }
                         _ => return Err(default_graph_refused("DELETE/INSERT")),
                     }
                 }
                 for q in &removals {
-                    tx.remove(q);
+                    w.remove(q)?;
                 }
                 for q in &additions {
-                    tx.insert(q);
+                    w.insert(q)?;
                 }
             }
             GraphUpdateOperation::Clear { graph, silent }
@@ -386,7 +544,7 @@ pub fn plan(
                 let graphs = match graph {
                     GraphTarget::NamedNode(g) => {
                         item_of(base, g)?;
-                        if !has_quads(&tx, g) {
+                        if !w.has_quads(g) {
                             if *silent {
                                 continue;
                             }
@@ -399,16 +557,15 @@ pub fn plan(
                     GraphTarget::DefaultGraph => {
                         return Err(default_graph_refused("CLEAR/DROP DEFAULT"));
                     }
-                    GraphTarget::NamedGraphs | GraphTarget::AllGraphs => item_graphs(&tx, base)?,
+                    GraphTarget::NamedGraphs | GraphTarget::AllGraphs => w.item_graphs()?,
                 };
                 for g in graphs {
-                    tx.clear_graph(g.as_ref()).map_err(store_err)?;
-                    touched.insert(g);
+                    w.clear(&g)?;
                 }
             }
             GraphUpdateOperation::Create { graph, silent } => {
                 item_of(base, graph)?;
-                if has_quads(&tx, graph) && !silent {
+                if w.has_quads(graph) && !silent {
                     return Err(ApiError::bad_request(format!(
                         "graph <{graph}> already exists (use SILENT to ignore)"
                     )));
@@ -426,30 +583,18 @@ pub fn plan(
     let genid = base.genid_prefix();
     let mut items = Vec::new();
     let mut expect = Vec::new();
-    let heads: BTreeMap<ItemRef, Option<git2::Oid>> = {
-        let ix = fleet.index();
-        touched
-            .iter()
-            .filter_map(|g| base.item_of_graph(g.as_str()).ok())
-            .map(|i| {
-                let b = ix.item_at_head(&i);
-                (i, b)
-            })
-            .collect()
-    };
-    for graph in &touched {
-        let item = item_of(base, graph)?;
-        let new = CanonicalGraph::from_triples(graph_triples_tx(&tx, graph)?, &genid);
-        let old = CanonicalGraph::from_triples(graph_triples(store, graph)?, &genid);
+    for (graph, touched) in w.graphs.into_values() {
+        let item = item_of(base, &graph)?;
+        let new = CanonicalGraph::from_triples(touched.now, &genid);
+        let old = CanonicalGraph::from_triples(touched.read, &genid);
         if new.lines() == old.lines() {
             continue;
         }
-        if let Some(Some(blob)) = heads.get(&item) {
+        if let Some(Some(blob)) = w.heads.get(&item) {
             expect.push((item.clone(), Expect::Blob(*blob)));
         }
         items.push((item, (!new.is_empty()).then_some(new)));
     }
-    drop(tx);
     Ok(Plan { items, expect })
 }
 
@@ -465,15 +610,6 @@ fn data_graph(
         }
         spargebra::term::GraphName::DefaultGraph => Err(default_graph_refused(what)),
     }
-}
-
-fn graph_triples_tx(tx: &Transaction<'_>, graph: &NamedNode) -> Result<Vec<Triple>, ApiError> {
-    tx.quads_for_pattern(None, None, None, Some(graph.as_ref().into()))
-        .map(|q| {
-            q.map(|q| Triple::new(q.subject, q.predicate, q.object))
-                .map_err(store_err)
-        })
-        .collect()
 }
 
 fn graph_triples(store: &Store, graph: &NamedNode) -> Result<Vec<Triple>, ApiError> {
@@ -495,12 +631,14 @@ fn fresh(b: &BlankNode, map: &mut HashMap<BlankNode, BlankNode>) -> BlankNode {
     map.entry(b.clone()).or_default().clone()
 }
 
-/// Evaluates an update's `WHERE` on the transaction.
+/// Evaluates an update's `WHERE` on `store`, within the time limit and
+/// the solution limit of [`super::guard`].
 fn solutions(
-    tx: &Transaction<'_>,
+    store: &Store,
     pattern: &spargebra::algebra::GraphPattern,
     update: &Update,
     spec: QueryDataset,
+    limits: &SparqlLimits,
     deadline: &Deadline,
 ) -> Result<Vec<QuerySolution>, ApiError> {
     let query = spargebra::Query::Select {
@@ -508,11 +646,10 @@ fn solutions(
         pattern: pattern.clone(),
         base_iri: update.base_iri.clone(),
     };
-    let mut prepared = SparqlEvaluator::new()
-        .with_cancellation_token(deadline.token.clone())
-        .for_query(query);
+    let mut prepared = super::guard::evaluator(deadline, limits)
+        .for_query(super::guard::guard_query(query));
     *prepared.dataset_mut() = spec;
-    let results = prepared.on_transaction(tx).execute().map_err(|e| match e {
+    let results = prepared.on_store(store).execute().map_err(|e| match e {
         oxigraph::sparql::QueryEvaluationError::Cancelled => deadline.error(),
         other => ApiError::bad_request(format!("the update's WHERE cannot be evaluated: {other}")),
     })?;
@@ -523,6 +660,15 @@ fn solutions(
     for (n, s) in iter.enumerate() {
         if n % 1024 == 0 {
             deadline.check()?;
+        }
+        if n >= limits.max_sorted {
+            return Err(ApiError {
+                details: vec![json!({"max_sorted": limits.max_sorted})],
+                ..ApiError::bad_request(format!(
+                    "the update's WHERE gives more than the hub's limit of {} solutions; narrow it or split the update",
+                    limits.max_sorted
+                ))
+            });
         }
         out.push(s.map_err(|e| match e {
             oxigraph::sparql::QueryEvaluationError::Cancelled => deadline.error(),
