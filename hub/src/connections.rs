@@ -216,10 +216,7 @@ impl AsyncWrite for Tracked {
         Pin::new(&mut self.inner).poll_flush(cx)
     }
 
-    fn poll_shutdown(
-        mut self: Pin<&mut Self>,
-        cx: &mut Context<'_>,
-    ) -> Poll<std::io::Result<()>> {
+    fn poll_shutdown(mut self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<std::io::Result<()>> {
         Pin::new(&mut self.inner).poll_shutdown(cx)
     }
 }
@@ -335,11 +332,7 @@ impl Drop for InFlight {
 }
 
 /// The stand-in's answer: `/healthz` as usual, else 503.
-async fn overflow_answer(
-    hub: AppState,
-    req: Request<Body>,
-    limits: ConnLimits,
-) -> Response<Body> {
+async fn overflow_answer(hub: AppState, req: Request<Body>, limits: ConnLimits) -> Response<Body> {
     if req.uri().path() == "/healthz" {
         let router = app(hub);
         match router.oneshot(req).await {
@@ -453,7 +446,8 @@ pub async fn serve(
                     tokio::pin!(served);
                     let mut closing = false;
                     loop {
-                        let idle_check = tokio::time::sleep(limits.idle_timeout.min(Duration::from_secs(1)));
+                        let idle_check =
+                            tokio::time::sleep(limits.idle_timeout.min(Duration::from_secs(1)));
                         tokio::select! {
                             _ = served.as_mut() => break,
                             () = conn.close.notified(), if !closing => {

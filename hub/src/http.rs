@@ -233,7 +233,9 @@ impl IntoResponse for ApiError {
         let body = json!({"error": self.code, "message": self.message, "details": self.details});
         let mut response = (self.status, axum::Json(body)).into_response();
         if let Some(s) = self.retry_after {
-            response.headers_mut().insert(header::RETRY_AFTER, HeaderValue::from(s));
+            response
+                .headers_mut()
+                .insert(header::RETRY_AFTER, HeaderValue::from(s));
         }
         response
     }
@@ -523,11 +525,7 @@ async fn metrics(State(hub): State<AppState>, headers: HeaderMap) -> ApiResult {
             s.restarts()
         ));
     }
-    Ok((
-        [(header::CONTENT_TYPE, "text/plain; version=0.0.4")],
-        text,
-    )
-        .into_response())
+    Ok(([(header::CONTENT_TYPE, "text/plain; version=0.0.4")], text).into_response())
 }
 
 async fn list_fleets(State(hub): State<AppState>, headers: HeaderMap) -> ApiResult {

@@ -1,17 +1,20 @@
 //! Stops a runaway evaluation where oxigraph's cancellation token cannot:
-//! inside an `ORDER BY`.
+//! inside an `ORDER BY`, a `GROUP BY` (aggregates) or a `DISTINCT`.
 //!
 //! Oxigraph checks its token at every quad it reads, but an `ORDER BY`
-//! first collects its whole input (errors included) and then sorts it, so
-//! a sort over a join ran on, and grew, long after the token fired
-//! (oxigraph/oxigraph#1871). This module rewrites a query so that every
-//! solution entering an `ORDER BY` passes through a guard function
-//! ([`GUARD`]) first. The guard counts them against
+//! or a `GROUP BY` first collects its whole input (errors included) and
+//! then sorts or groups it, so a sort over a join ran on, and grew, long
+//! after the token fired (oxigraph/oxigraph#1871). This module rewrites a
+//! query so that every solution entering an `ORDER BY` passes through a
+//! guard function ([`GUARD`]) first, which counts them against
 //! [`SparqlLimits::max_sorted`](super::SparqlLimits) and checks the
-//! deadline; when either is spent it unwinds the evaluation thread with a
-//! private payload, which [`run`] catches and turns into the request's
-//! answer. The sort therefore never holds more than `max_sorted`
-//! solutions and stops within one solution of the deadline.
+//! deadline, and every solution entering a `GROUP BY` or `DISTINCT`
+//! through [`ALIVE`], which checks the deadline only (their memory is
+//! their groups and distinct rows, bounded by the result limit). When one
+//! is spent the guard unwinds the evaluation thread with a private
+//! payload, which [`run`] catches and turns into the request's answer.
+//! The sort therefore never holds more than `max_sorted` solutions, and
+//! every evaluation stops within one solution of its deadline.
 //!
 //! The one thing to know before changing it: the unwind passes only
 //! through oxigraph's evaluator, which holds no lock and no shared state
@@ -35,6 +38,9 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 /// only ever answers true).
 pub const GUARD: &str = "urn:fleetkb:guard";
 
+/// The deadline-only guard's IRI.
+pub const ALIVE: &str = "urn:fleetkb:alive";
+
 /// Why the guard stopped an evaluation (the unwind payload).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Stop {
@@ -50,10 +56,14 @@ struct Budget {
 }
 
 impl Budget {
-    fn check(&self) {
+    fn alive(&self) {
         if self.deadline.check().is_err() {
             resume_unwind(Box::new(Stop::Deadline));
         }
+    }
+
+    fn check(&self) {
+        self.alive();
         if self.sorted.fetch_add(1, Ordering::Relaxed) >= self.max_sorted {
             self.deadline.token.cancel();
             resume_unwind(Box::new(Stop::TooManySorted(self.max_sorted)));
@@ -94,16 +104,17 @@ pub fn evaluator(deadline: &Deadline, limits: &SparqlLimits) -> SparqlEvaluator 
         sorted: AtomicUsize::new(0),
         max_sorted: limits.max_sorted,
     });
+    let alive = Arc::clone(&budget);
     SparqlEvaluator::new()
         .with_cancellation_token(deadline.token.clone())
-        .with_custom_function(guard_iri(), move |_args: &[Term]| {
+        .with_custom_function(NamedNode::new_unchecked(GUARD), move |_args: &[Term]| {
             budget.check();
             Some(Literal::from(true).into())
         })
-}
-
-fn guard_iri() -> NamedNode {
-    NamedNode::new_unchecked(GUARD)
+        .with_custom_function(NamedNode::new_unchecked(ALIVE), move |_args: &[Term]| {
+            alive.alive();
+            Some(Literal::from(true).into())
+        })
 }
 
 /// Runs one evaluation (on a blocking thread), counted in `running`,
@@ -186,7 +197,7 @@ fn boxed(p: GraphPattern) -> Box<GraphPattern> {
 /// every in-scope variable: never an error (so no solution is dropped),
 /// and they keep the optimizer from pushing the filter below a join,
 /// where it would count the join's inputs instead of the sort's.
-fn guarded(inner: GraphPattern) -> GraphPattern {
+fn guarded(inner: GraphPattern, function: &str) -> GraphPattern {
     let mut vars: Vec<Variable> = Vec::new();
     inner.on_in_scope_variable(|v| {
         if !vars.contains(v) {
@@ -195,7 +206,7 @@ fn guarded(inner: GraphPattern) -> GraphPattern {
     });
     GraphPattern::Filter {
         expr: Expression::FunctionCall(
-            Function::Custom(guard_iri()),
+            Function::Custom(NamedNode::new_unchecked(function)),
             vars.into_iter().map(Expression::Bound).collect(),
         ),
         inner: Box::new(inner),
@@ -206,7 +217,7 @@ fn guarded(inner: GraphPattern) -> GraphPattern {
 fn guard_pattern(pattern: GraphPattern) -> GraphPattern {
     match pattern {
         GraphPattern::OrderBy { inner, expression } => GraphPattern::OrderBy {
-            inner: Box::new(guarded(guard_pattern(*inner))),
+            inner: Box::new(guarded(guard_pattern(*inner), GUARD)),
             expression,
         },
         GraphPattern::Join { left, right } => GraphPattern::Join {
@@ -252,7 +263,7 @@ fn guard_pattern(pattern: GraphPattern) -> GraphPattern {
             variables,
         },
         GraphPattern::Distinct { inner } => GraphPattern::Distinct {
-            inner: boxed(*inner),
+            inner: Box::new(guarded(guard_pattern(*inner), ALIVE)),
         },
         GraphPattern::Reduced { inner } => GraphPattern::Reduced {
             inner: boxed(*inner),
@@ -271,7 +282,7 @@ fn guard_pattern(pattern: GraphPattern) -> GraphPattern {
             variables,
             aggregates,
         } => GraphPattern::Group {
-            inner: boxed(*inner),
+            inner: Box::new(guarded(guard_pattern(*inner), ALIVE)),
             variables,
             aggregates,
         },
@@ -290,6 +301,20 @@ mod tests {
             .parse_query(q)
             .expect("a valid query");
         guard_query(query).to_string().matches(GUARD).count()
+    }
+
+    fn alive(q: &str) -> usize {
+        let query = spargebra::SparqlParser::new()
+            .parse_query(q)
+            .expect("a valid query");
+        guard_query(query).to_string().matches(ALIVE).count()
+    }
+
+    #[test]
+    fn every_group_and_distinct_checks_the_deadline() {
+        assert_eq!(alive("SELECT (COUNT(*) AS ?n) WHERE { ?s ?p ?o }"), 1);
+        assert_eq!(alive("SELECT DISTINCT ?p WHERE { ?s ?p ?o }"), 1);
+        assert_eq!(alive("SELECT ?p WHERE { ?s ?p ?o }"), 0);
     }
 
     #[test]

@@ -5,8 +5,8 @@
 //! response starts, so that an over-limit result or a timeout is a proper
 //! JSON error with its status, never a truncated 200.
 
-use super::{SparqlLimits, guard};
 use super::protocol::{self, Deadline, Params};
+use super::{SparqlLimits, guard};
 use crate::http::{ApiError, AppState, Need, authorize};
 use axum::body::Body;
 use axum::extract::{Path, RawQuery, State};
@@ -17,8 +17,8 @@ use oxigraph::io::{RdfFormat, RdfSerializer};
 use oxigraph::model::{GraphName, NamedNode, NamedOrBlankNode};
 use oxigraph::sparql::results::{QueryResultsFormat, QueryResultsSerializer};
 use oxigraph::sparql::{QueryEvaluationError, QueryResults};
-use spargebra::SparqlParser;
 use oxigraph::store::Store;
+use spargebra::SparqlParser;
 use std::time::Instant;
 
 /// A query request once read from the URL and body.

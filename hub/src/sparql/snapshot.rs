@@ -93,7 +93,10 @@ impl SnapshotCache {
         let role = {
             let mut inner = self.lock();
             if let Some(pos) = inner.entries.iter().position(|(k, _)| *k == key) {
-                let entry = inner.entries.remove(pos).expect("the position was just found");
+                let entry = inner
+                    .entries
+                    .remove(pos)
+                    .expect("the position was just found");
                 let store = entry.1.clone();
                 inner.entries.push_back(entry);
                 Role::Cached(store)

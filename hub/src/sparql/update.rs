@@ -120,9 +120,9 @@ pub async fn update_post(
             let running = &work_hub.sparql.running;
             super::guard::run(running, &work_deadline, || {
                 plan(
-                &work_f,
-                &work_update,
-                work_using.as_ref(),
+                    &work_f,
+                    &work_update,
+                    work_using.as_ref(),
                     &limits,
                     &work_deadline,
                 )
@@ -646,8 +646,8 @@ fn solutions(
         pattern: pattern.clone(),
         base_iri: update.base_iri.clone(),
     };
-    let mut prepared = super::guard::evaluator(deadline, limits)
-        .for_query(super::guard::guard_query(query));
+    let mut prepared =
+        super::guard::evaluator(deadline, limits).for_query(super::guard::guard_query(query));
     *prepared.dataset_mut() = spec;
     let results = prepared.on_store(store).execute().map_err(|e| match e {
         oxigraph::sparql::QueryEvaluationError::Cancelled => deadline.error(),
