@@ -15,3 +15,19 @@ fn benchmark_smoke_mode_runs() {
     assert!(stdout.contains("pushes/s"), "{stdout}");
     assert!(stdout.contains("restart"), "{stdout}");
 }
+
+#[test]
+fn benchmark_hostile_mode_runs() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_fleetkb-bench"))
+        .args(["--hostile", "--smoke"])
+        .output()
+        .expect("bench runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("ratio hostile/quiet"), "{stdout}");
+    assert!(stdout.contains("(0 not acknowledged)"), "{stdout}");
+}

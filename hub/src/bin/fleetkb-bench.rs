@@ -4,6 +4,11 @@
 //! `--packs` instead measures reads, restart and `git clone` against the
 //! number of pushes a fleet has taken one batch (one pack) at a time.
 //!
+//! `--hostile` instead runs the real hub on loopback and measures push
+//! latency over HTTP alone and then while a long SPARQL update, a runaway
+//! `ORDER BY`, cold `?commit=` queries and idle connections press on it
+//! (issue 10.4), and prints the ratio.
+//!
 //! Pushes go through `Fleet::push` (the same path as `POST /changes` after
 //! parsing) with real fsyncs on a temporary folder. `--smoke` shrinks every
 //! size so that a test can run it; its figures mean nothing.
@@ -420,6 +425,237 @@ async fn packs_bench(smoke: bool) {
     }
 }
 
+/// One HTTP/1.1 request on a fresh connection; the status and body.
+async fn http(
+    addr: std::net::SocketAddr,
+    method: &str,
+    path: &str,
+    token: &str,
+    content_type: &str,
+    body: &str,
+) -> (u16, String) {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let Ok(mut s) = tokio::net::TcpStream::connect(addr).await else {
+        return (0, "connect failed".into());
+    };
+    let head = format!(
+        "{method} {path} HTTP/1.1\r\nhost: bench\r\nconnection: close\r\nauthorization: Bearer {token}\r\ncontent-type: {content_type}\r\ncontent-length: {}\r\n\r\n",
+        body.len()
+    );
+    if s.write_all(head.as_bytes()).await.is_err() || s.write_all(body.as_bytes()).await.is_err() {
+        return (0, "write failed".into());
+    }
+    let mut out = Vec::new();
+    let _ = s.read_to_end(&mut out).await;
+    let text = String::from_utf8_lossy(&out).into_owned();
+    let status = text
+        .split_whitespace()
+        .nth(1)
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(0);
+    let body = text
+        .split_once("\r\n\r\n")
+        .map(|(_, b)| b.to_owned())
+        .unwrap_or_default();
+    (status, body)
+}
+
+fn patch_of(id: &str, prev: &str, changes: Vec<Change>) -> String {
+    fleetkb_core::patch::Patch {
+        id: Some(id.to_owned()),
+        prev: Some(fleetkb_core::ids::commit_iri(prev)),
+        headers: Vec::new(),
+        changes,
+    }
+    .to_text()
+}
+
+/// `n` pushes of one robot over HTTP, one after the other: p50 and p99.
+async fn http_pushes(
+    addr: std::net::SocketAddr,
+    head: &str,
+    tag: &str,
+    n: usize,
+) -> (Duration, Duration, usize) {
+    let mut lat = Vec::with_capacity(n);
+    let mut failed = 0;
+    for i in 0..n {
+        let body = patch_of(
+            &format!("urn:bench:{tag}:{i}"),
+            head,
+            experience("r0", i + 1_000_000 * tag.len(), 20),
+        );
+        let t = Instant::now();
+        let (status, _) = http(
+            addr,
+            "POST",
+            "/fleets/bench/changes",
+            "tok-r0",
+            "application/rdf-patch",
+            &body,
+        )
+        .await;
+        lat.push(t.elapsed());
+        if status != 201 {
+            failed += 1;
+        }
+    }
+    lat.sort();
+    (percentile(&lat, 0.5), percentile(&lat, 0.99), failed)
+}
+
+fn serve_options(s: &Setup, query_timeout: Duration) -> fleetkb_hub::server::ServeOptions {
+    fleetkb_hub::server::ServeOptions {
+        listen: "127.0.0.1:0".into(),
+        data: s.data.clone(),
+        fleets: s.fleets.clone(),
+        max_body: 16 * 1024 * 1024,
+        sparql: fleetkb_hub::sparql::SparqlLimits {
+            query_timeout,
+            ..fleetkb_hub::sparql::SparqlLimits::default()
+        },
+        connections: fleetkb_hub::connections::ConnLimits::DEFAULT,
+        write_queue: fleetkb_hub::supervisor::DEFAULT_QUEUE,
+    }
+}
+
+async fn hostile_bench(smoke: bool) {
+    let (pushes_n, idle_n, timeout) = if smoke {
+        (5, 50, Duration::from_secs(1))
+    } else {
+        (60, 2000, Duration::from_secs(5))
+    };
+    let s = setup(1);
+    for (id, role) in [("op", "operator"), ("viewer", "reader")] {
+        let new = NewMember {
+            fleet: "bench",
+            id,
+            role,
+            platform: None,
+        };
+        add_member_with_token(&s.fleets, &new, &format!("tok-{id}")).expect("member");
+    }
+    let options = serve_options(&s, timeout);
+    let (ready_tx, ready_rx) = tokio::sync::oneshot::channel();
+    let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+    let server = tokio::spawn(fleetkb_hub::server::serve(
+        options,
+        move |a| {
+            let _ = ready_tx.send(a);
+        },
+        async move {
+            let _ = stop_rx.await;
+        },
+    ));
+    let addr = ready_rx.await.expect("hub ready");
+    let big: String = (0..1000)
+        .map(|i| format!("<http://x/s{i}> <http://x/p> \"{i}\" .\n"))
+        .collect();
+    let (status, body) = http(
+        addr,
+        "PUT",
+        "/fleets/bench/items/ontology/big",
+        "tok-op",
+        "application/n-triples",
+        &big,
+    )
+    .await;
+    assert!(status < 300, "{status} {body}");
+    let (_, summary) = http(addr, "GET", "/fleets/bench", "tok-r0", "text/plain", "").await;
+    let head = serde_json::from_str::<serde_json::Value>(&summary).expect("summary")["head"]
+        .as_str()
+        .expect("head")
+        .to_owned();
+    let (_, log) = http(addr, "GET", "/fleets/bench/log", "tok-r0", "text/plain", "").await;
+    let log: serde_json::Value = serde_json::from_str(&log).expect("log");
+    let seed = log
+        .as_array()
+        .or_else(|| log["commits"].as_array())
+        .and_then(|c| c.last())
+        .and_then(|c| c["id"].as_str())
+        .expect("seed")
+        .to_owned();
+
+    let (base50, base99, base_failed) = http_pushes(addr, &head, "quiet", pushes_n).await;
+
+    let stop = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let graph = format!("{BASE}ontology/big");
+    let loads: Vec<(&str, &str, String, &str)> = vec![
+        (
+            "/fleets/bench/update",
+            "tok-op",
+            format!(
+                "INSERT {{ GRAPH <{graph}> {{ ?a <http://x/q> ?i }} }} WHERE {{ GRAPH <{graph}> {{ ?a ?b ?c . ?d ?e ?f . ?g ?h ?i }} }}"
+            ),
+            "application/sparql-update",
+        ),
+        (
+            "/fleets/bench/sparql",
+            "tok-viewer",
+            format!(
+                "SELECT ?x WHERE {{ GRAPH <{graph}> {{ ?a ?b ?c . ?d ?e ?f }} BIND(SHA512(CONCAT(STR(?c), STR(?f))) AS ?x) }} ORDER BY ?x"
+            ),
+            "application/sparql-query",
+        ),
+    ];
+    let mut hostile = Vec::new();
+    for (path, token, text, ctype) in loads {
+        let stop = Arc::clone(&stop);
+        hostile.push(tokio::spawn(async move {
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                http(addr, "POST", path, token, ctype, &text).await;
+            }
+        }));
+    }
+    {
+        let stop = Arc::clone(&stop);
+        let seed = seed.clone();
+        hostile.push(tokio::spawn(async move {
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                let path =
+                    format!("/fleets/bench/sparql?commit={seed}&query=ASK%7B%3Fs%20%3Fp%20%3Fo%7D");
+                http(addr, "GET", &path, "tok-viewer", "text/plain", "").await;
+            }
+        }));
+    }
+    let mut idle = Vec::new();
+    for _ in 0..idle_n {
+        if let Ok(c) = tokio::net::TcpStream::connect(addr).await {
+            idle.push(c);
+        }
+    }
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let (load50, load99, load_failed) = http_pushes(addr, &head, "hostile", pushes_n).await;
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    drop(idle);
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    println!(
+        "push latency over HTTP, {pushes_n} pushes of one robot ({} idle connections, update and sort timeout {} s):",
+        idle_n,
+        timeout.as_secs()
+    );
+    println!(
+        "  quiet hub:    p50 {:>8.2} ms  p99 {:>8.2} ms  ({base_failed} not acknowledged)",
+        ms(base50),
+        ms(base99)
+    );
+    println!(
+        "  hostile load: p50 {:>8.2} ms  p99 {:>8.2} ms  ({load_failed} not acknowledged)",
+        ms(load50),
+        ms(load99)
+    );
+    println!(
+        "  ratio hostile/quiet: p50 {:.1}x  p99 {:.1}x",
+        ms(load50) / ms(base50).max(1e-9),
+        ms(load99) / ms(base99).max(1e-9)
+    );
+    for h in hostile {
+        let _ = h.await;
+    }
+    let _ = stop_tx.send(());
+    let _ = server.await;
+}
+
 fn main() {
     let smoke = std::env::args().any(|a| a == "--smoke");
     let runtime = tokio::runtime::Builder::new_multi_thread()
@@ -429,6 +665,10 @@ fn main() {
     runtime.block_on(async {
         if std::env::args().any(|a| a == "--packs") {
             packs_bench(smoke).await;
+            return;
+        }
+        if std::env::args().any(|a| a == "--hostile") {
+            hostile_bench(smoke).await;
             return;
         }
         let only_pushes = std::env::args().any(|a| a == "--pushes");
