@@ -47,6 +47,8 @@ impl Hub {
             max_body: 16 * 1024 * 1024,
             limits: fleetkb_core::limits::InputLimits::DEFAULT,
             sparql: SparqlLimits::default(),
+            connections: fleetkb_hub::connections::ConnLimits::DEFAULT,
+            write_queue: fleetkb_hub::supervisor::DEFAULT_QUEUE,
         };
         let (ready_tx, ready_rx) = std::sync::mpsc::channel();
         let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
