@@ -1,7 +1,8 @@
 //! The robot-side fleetkb agent: the local knowledge base with per-agent
 //! models (`kb`), robot platforms from URDF plus profile (`platform`), and
 //! situation assessment of world snapshots into per-agent symbolic models
-//! (`assess`).
+//! (`assess`), and the agent as a service (`service`: the KB-API socket,
+//! background sync, the folder's owner lock).
 //!
 //! Assessment and platforms are pure computation over values the caller
 //! passes in (a parsed world, a platform folder path); they do no network
@@ -13,4 +14,5 @@ pub mod assess;
 mod fsio;
 pub mod kb;
 pub mod platform;
+pub mod service;
 pub mod sync;

@@ -122,6 +122,9 @@ pub enum AgentCommand {
     /// SPARQL over the local knowledge, inference and models; JSON results.
     #[command(after_help = QUERY_HELP)]
     Query(QueryArgs),
+    /// Run the robot's agent as a service: KB-API socket, local HTTP, sync.
+    #[command(after_help = super::serve::HELP)]
+    Serve(super::serve::ServeArgs),
 }
 
 #[derive(Debug, Args)]
@@ -179,6 +182,10 @@ pub struct QueryArgs {
     /// The knowledge base folder.
     #[arg(long)]
     pub kb: PathBuf,
+    /// Query one agent's model (its facts, inferences and the ontology) as
+    /// the default graph, instead of every graph.
+    #[arg(long)]
+    pub model: Option<String>,
     /// The SPARQL query.
     pub query: String,
 }
@@ -203,6 +210,7 @@ pub fn run(command: AgentCommand) -> ExitCode {
         AgentCommand::Sync(args) => sync(&args),
         AgentCommand::Status(args) => status(&args),
         AgentCommand::Query(args) => query(&args),
+        AgentCommand::Serve(args) => super::serve::run(&args),
     }
 }
 
@@ -338,6 +346,11 @@ fn put(args: &PutArgs) -> ExitCode {
         Ok(i) => i,
         Err(e) => return super::fail(2, format!("agent put: {e}")),
     };
+    let _lock = match super::serve::client::route(&args.kb) {
+        Ok(super::serve::client::Route::Direct(lock)) => lock,
+        Ok(super::serve::client::Route::Service(addr)) => return put_via(&addr, args, kind, &id),
+        Err(e) => return super::fail(2, format!("agent put: {e}")),
+    };
     let mut kb = match open(&args.kb) {
         Ok(k) => k,
         Err(e) => return super::fail(2, format!("agent put: {e}")),
@@ -379,6 +392,11 @@ fn rm(args: &RmArgs) -> ExitCode {
         Ok(i) => i,
         Err(e) => return super::fail(2, format!("agent rm: {e}")),
     };
+    let _lock = match super::serve::client::route(&args.kb) {
+        Ok(super::serve::client::Route::Direct(lock)) => lock,
+        Ok(super::serve::client::Route::Service(addr)) => return rm_via(&addr, kind, &id),
+        Err(e) => return super::fail(2, format!("agent rm: {e}")),
+    };
     let mut kb = match open(&args.kb) {
         Ok(k) => k,
         Err(e) => return super::fail(2, format!("agent rm: {e}")),
@@ -391,6 +409,18 @@ fn rm(args: &RmArgs) -> ExitCode {
 
 fn sync(args: &KbArgs) -> ExitCode {
     use fleetkb_agent::sync::SyncClient;
+    let _lock = match super::serve::client::route(&args.kb) {
+        Ok(super::serve::client::Route::Direct(lock)) => lock,
+        Ok(super::serve::client::Route::Service(addr)) => {
+            return super::serve::client::finish(
+                "agent sync",
+                super::serve::client::call(&addr, "POST", "/sync", None, None),
+                |s| if s == 503 { 3 } else { 2 },
+                true,
+            );
+        }
+        Err(e) => return super::fail(2, format!("agent sync: {e}")),
+    };
     let mut kb = match open(&args.kb) {
         Ok(k) => k,
         Err(e) => return super::fail(2, format!("agent sync: {e}")),
@@ -464,69 +494,50 @@ fn conflict_sentence(kb: &fleetkb_agent::kb::Kb, conflicts: &[String]) -> Option
 }
 
 fn status(args: &KbArgs) -> ExitCode {
-    use fleetkb_agent::kb::Staged;
+    let _lock = match super::serve::client::route(&args.kb) {
+        Ok(super::serve::client::Route::Direct(lock)) => lock,
+        Ok(super::serve::client::Route::Service(addr)) => {
+            return super::serve::client::finish(
+                "agent status",
+                super::serve::client::call(&addr, "GET", "/status", None, None),
+                |_| 2,
+                true,
+            );
+        }
+        Err(e) => return super::fail(2, format!("agent status: {e}")),
+    };
     let kb = match open(&args.kb) {
         Ok(k) => k,
         Err(e) => return super::fail(2, format!("agent status: {e}")),
     };
-    let held = match fleetkb_agent::sync::held(&kb) {
-        Ok(h) => h,
-        Err(e) => return super::fail(2, format!("agent status: {e}")),
-    };
-    let staged: Vec<serde_json::Value> = kb
-        .staged()
-        .iter()
-        .map(|(item, change)| {
-            let op = match change {
-                Staged::Put(_) => "put",
-                Staged::Delete => "delete",
-            };
-            serde_json::json!({"item": item.to_string(), "op": op})
-        })
-        .collect();
-    let config = kb.config();
-    print_json(&serde_json::json!({
-        "hub": config.hub_url,
-        "fleet": config.fleet.to_string(),
-        "robot": config.robot.to_string(),
-        "base_commit": config.base_commit,
-        "staged": staged,
-        "push_in_flight": fleetkb_agent::sync::has_outbox(&kb),
-        "conflicts": held,
-    }))
+    match fleetkb_agent::service::kb_status(&kb) {
+        Ok(v) => print_json(&v),
+        Err(e) => super::fail(2, format!("agent status: {e}")),
+    }
 }
 
 fn query(args: &QueryArgs) -> ExitCode {
-    use oxigraph::sparql::QueryResults;
-    use oxigraph::sparql::results::{QueryResultsFormat, QueryResultsSerializer};
+    let _lock = match super::serve::client::route(&args.kb) {
+        Ok(super::serve::client::Route::Direct(lock)) => lock,
+        Ok(super::serve::client::Route::Service(addr)) => return query_via(&addr, args),
+        Err(e) => return super::fail(2, format!("agent query: {e}")),
+    };
     let mut kb = match open(&args.kb) {
         Ok(k) => k,
         Err(e) => return super::fail(2, format!("agent query: {e}")),
     };
-    let results = match kb.query(&args.query) {
+    let results = match &args.model {
+        None => kb.query(&args.query),
+        Some(m) => match fleetkb_agent::kb::ModelId::new(m) {
+            Ok(m) => kb.query_model(&m, &args.query),
+            Err(e) => return super::fail(2, format!("agent query: --model: {e}")),
+        },
+    };
+    let results = match results {
         Ok(r) => r,
         Err(e) => return super::fail(2, format!("agent query: {e}")),
     };
-    let serializer = QueryResultsSerializer::from_format(QueryResultsFormat::Json);
-    let out: Result<Vec<u8>, String> = match results {
-        QueryResults::Boolean(b) => serializer
-            .serialize_boolean_to_writer(Vec::new(), b)
-            .map_err(|e| e.to_string()),
-        QueryResults::Solutions(solutions) => (|| {
-            let mut w = serializer
-                .serialize_solutions_to_writer(Vec::new(), solutions.variables().to_vec())
-                .map_err(|e| e.to_string())?;
-            for s in solutions {
-                let s = s.map_err(|e| e.to_string())?;
-                w.serialize(&s).map_err(|e| e.to_string())?;
-            }
-            w.finish().map_err(|e| e.to_string())
-        })(),
-        QueryResults::Graph(_) => {
-            Err("CONSTRUCT and DESCRIBE are not supported here; use SELECT or ASK".to_owned())
-        }
-    };
-    match out {
+    match fleetkb_agent::service::results_json(results) {
         Ok(bytes) => {
             use std::io::Write;
             let mut stdout = std::io::stdout().lock();
@@ -540,6 +551,92 @@ fn query(args: &QueryArgs) -> ExitCode {
         }
         Err(e) => super::fail(2, format!("agent query: {e}")),
     }
+}
+
+fn query_via(addr: &str, args: &QueryArgs) -> ExitCode {
+    let path = match &args.model {
+        Some(m) => format!("/query?model={m}"),
+        None => "/query".to_owned(),
+    };
+    let answer = super::serve::client::call(
+        addr,
+        "POST",
+        &path,
+        Some("application/sparql-query"),
+        Some(args.query.clone().into_bytes()),
+    );
+    super::serve::client::finish("agent query", answer, |_| 2, false)
+}
+
+/// `agent put` through a running service: the file is read here (the
+/// error names its line and column), staged there.
+fn put_via(
+    addr: &str,
+    args: &PutArgs,
+    kind: fleetkb_core::ids::ItemKind,
+    id: &fleetkb_core::ids::ItemId,
+) -> ExitCode {
+    use super::serve::client::call;
+    let status = match call(addr, "GET", "/status", None, None) {
+        Ok(a) if a.status == 200 => a,
+        Ok(a) => return super::fail(2, format!("agent put: {}", a.message())),
+        Err(e) => return super::fail(2, format!("agent put: {e}")),
+    };
+    let base = serde_json::from_str::<serde_json::Value>(&status.body)
+        .ok()
+        .and_then(|v| {
+            v.get("graph_base")
+                .and_then(|b| b.as_str())
+                .map(str::to_owned)
+        })
+        .and_then(|b| fleetkb_core::ids::GraphBase::new(&b).ok());
+    let Some(base) = base else {
+        return super::fail(2, "agent put: the service's status has no graph_base");
+    };
+    let graph = match super::item_file::read(&args.file, &base.genid_prefix()) {
+        Ok(Some(g)) => g,
+        Ok(None) => {
+            return super::fail(
+                2,
+                format!(
+                    "agent put: {}: the file is empty; use `agent rm` to delete",
+                    args.file.display()
+                ),
+            );
+        }
+        Err(e) => return super::fail(2, format!("agent put: {e}")),
+    };
+    let path = format!("/items/{}/{}", kind.as_str(), id.as_str());
+    match call(
+        addr,
+        "PUT",
+        &path,
+        Some("application/n-triples"),
+        Some(graph.to_ntriples().into_bytes()),
+    ) {
+        Ok(a) if (200..300).contains(&a.status) => ExitCode::SUCCESS,
+        Ok(a) if a.status == 422 => {
+            eprintln!("fleetkb: agent put: {}:", a.message());
+            if let Ok(v) = serde_json::from_str::<serde_json::Value>(&a.body) {
+                for d in v["details"].as_array().into_iter().flatten() {
+                    eprintln!("  {}", d["message"].as_str().unwrap_or_default());
+                }
+            }
+            ExitCode::from(1)
+        }
+        Ok(a) => super::fail(2, format!("agent put: {}", a.message())),
+        Err(e) => super::fail(2, format!("agent put: {e}")),
+    }
+}
+
+fn rm_via(
+    addr: &str,
+    kind: fleetkb_core::ids::ItemKind,
+    id: &fleetkb_core::ids::ItemId,
+) -> ExitCode {
+    let path = format!("/items/{}/{}", kind.as_str(), id.as_str());
+    let answer = super::serve::client::call(addr, "DELETE", &path, None, None);
+    super::serve::client::finish("agent rm", answer, |_| 2, true)
 }
 
 /// Reads the world, assesses it and prints N-Quads; exit 2 names the file

@@ -8,6 +8,7 @@ pub mod hub;
 mod item_file;
 pub mod merge;
 pub mod robot;
+pub mod serve;
 pub mod token;
 
 use std::process::ExitCode;
