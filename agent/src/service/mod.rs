@@ -16,6 +16,7 @@
 
 mod api;
 mod background;
+pub mod client;
 pub mod lock;
 mod oro;
 pub mod protocol;
@@ -23,6 +24,7 @@ mod socket;
 
 pub use api::METHODS;
 pub use background::SyncStatus;
+pub use client::{ClientError, KbApiClient};
 pub use lock::{Holder, KbLock, LockError};
 pub use oro::{MYSELF, Names};
 

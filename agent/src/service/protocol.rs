@@ -33,11 +33,11 @@ pub struct Request {
 /// Why a frame is not a request. Each names what is wrong and where.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum FrameError {
-    #[error("the request is longer than {max} bytes without a `#end#` line; it was dropped")]
+    #[error("the request is longer than {max} bytes without its end marker; it was dropped")]
     TooLong { max: usize },
     #[error("the request is not UTF-8 text (byte {offset})")]
     NotUtf8 { offset: usize },
-    #[error("the request is empty: a method name was expected before `#end#`")]
+    #[error("the request is empty: a method name was expected before the end marker")]
     Empty,
     #[error("{method}: argument {index} (line {line}) is not JSON: {message}: {snippet}")]
     BadJson {
@@ -47,7 +47,7 @@ pub enum FrameError {
         message: String,
         snippet: String,
     },
-    #[error("the request ended without a `#end#` line: {snippet}")]
+    #[error("the request ended without its end marker line: {snippet}")]
     Unterminated { snippet: String },
 }
 
@@ -180,7 +180,13 @@ pub fn encode_request(method: &str, args: &[Value]) -> String {
 
 /// An `ok` answer.
 pub fn ok(value: &Value) -> String {
-    format!("ok\n{value}\n{END}\n")
+    format!("ok\n{}\n{END}\n", json_line(value))
+}
+
+/// A JSON value on one line that never holds the terminator: a string
+/// containing it escapes its last `#` (`\u0023`), which decodes the same.
+fn json_line(value: &Value) -> String {
+    value.to_string().replace(END, "#end\\u0023")
 }
 
 /// An `error` answer; the name and message are kept to one line each, as
@@ -195,7 +201,7 @@ pub fn error(exception: &str, message: &str) -> String {
 
 /// An `event` message.
 pub fn event(id: &str, content: &Value) -> String {
-    format!("event\n{}\n{content}\n{END}\n", one_line(id))
+    format!("event\n{}\n{}\n{END}\n", one_line(id), json_line(content))
 }
 
 /// One answer or event as the client sees it.
@@ -229,8 +235,9 @@ pub fn decode_reply(frame: &str) -> Result<Reply, String> {
     }
 }
 
+/// Text on one line that never holds the terminator.
 fn one_line(s: &str) -> String {
-    s.replace(['\r', '\n'], " ")
+    s.replace(['\r', '\n'], " ").replace(END, "#end #")
 }
 
 fn snippet(s: &str) -> String {
@@ -294,7 +301,7 @@ mod tests {
         assert!(f.push(b"find\n[\"?x a b\"]\n").is_empty());
         assert!(f.pending());
         let err = f.abandon().expect("something was waiting");
-        assert!(err.to_string().contains("without a `#end#`"), "{err}");
+        assert!(err.to_string().contains("without its end marker"), "{err}");
         assert_eq!(f.abandon(), None);
     }
 
@@ -311,5 +318,14 @@ mod tests {
             }
         );
         assert_eq!(ok(&json!({"a": "x\ny"})), "ok\n{\"a\":\"x\\ny\"}\n#end#\n");
+    }
+
+    #[test]
+    fn a_value_holding_the_terminator_cannot_cut_an_answer() {
+        let answer = ok(&json!(["a #end# b"]));
+        assert_eq!(answer.matches(END).count(), 1, "{answer}");
+        let frame = answer.trim_end().strip_suffix(END).expect("one terminator");
+        assert_eq!(decode_reply(frame), Ok(Reply::Ok(json!(["a #end# b"]))));
+        assert_eq!(error("E", "no #end# here").matches(END).count(), 1);
     }
 }

@@ -1,0 +1,285 @@
+//! `fleetkb agent serve` as a robot runs it, against a real hub process:
+//! it owns the KB folder (a second server is refused with its pid), CLI
+//! commands given the same `--kb` go through it, a staged change is
+//! pushed in the background and another robot's push is pulled without
+//! anyone calling sync, SIGTERM stops it cleanly, and a killed service
+//! loses no staged change and leaves no lock behind.
+
+mod hub_support;
+
+use hub_support::{HubProcess, fleetkb, start_hub, text, write_fleet};
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const FIXTURES: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/fixtures/merge/colour_set_both_ways_breaks_a_functional_property"
+);
+
+fn fixture(name: &str) -> String {
+    Path::new(FIXTURES).join(name).display().to_string()
+}
+
+/// A running `agent serve` and its addresses.
+struct Served {
+    child: Child,
+    http: String,
+    _kb_api: String,
+}
+
+impl Drop for Served {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn serve(kb: &str) -> Served {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_fleetkb"))
+        .args([
+            "agent",
+            "serve",
+            "--kb",
+            kb,
+            "--listen",
+            "127.0.0.1:0",
+            "--kb-api",
+            "127.0.0.1:0",
+            "--sync-every",
+            "1",
+        ])
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .expect("the fleetkb binary starts");
+    let mut out = BufReader::new(child.stdout.take().expect("piped stdout"));
+    let mut line = String::new();
+    out.read_line(&mut line).expect("the kb-api line");
+    let kb_api = line
+        .trim()
+        .strip_prefix("kb-api listening on ")
+        .unwrap_or_else(|| panic!("unexpected first line {line:?}"))
+        .to_owned();
+    line.clear();
+    out.read_line(&mut line).expect("the listen line");
+    let http = line
+        .trim()
+        .strip_prefix("listening on http://")
+        .unwrap_or_else(|| panic!("unexpected second line {line:?}"))
+        .to_owned();
+    Served {
+        child,
+        http,
+        _kb_api: kb_api,
+    }
+}
+
+fn init(root: &Path, hub: &str, robot: &str) -> String {
+    let kb = root.join(format!("kb-{robot}")).display().to_string();
+    let o = fleetkb(&[
+        "agent",
+        "init",
+        "--kb",
+        &kb,
+        "--hub",
+        hub,
+        "--fleet",
+        "lab",
+        "--robot",
+        robot,
+        "--token",
+        &format!("tok-{robot}"),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    kb
+}
+
+fn json(o: &std::process::Output) -> serde_json::Value {
+    assert!(o.status.success(), "{}", text(o));
+    serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}: {}", text(o)))
+}
+
+/// Waits (bounded) until `check` holds; the message names what never came.
+fn eventually(what: &str, mut check: impl FnMut() -> bool) {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while !check() {
+        assert!(Instant::now() < deadline, "never happened: {what}");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+fn has_item(kb: &str, id: &str) -> bool {
+    let q = format!("ASK {{ GRAPH ?g {{ ?s ?p ?o }} FILTER(STRENDS(STR(?g), \"objects/{id}\")) }}");
+    json(&fleetkb(&["agent", "query", "--kb", kb, &q]))["boolean"] == true
+}
+
+fn sigterm(child: &Child) {
+    let o = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .output()
+        .expect("kill runs");
+    assert!(o.status.success(), "{}", text(&o));
+}
+
+struct Fleet {
+    _tmp: tempfile::TempDir,
+    root: PathBuf,
+    hub: HubProcess,
+}
+
+impl Drop for Fleet {
+    fn drop(&mut self) {
+        let _ = self.hub.child.kill();
+        let _ = self.hub.child.wait();
+    }
+}
+
+fn fleet() -> Fleet {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let root = tmp.path().to_owned();
+    write_fleet(&root.join("fleets"), 2);
+    let hub = start_hub(&root.join("data"), &root.join("fleets"));
+    Fleet {
+        _tmp: tmp,
+        root,
+        hub,
+    }
+}
+
+#[test]
+fn a_serving_agent_owns_its_folder_syncs_by_itself_and_cli_commands_go_through_it() {
+    let f = fleet();
+    let hub = format!("http://{}", f.hub.addr);
+    let r1 = init(&f.root, &hub, "r1");
+    let r2 = init(&f.root, &hub, "r2");
+    let mut served = serve(&r1);
+
+    // A second server on the same folder is refused, naming the holder.
+    let second = fleetkb(&[
+        "agent",
+        "serve",
+        "--kb",
+        &r1,
+        "--listen",
+        "127.0.0.1:0",
+        "--kb-api",
+        "127.0.0.1:0",
+    ]);
+    assert_eq!(second.status.code(), Some(2), "{}", text(&second));
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert!(
+        err.contains(&format!("pid {}", served.child.id())),
+        "the refusal names the holder's pid: {err}"
+    );
+
+    // `agent put` goes through the service and the background sync pushes it.
+    let o = fleetkb(&[
+        "agent",
+        "put",
+        "--kb",
+        &r1,
+        "objects",
+        "tape",
+        &fixture("base.ttl"),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let status = json(&fleetkb(&["agent", "status", "--kb", &r1]));
+    assert_eq!(
+        status["service"]["pid"],
+        served.child.id(),
+        "status came from the service: {status}"
+    );
+    eventually("r1's staged tape reaches the hub", || {
+        json(&fleetkb(&["agent", "status", "--kb", &r1]))["staged"]
+            .as_array()
+            .is_some_and(Vec::is_empty)
+    });
+
+    // Another robot pushes; the service pulls on the hub's commit event.
+    let o = fleetkb(&[
+        "agent",
+        "put",
+        "--kb",
+        &r2,
+        "objects",
+        "cup",
+        &fixture("ours.ttl"),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = fleetkb(&["agent", "sync", "--kb", &r2]);
+    assert!(o.status.success(), "{}", text(&o));
+    eventually("r2's cup is pulled into r1's served KB", || {
+        has_item(&r1, "cup")
+    });
+
+    // `agent sync` through the service prints the same summary.
+    let summary = json(&fleetkb(&["agent", "sync", "--kb", &r1]));
+    assert!(
+        summary["head"].as_str().is_some_and(|h| h.len() == 40),
+        "{summary}"
+    );
+
+    // An invalid item is refused by the service with exit 1, nothing staged.
+    let bad = f.root.join("bad.ttl");
+    std::fs::write(&bad, "<urn:x> <urn:p> <urn:o> .\n").expect("bad item");
+    let o = fleetkb(&[
+        "agent",
+        "put",
+        "--kb",
+        &r1,
+        "objects",
+        "bad",
+        &bad.display().to_string(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+
+    sigterm(&served.child);
+    let code = served.child.wait().expect("the service stops");
+    assert!(code.success(), "SIGTERM stops it cleanly: {code:?}");
+    // The folder is free again: a direct command opens it.
+    let status = json(&fleetkb(&["agent", "status", "--kb", &r1]));
+    assert!(status.get("service").is_none(), "{status}");
+    assert!(has_item(&r1, "cup"));
+    let _ = &served.http;
+}
+
+#[test]
+fn a_killed_service_loses_no_staged_change_and_its_lock_is_taken_over() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    // No hub listens here: every sync fails and backs off.
+    let kb = init(tmp.path(), "http://127.0.0.1:1", "r1");
+    let mut served = serve(&kb);
+    let o = fleetkb(&[
+        "agent",
+        "put",
+        "--kb",
+        &kb,
+        "objects",
+        "tape",
+        &fixture("base.ttl"),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = fleetkb(&["agent", "sync", "--kb", &kb]);
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "an unreachable hub is exit 3: {}",
+        text(&o)
+    );
+    let status = json(&fleetkb(&["agent", "status", "--kb", &kb]));
+    assert_eq!(
+        status["service"]["sync"]["hub_reachable"], false,
+        "{status}"
+    );
+    served.child.kill().expect("kill -9 the service");
+    served.child.wait().expect("it dies");
+    // A new command takes the dead holder's lock and still sees the change.
+    let status = json(&fleetkb(&["agent", "status", "--kb", &kb]));
+    assert_eq!(status["staged"][0]["item"], "objects/tape", "{status}");
+    let again = serve(&kb);
+    let status = json(&fleetkb(&["agent", "status", "--kb", &kb]));
+    assert_eq!(status["service"]["pid"], again.child.id(), "{status}");
+}
