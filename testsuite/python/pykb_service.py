@@ -33,6 +33,7 @@ def refused(name, call, exception):
 
 
 with kb.KB(port=PORT) as k:
+    k.clear()  # what the README's robot program left
     check("hello names fleetkb", "fleetkb" in k.hello(), True)
     names = {m.split("(")[0] for m in k.methods()}
     for m in ["methods", "hello", "add", "revise", "safe_add", "retract", "remove",

@@ -3,7 +3,8 @@
 //! loopback port: seed 001's knowledge base examples (models for the robot
 //! and a human, lookup by label, a find with variables, an event firing
 //! through inference) plus the rest of the API a robot program uses. The
-//! checks live in `testsuite/python/pykb_service.py`.
+//! checks live in `testsuite/python/pykb_service.py`; the README's Python
+//! robot program (`agent/examples/robot_program.py`) runs first.
 
 use fleetkb_agent::kb::{Kb, KbConfig};
 use fleetkb_core::ids::{FleetId, MemberId};
@@ -13,6 +14,14 @@ use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 
 const TEST: &str = "pykb_service";
+
+/// What `agent/examples/robot_program.py` prints, as the README shows it.
+const EXAMPLE_OUTPUT: &str = "\
+the robot: [{'o': 'cup1', 'where': 'table1'}]
+tom: [{'o': 'cup1', 'where': 'shelf1'}]
+'my cup' is [['cup1', 'instance']]
+event: [{'x': 'cup2'}]
+";
 
 /// The `fleetkb` binary `cargo test --workspace` built beside this test.
 fn binary() -> Option<PathBuf> {
@@ -56,7 +65,14 @@ fn pykb_drives_the_agent_service_unchanged() {
         .arg("serve")
         .arg("--kb")
         .arg(&kb)
-        .args(["--listen", "127.0.0.1:0", "--kb-api", "127.0.0.1:0", "--sync-every", "0"])
+        .args([
+            "--listen",
+            "127.0.0.1:0",
+            "--kb-api",
+            "127.0.0.1:0",
+            "--sync-every",
+            "0",
+        ])
         .env("RUST_LOG", "warn")
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())
@@ -74,6 +90,23 @@ fn pykb_drives_the_agent_service_unchanged() {
         .and_then(|a| a.rsplit(':').next())
         .unwrap_or_else(|| panic!("unexpected first line {line:?}"))
         .to_owned();
+    // The README's robot program first, on the fresh service.
+    let example = workspace_root().join("agent/examples/robot_program.py");
+    let out = Command::new("python3")
+        .arg(&example)
+        .arg(&port)
+        .output()
+        .expect("python3 runs");
+    assert!(
+        out.status.success(),
+        "the README's robot program failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout),
+        EXAMPLE_OUTPUT,
+        "the output the README shows"
+    );
     let script = workspace_root().join("testsuite/python/pykb_service.py");
     let out = Command::new("python3")
         .arg(&script)
