@@ -6,7 +6,9 @@
 //! hub cannot be reached or stalled (`sync`, `status`), with every staged
 //! change kept. `init` with the hub unreachable still makes the KB (exit 0,
 //! a note on stderr): the first sync learns the fleet's graph base.
-//! Each subcommand's `--help` lists its own.
+//! Each subcommand's `--help` lists its own. `query`, `put`, `rm`, `status`
+//! and `sync` hold the folder's lock while they run, or go through the
+//! running `agent serve` that holds it (`super::serve::client`).
 
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
@@ -46,6 +48,9 @@ Exit codes:
      knowledge base or cannot be written; nothing is made";
 
 const PUT_HELP: &str = "\
+When a running `agent serve` holds --kb, the item is staged there and pushed by
+its background sync.
+
 Example:
   fleetkb agent put --kb ./kb actions pick pick.ttl
 
@@ -78,7 +83,9 @@ Exit codes:
   3  the hub cannot be reached or stalled; every staged change is kept";
 
 const STATUS_HELP: &str = "\
-Reads the folder only; it does not contact the hub.
+Reads the folder only; it does not contact the hub. When a running `agent serve`
+holds --kb, the status comes from it and adds `models` and `service` (pid,
+addresses, the background sync's state).
 
 Example:
   fleetkb agent status --kb ./kb
@@ -89,7 +96,9 @@ Exit codes:
 
 const QUERY_HELP: &str = "\
 Runs over the fleet's items as last synced plus staged changes, the agents'
-models and their inferences (docs/agent.md).
+models and their inferences (docs/agent.md); with --model, over that agent's
+model, its inferences and the ontology. When a running `agent serve` holds
+--kb, the query goes through it.
 
 Example:
   fleetkb agent query --kb ./kb \"SELECT ?a WHERE { ?a a <https://w3id.org/fleetkb#Action> }\"
