@@ -7,7 +7,7 @@
 
 mod hub_support;
 
-use hub_support::{HubProcess, fleetkb, start_hub, text, write_fleet};
+use hub_support::{HubProcess, fleetkb, request, start_hub, text, write_fleet};
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -236,6 +236,54 @@ fn a_serving_agent_owns_its_folder_syncs_by_itself_and_cli_commands_go_through_i
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
 
+    // A world snapshot lands in the models and republishes r1's live graph;
+    // the same snapshot again changes nothing (no flicker for subscribers).
+    let world = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/agent/tests/fixtures/worlds/spy_game.json"
+    ))
+    .expect("world fixture")
+    .replace("\"jido\"", "\"r1\"");
+    let post = || {
+        let a = request(&served.http, "POST", "/world", None, &[], world.as_bytes())
+            .expect("POST /world");
+        assert_eq!(a.status, 200, "{}", a.body);
+        serde_json::from_str::<serde_json::Value>(&a.body).expect("report JSON")
+    };
+    let first = post();
+    assert!(first["models"]["r1"]["added"].as_u64() > Some(0), "{first}");
+    let again = post();
+    for (model, change) in again["models"].as_object().expect("models") {
+        assert_eq!(change["removed"], 0, "{model}: {again}");
+    }
+    eventually("r1's perception reaches its live graph on the hub", || {
+        let q = "ASK { GRAPH ?g { ?s ?p ?o } FILTER(STRENDS(STR(?g), \"live/r1\")) }";
+        let path = format!("/fleets/lab/sparql?query={}", urlencode(q));
+        let a = request(
+            &f.hub.addr,
+            "GET",
+            &path,
+            Some("tok-op"),
+            &[("Accept", "application/sparql-results+json")],
+            b"",
+        )
+        .expect("hub SPARQL");
+        a.body.contains("true")
+    });
+    let bad = request(
+        &served.http,
+        "POST",
+        "/world",
+        None,
+        &[],
+        b"{\"objects\": 3}",
+    )
+    .expect("POST /world");
+    assert_eq!(bad.status, 400, "a bad snapshot is refused: {}", bad.body);
+    let say = request(&served.http, "POST", "/say", None, &[], b"{}").expect("POST /say");
+    assert_eq!(say.status, 501, "{}", say.body);
+    assert!(say.body.contains("issue 13"), "{}", say.body);
+
     sigterm(&served.child);
     let code = served.child.wait().expect("the service stops");
     assert!(code.success(), "SIGTERM stops it cleanly: {code:?}");
@@ -243,7 +291,17 @@ fn a_serving_agent_owns_its_folder_syncs_by_itself_and_cli_commands_go_through_i
     let status = json(&fleetkb(&["agent", "status", "--kb", &r1]));
     assert!(status.get("service").is_none(), "{status}");
     assert!(has_item(&r1, "cup"));
-    let _ = &served.http;
+}
+
+fn urlencode(s: &str) -> String {
+    s.bytes()
+        .map(|b| match b {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'_' | b'.' | b'~' => {
+                (b as char).to_string()
+            }
+            _ => format!("%{b:02X}"),
+        })
+        .collect()
 }
 
 #[test]

@@ -550,17 +550,19 @@ fn perceive(kb: &mut Kb, model: &ModelId, new: &HashSet<Triple>) -> Result<Model
     gone.sort_unstable();
     let mut fresh: Vec<Triple> = new.iter().filter(|t| !held.contains(*t)).cloned().collect();
     fresh.sort_by_cached_key(ToString::to_string);
+    let mut change = ModelChange::default();
     if !gone.is_empty() {
         let refs: Vec<&str> = gone.iter().map(String::as_str).collect();
-        kb.remove(model, &refs)?;
+        change.removed = kb.remove(model, &refs)?.retracted.len();
     }
     if !fresh.is_empty() {
-        kb.add_triples(model, &fresh, Profile::LongTerm)?;
+        // Types are among `fresh` every time; only new ones count.
+        change.added = kb
+            .add_triples(model, &fresh, Profile::LongTerm)?
+            .asserted
+            .len();
     }
-    Ok(ModelChange {
-        added: fresh.len(),
-        removed: gone.len(),
-    })
+    Ok(change)
 }
 
 fn ntriples(triples: &HashSet<Triple>) -> String {

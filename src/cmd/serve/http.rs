@@ -95,7 +95,11 @@ impl From<ServiceError> for ApiError {
             ServiceError::SyncFailed {
                 unreachable: true,
                 message,
-            } => ApiError::new(StatusCode::SERVICE_UNAVAILABLE, "hub_unreachable", message),
+            } => ApiError::new(
+                StatusCode::SERVICE_UNAVAILABLE,
+                "hub_unreachable",
+                format!("{message}; every staged change is kept and the service retries"),
+            ),
             ServiceError::SyncFailed { message, .. } => {
                 ApiError::new(StatusCode::BAD_GATEWAY, "sync_failed", message)
             }
