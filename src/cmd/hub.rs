@@ -116,7 +116,7 @@ fn log_filter(rust_log: Option<&str>) -> tracing_subscriber::EnvFilter {
     EnvFilter::try_new(&directives).unwrap_or_else(|_| EnvFilter::new("info,reasonable=off"))
 }
 
-fn init_logging() {
+pub(crate) fn init_logging() {
     let filter = log_filter(std::env::var("RUST_LOG").ok().as_deref());
     let builder = tracing_subscriber::fmt()
         .with_env_filter(filter)
