@@ -75,16 +75,12 @@ impl KbApiClient {
         if let Some(e) = self.events.pop_front() {
             return Ok(Some(e));
         }
-        loop {
-            match self.read_reply(Some(wait))? {
-                Some(Reply::Event { id, content }) => return Ok(Some((id, content))),
-                Some(other) => {
-                    return Err(ClientError::Garbage(format!(
-                        "an answer while no call waits: {other:?}"
-                    )));
-                }
-                None => return Ok(None),
-            }
+        match self.read_reply(Some(wait))? {
+            Some(Reply::Event { id, content }) => Ok(Some((id, content))),
+            Some(other) => Err(ClientError::Garbage(format!(
+                "an answer while no call waits: {other:?}"
+            ))),
+            None => Ok(None),
         }
     }
 

@@ -91,10 +91,7 @@ impl Framer {
         // Search from where a terminator could start, not from zero.
         let mut from = self.buf.len().saturating_sub(END.len() - 1);
         self.buf.extend_from_slice(bytes);
-        loop {
-            let Some(at) = find(&self.buf[from..], END.as_bytes()).map(|i| i + from) else {
-                break;
-            };
+        while let Some(at) = find(&self.buf[from..], END.as_bytes()).map(|i| i + from) {
             let frame: Vec<u8> = self.buf.drain(..at + END.len()).collect();
             from = 0;
             if std::mem::take(&mut self.skipping) {
@@ -287,8 +284,8 @@ mod tests {
     #[test]
     fn an_over_long_request_is_refused_once_and_the_next_one_is_read() {
         let mut f = Framer::new(64);
-        let mut got = f.push(&vec![b'x'; 100]);
-        got.extend(f.push(&vec![b'y'; 100]));
+        let mut got = f.push(&[b'x'; 100]);
+        got.extend(f.push(&[b'y'; 100]));
         assert_eq!(got, vec![Err(FrameError::TooLong { max: 64 })]);
         let got = f.push(b"zzz#end#hello\n#end#");
         assert_eq!(got.len(), 1, "the rest of the long one is dropped");
