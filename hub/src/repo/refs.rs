@@ -237,6 +237,22 @@ mod tests {
     }
 
     #[test]
+    fn a_loose_ref_packed_refs_lacks_is_adopted_into_packed_refs() {
+        // A repository written by git tools (or a hub from before refs were
+        // packed): its loose ref is the only record of that ref.
+        let dir = tempfile::tempdir().expect("temp dir");
+        let (path, first, _) = two_commits(dir.path());
+        let file = path.join("refs/robots/r2");
+        std::fs::create_dir_all(file.parent().expect("parent")).expect("dir");
+        std::fs::write(&file, format!("{first}\n")).expect("loose ref");
+        let refs = read_refs(&open(&path).expect("open")).expect("adopted");
+        assert_eq!(refs.get(&robot_ref("r2")), Some(&first));
+        assert!(!file.exists(), "the loose file is folded into packed-refs");
+        let again = read_refs(&open(&path).expect("open")).expect("refs");
+        assert_eq!(again.get(&robot_ref("r2")), Some(&first), "durably");
+    }
+
+    #[test]
     fn a_loose_ref_moving_a_hub_ref_elsewhere_stops_the_start_naming_it() {
         let dir = tempfile::tempdir().expect("temp dir");
         let (path, _, second) = two_commits(dir.path());
