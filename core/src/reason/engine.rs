@@ -945,6 +945,8 @@ pub(super) struct Layer<C: Deref<Target = Compiled>> {
     nodes: Option<NodeIndex>,
     /// Inside [`Layer::retract`].
     retracting: bool,
+    /// Entries of `new_facts` removed since (or counted twice).
+    stale: usize,
 }
 
 /// What [`Layer::retract`] changed.
@@ -980,6 +982,7 @@ impl<C: Deref<Target = Compiled> + Clone> Layer<C> {
             collecting: None,
             nodes: None,
             retracting: false,
+            stale: 0,
         }
     }
 
@@ -1213,8 +1216,15 @@ impl<C: Deref<Target = Compiled> + Clone> Layer<C> {
                 }
             }
         }
-        if !doomed.is_empty() {
-            self.new_facts.retain(|f| !doomed.contains(f));
+        // The derived-fact log keeps removed facts until they are half of
+        // it (readers skip them), so a removal does not cost the layer.
+        self.stale += doomed.len();
+        if self.stale > self.new_facts.len() / 2 {
+            let mut seen: FastSet<Fact> = FastSet::default();
+            let store = &self.store.facts;
+            self.new_facts
+                .retain(|f| store.contains(f) && seen.insert(*f));
+            self.stale = 0;
         }
         self.last_thing = NONE;
         let mut dropped: BTreeSet<Diagnostic> = BTreeSet::new();
@@ -1653,7 +1663,19 @@ impl<C: Deref<Target = Compiled> + Clone> Layer<C> {
 
     /// The inference over the ontology and everything asserted so far.
     pub(super) fn inference(&self) -> Inference {
-        let new = self.shown_sorted(&self.new_facts);
+        let new = if self.stale == 0 {
+            self.shown_sorted(&self.new_facts)
+        } else {
+            let live: Vec<Fact> = self
+                .new_facts
+                .iter()
+                .copied()
+                .filter(|f| self.store.facts.contains(f))
+                .collect();
+            let mut new = self.shown_sorted(&live);
+            new.dedup();
+            new
+        };
         let c = &*self.c;
         let base: Vec<usize> = (0..c.output.len())
             .filter(|&i| self.asserted.is_empty() || !self.asserted.contains(&c.output[i]))
