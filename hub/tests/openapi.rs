@@ -353,6 +353,7 @@ fn status_number(name: &str) -> u16 {
         "UNAUTHORIZED" => 401,
         "FORBIDDEN" => 403,
         "NOT_FOUND" => 404,
+        "REQUEST_TIMEOUT" => 408,
         "CONFLICT" => 409,
         "PRECONDITION_FAILED" => 412,
         "PAYLOAD_TOO_LARGE" => 413,
