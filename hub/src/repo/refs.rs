@@ -150,11 +150,11 @@ pub fn read_refs(repo: &Repository) -> Result<BTreeMap<String, Oid>, RepoError> 
         let text = std::fs::read_to_string(&path).map_err(io_err(&path))?;
         let loose = Oid::from_str(text.trim()).ok();
         let packed_id = packed.get(&name).copied();
-        if let (Some(l), None) = (loose, packed_id) {
-            if repo.find_commit(l).is_ok() {
-                adopted.push((name, path, l));
-                continue;
-            }
+        if let (Some(l), None) = (loose, packed_id)
+            && repo.find_commit(l).is_ok()
+        {
+            adopted.push((name, path, l));
+            continue;
         }
         let relation = match (loose, packed_id) {
             (Some(l), Some(p)) if l == p => None,
