@@ -54,9 +54,11 @@ pub struct Hub {
     pub(crate) options: FleetOptions,
     /// One reload at a time (a SIGHUP and a file change may coincide).
     pub(crate) reloading: std::sync::Mutex<()>,
-    /// The data folder's lock: one hub per data folder, held while this
-    /// one lives.
-    _lock: crate::repo::DataLock,
+    /// The data folder's lock: one hub per data folder, held from
+    /// [`Hub::open`] until [`Hub::shutdown`] has stopped every writer (a
+    /// request still in flight may keep the `Hub` alive a moment longer,
+    /// but it can write nothing, so the next hub may open at once).
+    lock: std::sync::Mutex<Option<crate::repo::DataLock>>,
 }
 
 impl Hub {
@@ -92,7 +94,7 @@ impl Hub {
             data: data.to_owned(),
             options,
             reloading: std::sync::Mutex::new(()),
-            _lock: lock,
+            lock: std::sync::Mutex::new(Some(lock)),
         })
     }
 
@@ -106,6 +108,8 @@ impl Hub {
         for fleet in self.fleets.values() {
             fleet.shutdown();
         }
+        // Every writer has stopped: the data folder is free for the next hub.
+        self.lock.lock().unwrap_or_else(|e| e.into_inner()).take();
     }
 }
 
