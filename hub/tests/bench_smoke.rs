@@ -1,65 +1,52 @@
-//! The benchmark binary runs end to end in its smoke mode (figures unchecked).
+//! The benchmark binary runs end to end in each smoke mode (figures
+//! unchecked): one `check(args, expected)` per mode.
 
-#[test]
-fn benchmark_smoke_mode_runs() {
+/// Runs `fleetkb-bench` with `args`; it must succeed and print every
+/// fragment of `expected`.
+fn check(args: &[&str], expected: &[&str]) {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_fleetkb-bench"))
-        .arg("--smoke")
+        .args(args)
         .output()
         .expect("bench runs");
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
-        "{stdout}\n{}",
+        "{args:?}: {stdout}\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert!(stdout.contains("pushes/s"), "{stdout}");
-    assert!(stdout.contains("restart"), "{stdout}");
+    for fragment in expected {
+        assert!(
+            stdout.contains(fragment),
+            "{args:?} lacks {fragment:?}: {stdout}"
+        );
+    }
+}
+
+#[test]
+fn benchmark_smoke_mode_runs() {
+    check(&["--smoke"], &["pushes/s", "restart"]);
 }
 
 #[test]
 fn storage_benchmark_smoke_mode_runs() {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_fleetkb-bench"))
-        .args(["--storage", "--smoke"])
-        .output()
-        .expect("bench runs");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
+    check(
+        &["--storage", "--smoke"],
+        &["git gc --aggressive", "libgit2 PackBuilder"],
     );
-    assert!(stdout.contains("git gc --aggressive"), "{stdout}");
-    assert!(stdout.contains("libgit2 PackBuilder"), "{stdout}");
 }
 
 #[test]
 fn scale_benchmark_smoke_mode_runs_over_http() {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_fleetkb-bench"))
-        .args(["--scale", "--smoke"])
-        .output()
-        .expect("bench runs");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
+    check(
+        &["--scale", "--smoke"],
+        &["KiB added/push", "target <= 1.25x"],
     );
-    assert!(stdout.contains("KiB added/push"), "{stdout}");
-    assert!(stdout.contains("target <= 1.25x"), "{stdout}");
 }
 
 #[test]
 fn benchmark_hostile_mode_runs() {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_fleetkb-bench"))
-        .args(["--hostile", "--smoke"])
-        .output()
-        .expect("bench runs");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
+    check(
+        &["--hostile", "--smoke"],
+        &["ratio hostile/quiet", "(0 not acknowledged)"],
     );
-    assert!(stdout.contains("ratio hostile/quiet"), "{stdout}");
-    assert!(stdout.contains("(0 not acknowledged)"), "{stdout}");
 }
