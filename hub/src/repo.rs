@@ -142,9 +142,20 @@ pub struct Author {
     pub time: i64,
 }
 
+/// libgit2 re-hashes (collision-detecting SHA-1) every object it reads
+/// unless told not to; git itself does not (it verifies at `fsck` and when
+/// it receives a pack). The hub's repack reads every object it folds, so
+/// this was a tenth of the push path's CPU (perf, fleetkb-bench). Entries
+/// a repack copies are still checked against their index's CRC-32.
+fn skip_hash_verification_on_read() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| git2::opts::strict_hash_verification(false));
+}
+
 /// Opens a fleet repository, creating an empty bare one (HEAD on `main`, no
 /// refs yet) when the folder does not exist.
 pub fn open_or_init(path: &Path) -> Result<(Repository, bool), RepoError> {
+    skip_hash_verification_on_read();
     if path.join("HEAD").exists() {
         return Ok((Repository::open_bare(path)?, false));
     }
@@ -160,6 +171,7 @@ pub fn open_or_init(path: &Path) -> Result<(Repository, bool), RepoError> {
 
 /// Opens an existing fleet repository for reading.
 pub fn open(path: &Path) -> Result<Repository, RepoError> {
+    skip_hash_verification_on_read();
     Ok(Repository::open_bare(path)?)
 }
 
