@@ -368,6 +368,12 @@ impl Fleet {
         self.index.read().unwrap_or_else(|e| e.into_inner())
     }
 
+    /// The fleet's bare repository, `{data}/{fleet}.git` (served read only
+    /// by [`crate::git_http`]).
+    pub fn repo_path(&self) -> &std::path::Path {
+        &self.path
+    }
+
     /// Main's head commit.
     pub fn head(&self) -> Option<Oid> {
         self.index().head_id()

@@ -372,7 +372,7 @@ impl From<FleetError> for ApiError {
     }
 }
 
-type ApiResult<T = Response> = Result<T, ApiError>;
+pub type ApiResult<T = Response> = Result<T, ApiError>;
 
 /// What a request needs the caller to be.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -532,6 +532,7 @@ pub fn app(state: AppState) -> Router {
         .route("/fleets/{fleet}/live/{robot}", put(put_live))
         .route("/fleets/{fleet}/events", get(events))
         .merge(crate::sparql::routes())
+        .merge(crate::git_http::routes())
         .fallback(|| async { ApiError::not_found("no such endpoint") })
         .method_not_allowed_fallback(|method: Method| async move {
             ApiError::bad_request(format!("method {method} is not allowed on this path"))

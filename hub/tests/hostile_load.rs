@@ -9,9 +9,7 @@ mod common;
 
 use common::*;
 use fleetkb_hub::connections::ConnLimits;
-use fleetkb_hub::server::{ServeOptions, serve};
 use fleetkb_hub::sparql::SparqlLimits;
-use std::net::SocketAddr;
 use std::time::Duration;
 
 /// Idle connections the test holds open (client ends; the hub closes
@@ -39,50 +37,6 @@ fn raise_fd_limit() -> usize {
             .status();
     }
     soft().map(|(s, _)| s).unwrap_or(1024)
-}
-
-struct Served {
-    addr: SocketAddr,
-    stop: Option<tokio::sync::oneshot::Sender<()>>,
-    task: tokio::task::JoinHandle<()>,
-    _dir: tempfile::TempDir,
-}
-
-async fn start(sparql: SparqlLimits, connections: ConnLimits) -> Served {
-    let dir = tempfile::tempdir().expect("temp dir");
-    write_fleets(dir.path(), 2);
-    let options = ServeOptions {
-        listen: "127.0.0.1:0".into(),
-        data: dir.path().join("data"),
-        fleets: dir.path().join("fleets"),
-        max_body: 16 * 1024 * 1024,
-        sparql,
-        connections,
-        write_queue: fleetkb_hub::supervisor::DEFAULT_QUEUE,
-        limits: fleetkb_core::limits::InputLimits::DEFAULT,
-    };
-    let (ready_tx, ready_rx) = tokio::sync::oneshot::channel();
-    let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
-    let task = tokio::spawn(async move {
-        serve(
-            options,
-            move |a| {
-                let _ = ready_tx.send(a);
-            },
-            async move {
-                let _ = stop_rx.await;
-            },
-        )
-        .await
-        .expect("the hub serves");
-    });
-    let addr = ready_rx.await.expect("the hub is ready");
-    Served {
-        addr,
-        stop: Some(stop_tx),
-        task,
-        _dir: dir,
-    }
 }
 
 fn client() -> reqwest::Client {

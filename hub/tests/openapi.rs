@@ -310,6 +310,7 @@ async fn who_may_call_each_operation_is_what_the_document_says() {
                 "robot, operator" => &[("tok-viewer", false), ("tok-r1", true), ("tok-op", true)],
                 "operator" => &[("tok-viewer", false), ("tok-r1", false), ("tok-op", true)],
                 "that robot" => &[("tok-viewer", false), ("tok-op", false), ("tok-r1", true)],
+                "nobody" => &[("tok-viewer", false), ("tok-r1", false), ("tok-op", false)],
                 other => panic!("{method} {path}: unknown x-fleetkb-who {other:?}"),
             };
             for (token, allowed) in expect {

@@ -11,9 +11,13 @@ use fleetkb_core::patch::{Change, Op, Patch};
 use fleetkb_core::vocab::{self, xsd};
 use fleetkb_hub::auth::Caller;
 use fleetkb_hub::config::{NewMember, add_member_with_token, load_fleets};
+use fleetkb_hub::connections::ConnLimits;
 use fleetkb_hub::fleet::{Fleet, FleetOptions};
 use fleetkb_hub::http::{Hub, app};
+use fleetkb_hub::server::{ServeOptions, serve};
+use fleetkb_hub::sparql::SparqlLimits;
 use oxigraph::model::{GraphName, Literal, NamedNode, Quad, Term, Triple};
+use std::net::SocketAddr;
 use std::sync::Arc;
 use tower::ServiceExt;
 
@@ -352,4 +356,50 @@ pub fn git(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
         .env("GIT_CONFIG_NOSYSTEM", "1")
         .output()
         .expect("git runs")
+}
+
+/// The real hub on 127.0.0.1:0 over fleets `lab` (robots r1, r2) and
+/// `other` (see [`write_fleets`]); dropping `stop` stops it.
+pub struct Served {
+    pub addr: SocketAddr,
+    pub stop: Option<tokio::sync::oneshot::Sender<()>>,
+    pub task: tokio::task::JoinHandle<()>,
+    pub dir: tempfile::TempDir,
+}
+
+pub async fn start(sparql: SparqlLimits, connections: ConnLimits) -> Served {
+    let dir = tempfile::tempdir().expect("temp dir");
+    write_fleets(dir.path(), 2);
+    let options = ServeOptions {
+        listen: "127.0.0.1:0".into(),
+        data: dir.path().join("data"),
+        fleets: dir.path().join("fleets"),
+        max_body: 16 * 1024 * 1024,
+        sparql,
+        connections,
+        write_queue: fleetkb_hub::supervisor::DEFAULT_QUEUE,
+        limits: fleetkb_core::limits::InputLimits::DEFAULT,
+    };
+    let (ready_tx, ready_rx) = tokio::sync::oneshot::channel();
+    let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+    let task = tokio::spawn(async move {
+        serve(
+            options,
+            move |a| {
+                let _ = ready_tx.send(a);
+            },
+            async move {
+                let _ = stop_rx.await;
+            },
+        )
+        .await
+        .expect("the hub serves");
+    });
+    let addr = ready_rx.await.expect("the hub is ready");
+    Served {
+        addr,
+        stop: Some(stop_tx),
+        task,
+        dir,
+    }
 }
