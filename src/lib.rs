@@ -62,6 +62,28 @@ pub enum Command {
     Robot(cmd::robot::RobotCommand),
 }
 
+/// Makes a closed standard output end the process quietly, as a shell
+/// expects of `fleetkb ... | head`: Rust ignores SIGPIPE, so `println!`
+/// to a pipe whose reader has gone panics ("failed printing to stdout:
+/// Broken pipe") with a backtrace. That one panic exits with 141 (what a
+/// shell reports for a process ended by SIGPIPE) and prints nothing; any
+/// other panic is reported as before.
+pub fn quiet_on_broken_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.starts_with("failed printing to stdout") && message.contains("Broken pipe") {
+            std::process::exit(141);
+        }
+        default(info);
+    }));
+}
+
 /// Runs one parsed invocation and returns its exit code.
 pub fn run(cli: Cli) -> ExitCode {
     match cli.command {

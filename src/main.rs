@@ -4,5 +4,6 @@ use fleetkb::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    fleetkb::quiet_on_broken_pipe();
     fleetkb::run(fleetkb::Cli::parse())
 }

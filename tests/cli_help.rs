@@ -182,7 +182,8 @@ fn render_cli_page() -> String {
          | 1 | what the command checked does not hold: a merge conflict, an item that violates its shapes, a failed demo check |\n\
          | 2 | bad input or usage: an unreadable or invalid file (named, with line and column where it has them), a bad flag, an error answer of the hub |\n\
          | 3 | a needed server cannot be reached (the hub, for `agent sync`); nothing is lost |\n\n\
-         Errors go to stderr as one line starting `fleetkb: `. `hub serve` logs to stderr; \
+         Errors go to stderr as one line starting `fleetkb: `. A command whose standard output \
+         is closed early (`fleetkb ... | head`) stops quietly with 141, a shell's code for SIGPIPE. `hub serve` logs to stderr; \
          `RUST_LOG` filters the log (default `info`) and `FLEETKB_LOG=json` writes JSON lines. \
          The formats the commands read and write are in [fleet-toml.md](fleet-toml.md), \
          [world-json.md](world-json.md), [rdf-patch.md](rdf-patch.md) and \
@@ -225,4 +226,27 @@ fn the_cli_page_is_rendered_from_every_help() {
         "docs/reference/cli.md is not what the commands' --help render to; \
          run `FLEETKB_BLESS=1 cargo test --test cli_help` and commit the page"
     );
+}
+
+/// `fleetkb ... | head`: a reader that has gone ends the command quietly
+/// with 141 (a shell's code for SIGPIPE), not a panic and a backtrace.
+#[test]
+fn a_closed_stdout_ends_a_command_quietly_with_141() {
+    let (reader, writer) = std::io::pipe().expect("a pipe");
+    drop(reader);
+    let out = Command::new(env!("CARGO_BIN_EXE_fleetkb"))
+        .args([
+            "check",
+            "tests/fixtures/merge/only_ours_changed/ours.ttl",
+            "--kind",
+            "actions",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(writer)
+        .stderr(std::process::Stdio::piped())
+        .output()
+        .expect("the fleetkb binary runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(141), "stderr: {stderr}");
+    assert!(!stderr.contains("panicked"), "stderr: {stderr}");
 }
