@@ -11,6 +11,7 @@
 //! nothing else writes there.
 
 pub mod assess;
+pub mod exec;
 mod fsio;
 pub mod kb;
 pub mod platform;

@@ -17,5 +17,6 @@ pub mod progress;
 pub mod rdf_input;
 pub mod reason;
 pub mod shacl;
+pub mod time;
 pub mod validate;
 pub mod vocab;

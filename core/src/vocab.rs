@@ -102,6 +102,22 @@ pub mod kb {
         CODE = "code";
     }
 
+    // Execution and experiences (SPEC section 11): what a situation
+    // records of how a skill ran, and what a robot holds.
+    terms! {
+        GRASP_TYPE = "graspType";
+        TOP_GRASP = "topGrasp";
+        SIDE_GRASP = "sideGrasp";
+        ON_PLATFORM = "onPlatform";
+        COLLISION_CHECKS = "collisionChecks";
+        IK_SOLVES = "ikSolves";
+        PLANNING_TIME = "planningTime";
+        MOTION = "motion";
+        IS_HOLDING = "isHolding";
+        ACTS_ON_OBJECT = "actsOnObject";
+        LOCATION = "location";
+    }
+
     /// A `kb:` term from its local name.
     pub fn iri(local: &str) -> String {
         format!("{NS}{local}")

@@ -119,26 +119,47 @@ pub fn robot_can_reach(
     t: &Thresholds,
     stats: &mut ReachStats,
 ) -> bool {
-    let robot = &scene.robots[r];
-    let p = &robot.platform;
-    let model = &p.model;
-    let root_world = robot.link_poses[p.arm.root];
-    let shoulder = root_world * p.arm.shoulder(model);
     let goal = scene.world.objects[target].pose.translation.vector;
-    let max_reach = p.arm.max_reach(model);
-    if (goal - shoulder.translation.vector).norm() > max_reach + t.ik_tolerance {
-        return false;
-    }
-    stats.ik_targets += 1;
-    let target_in_root =
-        root_world.inverse_transform_vector(&(goal - root_world.translation.vector));
     let supports: BTreeSet<usize> = symbolic
         .on
         .iter()
         .filter(|&&(a, _)| a == target)
         .map(|&(_, b)| b)
         .collect();
-    let mut rng = Lcg(0x5eed ^ target as u64);
+    solve_ik(scene, r, &goal, target as u64, t, stats, |q, stats| {
+        stats.collision_checks += 1;
+        arm_free(scene, r, q, Some(target), &supports, mount, true)
+    })
+    .is_some()
+}
+
+/// Inverse kinematics of robot `r`'s arm to the world point `goal`: the
+/// reach-sphere test, then damped least squares from the fixed seeds
+/// (current, zero, mid-range, then a pseudo-random sequence keyed by
+/// `key`); the first solution `accept` takes is returned (the full joint
+/// vector). Deterministic for a given world, goal and key.
+pub fn solve_ik(
+    scene: &Scene,
+    r: usize,
+    goal: &Vector3<f64>,
+    key: u64,
+    t: &Thresholds,
+    stats: &mut ReachStats,
+    mut accept: impl FnMut(&[f64], &mut ReachStats) -> bool,
+) -> Option<Vec<f64>> {
+    let robot = &scene.robots[r];
+    let p = &robot.platform;
+    let model = &p.model;
+    let root_world = robot.link_poses[p.arm.root];
+    let shoulder = root_world * p.arm.shoulder(model);
+    let max_reach = p.arm.max_reach(model);
+    if (goal - shoulder.translation.vector).norm() > max_reach + t.ik_tolerance {
+        return None;
+    }
+    stats.ik_targets += 1;
+    let target_in_root =
+        root_world.inverse_transform_vector(&(goal - root_world.translation.vector));
+    let mut rng = Lcg(0x5eed ^ key);
     for seed in 0..t.ik_restarts {
         let mut q = robot.q.clone();
         match seed {
@@ -168,22 +189,24 @@ pub fn robot_can_reach(
         if !solve_position(robot, &target_in_root, &mut q, t) {
             continue;
         }
-        stats.collision_checks += 1;
-        if arm_free(scene, r, &q, target, &supports, mount) {
-            return true;
+        if accept(&q, stats) {
+            return Some(q);
         }
     }
-    false
+    None
 }
 
-/// Whether the arm at `q` touches nothing it should not.
-fn arm_free(
+/// Whether the arm at `q` touches nothing it should not; `with_hand`
+/// false leaves the links from the wrist on out (a grasp checks its own
+/// model of the hand along the approach instead).
+pub fn arm_free(
     scene: &Scene,
     r: usize,
     q: &[f64],
-    target: usize,
+    target: Option<usize>,
     supports: &BTreeSet<usize>,
     mount: &BTreeSet<usize>,
+    with_hand: bool,
 ) -> bool {
     let robot = &scene.robots[r];
     let p = &robot.platform;
@@ -201,6 +224,9 @@ fn arm_free(
             continue;
         }
         let is_hand = model.is_below(l, hand_root);
+        if is_hand && !with_hand {
+            continue;
+        }
         let world = robot.root_pose * local[l];
         for c in &link.collisions {
             let pose = to_f32(&(world * c.origin));
@@ -209,7 +235,7 @@ fn arm_free(
                 let body = &scene.bodies[b];
                 match body.owner {
                     Owner::Object(i) => {
-                        if i == target || mount.contains(&i) || (is_hand && supports.contains(&i)) {
+                        if Some(i) == target || mount.contains(&i) || (is_hand && supports.contains(&i)) {
                             continue;
                         }
                     }

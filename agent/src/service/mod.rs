@@ -414,20 +414,7 @@ impl Service {
         let quads = assessment
             .quads()
             .map_err(|e| ServiceError::World(e.to_string()))?;
-        let prefix = world.model_iri("");
-        let mut by_model: BTreeMap<String, HashSet<Triple>> = BTreeMap::new();
-        for q in quads {
-            let oxigraph::model::GraphName::NamedNode(g) = &q.graph_name else {
-                continue;
-            };
-            let Some(agent) = g.as_str().strip_prefix(&prefix) else {
-                continue;
-            };
-            by_model
-                .entry(agent.to_owned())
-                .or_default()
-                .insert(Triple::new(q.subject, q.predicate, q.object));
-        }
+        let by_model = by_model(&world, quads);
         if let Ok(mut names) = self.shared.names.write()
             && !names.world_bases.contains(&world.base)
         {
@@ -519,8 +506,30 @@ const PERCEIVED: [&str; 13] = [
     kbv::IS_FAR,
 ];
 
+/// An assessment's quads as triples per agent model (by agent id).
+pub(crate) fn by_model(
+    world: &World,
+    quads: Vec<oxigraph::model::Quad>,
+) -> BTreeMap<String, HashSet<Triple>> {
+    let prefix = world.model_iri("");
+    let mut by_model: BTreeMap<String, HashSet<Triple>> = BTreeMap::new();
+    for q in quads {
+        let oxigraph::model::GraphName::NamedNode(g) = &q.graph_name else {
+            continue;
+        };
+        let Some(agent) = g.as_str().strip_prefix(&prefix) else {
+            continue;
+        };
+        by_model
+            .entry(agent.to_owned())
+            .or_default()
+            .insert(Triple::new(q.subject, q.predicate, q.object));
+    }
+    by_model
+}
+
 /// Makes a model's perceived relations those of `new`.
-fn perceive(kb: &mut Kb, model: &ModelId, new: &HashSet<Triple>) -> Result<ModelChange, KbError> {
+pub(crate) fn perceive(kb: &mut Kb, model: &ModelId, new: &HashSet<Triple>) -> Result<ModelChange, KbError> {
     let graph = kb.model_graph(model);
     let list: Vec<String> = PERCEIVED.iter().map(|p| format!("<{p}>")).collect();
     let q = format!(

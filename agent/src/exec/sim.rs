@@ -1,0 +1,541 @@
+//! The one executor interface and the simulated executor (SPEC section
+//! 11): the simulator moves objects in the world snapshot, checks reach
+//! with the robot's URDF (the assessment's IK) and collisions with parry,
+//! so a real driver can replace it behind [`Executor`].
+//!
+//! A grasp is modelled as the hand sweeping along its approach (top: down
+//! onto the object; side: horizontally from the robot towards it) from
+//! outside the object's neighbourhood to its centre: two fingers and a
+//! palm, boxes sized from the object and the profile's gripper opening,
+//! checked against every body but the target and the robot itself every
+//! centimetre. The arm (up to the wrist) is checked at the approach pose
+//! and along a planned joint-space path to it. A side grasp into a drawer
+//! fails because the fingers cross its wall; a top grasp comes down
+//! between the walls. On success the object follows the hand (it is held,
+//! then lifted back to the approach pose); a release puts it on (or, for
+//! an open container, into) the location. `point` and `orient` only check
+//! the object is there.
+
+use super::motion::{Effort, plan_path};
+use crate::assess::reach::{arm_free, mounts, solve_ik, solve_position};
+use crate::assess::{ReachStats, Scene, Thresholds, World};
+use crate::platform::PlatformLibrary;
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use parry3d::shape::Cuboid;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeSet;
+use std::time::Instant;
+
+/// How the hand approaches an object (seed 004's geometric skill).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GraspType {
+    /// Down onto the object from above.
+    Top,
+    /// Horizontally, from the robot towards the object.
+    Side,
+}
+
+impl GraspType {
+    /// Both, in the order a robot with no experience tries them.
+    pub const ALL: [GraspType; 2] = [GraspType::Side, GraspType::Top];
+
+    /// The vocabulary's individual (`kb:topGrasp`).
+    pub fn iri(self) -> &'static str {
+        match self {
+            GraspType::Top => fleetkb_core::vocab::kb::TOP_GRASP,
+            GraspType::Side => fleetkb_core::vocab::kb::SIDE_GRASP,
+        }
+    }
+
+    /// The words for it.
+    pub fn words(self) -> &'static str {
+        match self {
+            GraspType::Top => "top grasp",
+            GraspType::Side => "side grasp",
+        }
+    }
+
+    /// The grasp type an IRI names.
+    pub fn from_iri(iri: &str) -> Option<GraspType> {
+        [GraspType::Top, GraspType::Side]
+            .into_iter()
+            .find(|g| g.iri() == iri)
+    }
+}
+
+/// One atomic step for an executor.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepRequest {
+    /// The profile's atomic action (`grasp`, `release`, `reach`, ...).
+    pub action: String,
+    /// The object acted on (world id).
+    pub object: Option<String>,
+    /// The location (world id).
+    pub location: Option<String>,
+    /// The grasp to use for `grasp`.
+    pub grasp: GraspType,
+}
+
+/// What an executor did with a step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepResult {
+    /// `None` when the step ran; else why not, as the end of "I cannot
+    /// ... because ..." ("my fingers would hit drawer-1").
+    pub failure: Option<String>,
+    /// What it cost.
+    pub effort: Effort,
+    /// The arm's joint path (movable arm joints, in chain order), if it moved.
+    pub trajectory: Vec<Vec<f64>>,
+}
+
+/// The interface between the agent and a body: real drivers and the
+/// simulator implement it.
+pub trait Executor {
+    /// The world as the executor last perceived it.
+    fn world(&self) -> &World;
+    /// The world, for perception updates (a person moved something).
+    fn world_mut(&mut self) -> &mut World;
+    /// The robot it drives (world id).
+    fn robot(&self) -> &str;
+    /// The platform name of that robot.
+    fn platform(&self) -> &str;
+    /// The object it holds, if any.
+    fn holding(&self) -> Option<&str>;
+    /// Runs one atomic step.
+    fn perform(&mut self, step: &StepRequest) -> StepResult;
+}
+
+/// Distance from the object's surface at which an approach starts, metres.
+pub const APPROACH: f64 = 0.15;
+/// Spacing of the hand samples along an approach, metres.
+pub const SWEEP_STEP: f64 = 0.01;
+const FINGER: [f64; 3] = [0.025, 0.008, 0.01]; // half extents: along approach, closing, third
+const PALM_HALF: [f64; 2] = [0.02, 0.03]; // along approach, third axis
+
+/// The simulated executor.
+#[derive(Debug)]
+pub struct SimExecutor {
+    world: World,
+    platforms: PlatformLibrary,
+    robot: String,
+    platform: String,
+    held: Option<String>,
+    thresholds: Thresholds,
+}
+
+/// Why a simulator cannot be made.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// The robot is not in the world.
+    #[error("the world has no robot `{0}`")]
+    NoRobot(String),
+    /// The world does not assess (platform, joints).
+    #[error(transparent)]
+    Assess(#[from] crate::assess::AssessError),
+}
+
+impl SimExecutor {
+    /// A simulator driving `robot` of `world`.
+    pub fn new(world: World, platforms: PlatformLibrary, robot: &str) -> Result<Self, SimError> {
+        let platform = world
+            .robots
+            .iter()
+            .find(|r| r.id == robot)
+            .map(|r| r.platform.clone())
+            .ok_or_else(|| SimError::NoRobot(robot.to_owned()))?;
+        Scene::build(&world, &platforms)?;
+        Ok(SimExecutor {
+            world,
+            platforms,
+            robot: robot.to_owned(),
+            platform,
+            held: None,
+            thresholds: Thresholds::default(),
+        })
+    }
+
+    /// The platform folder library.
+    pub fn platforms(&self) -> &PlatformLibrary {
+        &self.platforms
+    }
+
+    fn robot_index(&self) -> usize {
+        self.world
+            .robots
+            .iter()
+            .position(|r| r.id == self.robot)
+            .unwrap_or(0)
+    }
+
+    fn object_index(&self, id: &str) -> Option<usize> {
+        self.world.objects.iter().position(|o| o.id == id)
+    }
+
+    /// Sets the robot's joints from a full joint vector.
+    fn set_joints(&mut self, scene_q: &[f64]) {
+        let r = self.robot_index();
+        let Ok(p) = self.platforms.get(&self.platform) else {
+            return;
+        };
+        let joints = &mut self.world.robots[r].joints;
+        for (j, joint) in p.model.joints.iter().enumerate() {
+            if joint.is_movable() {
+                joints.insert(joint.name.clone(), scene_q[j]);
+            }
+        }
+    }
+
+    fn grasp(&mut self, object: &str, grasp: GraspType, effort: &mut Effort) -> StepResult {
+        let fail = |failure: String, effort: &Effort| StepResult {
+            failure: Some(failure),
+            effort: *effort,
+            trajectory: Vec::new(),
+        };
+        if let Some(h) = &self.held {
+            return fail(format!("I am already holding the {h}"), effort);
+        }
+        let Some(i) = self.object_index(object) else {
+            return fail("I do not know where it is".into(), effort);
+        };
+        let Ok(scene) = Scene::build(&self.world, &self.platforms) else {
+            return fail("my world model does not build".into(), effort);
+        };
+        let r = self.robot_index();
+        let robot = &scene.robots[r];
+        let centre = self.world.objects[i].pose.translation.vector;
+        let aabb = scene.bodies[i].aabb;
+        let half = (aabb.maxs - aabb.mins).cast::<f64>() / 2.0;
+        let towards = {
+            let base = robot.base_pose().translation.vector;
+            let v = Vector3::new(centre.x - base.x, centre.y - base.y, 0.0);
+            if v.norm() < 1e-6 { Vector3::x() } else { v.normalize() }
+        };
+        let (d, w) = match grasp {
+            GraspType::Top => (-Vector3::z(), Vector3::z().cross(&towards)),
+            GraspType::Side => (towards, Vector3::z().cross(&towards)),
+        };
+        let width = 2.0 * (w.x.abs() * half.x + w.y.abs() * half.y + w.z.abs() * half.z);
+        let opening = robot
+            .platform
+            .profile
+            .gripper
+            .as_ref()
+            .map(|g| 2.0 * g.open.abs().max(g.closed.abs()))
+            .unwrap_or(0.0);
+        if width > opening {
+            return fail(
+                format!(
+                    "it is {:.0} mm wide across a {} and my gripper opens {:.0} mm",
+                    width * 1000.0,
+                    grasp.words(),
+                    opening * 1000.0
+                ),
+                effort,
+            );
+        }
+        let along = d.x.abs() * half.x + d.y.abs() * half.y + d.z.abs() * half.z;
+        let start = centre - d * (along + APPROACH);
+        // The hand along the approach: fingers either side, palm behind.
+        let u = d.cross(&w);
+        let frame = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+            Matrix3::from_columns(&[d, w, u]),
+        ));
+        let finger = Cuboid::new(Vector3::new(FINGER[0], FINGER[1], FINGER[2]).cast::<f32>());
+        let palm = Cuboid::new(
+            Vector3::new(PALM_HALF[0], width / 2.0 + 2.0 * FINGER[1], PALM_HALF[1]).cast::<f32>(),
+        );
+        let spread = width / 2.0 + FINGER[1] + 0.005;
+        let steps = ((along + APPROACH) / SWEEP_STEP).ceil() as usize;
+        let held = self.held.as_deref().and_then(|h| self.object_index(h));
+        for k in 0..=steps {
+            let tcp = start + d * ((along + APPROACH) * k as f64 / steps as f64);
+            let parts = [
+                (&finger, tcp + w * spread),
+                (&finger, tcp - w * spread),
+                (&palm, tcp - d * (FINGER[0] + PALM_HALF[0])),
+            ];
+            for (shape, at) in parts {
+                effort.collision_checks += 1;
+                let pose = Isometry3::from_parts(Translation3::from(at), frame).cast::<f32>();
+                if let Some(hit) = first_hit(&scene, r, shape, &pose, &[Some(i), held]) {
+                    return fail(
+                        format!(
+                            "my fingers would hit the {} on the way in ({})",
+                            self.world.objects[hit].id,
+                            grasp.words()
+                        ),
+                        effort,
+                    );
+                }
+            }
+        }
+        let Some(path) = self.reach_pose(&scene, r, &start, &centre, Some(i), effort) else {
+            return fail(
+                format!(
+                    "I cannot reach it with a {} from where I stand",
+                    grasp.words()
+                ),
+                effort,
+            );
+        };
+        let (trajectory, q_in) = path;
+        drop(scene);
+        // Hold it and lift it back out along the approach.
+        self.held = Some(object.to_owned());
+        self.world.objects[i].pose.translation.vector = start;
+        self.set_joints(trajectory.last().map_or(&q_in, |q| q));
+        StepResult {
+            failure: None,
+            effort: *effort,
+            trajectory: arm_columns(&self.platforms, &self.platform, &trajectory),
+        }
+    }
+
+    /// IK to `approach` (arm checked) and a planned path to it from the
+    /// current posture, then IK on to `goal`. Returns the path (full joint
+    /// vectors, ending at the approach posture) and the posture at `goal`.
+    fn reach_pose(
+        &self,
+        scene: &Scene,
+        r: usize,
+        approach: &Vector3<f64>,
+        goal: &Vector3<f64>,
+        target: Option<usize>,
+        effort: &mut Effort,
+    ) -> Option<(Vec<Vec<f64>>, Vec<f64>)> {
+        let t = &self.thresholds;
+        let mount = mounts(scene, r, t);
+        let held = self.held.as_deref().and_then(|h| self.object_index(h));
+        let ignore = held.or(target);
+        let none = BTreeSet::new();
+        let mut stats = ReachStats::default();
+        let q_a = solve_ik(scene, r, approach, 0xa11, t, &mut stats, |q, s| {
+            s.collision_checks += 1;
+            arm_free(scene, r, q, ignore, &none, &mount, false)
+        });
+        effort.ik_solves += stats.ik_solves;
+        effort.collision_checks += stats.collision_checks;
+        let q_a = q_a?;
+        let robot = &scene.robots[r];
+        let p = &robot.platform;
+        let limits: Vec<(f64, f64)> = p
+            .arm
+            .movable
+            .iter()
+            .map(|&j| {
+                let joint = &p.model.joints[j];
+                if joint.lower.is_finite() && joint.upper.is_finite() {
+                    (joint.lower, joint.upper)
+                } else {
+                    (-std::f64::consts::PI, std::f64::consts::PI)
+                }
+            })
+            .collect();
+        let path = plan_path(&robot.q, &q_a, &p.arm.movable, &limits, effort, |q| {
+            arm_free(scene, r, q, ignore, &none, &mount, false)
+        })?;
+        let root_world = robot.link_poses[p.arm.root];
+        let in_root = root_world.inverse_transform_vector(&(goal - root_world.translation.vector));
+        let mut q_g = q_a.clone();
+        effort.ik_solves += 1;
+        if !solve_position(robot, &in_root, &mut q_g, t) {
+            return None;
+        }
+        Some((path, q_g))
+    }
+
+    fn release(&mut self, location: &str, effort: &mut Effort) -> StepResult {
+        let fail = |failure: String, effort: &Effort| StepResult {
+            failure: Some(failure),
+            effort: *effort,
+            trajectory: Vec::new(),
+        };
+        let Some(held) = self.held.clone() else {
+            return fail("I am not holding anything".into(), effort);
+        };
+        let (Some(h), Some(l)) = (self.object_index(&held), self.object_index(location)) else {
+            return fail(format!("I do not know where the {location} is"), effort);
+        };
+        let Ok(scene) = Scene::build(&self.world, &self.platforms) else {
+            return fail("my world model does not build".into(), effort);
+        };
+        let r = self.robot_index();
+        let held_half = {
+            let a = scene.bodies[h].aabb;
+            ((a.maxs - a.mins) / 2.0).cast::<f64>()
+        };
+        let place_aabb = scene.bodies[l].aabb;
+        let loc = &self.world.objects[l];
+        let floor = if loc.open_top {
+            place_aabb.mins.z as f64 + loc.wall
+        } else {
+            place_aabb.maxs.z as f64
+        };
+        let c = loc.pose.translation.vector;
+        let place = Vector3::new(c.x, c.y, floor + held_half.z + 0.003);
+        // Is there room? The held object at its place against the rest.
+        let (shape, _) = crate::assess::scene::object_shape(&self.world.objects[h]);
+        let rotation = self.world.objects[h].pose.rotation;
+        let pose = Isometry3::from_parts(Translation3::from(place), rotation).cast::<f32>();
+        effort.collision_checks += 1;
+        if let Some(hit) = first_hit(&scene, r, &*shape, &pose, &[Some(h)]) {
+            return fail(
+                format!(
+                    "there is no room on the {location}: the {} is in the way",
+                    self.world.objects[hit].id
+                ),
+                effort,
+            );
+        }
+        let approach = place + Vector3::z() * APPROACH;
+        let Some((trajectory, q_g)) = self.reach_pose(&scene, r, &approach, &place, Some(l), effort)
+        else {
+            return fail(format!("I cannot reach the {location}"), effort);
+        };
+        drop(scene);
+        let _ = q_g;
+        self.world.objects[h].pose.translation.vector = place;
+        self.held = None;
+        self.set_joints(trajectory.last().map_or(&q_g, |q| q));
+        StepResult {
+            failure: None,
+            effort: *effort,
+            trajectory: arm_columns(&self.platforms, &self.platform, &trajectory),
+        }
+    }
+
+    fn reach(&mut self, object: &str, effort: &mut Effort) -> StepResult {
+        let Some(i) = self.object_index(object) else {
+            return StepResult {
+                failure: Some("I do not know where it is".into()),
+                effort: *effort,
+                trajectory: Vec::new(),
+            };
+        };
+        let Ok(scene) = Scene::build(&self.world, &self.platforms) else {
+            return StepResult {
+                failure: Some("my world model does not build".into()),
+                effort: *effort,
+                trajectory: Vec::new(),
+            };
+        };
+        let r = self.robot_index();
+        let c = self.world.objects[i].pose.translation.vector;
+        let half = (scene.bodies[i].aabb.maxs.z - scene.bodies[i].aabb.mins.z) as f64 / 2.0;
+        let above = c + Vector3::z() * (half + APPROACH);
+        match self.reach_pose(&scene, r, &above, &above, Some(i), effort) {
+            Some((trajectory, q)) => {
+                drop(scene);
+                self.set_joints(&q);
+                StepResult {
+                    failure: None,
+                    effort: *effort,
+                    trajectory: arm_columns(&self.platforms, &self.platform, &trajectory),
+                }
+            }
+            None => StepResult {
+                failure: Some("it is out of my reach".into()),
+                effort: *effort,
+                trajectory: Vec::new(),
+            },
+        }
+    }
+}
+
+impl Executor for SimExecutor {
+    fn world(&self) -> &World {
+        &self.world
+    }
+
+    fn world_mut(&mut self) -> &mut World {
+        &mut self.world
+    }
+
+    fn robot(&self) -> &str {
+        &self.robot
+    }
+
+    fn platform(&self) -> &str {
+        &self.platform
+    }
+
+    fn holding(&self) -> Option<&str> {
+        self.held.as_deref()
+    }
+
+    fn perform(&mut self, step: &StepRequest) -> StepResult {
+        let started = Instant::now();
+        let mut effort = Effort::default();
+        let missing = |what: &str| StepResult {
+            failure: Some(format!("nobody told me {what}")),
+            effort: Effort::default(),
+            trajectory: Vec::new(),
+        };
+        let mut result = match step.action.as_str() {
+            "grasp" => match &step.object {
+                Some(o) => self.grasp(o, step.grasp, &mut effort),
+                None => missing("what to grasp"),
+            },
+            "release" => match (&step.location, &self.held) {
+                (Some(l), _) => self.release(&l.clone(), &mut effort),
+                (None, Some(_)) => missing("where to put it"),
+                (None, None) => self.release("", &mut effort),
+            },
+            "reach" => match &step.object {
+                Some(o) => self.reach(o, &mut effort),
+                None => missing("what to reach"),
+            },
+            _ => match &step.object {
+                Some(o) if self.object_index(o).is_none() => StepResult {
+                    failure: Some("I do not know where it is".into()),
+                    effort,
+                    trajectory: Vec::new(),
+                },
+                _ => StepResult {
+                    failure: None,
+                    effort,
+                    trajectory: Vec::new(),
+                },
+            },
+        };
+        result.effort.micros = started.elapsed().as_micros() as u64;
+        result
+    }
+}
+
+/// The first object body (index) `shape` at `pose` intersects, skipping
+/// `ignore` and every robot link.
+fn first_hit(
+    scene: &Scene,
+    _robot: usize,
+    shape: &dyn parry3d::shape::Shape,
+    pose: &Isometry3<f32>,
+    ignore: &[Option<usize>],
+) -> Option<usize> {
+    let aabb = shape.compute_aabb(pose);
+    let mut hits: Vec<usize> = scene
+        .near(&aabb)
+        .filter_map(|b| match scene.bodies[b].owner {
+            crate::assess::scene::Owner::Object(i) if !ignore.contains(&Some(i)) => {
+                let body = &scene.bodies[b];
+                parry3d::query::intersection_test(pose, shape, &body.pose, &*body.shape)
+                    .unwrap_or(true)
+                    .then_some(i)
+            }
+            _ => None,
+        })
+        .collect();
+    hits.sort_unstable();
+    hits.first().copied()
+}
+
+/// The arm's movable joints of each full joint vector.
+fn arm_columns(platforms: &PlatformLibrary, platform: &str, path: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let Ok(p) = platforms.get(platform) else {
+        return Vec::new();
+    };
+    path.iter()
+        .map(|q| p.arm.movable.iter().map(|&j| q[j]).collect())
+        .collect()
+}
