@@ -235,7 +235,10 @@ pub fn arm_free(
                 let body = &scene.bodies[b];
                 match body.owner {
                     Owner::Object(i) => {
-                        if Some(i) == target || mount.contains(&i) || (is_hand && supports.contains(&i)) {
+                        if Some(i) == target
+                            || mount.contains(&i)
+                            || (is_hand && supports.contains(&i))
+                        {
                             continue;
                         }
                     }

@@ -57,10 +57,18 @@ impl Record {
         let mut add = |s: &NamedNode, p: &str, o: Term| {
             out.push(Triple::new(s.clone(), NamedNode::new_unchecked(p), o));
         };
-        add(root, rdf::TYPE, NamedNode::new_unchecked(kb::SITUATION).into());
+        add(
+            root,
+            rdf::TYPE,
+            NamedNode::new_unchecked(kb::SITUATION).into(),
+        );
         add(root, kb::SKILL, self.skill.clone().into());
         add(root, kb::PERFORMED_BY, performer.clone().into());
-        add(root, kb::ON_PLATFORM, Literal::new_simple_literal(&self.platform).into());
+        add(
+            root,
+            kb::ON_PLATFORM,
+            Literal::new_simple_literal(&self.platform).into(),
+        );
         let outcome = match self.outcome {
             Outcome::Success => kb::SUCCESS,
             Outcome::Failure => kb::FAILURE,
@@ -69,7 +77,11 @@ impl Record {
         let typed = |v: String, t: &str| -> Term {
             Literal::new_typed_literal(v, NamedNode::new_unchecked(t)).into()
         };
-        add(root, prov::GENERATED_AT_TIME, typed(self.time.clone(), xsd::DATE_TIME));
+        add(
+            root,
+            prov::GENERATED_AT_TIME,
+            typed(self.time.clone(), xsd::DATE_TIME),
+        );
         for (p, class) in &self.participants {
             add(root, kb::PARTICIPANT, p.clone().into());
             if let Some(c) = class {
@@ -77,14 +89,29 @@ impl Record {
             }
         }
         if let Some(g) = self.grasp {
-            add(root, kb::GRASP_TYPE, NamedNode::new_unchecked(g.iri()).into());
+            add(
+                root,
+                kb::GRASP_TYPE,
+                NamedNode::new_unchecked(g.iri()).into(),
+            );
         }
-        add(root, kb::COLLISION_CHECKS, typed(self.effort.collision_checks.to_string(), xsd::INTEGER));
-        add(root, kb::IK_SOLVES, typed(self.effort.ik_solves.to_string(), xsd::INTEGER));
+        add(
+            root,
+            kb::COLLISION_CHECKS,
+            typed(self.effort.collision_checks.to_string(), xsd::INTEGER),
+        );
+        add(
+            root,
+            kb::IK_SOLVES,
+            typed(self.effort.ik_solves.to_string(), xsd::INTEGER),
+        );
         add(
             root,
             kb::PLANNING_TIME,
-            typed(format!("{:.3}", self.effort.micros as f64 / 1000.0), xsd::DECIMAL),
+            typed(
+                format!("{:.3}", self.effort.micros as f64 / 1000.0),
+                xsd::DECIMAL,
+            ),
         );
         if let Some(m) = &self.motion
             && let Ok(json) = serde_json::to_string(m)
@@ -92,7 +119,11 @@ impl Record {
             add(root, kb::MOTION, Literal::new_simple_literal(json).into());
         }
         if let Some(r) = &self.reason {
-            add(root, rdfs::COMMENT, Literal::new_language_tagged_literal_unchecked(r, "en").into());
+            add(
+                root,
+                rdfs::COMMENT,
+                Literal::new_language_tagged_literal_unchecked(r, "en").into(),
+            );
         }
         out.extend(self.relations.iter().cloned());
         out
@@ -113,8 +144,10 @@ impl Record {
             n += 1;
         };
         let root = NamedNode::new_unchecked(base.item_graph(&item));
-        let performer = NamedNode::new_unchecked(format!("{}members/{}", base.as_str(), self.robot));
-        let graph = CanonicalGraph::from_triples(self.triples(&root, &performer), &base.genid_prefix());
+        let performer =
+            NamedNode::new_unchecked(format!("{}members/{}", base.as_str(), self.robot));
+        let graph =
+            CanonicalGraph::from_triples(self.triples(&root, &performer), &base.genid_prefix());
         kb.stage_put(ItemKind::Experiences, &item.id, graph)?;
         Ok(item)
     }
@@ -123,7 +156,13 @@ impl Record {
 fn slug(s: &str) -> String {
     let out: String = s
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_lowercase() } else { '-' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '-'
+            }
+        })
         .collect();
     out.trim_matches('-').to_owned()
 }
@@ -169,11 +208,16 @@ impl Stored {
             Some(Term::Literal(l)) => Some(l.value().to_owned()),
             _ => None,
         };
-        let participants: BTreeSet<String> =
-            s.participants.iter().map(|p| format!("<{}>", p.as_str())).collect();
+        let participants: BTreeSet<String> = s
+            .participants
+            .iter()
+            .map(|p| format!("<{}>", p.as_str()))
+            .collect();
         let mut classes: Vec<String> = triples
             .iter()
-            .filter(|t| t.predicate.as_str() == rdf::TYPE && participants.contains(&t.subject.to_string()))
+            .filter(|t| {
+                t.predicate.as_str() == rdf::TYPE && participants.contains(&t.subject.to_string())
+            })
             .filter_map(|t| match &t.object {
                 Term::NamedNode(c) => Some(c.as_str().to_owned()),
                 _ => None,
@@ -232,7 +276,11 @@ impl Taxonomy {
         let (Some(ua), Some(ub)) = (self.ancestors.get(a), self.ancestors.get(b)) else {
             return 1.0 / (self.depth(a) + self.depth(b) + 2) as f64;
         };
-        let lca = ua.intersection(ub).map(|c| self.depth(c)).max().unwrap_or(0);
+        let lca = ua
+            .intersection(ub)
+            .map(|c| self.depth(c))
+            .max()
+            .unwrap_or(0);
         (2 * lca + 1) as f64 / (self.depth(a) + self.depth(b) + 1) as f64
     }
 
@@ -264,7 +312,12 @@ impl Library {
     /// Every experiences item the robot has (staged over synced).
     pub fn from_kb(kb: &Kb) -> Library {
         let mut lib = Library::default();
-        let refs: BTreeSet<_> = kb.synced().keys().chain(kb.staged().keys()).cloned().collect();
+        let refs: BTreeSet<_> = kb
+            .synced()
+            .keys()
+            .chain(kb.staged().keys())
+            .cloned()
+            .collect();
         for item in refs {
             if item.kind != ItemKind::Experiences {
                 continue;
@@ -319,13 +372,21 @@ impl Library {
         let mut failed = Vec::new();
         for (_, s) in ranked {
             let Some(g) = s.grasp else { continue };
-            let list = if s.outcome == Outcome::Success { &mut worked } else { &mut failed };
+            let list = if s.outcome == Outcome::Success {
+                &mut worked
+            } else {
+                &mut failed
+            };
             if !list.contains(&g) {
                 list.push(g);
             }
         }
         let mut order: Vec<GraspType> = worked.clone();
-        order.extend(default.iter().filter(|g| !worked.contains(g) && !failed.contains(g)));
+        order.extend(
+            default
+                .iter()
+                .filter(|g| !worked.contains(g) && !failed.contains(g)),
+        );
         order.extend(failed.iter().filter(|g| !worked.contains(g)));
         order
     }

@@ -20,7 +20,7 @@ pub mod skills;
 
 pub use experience::{Library, Record, Stored, Taxonomy};
 pub use motion::{Dmp, Effort};
-pub use plan::{Attribution, PlanRun, Performer, PlanStatus};
+pub use plan::{Attribution, Performer, PlanRun, PlanStatus};
 pub use sim::{Executor, GraspType, SimExecutor, StepRequest, StepResult};
 pub use skills::{Selected, SkillBook};
 
@@ -31,7 +31,7 @@ use fleetkb_core::ids::ItemRef;
 use fleetkb_core::items::Outcome;
 use fleetkb_core::ontology::Ontology;
 use fleetkb_core::vocab::kb;
-use oxigraph::model::{NamedNode, Term, Triple};
+use oxigraph::model::{NamedNode, Term};
 use serde::Serialize;
 
 /// Why a request cannot be carried out at all (a step that fails is not
@@ -214,7 +214,10 @@ pub fn resolve(world: &World, word: &str) -> Result<String, String> {
         .iter()
         .filter(|o| {
             o.class.as_deref().is_some_and(|c| {
-                c.to_lowercase() == w || ont.label(&kb::iri(c), "en").is_some_and(|l| l.to_lowercase() == w)
+                c.to_lowercase() == w
+                    || ont
+                        .label(&kb::iri(c), "en")
+                        .is_some_and(|l| l.to_lowercase() == w)
             })
         })
         .map(|o| o.id.as_str())
@@ -222,7 +225,10 @@ pub fn resolve(world: &World, word: &str) -> Result<String, String> {
     match hits.as_slice() {
         [one] => Ok((*one).to_owned()),
         [] => Err("I do not know where it is".to_owned()),
-        many => Err(format!("I do not know which {word} you mean: {}", many.join(" or "))),
+        many => Err(format!(
+            "I do not know which {word} you mean: {}",
+            many.join(" or ")
+        )),
     }
 }
 
@@ -260,12 +266,17 @@ pub fn perform(
     options: &DoOptions,
 ) -> Result<DoReport, ExecError> {
     let book = SkillBook::from_kb(kb);
-    let object = order.object.as_deref().map(|w| resolve(exec.world(), w));
     let action = match (&order.action, &order.verb) {
         (Some(a), _) => a.clone(),
         (None, Some(verb)) => {
-            let resolved = object.as_ref().and_then(|o| o.as_ref().ok()).map(String::as_str);
-            let words = target_words(exec.world(), resolved.or(order.object.as_deref()));
+            let resolved = order
+                .object
+                .as_deref()
+                .and_then(|w| resolve(exec.world(), w).ok());
+            let words = target_words(
+                exec.world(),
+                resolved.as_deref().or(order.object.as_deref()),
+            );
             match book.select(verb, &words)? {
                 Selected::Action(a) => a,
                 Selected::Plan(p) => {
@@ -276,13 +287,112 @@ pub fn perform(
                 }
             }
         }
-        (None, None) => return Err(ExecError::Request("a request needs a verb or an action".into())),
+        (None, None) => {
+            return Err(ExecError::Request(
+                "a request needs a verb or an action".into(),
+            ));
+        }
     };
-    let location = order.location.as_deref().map(|w| resolve(exec.world(), w));
-    run_action(kb, exec, platforms, &book, &action, object, location, options)
+    let object = order.object.as_deref().map(|w| Arg::new(exec.world(), w));
+    let location = order.location.as_deref().map(|w| Arg::new(exec.world(), w));
+    run_action(
+        kb, exec, platforms, &book, &action, object, location, options,
+    )
 }
 
-/// Runs one action with resolved (or unresolvable) arguments.
+/// An argument of a request: the words it was given in and the world
+/// object they resolve to (or the sentence saying why not).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Arg {
+    /// The words ("toy", "can-1", an IRI's local name).
+    pub word: String,
+    /// The world id, or why there is none.
+    pub resolved: Result<String, String>,
+}
+
+impl Arg {
+    /// Resolves `word` in `world`.
+    pub fn new(world: &World, word: &str) -> Arg {
+        Arg {
+            word: skills::local_name(word).to_owned(),
+            resolved: resolve(world, word),
+        }
+    }
+
+    fn id(&self) -> Option<&str> {
+        self.resolved.as_deref().ok()
+    }
+}
+
+/// One execution as it goes: where it records and reports.
+struct Run<'a> {
+    kb: &'a mut Kb,
+    exec: &'a mut dyn Executor,
+    action: &'a NamedNode,
+    options: &'a DoOptions,
+    report: DoReport,
+}
+
+/// What one experience says beyond the skill and the robot.
+struct Attempt<'p> {
+    outcome: Outcome,
+    grasp: Option<GraspType>,
+    effort: Effort,
+    motion: Option<Dmp>,
+    reason: Option<String>,
+    parts: &'p [(NamedNode, Option<NamedNode>)],
+}
+
+impl Run<'_> {
+    /// Stages an experience of this execution (if recording and it has
+    /// participants).
+    fn record(&mut self, attempt: Attempt<'_>) -> Result<(), ExecError> {
+        if !self.options.record {
+            return Ok(());
+        }
+        let rec = record(&*self.exec, self.action, attempt, self.options);
+        if rec.participants.is_empty() {
+            return Ok(());
+        }
+        let item = rec.stage(self.kb)?;
+        self.report.experiences.push(item.to_string());
+        Ok(())
+    }
+
+    /// Ends the execution with a failure said in words.
+    fn fail(
+        mut self,
+        step: &str,
+        what: &str,
+        why: &str,
+        grasp: Option<GraspType>,
+        parts: &[(NamedNode, Option<NamedNode>)],
+    ) -> Result<DoReport, ExecError> {
+        let held = self.exec.holding().map(str::to_owned);
+        self.report.said = step_words(step, Some(what), held.as_deref(), Some(why));
+        self.report.steps.push(StepReport {
+            action: step.to_owned(),
+            object: Some(what.to_owned()),
+            location: None,
+            grasp: None,
+            ok: false,
+            said: self.report.said.clone(),
+            effort: Effort::default(),
+        });
+        let attempt = Attempt {
+            outcome: Outcome::Failure,
+            grasp,
+            effort: self.report.effort,
+            motion: None,
+            reason: Some(self.report.said.clone()),
+            parts,
+        };
+        self.record(attempt)?;
+        Ok(self.report)
+    }
+}
+
+/// Runs one action with its arguments.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn run_action(
     kb: &mut Kb,
@@ -290,64 +400,90 @@ pub(crate) fn run_action(
     platforms: &PlatformLibrary,
     book: &SkillBook,
     action: &NamedNode,
-    object: Option<Result<String, String>>,
-    location: Option<Result<String, String>>,
+    object: Option<Arg>,
+    location: Option<Arg>,
     options: &DoOptions,
 ) -> Result<DoReport, ExecError> {
     let platform = platforms.get(exec.platform())?;
     let calls = book.expand(action, &platform)?;
     let me = ModelId::new(exec.robot()).map_err(|e| ExecError::Request(e.to_string()))?;
     let skill_name = book.name_of(action);
-    let mut report = DoReport {
-        skill: action.as_str().to_owned(),
-        success: false,
-        steps: Vec::new(),
-        said: String::new(),
-        experiences: Vec::new(),
-        retrieved: Vec::new(),
-        effort: Effort::default(),
-    };
     let taxonomy = Taxonomy::bundled();
     let library = Library::from_kb(kb);
+    let mut run = Run {
+        kb,
+        exec,
+        action,
+        options,
+        report: DoReport {
+            skill: action.as_str().to_owned(),
+            success: false,
+            steps: Vec::new(),
+            said: String::new(),
+            experiences: Vec::new(),
+            retrieved: Vec::new(),
+            effort: Effort::default(),
+        },
+    };
     let mut used_grasp = None;
     let mut trajectory: Vec<Vec<f64>> = Vec::new();
-    let word_of = |r: &Option<Result<String, String>>, fallback: &str| match r {
-        Some(Ok(id)) => id.clone(),
-        _ => fallback.to_owned(),
+    let ids = |held: Option<&str>| -> Vec<Option<String>> {
+        vec![
+            object.as_ref().and_then(Arg::id).map(str::to_owned),
+            held.map(str::to_owned),
+            location.as_ref().and_then(Arg::id).map(str::to_owned),
+        ]
     };
-    let object_word = word_of(&object, "it");
-    let location_word = word_of(&location, "there");
+    // The situation is the scene before the skill: its participants and
+    // what holds them, as the robot's model has them now.
+    perceive(run.kb, run.exec.world(), platforms)?;
+    let owned = ids(run.exec.holding());
+    let named: Vec<Option<&str>> = owned.iter().map(Option::as_deref).collect();
+    let parts = participants(run.exec.world(), run.kb, &me, &named);
     for call in &calls {
-        perceive(kb, exec.world(), platforms)?;
-        let arg = if call.name == "release" { &location } else { &object };
+        perceive(run.kb, run.exec.world(), platforms)?;
+        let releasing = call.name == "release";
+        let arg = if releasing { &location } else { &object };
         let target = match arg {
-            Some(Ok(id)) => Some(id.clone()),
-            Some(Err(why)) => {
-                let what = if call.name == "release" {
-                    order_word(&location_word, &location)
-                } else {
-                    order_word(&object_word, &object)
-                };
-                return finish_failure(kb, exec, &mut report, &skill_name, &call.name, &what, why, used_grasp, options, action);
-            }
+            Some(Arg {
+                word,
+                resolved: Err(why),
+            }) => return run.fail(&call.name, word, why, used_grasp, &parts),
+            Some(Arg {
+                resolved: Ok(id), ..
+            }) => Some(id.clone()),
             None => None,
         };
-        // Preconditions in the robot's model.
+        // Preconditions, in the robot's model.
         if let Some(t) = &target
-            && call.name != "release"
-            && !kb.exists(&me, &[&format!("<{}> a ?c", exec.world().iri(t))])?
+            && !releasing
+            && !run
+                .kb
+                .exists(&me, &[&format!("<{}> a ?c", run.exec.world().iri(t))])?
         {
-            return finish_failure(kb, exec, &mut report, &skill_name, &call.name, t, "I do not know where it is", used_grasp, options, action);
+            return run.fail(
+                &call.name,
+                t,
+                "I do not know where it is",
+                used_grasp,
+                &parts,
+            );
         }
-        if let Some(why) = unmet_preconditions(kb, &me, book, call, exec, target.as_deref())? {
-            let what = target.clone().unwrap_or_default();
-            return finish_failure(kb, exec, &mut report, &skill_name, &call.name, &what, &why, used_grasp, options, action);
+        if let Some(why) =
+            unmet_preconditions(run.kb, &me, book, call, &*run.exec, target.as_deref())?
+        {
+            let what = target.clone().unwrap_or_else(|| "it".into());
+            return run.fail(&call.name, &what, &why, used_grasp, &parts);
         }
         let grasps: Vec<GraspType> = if call.name == "grasp" {
-            let classes = participant_classes(exec.world(), kb, &me, target.as_deref());
+            let classes = participant_classes(run.exec.world(), run.kb, &me, target.as_deref());
             let ranked = library.retrieve(&taxonomy, action.as_str(), &classes);
-            if report.retrieved.is_empty() {
-                report.retrieved = ranked.iter().take(5).map(|(s, x)| (x.iri.clone(), *s)).collect();
+            if run.report.retrieved.is_empty() {
+                run.report.retrieved = ranked
+                    .iter()
+                    .take(5)
+                    .map(|(s, x)| (x.iri.clone(), *s))
+                    .collect();
             }
             if options.use_experience {
                 Library::grasp_order(&ranked, &GraspType::ALL)
@@ -362,19 +498,21 @@ pub(crate) fn run_action(
         for g in grasps {
             let step = StepRequest {
                 action: call.name.clone(),
-                object: if call.name == "release" { None } else { target.clone() },
-                location: if call.name == "release" { target.clone() } else { None },
+                object: if releasing { None } else { target.clone() },
+                location: if releasing { target.clone() } else { None },
                 grasp: g,
             };
-            let result = exec.perform(&step);
-            report.effort.add(&result.effort);
+            let held = run.exec.holding().map(str::to_owned);
+            let result = run.exec.perform(&step);
+            run.report.effort.add(&result.effort);
             let ok = result.failure.is_none();
-            let what = target.clone().unwrap_or_default();
-            let said = match &result.failure {
-                None => format!("I {} the {what}.", past(&call.name)),
-                Some(why) => format!("I cannot {} the {what} because {why}.", call.name),
-            };
-            report.steps.push(StepReport {
+            let said = step_words(
+                &call.name,
+                target.as_deref(),
+                held.as_deref(),
+                result.failure.as_deref(),
+            );
+            run.report.steps.push(StepReport {
                 action: call.name.clone(),
                 object: step.object.clone(),
                 location: step.location.clone(),
@@ -388,108 +526,126 @@ pub(crate) fn run_action(
                     used_grasp = Some(g);
                     trajectory = result.trajectory.clone();
                 }
-                assert_effects(kb, &me, book, call, exec, target.as_deref())?;
+                assert_effects(run.kb, &me, book, call, &*run.exec, target.as_deref())?;
                 done = true;
                 break;
             }
             last_reason = result.failure.unwrap_or_default();
-            if options.record && call.name == "grasp" {
-                let rec = record(kb, exec, action, Outcome::Failure, Some(g), &result.effort, None, Some(said.clone()), options, target.as_deref());
-                report.experiences.push(rec.stage(kb)?.to_string());
+            if call.name == "grasp" {
+                run.record(Attempt {
+                    outcome: Outcome::Failure,
+                    grasp: Some(g),
+                    effort: result.effort,
+                    motion: None,
+                    reason: Some(said),
+                    parts: &parts,
+                })?;
             }
         }
         if !done {
-            let what = target.clone().unwrap_or_default();
-            report.said = if call.name == "grasp" {
-                format!("I cannot {} the {what} because {last_reason}. I need a person to help me.", call.name)
+            let held = run.exec.holding().map(str::to_owned);
+            let said = step_words(
+                &call.name,
+                target.as_deref(),
+                held.as_deref(),
+                Some(&last_reason),
+            );
+            run.report.said = if call.name == "grasp" {
+                // Recovery exhausted: every grasp was tried.
+                format!("{said} I need a person to help me.")
             } else {
-                format!("I cannot {} the {what} because {last_reason}.", call.name)
+                run.record(Attempt {
+                    outcome: Outcome::Failure,
+                    grasp: used_grasp,
+                    effort: run.report.effort,
+                    motion: None,
+                    reason: Some(said.clone()),
+                    parts: &parts,
+                })?;
+                said
             };
-            if options.record && call.name != "grasp" {
-                let rec = record(kb, exec, action, Outcome::Failure, used_grasp, &report.effort, None, Some(report.said.clone()), options, object.as_ref().and_then(|o| o.as_ref().ok()).map(String::as_str));
-                report.experiences.push(rec.stage(kb)?.to_string());
-            }
-            perceive(kb, exec.world(), platforms)?;
-            return Ok(report);
+            perceive(run.kb, run.exec.world(), platforms)?;
+            return Ok(run.report);
         }
     }
-    perceive(kb, exec.world(), platforms)?;
-    report.success = true;
-    report.said = format!("I did {skill_name}.");
-    if options.record {
-        let motion = (trajectory.len() >= 2)
-            .then(|| Dmp::learn(&motion::sample_path(&trajectory, 50), 1.0, 20).ok())
-            .flatten();
-        let rec = record(kb, exec, action, Outcome::Success, used_grasp, &report.effort, motion, None, options, object.as_ref().and_then(|o| o.as_ref().ok()).map(String::as_str));
-        report.experiences.push(rec.stage(kb)?.to_string());
-    }
-    Ok(report)
+    perceive(run.kb, run.exec.world(), platforms)?;
+    run.report.success = true;
+    run.report.said = format!("I did {skill_name}.");
+    let motion = (trajectory.len() >= 2)
+        .then(|| Dmp::learn(&motion::sample_path(&trajectory, 50), 1.0, 20).ok())
+        .flatten();
+    run.record(Attempt {
+        outcome: Outcome::Success,
+        grasp: used_grasp,
+        effort: run.report.effort,
+        motion,
+        reason: None,
+        parts: &parts,
+    })?;
+    Ok(run.report)
 }
 
-fn order_word(word: &str, r: &Option<Result<String, String>>) -> String {
-    match r {
-        Some(Ok(id)) => id.clone(),
-        _ => word.to_owned(),
+/// What the robot says of a step: "I grasped the can-1.", "I put the
+/// can-1 on the tray-1.", "I cannot grasp the toy because ...".
+fn step_words(
+    action: &str,
+    target: Option<&str>,
+    held: Option<&str>,
+    failure: Option<&str>,
+) -> String {
+    let what = target.unwrap_or("it");
+    let (done, todo) = match (action, held) {
+        ("release", Some(h)) => (
+            format!("put the {h} on the {what}"),
+            format!("put the {h} on the {what}"),
+        ),
+        ("release", None) => (
+            format!("released it on the {what}"),
+            format!("put anything on the {what}"),
+        ),
+        ("grasp", _) => (format!("grasped the {what}"), format!("grasp the {what}")),
+        ("reach", _) => (format!("reached the {what}"), format!("reach the {what}")),
+        ("point", _) => (
+            format!("pointed at the {what}"),
+            format!("point at the {what}"),
+        ),
+        ("orient", _) => (
+            format!("turned to the {what}"),
+            format!("turn to the {what}"),
+        ),
+        (other, _) => (
+            format!("did {other} with the {what}"),
+            format!("{other} the {what}"),
+        ),
+    };
+    match failure {
+        None => format!("I {done}."),
+        Some(why) => format!("I cannot {todo} because {why}."),
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn finish_failure(
+/// The classes of an object and of what holds it: the query's parts.
+fn participant_classes(
+    world: &World,
     kb: &mut Kb,
-    exec: &mut dyn Executor,
-    report: &mut DoReport,
-    _skill: &str,
-    action_name: &str,
-    what: &str,
-    why: &str,
-    grasp: Option<GraspType>,
-    options: &DoOptions,
-    action: &NamedNode,
-) -> Result<DoReport, ExecError> {
-    report.said = format!("I cannot {action_name} the {what} because {why}.");
-    report.steps.push(StepReport {
-        action: action_name.to_owned(),
-        object: Some(what.to_owned()),
-        location: None,
-        grasp: None,
-        ok: false,
-        said: report.said.clone(),
-        effort: Effort::default(),
-    });
-    if options.record && exec.world().objects.iter().any(|o| o.id == what) {
-        let rec = record(kb, exec, action, Outcome::Failure, grasp, &report.effort, None, Some(report.said.clone()), options, Some(what));
-        report.experiences.push(rec.stage(kb)?.to_string());
-    }
-    Ok(report.clone())
-}
-
-fn past(action: &str) -> String {
-    match action {
-        "grasp" => "grasped".into(),
-        "release" => "put down".into(),
-        "reach" => "reached".into(),
-        "point" => "pointed at".into(),
-        "orient" => "turned to".into(),
-        other => format!("did {other} on"),
-    }
-}
-
-/// The class of an object and of what holds it (isIn / isOn in the
-/// robot's model): the parts a situation is compared by.
-fn participant_classes(world: &World, kb: &mut Kb, me: &ModelId, object: Option<&str>) -> Vec<String> {
-    participants(world, kb, me, object)
+    me: &ModelId,
+    object: Option<&str>,
+) -> Vec<String> {
+    participants(world, kb, me, &[object])
         .into_iter()
         .filter_map(|(_, c)| c.map(|c| c.as_str().to_owned()))
         .collect()
 }
 
+/// The objects `ids` name (in order, once each) and, after them, what
+/// the first one is in or on in the robot's model: the parts a situation
+/// is compared by.
 fn participants(
     world: &World,
     kb: &mut Kb,
     me: &ModelId,
-    object: Option<&str>,
+    ids: &[Option<&str>],
 ) -> Vec<(NamedNode, Option<NamedNode>)> {
-    let Some(o) = object else { return Vec::new() };
     let class_of = |id: &str| {
         world
             .objects
@@ -498,16 +654,27 @@ fn participants(
             .and_then(|x| x.class.as_ref())
             .map(|c| NamedNode::new_unchecked(kb::iri(c)))
     };
-    let mut out = vec![(NamedNode::new_unchecked(world.iri(o)), class_of(o))];
+    let mut out: Vec<(NamedNode, Option<NamedNode>)> = Vec::new();
+    let push = |out: &mut Vec<(NamedNode, Option<NamedNode>)>, id: &str| {
+        let node = NamedNode::new_unchecked(world.iri(id));
+        if world.objects.iter().any(|o| o.id == id) && !out.iter().any(|(n, _)| *n == node) {
+            out.push((node, class_of(id)));
+        }
+    };
+    for id in ids.iter().flatten() {
+        push(&mut out, id);
+    }
+    let Some(first) = ids.iter().flatten().next() else {
+        return out;
+    };
     for p in [kb::IS_IN, kb::IS_ON] {
-        if let Ok(rows) = kb.find(me, &["?c"], &[&format!("<{}> <{p}> ?c", world.iri(o))], &[]) {
+        let pattern = format!("<{}> <{p}> ?c", world.iri(first));
+        if let Ok(rows) = kb.find(me, &["?c"], &[&pattern], &[]) {
             for row in rows {
-                if let Some(Term::NamedNode(c)) = row.get("c") {
-                    let id = c.as_str().strip_prefix(&world.base).unwrap_or(c.as_str()).to_owned();
-                    let node = NamedNode::new_unchecked(c.as_str());
-                    if !out.iter().any(|(n, _)| *n == node) {
-                        out.push((node, class_of(&id)));
-                    }
+                if let Some(Term::NamedNode(c)) = row.get("c")
+                    && let Some(id) = c.as_str().strip_prefix(&world.base)
+                {
+                    push(&mut out, id);
                 }
             }
         }
@@ -515,46 +682,24 @@ fn participants(
     out
 }
 
-#[allow(clippy::too_many_arguments)]
 fn record(
-    kb: &mut Kb,
     exec: &dyn Executor,
     skill: &NamedNode,
-    outcome: Outcome,
-    grasp: Option<GraspType>,
-    effort: &Effort,
-    motion: Option<Dmp>,
-    reason: Option<String>,
+    attempt: Attempt<'_>,
     options: &DoOptions,
-    object: Option<&str>,
 ) -> Record {
-    let me = ModelId::new(exec.robot()).ok();
-    let parts = match me {
-        Some(m) => participants(exec.world(), kb, &m, object),
-        None => Vec::new(),
-    };
-    let relations = parts
-        .iter()
-        .skip(1)
-        .map(|(c, _)| {
-            Triple::new(
-                parts[0].0.clone(),
-                NamedNode::new_unchecked(kb::IS_IN),
-                Term::from(c.clone()),
-            )
-        })
-        .collect::<Vec<_>>();
+    let parts = attempt.parts.to_vec();
     Record {
         skill: skill.clone(),
         robot: exec.robot().to_owned(),
         platform: exec.platform().to_owned(),
         participants: parts,
-        relations: if relations.is_empty() { Vec::new() } else { relations },
-        outcome,
-        grasp,
-        effort: *effort,
-        motion,
-        reason,
+        relations: Vec::new(),
+        outcome: attempt.outcome,
+        grasp: attempt.grasp,
+        effort: attempt.effort,
+        motion: attempt.motion,
+        reason: attempt.reason,
         time: fleetkb_core::time::rfc3339(options.now_secs),
     }
 }
@@ -615,7 +760,15 @@ fn assert_effects(
     let self_iri = exec.world().iri(exec.robot());
     match (call.name.as_str(), target) {
         ("grasp", Some(t)) => {
-            kb.add(me, &[&format!("<{self_iri}> <{}> <{}>", kb::IS_HOLDING, exec.world().iri(t))], Profile::LongTerm)?;
+            kb.add(
+                me,
+                &[&format!(
+                    "<{self_iri}> <{}> <{}>",
+                    kb::IS_HOLDING,
+                    exec.world().iri(t)
+                )],
+                Profile::LongTerm,
+            )?;
         }
         ("release", _) => {
             kb.remove(me, &[&format!("<{self_iri}> <{}> ?x", kb::IS_HOLDING)])?;

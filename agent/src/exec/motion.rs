@@ -289,7 +289,10 @@ mod tests {
         let dmp = Dmp::learn(&d, 1.0, 30).unwrap();
         let out = dmp.rollout(&[0.5, 0.0], &[2.0, 0.5], 101);
         let end = out.last().unwrap();
-        assert!((end[0] - 2.0).abs() < 0.02 && (end[1] - 0.5).abs() < 0.02, "{end:?}");
+        assert!(
+            (end[0] - 2.0).abs() < 0.02 && (end[1] - 0.5).abs() < 0.02,
+            "{end:?}"
+        );
         // The bump survives: midway, y is above the straight line.
         let mid = &out[50];
         assert!(mid[1] > 0.25 + 0.1, "{mid:?}");

@@ -5,7 +5,7 @@
 //! robot's steps and waits for a person's "done" to close theirs. Role
 //! reversal swaps the bindings of two roles.
 
-use super::{DoOptions, DoReport, ExecError, Executor, SkillBook, resolve, run_action};
+use super::{Arg, DoOptions, DoReport, ExecError, Executor, SkillBook, run_action};
 use crate::kb::Kb;
 use crate::platform::PlatformLibrary;
 use fleetkb_core::items::SharedPlan;
@@ -75,7 +75,11 @@ pub struct PlanRun {
 }
 
 /// Swaps the agents of two roles (seed 002: role reversal).
-pub fn reverse_roles(bindings: &BTreeMap<String, String>, a: &str, b: &str) -> BTreeMap<String, String> {
+pub fn reverse_roles(
+    bindings: &BTreeMap<String, String>,
+    a: &str,
+    b: &str,
+) -> BTreeMap<String, String> {
     let mut out = bindings.clone();
     if let (Some(x), Some(y)) = (bindings.get(a), bindings.get(b)) {
         out.insert(a.to_owned(), y.clone());
@@ -109,9 +113,12 @@ impl PlanRun {
         let mut deps: Vec<Vec<usize>> = vec![Vec::new(); n];
         for (i, s) in plan.steps.iter().enumerate() {
             for d in &s.depends_on {
-                let j = *index
-                    .get(d.as_str())
-                    .ok_or_else(|| err(format!("step {} depends on {}, which is not one of its steps", s.order, d)))?;
+                let j = *index.get(d.as_str()).ok_or_else(|| {
+                    err(format!(
+                        "step {} depends on {}, which is not one of its steps",
+                        s.order, d
+                    ))
+                })?;
                 deps[i].push(j);
             }
         }
@@ -146,11 +153,19 @@ impl PlanRun {
                 }
                 Attribution::Roles => {
                     let step = &plan.steps[i];
-                    let name = role_name.get(step.performed_by.as_str()).copied().unwrap_or("");
+                    let name = role_name
+                        .get(step.performed_by.as_str())
+                        .copied()
+                        .unwrap_or("");
                     match bindings.get(name) {
                         Some(agent) if agent == robot => Performer::Robot,
                         Some(agent) => Performer::Person(agent.clone()),
-                        None => return Err(err(format!("role `{name}` of step {} is bound to nobody", step.order))),
+                        None => {
+                            return Err(err(format!(
+                                "role `{name}` of step {} is bound to nobody",
+                                step.order
+                            )));
+                        }
                     }
                 }
             };
@@ -210,23 +225,35 @@ impl PlanRun {
                     });
                 }
                 Performer::Robot => {
-                    let args: Vec<Option<Result<String, String>>> = step
+                    let args: Vec<Option<Arg>> = step
                         .arguments
                         .iter()
                         .map(|a| match a {
-                            Term::NamedNode(n) => Some(resolve(exec.world(), n.as_str())),
-                            Term::Literal(l) => Some(resolve(exec.world(), l.value())),
+                            Term::NamedNode(n) => Some(Arg::new(exec.world(), n.as_str())),
+                            Term::Literal(l) => Some(Arg::new(exec.world(), l.value())),
                             _ => None,
                         })
                         .collect();
                     let object = args.first().cloned().flatten();
                     let location = args.get(1).cloned().flatten();
-                    let report = run_action(kb, exec, platforms, &book, &step.invokes, object, location, options)?;
+                    let report = run_action(
+                        kb,
+                        exec,
+                        platforms,
+                        &book,
+                        &step.invokes,
+                        object,
+                        location,
+                        options,
+                    )?;
                     let ok = report.success;
                     let said = report.said.clone();
                     self.reports.push(report);
                     if !ok {
-                        return Ok(PlanStatus::Failed { step: step.order, said });
+                        return Ok(PlanStatus::Failed {
+                            step: step.order,
+                            said,
+                        });
                     }
                     self.done[i] = true;
                 }

@@ -209,7 +209,11 @@ impl SimExecutor {
         let towards = {
             let base = robot.base_pose().translation.vector;
             let v = Vector3::new(centre.x - base.x, centre.y - base.y, 0.0);
-            if v.norm() < 1e-6 { Vector3::x() } else { v.normalize() }
+            if v.norm() < 1e-6 {
+                Vector3::x()
+            } else {
+                v.normalize()
+            }
         };
         let (d, w) = match grasp {
             GraspType::Top => (-Vector3::z(), Vector3::z().cross(&towards)),
@@ -389,7 +393,8 @@ impl SimExecutor {
             );
         }
         let approach = place + Vector3::z() * APPROACH;
-        let Some((trajectory, q_g)) = self.reach_pose(&scene, r, &approach, &place, Some(l), effort)
+        let Some((trajectory, q_g)) =
+            self.reach_pose(&scene, r, &approach, &place, Some(l), effort)
         else {
             return fail(format!("I cannot reach the {location}"), effort);
         };

@@ -52,7 +52,12 @@ impl SkillBook {
     /// skipped (it was validated when it was staged or pulled).
     pub fn from_kb(kb: &Kb) -> SkillBook {
         let mut book = SkillBook::baseline();
-        let refs: Vec<_> = kb.synced().keys().chain(kb.staged().keys()).cloned().collect();
+        let refs: Vec<_> = kb
+            .synced()
+            .keys()
+            .chain(kb.staged().keys())
+            .cloned()
+            .collect();
         for item in refs {
             let Some(graph) = kb.item(&item) else {
                 continue;
@@ -138,7 +143,8 @@ impl SkillBook {
         let mut triggers = Vec::new();
         let other = plan.other.triples();
         for t in &other {
-            if t.subject.to_string() == plan.iri.to_string() && t.predicate.as_str() == kb::TRIGGER_PROP
+            if t.subject.to_string() == plan.iri.to_string()
+                && t.predicate.as_str() == kb::TRIGGER_PROP
             {
                 let node = t.object.to_string();
                 let word = |p: &str| {

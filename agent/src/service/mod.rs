@@ -529,7 +529,11 @@ pub(crate) fn by_model(
 }
 
 /// Makes a model's perceived relations those of `new`.
-pub(crate) fn perceive(kb: &mut Kb, model: &ModelId, new: &HashSet<Triple>) -> Result<ModelChange, KbError> {
+pub(crate) fn perceive(
+    kb: &mut Kb,
+    model: &ModelId,
+    new: &HashSet<Triple>,
+) -> Result<ModelChange, KbError> {
     let graph = kb.model_graph(model);
     let list: Vec<String> = PERCEIVED.iter().map(|p| format!("<{p}>")).collect();
     let q = format!(

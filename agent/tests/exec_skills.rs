@@ -1,0 +1,311 @@
+//! Execution on the real bundled platforms (SPEC section 11): requests to
+//! skills, the simulated executor's geometric grasps, experiences recorded
+//! and reused by a robot of another body.
+
+use fleetkb_agent::assess::World;
+use fleetkb_agent::exec::{self, DoOptions, Executor, GraspType, Order, SimExecutor};
+use fleetkb_agent::kb::{Kb, KbConfig, ManualClock};
+use fleetkb_agent::platform::PlatformLibrary;
+use fleetkb_core::canonical::CanonicalGraph;
+use fleetkb_core::ids::{FleetId, ItemId, ItemKind, MemberId};
+use fleetkb_core::rdf_input::RdfSyntax;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+fn fixtures() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/exec")
+}
+
+fn platforms() -> PlatformLibrary {
+    PlatformLibrary::new(Path::new(env!("CARGO_MANIFEST_DIR")).join("../robots"))
+}
+
+fn world(name: &str) -> World {
+    let text = std::fs::read_to_string(fixtures().join(name)).expect("fixture world");
+    World::from_json(&text).expect("valid world")
+}
+
+/// A robot's KB with the fleet's actions staged.
+fn kb(robot: &str) -> (tempfile::TempDir, Kb) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let config = KbConfig::new(
+        "http://127.0.0.1:9",
+        FleetId::new("kitchen").expect("fleet"),
+        MemberId::new(robot).expect("robot"),
+    );
+    Kb::create(dir.path(), &config).expect("create");
+    let mut kb = Kb::open(dir.path(), Arc::new(ManualClock::new(0))).expect("open");
+    for (id, file) in [("take", "take.ttl"), ("put", "put.ttl")] {
+        stage(&mut kb, ItemKind::Actions, id, &fixtures().join(file));
+    }
+    (dir, kb)
+}
+
+fn stage(kb: &mut Kb, kind: ItemKind, id: &str, file: &Path) {
+    let text = std::fs::read_to_string(file).expect("fixture");
+    let genid = kb.config().graph_base.genid_prefix();
+    let graph = CanonicalGraph::parse(text.as_bytes(), RdfSyntax::Turtle, &genid).expect("turtle");
+    kb.stage_put(kind, &ItemId::new(id).expect("id"), graph)
+        .expect("stage");
+}
+
+const NOW: i64 = 1_797_000_000;
+
+fn options() -> DoOptions {
+    DoOptions {
+        now_secs: NOW,
+        ..DoOptions::default()
+    }
+}
+
+#[test]
+fn a_side_grasp_into_a_drawer_fails_on_its_wall_and_a_top_grasp_takes_the_can() {
+    let (_d, mut kb) = kb("panda-1");
+    let lib = platforms();
+    let mut sim =
+        SimExecutor::new(world("can_in_drawer_panda.json"), platforms(), "panda-1").unwrap();
+    let report = exec::perform(
+        &mut kb,
+        &mut sim,
+        &lib,
+        &Order::words("pick", Some("can-1"), None),
+        &options(),
+    )
+    .unwrap();
+    eprintln!("{report:#?}");
+    assert!(report.success, "{}", report.said);
+    let grasps: Vec<(Option<GraspType>, bool)> =
+        report.steps.iter().map(|s| (s.grasp, s.ok)).collect();
+    assert_eq!(
+        grasps,
+        [(Some(GraspType::Side), false), (Some(GraspType::Top), true)]
+    );
+    assert!(
+        report.steps[0].said.contains("drawer-1"),
+        "{}",
+        report.steps[0].said
+    );
+    assert_eq!(sim.holding(), Some("can-1"));
+}
+
+/// The world's IRI of a local id, for statements.
+fn iri(w: &World, id: &str) -> String {
+    format!("<{}>", w.iri(id))
+}
+
+#[test]
+fn put_moves_the_can_into_the_gripper_then_onto_the_tray_and_assessment_sees_it() {
+    let (_d, mut kb) = kb("tiago-1");
+    let lib = platforms();
+    let mut sim =
+        SimExecutor::new(world("can_in_drawer_tiago.json"), platforms(), "tiago-1").unwrap();
+    let me = kb.me();
+    exec::perceive(&mut kb, sim.world(), &lib).unwrap();
+    let w = sim.world().clone();
+    assert!(
+        kb.exists(
+            &me,
+            &[&format!(
+                "{} kb:isIn {}",
+                iri(&w, "can-7"),
+                iri(&w, "drawer-2")
+            )]
+        )
+        .unwrap()
+    );
+
+    // Grasp alone first: the can is held and out of the drawer.
+    let take = exec::perform(
+        &mut kb,
+        &mut sim,
+        &lib,
+        &Order::words("take", Some("can-7"), None),
+        &options(),
+    )
+    .unwrap();
+    assert!(take.success, "{}", take.said);
+    assert_eq!(sim.holding(), Some("can-7"));
+    let held = format!("{} kb:isHolding {}", iri(&w, "tiago-1"), iri(&w, "can-7"));
+    assert!(kb.exists(&me, &[&held]).unwrap());
+    assert!(
+        !kb.exists(
+            &me,
+            &[&format!(
+                "{} kb:isIn {}",
+                iri(&w, "can-7"),
+                iri(&w, "drawer-2")
+            )]
+        )
+        .unwrap()
+    );
+
+    // Then the rest of put: the grasp step finds its hand full, so a plain
+    // release onto the tray is what remains to be done.
+    let order = Order::typed(
+        oxigraph::model::NamedNode::new_unchecked("https://w3id.org/fleetkb#release"),
+        &[(
+            oxigraph::model::NamedNode::new_unchecked("https://w3id.org/fleetkb#location"),
+            oxigraph::model::NamedNode::new_unchecked(w.iri("tray-2")),
+        )],
+    );
+    let put = exec::perform(&mut kb, &mut sim, &lib, &order, &options()).unwrap();
+    assert!(put.success, "{}", put.said);
+    assert_eq!(put.steps[0].said, "I put the can-7 on the tray-2.");
+    assert_eq!(sim.holding(), None);
+    assert!(
+        kb.exists(
+            &me,
+            &[&format!(
+                "{} kb:isOn {}",
+                iri(&w, "can-7"),
+                iri(&w, "tray-2")
+            )]
+        )
+        .unwrap()
+    );
+    assert!(!kb.exists(&me, &[&held]).unwrap());
+}
+
+#[test]
+fn a_composite_put_expands_to_grasp_then_release_on_the_platform() {
+    let (_d, mut kb) = kb("tiago-1");
+    let lib = platforms();
+    let mut sim =
+        SimExecutor::new(world("can_in_drawer_tiago.json"), platforms(), "tiago-1").unwrap();
+    let report = exec::perform(
+        &mut kb,
+        &mut sim,
+        &lib,
+        &Order::words("place", Some("can"), Some("tray")),
+        &options(),
+    )
+    .unwrap();
+    assert!(report.success, "{}", report.said);
+    let actions: Vec<&str> = report
+        .steps
+        .iter()
+        .filter(|s| s.ok)
+        .map(|s| s.action.as_str())
+        .collect();
+    assert_eq!(actions, ["grasp", "release"]);
+    assert_eq!(report.said, "I did put.");
+}
+
+#[test]
+fn a_step_that_cannot_run_is_explained_in_words() {
+    let (_d, mut kb) = kb("panda-1");
+    let lib = platforms();
+    let mut sim =
+        SimExecutor::new(world("can_in_drawer_panda.json"), platforms(), "panda-1").unwrap();
+    let cases = [
+        (
+            Order::words("release", None, Some("tray-1")),
+            "I cannot put anything on the tray-1 because I am not holding anything.",
+        ),
+        (
+            Order::words("grasp", Some("toy"), None),
+            "I cannot grasp the toy because I do not know where it is.",
+        ),
+        (
+            Order::words("put", Some("can-1"), Some("shelf")),
+            "I cannot put the can-1 on the shelf because I do not know where it is.",
+        ),
+    ];
+    for (order, said) in cases {
+        let report = exec::perform(&mut kb, &mut sim, &lib, &order, &options()).unwrap();
+        assert!(!report.success);
+        assert_eq!(report.said, said);
+    }
+    let err = exec::perform(
+        &mut kb,
+        &mut sim,
+        &lib,
+        &Order::words("juggle", Some("can-1"), None),
+        &options(),
+    )
+    .unwrap_err();
+    assert_eq!(err.to_string(), "I do not know how to juggle");
+}
+
+#[test]
+fn a_robot_of_another_body_reuses_the_grasp_that_worked_for_the_fleet() {
+    // tiago-1 learns alone: the side grasp fails, the top grasp works.
+    let (_a, mut tiago) = kb("tiago-1");
+    let lib = platforms();
+    let mut sim =
+        SimExecutor::new(world("can_in_drawer_tiago.json"), platforms(), "tiago-1").unwrap();
+    let learned = exec::perform(
+        &mut tiago,
+        &mut sim,
+        &lib,
+        &Order::words("pick", Some("can-7"), None),
+        &options(),
+    )
+    .unwrap();
+    assert!(learned.success);
+    assert_eq!(learned.experiences.len(), 2, "{:?}", learned.experiences);
+    let stored: Vec<exec::Stored> = learned
+        .experiences
+        .iter()
+        .map(|e| {
+            let (kind, id) = e.split_once('/').unwrap();
+            let item = fleetkb_core::ids::ItemRef::parse(kind, id).unwrap();
+            exec::Stored::from_graph(tiago.item(&item).unwrap()).unwrap()
+        })
+        .collect();
+    assert_eq!(
+        stored
+            .iter()
+            .map(|s| (s.grasp, s.outcome))
+            .collect::<Vec<_>>(),
+        [
+            (Some(GraspType::Side), fleetkb_core::items::Outcome::Failure),
+            (Some(GraspType::Top), fleetkb_core::items::Outcome::Success)
+        ]
+    );
+    assert_eq!(stored[1].platform.as_deref(), Some("tiago"));
+    assert!(stored[1].motion.is_some(), "the success keeps its motion");
+    assert_eq!(stored[1].classes, [kb_iri("Can"), kb_iri("Drawer")]);
+
+    // panda-1 gets them (as a sync would bring them) and takes another can
+    // from another drawer in another room: the top grasp comes first.
+    let (_b, mut panda) = kb("panda-1");
+    for e in &learned.experiences {
+        let (kind, id) = e.split_once('/').unwrap();
+        let item = fleetkb_core::ids::ItemRef::parse(kind, id).unwrap();
+        let graph = tiago.item(&item).unwrap().clone();
+        panda.stage_put(item.kind, &item.id, graph).unwrap();
+    }
+    let mut sim =
+        SimExecutor::new(world("can_in_drawer_panda.json"), platforms(), "panda-1").unwrap();
+    let reused = exec::perform(
+        &mut panda,
+        &mut sim,
+        &lib,
+        &Order::words("pick", Some("can-1"), None),
+        &options(),
+    )
+    .unwrap();
+    assert!(reused.success, "{}", reused.said);
+    assert_eq!(reused.retrieved.len(), 2);
+    let tries: Vec<_> = reused.steps.iter().map(|s| (s.grasp, s.ok)).collect();
+    assert_eq!(tries, [(Some(GraspType::Top), true)]);
+
+    // Without the fleet's experience the same robot fails first.
+    let (_c, mut alone) = kb("panda-1");
+    let mut sim =
+        SimExecutor::new(world("can_in_drawer_panda.json"), platforms(), "panda-1").unwrap();
+    let fresh = exec::perform(
+        &mut alone,
+        &mut sim,
+        &lib,
+        &Order::words("pick", Some("can-1"), None),
+        &options(),
+    )
+    .unwrap();
+    assert_eq!(fresh.steps.len(), 2);
+}
+
+fn kb_iri(local: &str) -> String {
+    format!("https://w3id.org/fleetkb#{local}")
+}
