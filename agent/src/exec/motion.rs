@@ -4,9 +4,11 @@
 //! from one trajectory and re-targeted to a new start and goal.
 //!
 //! The DMP is the discrete one of Ijspeert et al. (one transformation
-//! system per dimension, `tau^2 y'' = K (g - y) - D tau y' + (g - y0) f(s)`,
+//! system per dimension, `tau^2 y'' = K (g - y) - D tau y' + a f(s)`,
 //! canonical system `tau s' = -alpha s`, `f` a normalized sum of Gaussian
-//! basis functions weighted by locally weighted regression). Learning from
+//! basis functions times `s` (`a` the new amplitude over the demonstrated
+//! one, 1 for a dimension that returned to its start),
+//! weighted by locally weighted regression). Learning from
 //! one demonstration is seed 003's "skill from one demonstration"; the
 //! re-targeted rollout keeps the demonstration's shape and reaches the new
 //! goal exactly (`f` vanishes as `s` goes to zero).
@@ -179,7 +181,6 @@ impl Dmp {
             let y: Vec<f64> = samples.iter().map(|s| s[d]).collect();
             let yd = derivative(&y, dt);
             let ydd = derivative(&yd, dt);
-            let scale = goal[d] - start[d];
             let target: Vec<f64> = (0..n)
                 .map(|k| tau * tau * ydd[k] - K * (goal[d] - y[k]) + D * tau * yd[k])
                 .collect();
@@ -187,7 +188,7 @@ impl Dmp {
                 let (mut num, mut den) = (0.0, 0.0);
                 for k in 0..n {
                     let psi = (-widths[i] * (phases[k] - centres[i]).powi(2)).exp();
-                    let xi = phases[k] * scale;
+                    let xi = phases[k];
                     num += psi * xi * target[k];
                     den += psi * xi * xi;
                 }
@@ -215,6 +216,19 @@ impl Dmp {
         let mut z = vec![0.0; dims];
         let mut s = 1.0;
         let mut out = vec![y.clone()];
+        // Spatial scaling: the forcing term grows with the new movement's
+        // amplitude over the demonstration's (1 where the demonstration
+        // returned to its start, so its shape is kept as it was).
+        let scale: Vec<f64> = (0..dims)
+            .map(|d| {
+                let demo = self.goal[d] - self.start[d];
+                if demo.abs() > 1e-6 {
+                    (goal[d] - start[d]) / demo
+                } else {
+                    1.0
+                }
+            })
+            .collect();
         for k in 1..=total {
             let psi: Vec<f64> = self
                 .centres
@@ -231,7 +245,7 @@ impl Dmp {
                     .sum::<f64>()
                     / sum
                     * s
-                    * (goal[d] - start[d]);
+                    * scale[d];
                 let zd = (K * (goal[d] - y[d]) - D * z[d] + f) / self.tau;
                 z[d] += zd * dt;
                 y[d] += z[d] / self.tau * dt;
