@@ -6,9 +6,12 @@
 //! reversal swaps the bindings of two roles.
 
 use super::{Arg, DoOptions, DoReport, ExecError, Executor, SkillBook, run_action};
+use crate::assess::World;
 use crate::kb::Kb;
 use crate::platform::PlatformLibrary;
-use fleetkb_core::items::SharedPlan;
+use fleetkb_core::items::{PlanStep, SharedPlan};
+use fleetkb_core::ontology::Ontology;
+use fleetkb_core::vocab::kb;
 use oxigraph::model::Term;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -215,7 +218,7 @@ impl PlanRun {
         let book = SkillBook::from_kb(kb);
         while let Some(i) = self.current() {
             let step = self.plan.steps[i].clone();
-            let words = step_words(&book, &step);
+            let words = step_words(&book, &step, exec.world());
             match &self.performers[i] {
                 Performer::Person(p) => {
                     return Ok(PlanStatus::WaitingFor {
@@ -225,17 +228,8 @@ impl PlanRun {
                     });
                 }
                 Performer::Robot => {
-                    let args: Vec<Option<Arg>> = step
-                        .arguments
-                        .iter()
-                        .map(|a| match a {
-                            Term::NamedNode(n) => Some(Arg::new(exec.world(), n.as_str())),
-                            Term::Literal(l) => Some(Arg::new(exec.world(), l.value())),
-                            _ => None,
-                        })
-                        .collect();
-                    let object = args.first().cloned().flatten();
-                    let location = args.get(1).cloned().flatten();
+                    let args = arguments(exec.world(), &step);
+                    let (object, location) = object_and_location(exec.world(), args);
                     let report = run_action(
                         kb,
                         exec,
@@ -263,15 +257,60 @@ impl PlanRun {
     }
 }
 
-/// "put toy left": the action's name and the arguments' local names.
-fn step_words(book: &SkillBook, step: &fleetkb_core::items::PlanStep) -> String {
+/// "put toy left": the action's name, then the object and the place.
+fn step_words(book: &SkillBook, step: &PlanStep, world: &World) -> String {
+    let (object, location) = object_and_location(world, arguments(world, step));
     let mut out = vec![book.name_of(&step.invokes)];
-    for a in &step.arguments {
-        out.push(match a {
-            Term::NamedNode(n) => super::skills::local_name(n.as_str()).to_owned(),
-            Term::Literal(l) => l.value().to_owned(),
-            other => other.to_string(),
-        });
-    }
+    out.extend(object.into_iter().chain(location).map(|a| a.word));
     out.join(" ")
+}
+
+/// A step's arguments as request arguments.
+fn arguments(world: &World, step: &PlanStep) -> Vec<Option<Arg>> {
+    step.arguments
+        .iter()
+        .map(|a| match a {
+            Term::NamedNode(n) => Some(Arg::new(world, n.as_str())),
+            Term::Literal(l) => Some(Arg::new(world, l.value())),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Which of a step's arguments is acted on and which is the place.
+/// `kb:argument` is a set (RDF keeps no order), so with two arguments the
+/// place is the one whose class is a support or a location
+/// (`kb:PhysicalSupport`, `kb:Location`), else a container, when exactly
+/// one of them is; otherwise they are taken as written.
+fn object_and_location(world: &World, mut args: Vec<Option<Arg>>) -> (Option<Arg>, Option<Arg>) {
+    let ont = Ontology::bundled();
+    let is = |a: &Option<Arg>, classes: &[&str]| {
+        let Some(id) = a.as_ref().and_then(|a| a.resolved.as_ref().ok()) else {
+            return false;
+        };
+        world
+            .objects
+            .iter()
+            .find(|o| &o.id == id)
+            .and_then(|o| o.class.as_ref())
+            .is_some_and(|c| {
+                classes
+                    .iter()
+                    .any(|k| ont.is_subclass_of(&kb::iri(c), &kb::iri(k)))
+            })
+    };
+    if args.len() == 2 {
+        for classes in [&["PhysicalSupport", "Location"][..], &["Container"][..]] {
+            let (a, b) = (is(&args[0], classes), is(&args[1], classes));
+            if a && !b {
+                args.swap(0, 1);
+                break;
+            }
+            if b && !a {
+                break;
+            }
+        }
+    }
+    let mut it = args.into_iter();
+    (it.next().flatten(), it.next().flatten())
 }

@@ -110,8 +110,8 @@ pub trait Executor {
 pub const APPROACH: f64 = 0.15;
 /// Spacing of the hand samples along an approach, metres.
 pub const SWEEP_STEP: f64 = 0.01;
-const FINGER: [f64; 3] = [0.025, 0.008, 0.01]; // half extents: along approach, closing, third
-const PALM_HALF: [f64; 2] = [0.02, 0.03]; // along approach, third axis
+const FINGER: [f64; 3] = [0.025, 0.008, 0.008]; // half extents: along approach, closing, third
+const PALM_HALF: [f64; 2] = [0.02, 0.012]; // along approach, third axis
 
 /// The simulated executor.
 #[derive(Debug)]
@@ -239,7 +239,19 @@ impl SimExecutor {
             );
         }
         let along = d.x.abs() * half.x + d.y.abs() * half.y + d.z.abs() * half.z;
-        let start = centre - d * (along + APPROACH);
+        // Where the hand closes: the centre, except that a top grasp stops
+        // with the fingertips just above the object's bottom (a flat part
+        // is pinched, the fingers never dig into what it stands on).
+        let grip = match grasp {
+            GraspType::Side => centre,
+            GraspType::Top => Vector3::new(
+                centre.x,
+                centre.y,
+                centre.z.max(aabb.mins.z as f64 + FINGER[0] + 0.002),
+            ),
+        };
+        let travel = along + APPROACH - (grip - centre).norm();
+        let start = grip - d * travel;
         // The hand along the approach: fingers either side, palm behind.
         let u = d.cross(&w);
         let frame = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
@@ -250,10 +262,10 @@ impl SimExecutor {
             Vector3::new(PALM_HALF[0], width / 2.0 + 2.0 * FINGER[1], PALM_HALF[1]).cast::<f32>(),
         );
         let spread = width / 2.0 + FINGER[1] + 0.005;
-        let steps = ((along + APPROACH) / SWEEP_STEP).ceil() as usize;
+        let steps = (travel / SWEEP_STEP).ceil() as usize;
         let held = self.held.as_deref().and_then(|h| self.object_index(h));
         for k in 0..=steps {
-            let tcp = start + d * ((along + APPROACH) * k as f64 / steps as f64);
+            let tcp = start + d * (travel * k as f64 / steps as f64);
             let parts = [
                 (&finger, tcp + w * spread),
                 (&finger, tcp - w * spread),
@@ -274,7 +286,7 @@ impl SimExecutor {
                 }
             }
         }
-        let Some(path) = self.reach_pose(&scene, r, &start, &centre, Some(i), effort) else {
+        let Some(path) = self.reach_pose(&scene, r, &start, &grip, Some(i), effort) else {
             return fail(
                 format!(
                     "I cannot reach it with a {} from where I stand",
@@ -287,7 +299,7 @@ impl SimExecutor {
         drop(scene);
         // Hold it and lift it back out along the approach.
         self.held = Some(object.to_owned());
-        self.world.objects[i].pose.translation.vector = start;
+        self.world.objects[i].pose.translation.vector = start + (centre - grip);
         self.set_joints(trajectory.last().map_or(&q_in, |q| q));
         StepResult {
             failure: None,
