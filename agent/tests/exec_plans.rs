@@ -108,8 +108,7 @@ fn holds(kb: &mut Kb, sim: &SimExecutor, s: &str, p: &str, o: &str) -> bool {
 fn uncover_the_toy_runs_with_the_robot_as_robert_and_waits_for_larrys_done() {
     let (_d, mut kb) = kb();
     let lib = platforms();
-    let mut sim =
-        SimExecutor::new(world("uncover_toy_panda.json"), platforms(), "panda-1").unwrap();
+    let mut sim = SimExecutor::new(world("uncover_toy_panda.json"), &lib, "panda-1").unwrap();
     let book = SkillBook::from_kb(&kb);
     let words = ["toy".to_owned()];
     let Selected::Plan(iri) = book.select("uncover", &words).unwrap() else {
@@ -161,8 +160,7 @@ fn uncover_the_toy_runs_with_the_robot_as_robert_and_waits_for_larrys_done() {
 fn role_reversal_gives_the_robot_larrys_put_and_the_person_roberts_steps() {
     let (_d, mut kb) = kb();
     let lib = platforms();
-    let mut sim =
-        SimExecutor::new(world("uncover_toy_panda.json"), platforms(), "panda-1").unwrap();
+    let mut sim = SimExecutor::new(world("uncover_toy_panda.json"), &lib, "panda-1").unwrap();
     let bindings = BTreeMap::from([
         ("robert".to_owned(), "panda-1".to_owned()),
         ("larry".to_owned(), "larry".to_owned()),
@@ -205,7 +203,7 @@ fn role_reversal_gives_the_robot_larrys_put_and_the_person_roberts_steps() {
 fn pour_water_is_selected_by_its_trigger_and_balanced_person_robot_person() {
     let (_d, mut kb) = kb();
     let lib = platforms();
-    let mut sim = SimExecutor::new(world("pour_water_panda.json"), platforms(), "panda-1").unwrap();
+    let mut sim = SimExecutor::new(world("pour_water_panda.json"), &lib, "panda-1").unwrap();
     let book = SkillBook::from_kb(&kb);
     assert_eq!(
         book.select("serve", &["water".to_owned()]).unwrap(),
@@ -275,7 +273,7 @@ fn pour_water_is_selected_by_its_trigger_and_balanced_person_robot_person() {
 fn cranfield_alternates_eight_steps_and_the_robot_places_its_four_parts() {
     let (_d, mut kb) = kb();
     let lib = platforms();
-    let mut sim = SimExecutor::new(world("cranfield_panda.json"), platforms(), "panda-1").unwrap();
+    let mut sim = SimExecutor::new(world("cranfield_panda.json"), &lib, "panda-1").unwrap();
     let mut run = PlanRun::new(
         plan(&kb, "cranfield.ttl"),
         &BTreeMap::new(),

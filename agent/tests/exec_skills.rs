@@ -62,8 +62,7 @@ fn options() -> DoOptions {
 fn a_side_grasp_into_a_drawer_fails_on_its_wall_and_a_top_grasp_takes_the_can() {
     let (_d, mut kb) = kb("panda-1");
     let lib = platforms();
-    let mut sim =
-        SimExecutor::new(world("can_in_drawer_panda.json"), platforms(), "panda-1").unwrap();
+    let mut sim = SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").unwrap();
     let report = exec::perform(
         &mut kb,
         &mut sim,
@@ -97,8 +96,7 @@ fn iri(w: &World, id: &str) -> String {
 fn put_moves_the_can_into_the_gripper_then_onto_the_tray_and_assessment_sees_it() {
     let (_d, mut kb) = kb("tiago-1");
     let lib = platforms();
-    let mut sim =
-        SimExecutor::new(world("can_in_drawer_tiago.json"), platforms(), "tiago-1").unwrap();
+    let mut sim = SimExecutor::new(world("can_in_drawer_tiago.json"), &lib, "tiago-1").unwrap();
     let me = kb.me();
     exec::perceive(&mut kb, sim.world(), &lib).unwrap();
     let w = sim.world().clone();
@@ -170,8 +168,7 @@ fn put_moves_the_can_into_the_gripper_then_onto_the_tray_and_assessment_sees_it(
 fn a_composite_put_expands_to_grasp_then_release_on_the_platform() {
     let (_d, mut kb) = kb("tiago-1");
     let lib = platforms();
-    let mut sim =
-        SimExecutor::new(world("can_in_drawer_tiago.json"), platforms(), "tiago-1").unwrap();
+    let mut sim = SimExecutor::new(world("can_in_drawer_tiago.json"), &lib, "tiago-1").unwrap();
     let report = exec::perform(
         &mut kb,
         &mut sim,
@@ -195,8 +192,7 @@ fn a_composite_put_expands_to_grasp_then_release_on_the_platform() {
 fn a_step_that_cannot_run_is_explained_in_words() {
     let (_d, mut kb) = kb("panda-1");
     let lib = platforms();
-    let mut sim =
-        SimExecutor::new(world("can_in_drawer_panda.json"), platforms(), "panda-1").unwrap();
+    let mut sim = SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").unwrap();
     let cases = [
         (
             Order::words("release", None, Some("tray-1")),
@@ -232,8 +228,7 @@ fn a_robot_of_another_body_reuses_the_grasp_that_worked_for_the_fleet() {
     // tiago-1 learns alone: the side grasp fails, the top grasp works.
     let (_a, mut tiago) = kb("tiago-1");
     let lib = platforms();
-    let mut sim =
-        SimExecutor::new(world("can_in_drawer_tiago.json"), platforms(), "tiago-1").unwrap();
+    let mut sim = SimExecutor::new(world("can_in_drawer_tiago.json"), &lib, "tiago-1").unwrap();
     let learned = exec::perform(
         &mut tiago,
         &mut sim,
@@ -276,8 +271,7 @@ fn a_robot_of_another_body_reuses_the_grasp_that_worked_for_the_fleet() {
         let graph = tiago.item(&item).unwrap().clone();
         panda.stage_put(item.kind, &item.id, graph).unwrap();
     }
-    let mut sim =
-        SimExecutor::new(world("can_in_drawer_panda.json"), platforms(), "panda-1").unwrap();
+    let mut sim = SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").unwrap();
     let reused = exec::perform(
         &mut panda,
         &mut sim,
@@ -293,8 +287,7 @@ fn a_robot_of_another_body_reuses_the_grasp_that_worked_for_the_fleet() {
 
     // Without the fleet's experience the same robot fails first.
     let (_c, mut alone) = kb("panda-1");
-    let mut sim =
-        SimExecutor::new(world("can_in_drawer_panda.json"), platforms(), "panda-1").unwrap();
+    let mut sim = SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").unwrap();
     let fresh = exec::perform(
         &mut alone,
         &mut sim,
@@ -308,4 +301,31 @@ fn a_robot_of_another_body_reuses_the_grasp_that_worked_for_the_fleet() {
 
 fn kb_iri(local: &str) -> String {
     format!("https://w3id.org/fleetkb#{local}")
+}
+
+#[test]
+fn a_world_written_back_as_json_reads_as_the_same_world() {
+    for name in [
+        "can_in_drawer_panda.json",
+        "uncover_toy_panda.json",
+        "cranfield_panda.json",
+    ] {
+        let w = world(name);
+        let again = World::from_json(&w.to_json().to_string()).expect("reads back");
+        assert_eq!(again.objects.len(), w.objects.len());
+        for (a, b) in w.objects.iter().zip(&again.objects) {
+            assert_eq!(
+                (&a.id, &a.class, a.shape, a.open_top),
+                (&b.id, &b.class, b.shape, b.open_top)
+            );
+            assert!((a.pose.translation.vector - b.pose.translation.vector).norm() < 1e-12);
+            assert!(
+                a.pose.rotation.angle_to(&b.pose.rotation) < 1e-9,
+                "{name}: {}",
+                a.id
+            );
+        }
+        assert_eq!(again.robots, w.robots);
+        assert_eq!(again.humans.len(), w.humans.len());
+    }
 }

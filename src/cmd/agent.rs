@@ -136,6 +136,9 @@ pub enum AgentCommand {
     /// Run the robot's agent as a service: KB-API socket, local HTTP, sync.
     #[command(after_help = super::serve::HELP)]
     Serve(super::serve::ServeArgs),
+    /// Carry out a request in a world snapshot (simulated); JSON on stdout.
+    #[command(after_help = super::agent_do::HELP)]
+    Do(super::agent_do::DoArgs),
 }
 
 #[derive(Debug, Args)]
@@ -222,6 +225,7 @@ pub fn run(command: AgentCommand) -> ExitCode {
         AgentCommand::Status(args) => status(&args),
         AgentCommand::Query(args) => query(&args),
         AgentCommand::Serve(args) => super::serve::run(&args),
+        AgentCommand::Do(args) => super::agent_do::run(&args),
     }
 }
 

@@ -2,6 +2,7 @@
 //! a `run` that maps outcomes to exit codes.
 
 pub mod agent;
+pub mod agent_do;
 pub mod check;
 pub mod demo;
 pub mod hub;

@@ -629,3 +629,61 @@ fn edit_distance(a: &str, b: &str) -> usize {
     }
     row[b.len()]
 }
+
+impl World {
+    /// The snapshot as world JSON (docs/reference/world-json.md), what
+    /// [`World::from_json`] reads back to the same world: what an
+    /// executor hands to the next assessment after it moved things.
+    pub fn to_json(&self) -> serde_json::Value {
+        use serde_json::json;
+        fn pose(p: &Isometry3<f64>) -> serde_json::Value {
+            let (r, pi, y) = p.rotation.euler_angles();
+            let t = p.translation.vector;
+            json!({ "xyz": [t.x, t.y, t.z], "rpy": [r, pi, y] })
+        }
+        let objects: Vec<serde_json::Value> = self
+            .objects
+            .iter()
+            .map(|o| {
+                let shape = match o.shape {
+                    ShapeSpec::Box(b) => json!({ "box": b }),
+                    ShapeSpec::Cylinder { radius, height } => {
+                        json!({ "cylinder": { "radius": radius, "height": height } })
+                    }
+                    ShapeSpec::Sphere { radius } => json!({ "sphere": { "radius": radius } }),
+                };
+                let mut v = json!({ "id": o.id, "shape": shape, "pose": pose(&o.pose) });
+                if let Some(c) = &o.class {
+                    v["class"] = json!(c);
+                }
+                if o.open_top {
+                    v["open_top"] = json!(true);
+                    v["wall"] = json!(o.wall);
+                }
+                v
+            })
+            .collect();
+        let humans: Vec<serde_json::Value> = self
+            .humans
+            .iter()
+            .map(|h| {
+                let mut v = json!({ "id": h.id, "class": h.class, "head": pose(&h.head), "pointing": h.pointing });
+                if let Some(hand) = &h.hand {
+                    v["hand"] = pose(hand);
+                }
+                for (k, x) in [("fov_deg", h.fov_deg), ("foa_deg", h.foa_deg), ("reach", h.reach)] {
+                    if let Some(x) = x {
+                        v[k] = json!(x);
+                    }
+                }
+                v
+            })
+            .collect();
+        let robots: Vec<serde_json::Value> = self
+            .robots
+            .iter()
+            .map(|r| json!({ "id": r.id, "platform": r.platform, "base": pose(&r.base), "joints": r.joints }))
+            .collect();
+        json!({ "base": self.base, "objects": objects, "humans": humans, "robots": robots })
+    }
+}

@@ -796,3 +796,130 @@ pub fn staged_refs(report: &DoReport) -> Vec<ItemRef> {
         })
         .collect()
 }
+
+/// A request as `fleetkb agent do` and `POST /do` take it.
+#[derive(Debug, Clone, PartialEq, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActRequest {
+    /// The verb (words), or
+    #[serde(default)]
+    pub verb: Option<String>,
+    /// the action or plan IRI (a grounded order).
+    #[serde(default)]
+    pub action: Option<String>,
+    /// What it acts on: a world id, an IRI or a class word.
+    #[serde(default)]
+    pub object: Option<String>,
+    /// Where: a world id, an IRI or a class word.
+    #[serde(default)]
+    pub location: Option<String>,
+    /// Run a selected shared plan with the robot doing every step.
+    #[serde(default)]
+    pub autonomous: bool,
+    /// Stage no experiences.
+    #[serde(default)]
+    pub no_record: bool,
+}
+
+/// What [`act`] did.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Acted {
+    /// Whether everything asked ran.
+    pub success: bool,
+    /// The robot's last words.
+    pub said: String,
+    /// One report per action run (one, or a plan's robot steps).
+    pub reports: Vec<DoReport>,
+    /// The experiences staged, every report's.
+    pub experiences: Vec<String>,
+    /// The world after execution (world JSON).
+    pub world: serde_json::Value,
+}
+
+/// Runs a request for the robot of `kb` in `world` with the simulated
+/// executor: the one function behind `fleetkb agent do` and `POST /do`.
+pub fn act(
+    kb: &mut Kb,
+    world: World,
+    platforms: &PlatformLibrary,
+    request: &ActRequest,
+    now_secs: i64,
+) -> Result<Acted, ExecError> {
+    let robot = kb.me().to_string();
+    let mut sim =
+        SimExecutor::new(world, platforms, &robot).map_err(|e| ExecError::World(e.to_string()))?;
+    let options = DoOptions {
+        now_secs,
+        record: !request.no_record,
+        use_experience: true,
+    };
+    let action = match &request.action {
+        Some(a) => {
+            Some(NamedNode::new(a).map_err(|e| ExecError::Request(format!("action `{a}`: {e}")))?)
+        }
+        None => None,
+    };
+    if action.is_none() && request.verb.is_none() {
+        return Err(ExecError::Request(
+            "a request needs a verb or an action".into(),
+        ));
+    }
+    let order = Order {
+        verb: request.verb.clone(),
+        action: action.clone(),
+        object: request.object.clone(),
+        location: request.location.clone(),
+    };
+    let book = SkillBook::from_kb(kb);
+    let plan = match (&action, &request.verb) {
+        (Some(a), _) => book.plans.get(a.as_str()).cloned(),
+        (None, Some(verb)) => {
+            let resolved = order
+                .object
+                .as_deref()
+                .and_then(|w| resolve(sim.world(), w).ok());
+            let words = target_words(sim.world(), resolved.as_deref().or(order.object.as_deref()));
+            match book.select(verb, &words)? {
+                Selected::Plan(p) => book.plans.get(p.as_str()).cloned(),
+                Selected::Action(_) => None,
+            }
+        }
+        (None, None) => None,
+    };
+    let (success, said, reports) = match plan {
+        Some(plan) => {
+            if !request.autonomous {
+                return Err(ExecError::Request(format!(
+                    "{} is a shared plan with people's steps: ask for it with autonomous (the robot does every step), or run it through the library's PlanRun",
+                    plan.iri.as_str()
+                )));
+            }
+            let mut run = PlanRun::new(
+                plan,
+                &Default::default(),
+                &robot,
+                "",
+                Attribution::Autonomous,
+            )?;
+            let status = run.advance(kb, &mut sim, platforms, &options)?;
+            let (ok, said) = match status {
+                PlanStatus::Finished => (true, "I did the plan.".to_owned()),
+                PlanStatus::Failed { said, .. } => (false, said),
+                PlanStatus::WaitingFor { said, .. } => (false, said),
+            };
+            (ok, said, run.reports)
+        }
+        None => {
+            let report = perform(kb, &mut sim, platforms, &order, &options)?;
+            (report.success, report.said.clone(), vec![report])
+        }
+    };
+    let experiences = reports.iter().flat_map(|r| r.experiences.clone()).collect();
+    Ok(Acted {
+        success,
+        said,
+        reports,
+        experiences,
+        world: sim.into_world().to_json(),
+    })
+}

@@ -113,11 +113,11 @@ pub const SWEEP_STEP: f64 = 0.01;
 const FINGER: [f64; 3] = [0.025, 0.008, 0.008]; // half extents: along approach, closing, third
 const PALM_HALF: [f64; 2] = [0.02, 0.012]; // along approach, third axis
 
-/// The simulated executor.
+/// The simulated executor, over the platforms of a library it borrows.
 #[derive(Debug)]
-pub struct SimExecutor {
+pub struct SimExecutor<'p> {
     world: World,
-    platforms: PlatformLibrary,
+    platforms: &'p PlatformLibrary,
     robot: String,
     platform: String,
     held: Option<String>,
@@ -135,16 +135,20 @@ pub enum SimError {
     Assess(#[from] crate::assess::AssessError),
 }
 
-impl SimExecutor {
+impl<'p> SimExecutor<'p> {
     /// A simulator driving `robot` of `world`.
-    pub fn new(world: World, platforms: PlatformLibrary, robot: &str) -> Result<Self, SimError> {
+    pub fn new(
+        world: World,
+        platforms: &'p PlatformLibrary,
+        robot: &str,
+    ) -> Result<Self, SimError> {
         let platform = world
             .robots
             .iter()
             .find(|r| r.id == robot)
             .map(|r| r.platform.clone())
             .ok_or_else(|| SimError::NoRobot(robot.to_owned()))?;
-        Scene::build(&world, &platforms)?;
+        Scene::build(&world, platforms)?;
         Ok(SimExecutor {
             world,
             platforms,
@@ -155,9 +159,9 @@ impl SimExecutor {
         })
     }
 
-    /// The platform folder library.
-    pub fn platforms(&self) -> &PlatformLibrary {
-        &self.platforms
+    /// Consumes the simulator, giving back its world.
+    pub fn into_world(self) -> World {
+        self.world
     }
 
     fn robot_index(&self) -> usize {
@@ -198,7 +202,7 @@ impl SimExecutor {
         let Some(i) = self.object_index(object) else {
             return fail("I do not know where it is".into(), effort);
         };
-        let Ok(scene) = Scene::build(&self.world, &self.platforms) else {
+        let Ok(scene) = Scene::build(&self.world, self.platforms) else {
             return fail("my world model does not build".into(), effort);
         };
         let r = self.robot_index();
@@ -304,7 +308,7 @@ impl SimExecutor {
         StepResult {
             failure: None,
             effort: *effort,
-            trajectory: arm_columns(&self.platforms, &self.platform, &trajectory),
+            trajectory: arm_columns(self.platforms, &self.platform, &trajectory),
         }
     }
 
@@ -373,7 +377,7 @@ impl SimExecutor {
         let (Some(h), Some(l)) = (self.object_index(&held), self.object_index(location)) else {
             return fail(format!("I do not know where the {location} is"), effort);
         };
-        let Ok(scene) = Scene::build(&self.world, &self.platforms) else {
+        let Ok(scene) = Scene::build(&self.world, self.platforms) else {
             return fail("my world model does not build".into(), effort);
         };
         let r = self.robot_index();
@@ -418,7 +422,7 @@ impl SimExecutor {
         StepResult {
             failure: None,
             effort: *effort,
-            trajectory: arm_columns(&self.platforms, &self.platform, &trajectory),
+            trajectory: arm_columns(self.platforms, &self.platform, &trajectory),
         }
     }
 
@@ -430,7 +434,7 @@ impl SimExecutor {
                 trajectory: Vec::new(),
             };
         };
-        let Ok(scene) = Scene::build(&self.world, &self.platforms) else {
+        let Ok(scene) = Scene::build(&self.world, self.platforms) else {
             return StepResult {
                 failure: Some("my world model does not build".into()),
                 effort: *effort,
@@ -448,7 +452,7 @@ impl SimExecutor {
                 StepResult {
                     failure: None,
                     effort: *effort,
-                    trajectory: arm_columns(&self.platforms, &self.platform, &trajectory),
+                    trajectory: arm_columns(self.platforms, &self.platform, &trajectory),
                 }
             }
             None => StepResult {
@@ -460,7 +464,7 @@ impl SimExecutor {
     }
 }
 
-impl Executor for SimExecutor {
+impl Executor for SimExecutor<'_> {
     fn world(&self) -> &World {
         &self.world
     }

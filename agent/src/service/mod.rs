@@ -14,6 +14,7 @@
 //! kill at any moment loses no staged change (the sync's outbox resends
 //! an interrupted push under the same id, applied once).
 
+mod act;
 mod api;
 mod background;
 pub mod client;

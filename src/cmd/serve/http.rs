@@ -270,10 +270,19 @@ async fn say() -> ApiError {
     )
 }
 
-async fn act() -> ApiError {
-    ApiError::new(
-        StatusCode::NOT_IMPLEMENTED,
-        "not_implemented",
-        "POST /do (execution, SPEC section 11) is not built yet: it is issue 14",
-    )
+/// `POST /do`: `{"world": {...}, "verb": "pick", "object": "can-1", ...}`
+/// (the request fields of `fleetkb_agent::exec::ActRequest`); answers what
+/// was done, the experiences staged and the world after it.
+async fn act(State(s): State<Arc<Service>>, body: Bytes) -> Result<axum::Json<Value>, ApiError> {
+    let bad = |m: String| ApiError::new(StatusCode::BAD_REQUEST, "bad_request", m);
+    let mut v: Value =
+        serde_json::from_slice(&body).map_err(|e| bad(format!("the body is not JSON: {e}")))?;
+    let world = v
+        .as_object_mut()
+        .and_then(|o| o.remove("world"))
+        .ok_or_else(|| bad("the JSON body needs a \"world\" snapshot".into()))?;
+    let request: fleetkb_agent::exec::ActRequest =
+        serde_json::from_value(v).map_err(|e| bad(format!("the request: {e}")))?;
+    let acted = blocking(move || s.act(&world.to_string(), &request)).await?;
+    Ok(axum::Json(json!(acted)))
 }
