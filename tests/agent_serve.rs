@@ -341,3 +341,87 @@ fn a_killed_service_loses_no_staged_change_and_its_lock_is_taken_over() {
     let status = json(&fleetkb(&["agent", "status", "--kb", &kb]));
     assert_eq!(status["service"]["pid"], again.child.id(), "{status}");
 }
+
+#[test]
+fn a_served_robot_acts_through_post_do_and_its_experiences_reach_the_hub() {
+    let f = fleet();
+    let hub = format!("http://{}", f.hub.addr);
+    let r1 = init(&f.root, &hub, "r1");
+    let served = serve(&r1);
+    let take = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/agent/tests/fixtures/exec/take.ttl"
+    );
+    let o = fleetkb(&["agent", "put", "--kb", &r1, "actions", "take", take]);
+    assert!(o.status.success(), "{}", text(&o));
+    let world = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/agent/tests/fixtures/exec/can_in_drawer_panda.json"
+    ))
+    .expect("fixture world")
+    .replace("panda-1", "r1");
+    let world_file = f.root.join("world.json");
+    std::fs::write(&world_file, &world).expect("write world");
+    let after = f.root.join("after.json");
+
+    // The CLI goes through the service (POST /do).
+    let o = fleetkb(&[
+        "agent",
+        "do",
+        "--kb",
+        &r1,
+        "--world",
+        &world_file.display().to_string(),
+        "--world-out",
+        &after.display().to_string(),
+        "pick",
+        "can-1",
+    ]);
+    let acted = json(&o);
+    assert_eq!(acted["success"], true, "{acted}");
+    assert_eq!(
+        acted["experiences"].as_array().map(Vec::len),
+        Some(2),
+        "{acted}"
+    );
+    let moved: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&after).expect("the world after"))
+            .expect("JSON");
+    let can = moved["objects"]
+        .as_array()
+        .and_then(|o| o.iter().find(|o| o["id"] == "can-1"))
+        .expect("can-1");
+    assert!(
+        can["pose"]["xyz"][2].as_f64().unwrap_or(0.0) > 0.9,
+        "the can is lifted: {can}"
+    );
+
+    // A bad request changes nothing and says why.
+    let bad = request(
+        &served.http,
+        "POST",
+        "/do",
+        None,
+        &[],
+        b"{\"verb\": \"pick\"}",
+    )
+    .expect("POST /do");
+    assert_eq!(bad.status, 400, "{}", bad.body);
+    assert!(bad.body.contains("world"), "{}", bad.body);
+
+    // The background sync shares both situations with the fleet.
+    eventually("r1's experiences reach the hub", || {
+        let q = "SELECT ?g ?o WHERE { ?s a <https://w3id.org/fleetkb#Situation> ; <https://w3id.org/fleetkb#graspType> ?g ; <https://w3id.org/fleetkb#outcome> ?o }";
+        let path = format!("/fleets/lab/sparql?query={}", urlencode(q));
+        let a = request(
+            &f.hub.addr,
+            "GET",
+            &path,
+            Some("tok-op"),
+            &[("Accept", "application/sparql-results+json")],
+            b"",
+        )
+        .expect("hub SPARQL");
+        a.body.contains("topGrasp") && a.body.contains("sideGrasp") && a.body.contains("Failure")
+    });
+}
