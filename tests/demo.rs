@@ -44,7 +44,7 @@ fn the_demo_plays_every_scene_and_its_checks_hold() {
         "asks its own knowledge base how to put (SPARQL): 1 grasp, 2 release",
         "answers from <https://kb.example.org/demo/live/icub-1>: videoTape2 isIn cardBoardBox",
         "single_valued: both sides set a single-valued property",
-        "pick-can-from-drawer-2: tiago-1 used a topGrasp -> Success",
+        "tiago-1-take-2: tiago-1 used a topGrasp -> Success",
         "panda-1  actions/put",
     ] {
         assert!(stdout.contains(expected), "no {expected:?} in:\n{stdout}");

@@ -145,6 +145,21 @@ impl Stage {
             .ok_or_else(|| anyhow!("no robot {id} on the stage"))
     }
 
+    /// The robot with this member id and the platforms (both at once, for
+    /// a simulated executor that borrows the platforms while the robot's
+    /// knowledge base changes).
+    pub fn robot_with_platforms(
+        &mut self,
+        id: &str,
+    ) -> anyhow::Result<(&mut DemoRobot, &PlatformLibrary)> {
+        let robot = self
+            .robots
+            .iter_mut()
+            .find(|r| r.id == id)
+            .ok_or_else(|| anyhow!("no robot {id} on the stage"))?;
+        Ok((robot, &self.platforms))
+    }
+
     /// A client of the fleet with a member's demo token (the operator's,
     /// the viewer's).
     pub fn client(&self, member: &str) -> anyhow::Result<HubClient> {

@@ -1,15 +1,28 @@
-//! Scene 4 (seed 004, SkillMaN): tiago-1 records two situations of
-//! picking a can from a drawer, a side grasp that failed and a top grasp
-//! that worked; panda-1 asks the fleet which grasp to use for that skill.
+//! Scene 4 (seed 004, SkillMaN): tiago-1 is asked to pick can-1 from a
+//! drawer and executes it (the simulated executor on its URDF): the side
+//! grasp fails on the drawer's wall, the top grasp works; the two
+//! situations it recorded are pushed. panda-1, another body, asks the
+//! fleet which grasp worked, then pulls and picks a can from a drawer of
+//! its own: it tries the top grasp first.
 
 use super::super::Narrator;
 use super::super::narrate::{local, short};
 use super::super::stage::Stage;
 use super::{PREFIXES, get};
+use anyhow::Context;
+use fleetkb_agent::assess::World;
+use fleetkb_agent::exec::{self, DoOptions, GraspType, Order, SimExecutor};
 use fleetkb_core::ids::ItemKind;
 
-const SIDE: &str = include_str!("../data/pick-can-side.ttl");
-const TOP: &str = include_str!("../data/pick-can-top.ttl");
+const TAKE: &str = include_str!("../data/take.ttl");
+const STOREROOM: &str = include_str!("../data/storeroom_tiago.json");
+const KITCHEN: &str = include_str!("../data/kitchen_panda.json");
+
+fn now() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs() as i64)
+}
 
 pub fn play(stage: &mut Stage, n: &mut Narrator) -> anyhow::Result<()> {
     n.scene(
@@ -17,30 +30,59 @@ pub fn play(stage: &mut Stage, n: &mut Narrator) -> anyhow::Result<()> {
         "tiago-1 learns how to pick a can from a drawer; panda-1 reuses it",
         "seed 004: situations <skill, objects, outcome>, geometric experience (top vs side grasp)",
     )?;
+    let options = DoOptions {
+        now_secs: now(),
+        ..DoOptions::default()
+    };
     let tiago = stage.robot("tiago-1")?;
-    tiago.stage(ItemKind::Experiences, "pick-can-from-drawer-1", SIDE)?;
-    n.say("tiago-1", "tries to take can-1 from drawer-1 with a side grasp: the drawer's front wall blocks the fingers (Failure)")?;
-    tiago.stage(ItemKind::Experiences, "pick-can-from-drawer-2", TOP)?;
+    tiago.stage(ItemKind::Actions, "take", TAKE)?;
+    let world = World::from_json(STOREROOM).context("the storeroom world")?;
+    let (tiago, platforms) = stage.robot_with_platforms("tiago-1")?;
+    let mut sim = SimExecutor::new(world, platforms, "tiago-1")?;
+    n.say("tom", "tiago-1, pick can-1 (it is in drawer-1).")?;
+    let done = exec::perform(
+        &mut tiago.kb,
+        &mut sim,
+        platforms,
+        &Order::words("pick", Some("can-1"), None),
+        &options,
+    )?;
+    for s in &done.steps {
+        n.say(
+            "tiago-1",
+            format!(
+                "{} ({} collision checks, {} IK solves)",
+                s.said, s.effort.collision_checks, s.effort.ik_solves
+            ),
+        )?;
+    }
+    let tries: Vec<(Option<GraspType>, bool)> =
+        done.steps.iter().map(|s| (s.grasp, s.ok)).collect();
+    n.check(
+        tries == [(Some(GraspType::Side), false), (Some(GraspType::Top), true)],
+        "in simulation the side grasp hits the drawer and the top grasp takes the can",
+    )?;
     n.say(
         "tiago-1",
-        "tries again with a top grasp: the can comes out (Success)",
+        format!("recorded {}", done.experiences.join(", ")),
     )?;
+    let tiago = stage.robot("tiago-1")?;
     let pushed = tiago.sync()?;
     n.say(
         "tiago-1",
         format!(
-            "sync: pushed {} experiences, fleet at {}",
+            "sync: pushed {} items (the take action and the experiences), fleet at {}",
             pushed.pushed,
             short(&pushed.head)
         ),
     )?;
     n.check(
-        pushed.pushed == 2 && pushed.conflicts.is_empty(),
-        "both experiences are on main",
+        pushed.pushed == 3 && pushed.conflicts.is_empty(),
+        "the action and both experiences are on main",
     )?;
 
     // The skill is named by what people call it: "pick" is a synonym of
-    // kb:take in the fleet's ontology; Can and Drawer are its classes.
+    // the fleet's take; Can and Drawer are classes of the ontology.
     let query = format!(
         "{PREFIXES}SELECT DISTINCT ?situation ?robot ?grasp ?outcome WHERE {{
   ?skill kb:synonym \"pick\" .
@@ -73,12 +115,42 @@ pub fn play(stage: &mut Stage, n: &mut Narrator) -> anyhow::Result<()> {
         .filter(|r| local(get(r, "outcome")) == "Success")
         .map(|r| local(get(r, "grasp")))
         .collect();
-    n.say(
-        "panda-1",
-        format!("chooses the grasp that worked: {}", worked.join(", ")),
-    )?;
     n.check(
         worked == ["topGrasp"],
         "the grasp that worked is the top grasp",
+    )?;
+
+    // panda-1 pulls the experiences and acts in its own kitchen.
+    let panda = stage.robot("panda-1")?;
+    panda.sync()?;
+    let world = World::from_json(KITCHEN).context("the kitchen world")?;
+    let (panda, platforms) = stage.robot_with_platforms("panda-1")?;
+    let mut sim = SimExecutor::new(world, platforms, "panda-1")?;
+    let reused = exec::perform(
+        &mut panda.kb,
+        &mut sim,
+        platforms,
+        &Order::words("pick", Some("can-2"), None),
+        &options,
+    )?;
+    drop(sim);
+    panda.sync()?;
+    n.say(
+        "panda-1",
+        format!(
+            "retrieves {} similar situations (Wu-Palmer, parts matched); {}",
+            reused.retrieved.len(),
+            reused
+                .steps
+                .iter()
+                .map(|s| s.said.as_str())
+                .collect::<Vec<_>>()
+                .join(" ")
+        ),
+    )?;
+    let first = reused.steps.first().map(|s| (s.grasp, s.ok));
+    n.check(
+        first == Some((Some(GraspType::Top), true)),
+        "panda-1's first try is the fleet's top grasp, and it works",
     )
 }

@@ -47,8 +47,10 @@ pub fn play(stage: &mut Stage, n: &mut Narrator) -> anyhow::Result<()> {
     let expected = [
         ("icub-1", "plans/uncover-the-toy"),
         ("panda-1", "actions/put"),
-        ("tiago-1", "experiences/pick-can-from-drawer-1"),
-        ("tiago-1", "experiences/pick-can-from-drawer-2"),
+        ("panda-1", "experiences/panda-1-take-1"),
+        ("tiago-1", "actions/take"),
+        ("tiago-1", "experiences/tiago-1-take-1"),
+        ("tiago-1", "experiences/tiago-1-take-2"),
         ("tiago-1", "objects/toy"),
         ("tiago-1", "plans/uncover-the-toy"),
     ];
