@@ -113,6 +113,24 @@ pub const SWEEP_STEP: f64 = 0.01;
 const FINGER: [f64; 3] = [0.025, 0.008, 0.008]; // half extents: along approach, closing, third
 const PALM_HALF: [f64; 2] = [0.02, 0.012]; // along approach, third axis
 
+/// The object a grasp is for.
+struct Target {
+    index: usize,
+    centre: Vector3<f64>,
+    half: Vector3<f64>,
+    bottom: f64,
+    towards: Vector3<f64>,
+    opening: f64,
+}
+
+/// A successful approach: where the object ends up lifted, the arm's path
+/// to the approach pose and the posture at the grip.
+struct Approached {
+    lifted: Vector3<f64>,
+    path: Vec<Vec<f64>>,
+    posture: Vec<f64>,
+}
+
 /// The simulated executor, over the platforms of a library it borrows.
 #[derive(Debug)]
 pub struct SimExecutor<'p> {
@@ -219,11 +237,6 @@ impl<'p> SimExecutor<'p> {
                 v.normalize()
             }
         };
-        let (d, w) = match grasp {
-            GraspType::Top => (-Vector3::z(), Vector3::z().cross(&towards)),
-            GraspType::Side => (towards, Vector3::z().cross(&towards)),
-        };
-        let width = 2.0 * (w.x.abs() * half.x + w.y.abs() * half.y + w.z.abs() * half.z);
         let opening = robot
             .platform
             .profile
@@ -231,31 +244,95 @@ impl<'p> SimExecutor<'p> {
             .as_ref()
             .map(|g| 2.0 * g.open.abs().max(g.closed.abs()))
             .unwrap_or(0.0);
-        if width > opening {
-            return fail(
-                format!(
-                    "it is {:.0} mm wide across a {} and my gripper opens {:.0} mm",
-                    width * 1000.0,
-                    grasp.words(),
-                    opening * 1000.0
-                ),
-                effort,
-            );
+        // The approach directions a grasp type allows: from above; from the
+        // side, straight from the robot, then from its left and its right.
+        let approaches: Vec<Vector3<f64>> = match grasp {
+            GraspType::Top => vec![-Vector3::z()],
+            GraspType::Side => {
+                let left = Vector3::z().cross(&towards);
+                vec![towards, left, -left]
+            }
+        };
+        let target = Target {
+            index: i,
+            centre,
+            half,
+            bottom: aabb.mins.z as f64,
+            towards,
+            opening,
+        };
+        let mut first_failure = None;
+        for d in approaches {
+            match self.approach(&scene, r, &target, d, grasp, effort) {
+                Ok(done) => {
+                    drop(scene);
+                    // Hold it and lift it back out along the approach.
+                    self.held = Some(object.to_owned());
+                    self.world.objects[i].pose.translation.vector = done.lifted;
+                    self.set_joints(done.path.last().map_or(&done.posture, |q| q));
+                    return StepResult {
+                        failure: None,
+                        effort: *effort,
+                        trajectory: arm_columns(self.platforms, &self.platform, &done.path),
+                    };
+                }
+                Err(why) => {
+                    first_failure.get_or_insert(why);
+                }
+            }
+        }
+        fail(first_failure.unwrap_or_default(), effort)
+    }
+
+    /// One approach of a grasp along `d`: the gripper's opening across the
+    /// object, IK and a planned path to the approach pose, IK on to the
+    /// grip, then the hand swept from one to the other. `Err` says why not.
+    fn approach(
+        &self,
+        scene: &Scene,
+        r: usize,
+        t: &Target,
+        d: Vector3<f64>,
+        grasp: GraspType,
+        effort: &mut Effort,
+    ) -> Result<Approached, String> {
+        let w = if d.z.abs() > 0.5 {
+            Vector3::z().cross(&t.towards)
+        } else {
+            Vector3::z().cross(&d)
+        };
+        let half = t.half;
+        let width = 2.0 * (w.x.abs() * half.x + w.y.abs() * half.y + w.z.abs() * half.z);
+        if width > t.opening {
+            return Err(format!(
+                "it is {:.0} mm wide across a {} and my gripper opens {:.0} mm",
+                width * 1000.0,
+                grasp.words(),
+                t.opening * 1000.0
+            ));
         }
         let along = d.x.abs() * half.x + d.y.abs() * half.y + d.z.abs() * half.z;
         // Where the hand closes: the centre, except that a top grasp stops
         // with the fingertips just above the object's bottom (a flat part
         // is pinched, the fingers never dig into what it stands on).
+        let centre = t.centre;
         let grip = match grasp {
             GraspType::Side => centre,
             GraspType::Top => Vector3::new(
                 centre.x,
                 centre.y,
-                centre.z.max(aabb.mins.z as f64 + FINGER[0] + 0.002),
+                centre.z.max(t.bottom + FINGER[0] + 0.002),
             ),
         };
         let travel = along + APPROACH - (grip - centre).norm();
         let start = grip - d * travel;
+        let Some((path, posture)) = self.reach_pose(scene, r, &start, &grip, Some(t.index), effort)
+        else {
+            return Err(format!(
+                "I cannot reach it with a {} from where I stand",
+                grasp.words()
+            ));
+        };
         // The hand along the approach: fingers either side, palm behind.
         let u = d.cross(&w);
         let frame = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
@@ -278,38 +355,20 @@ impl<'p> SimExecutor<'p> {
             for (shape, at) in parts {
                 effort.collision_checks += 1;
                 let pose = Isometry3::from_parts(Translation3::from(at), frame).cast::<f32>();
-                if let Some(hit) = first_hit(&scene, r, shape, &pose, &[Some(i), held]) {
-                    return fail(
-                        format!(
-                            "my fingers would hit the {} on the way in ({})",
-                            self.world.objects[hit].id,
-                            grasp.words()
-                        ),
-                        effort,
-                    );
+                if let Some(hit) = first_hit(scene, r, shape, &pose, &[Some(t.index), held]) {
+                    return Err(format!(
+                        "my fingers would hit the {} on the way in ({})",
+                        self.world.objects[hit].id,
+                        grasp.words()
+                    ));
                 }
             }
         }
-        let Some(path) = self.reach_pose(&scene, r, &start, &grip, Some(i), effort) else {
-            return fail(
-                format!(
-                    "I cannot reach it with a {} from where I stand",
-                    grasp.words()
-                ),
-                effort,
-            );
-        };
-        let (trajectory, q_in) = path;
-        drop(scene);
-        // Hold it and lift it back out along the approach.
-        self.held = Some(object.to_owned());
-        self.world.objects[i].pose.translation.vector = start + (centre - grip);
-        self.set_joints(trajectory.last().map_or(&q_in, |q| q));
-        StepResult {
-            failure: None,
-            effort: *effort,
-            trajectory: arm_columns(self.platforms, &self.platform, &trajectory),
-        }
+        Ok(Approached {
+            lifted: start + (centre - grip),
+            path,
+            posture,
+        })
     }
 
     /// IK to `approach` (arm checked) and a planned path to it from the
