@@ -1,8 +1,9 @@
 //! The robot-side fleetkb agent: the local knowledge base with per-agent
 //! models (`kb`), robot platforms from URDF plus profile (`platform`), and
 //! situation assessment of world snapshots into per-agent symbolic models
-//! (`assess`), and the agent as a service (`service`: the KB-API socket,
-//! background sync, the folder's owner lock).
+//! (`assess`), the agent as a service (`service`: the KB-API socket,
+//! background sync, the folder's owner lock), and execution (`exec`:
+//! requests to skills, the simulated executor, experiences, shared plans).
 //!
 //! Assessment and platforms are pure computation over values the caller
 //! passes in (a parsed world, a platform folder path); they do no network

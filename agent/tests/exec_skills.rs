@@ -329,3 +329,100 @@ fn a_world_written_back_as_json_reads_as_the_same_world() {
         assert_eq!(again.humans.len(), w.humans.len());
     }
 }
+
+#[test]
+fn a_trigger_on_a_superclass_selects_the_skill_and_its_precondition_and_effect_are_in_the_model() {
+    let (_d, mut kb) = kb("panda-1");
+    stage(
+        &mut kb,
+        ItemKind::Actions,
+        "fetch",
+        &fixtures().join("fetch.ttl"),
+    );
+    let lib = platforms();
+    let mut sim = SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").unwrap();
+    // "bring" is no label or synonym: only the trigger (bring, Container)
+    // names it, and a can is a container.
+    let report = exec::perform(
+        &mut kb,
+        &mut sim,
+        &lib,
+        &Order::words("bring", Some("can-1"), None),
+        &options(),
+    )
+    .unwrap();
+    assert_eq!(report.skill, "http://example.org/fleet/actions/fetch");
+    let w = sim.world().clone();
+    let me = kb.me();
+    let reach = format!("{} kb:canReach {}", iri(&w, "panda-1"), iri(&w, "can-1"));
+    assert!(report.success, "{}", report.said);
+    assert!(
+        kb.exists(
+            &me,
+            &[&format!(
+                "{} kb:fetched {}",
+                iri(&w, "panda-1"),
+                iri(&w, "can-1")
+            )]
+        )
+        .unwrap()
+    );
+
+    // Out of reach, the composite's precondition stops it before any motion.
+    let mut far = world("can_in_drawer_panda.json");
+    let can = far.objects.iter_mut().find(|o| o.id == "can-1").unwrap();
+    can.pose.translation.vector.x = 0.75;
+    let mut sim = SimExecutor::new(far, &lib, "panda-1").unwrap();
+    let report = exec::perform(
+        &mut kb,
+        &mut sim,
+        &lib,
+        &Order::words("bring", Some("can-1"), None),
+        &options(),
+    )
+    .unwrap();
+    assert_eq!(
+        report.said,
+        format!("I cannot reach the can-1 because {reach} does not hold.")
+    );
+    assert!(
+        report
+            .steps
+            .iter()
+            .all(|s| s.effort == exec::Effort::default()),
+        "nothing moved"
+    );
+    // A tray is no container: "bring" names nothing for it.
+    let err = exec::perform(
+        &mut kb,
+        &mut sim,
+        &lib,
+        &Order::words("bring", Some("tray-1"), None),
+        &options(),
+    )
+    .unwrap_err();
+    assert_eq!(err.to_string(), "I do not know how to bring");
+}
+
+#[test]
+fn an_action_nobody_taught_steps_for_is_refused_naming_it_and_the_platform() {
+    let (_d, mut kb) = kb("panda-1");
+    let lib = platforms();
+    let mut sim = SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").unwrap();
+    let err = exec::perform(
+        &mut kb,
+        &mut sim,
+        &lib,
+        &Order::words("give", Some("can-1"), None),
+        &options(),
+    )
+    .unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "I do not know how to give on a panda: nobody taught me its steps"
+    );
+    assert!(
+        kb.staged().keys().all(|i| i.kind != ItemKind::Experiences),
+        "nothing ran, nothing is recorded"
+    );
+}

@@ -237,33 +237,83 @@ impl Stored {
     }
 }
 
-/// The class taxonomy Wu-Palmer similarity runs over, with depths cached.
+/// The class taxonomy Wu-Palmer similarity runs over: every pair of the
+/// bundled ontology's classes scored once, so a comparison is a lookup.
 #[derive(Debug, Default)]
 pub struct Taxonomy {
-    /// Class -> its superclasses (itself included) that are not also its
-    /// subclasses (equivalent classes count once).
-    ancestors: HashMap<String, BTreeSet<String>>,
+    index: HashMap<String, usize>,
+    depth: Vec<usize>,
+    /// `ln(wu_palmer)` of every pair, row-major.
+    score: Vec<f64>,
 }
 
 impl Taxonomy {
-    /// The bundled ontology's hierarchy.
-    pub fn bundled() -> Taxonomy {
-        let ont = Ontology::bundled();
-        let mut ancestors = HashMap::new();
-        for c in ont.classes() {
-            let up: BTreeSet<String> = ont
-                .superclasses(c)
-                .into_iter()
-                .filter(|s| *s == c || !ont.is_subclass_of(s, c))
-                .map(str::to_owned)
-                .collect();
-            ancestors.insert(c.to_owned(), up);
-        }
-        Taxonomy { ancestors }
+    /// The bundled ontology's hierarchy, built once.
+    pub fn bundled() -> &'static Taxonomy {
+        static T: std::sync::OnceLock<Taxonomy> = std::sync::OnceLock::new();
+        T.get_or_init(|| Taxonomy::of(Ontology::bundled()))
     }
 
-    fn depth(&self, class: &str) -> usize {
-        self.ancestors.get(class).map_or(1, BTreeSet::len)
+    /// The hierarchy of an ontology.
+    pub fn of(ont: &Ontology) -> Taxonomy {
+        let classes: Vec<&str> = ont.classes().collect();
+        let index: HashMap<String, usize> = classes
+            .iter()
+            .enumerate()
+            .map(|(i, c)| ((*c).to_owned(), i))
+            .collect();
+        // Superclasses (itself included) that are not also subclasses:
+        // equivalent classes count once.
+        let ancestors: Vec<BTreeSet<usize>> = classes
+            .iter()
+            .map(|c| {
+                ont.superclasses(c)
+                    .into_iter()
+                    .filter(|s| s == c || !ont.is_subclass_of(s, c))
+                    .filter_map(|s| index.get(s).copied())
+                    .collect()
+            })
+            .collect();
+        let depth: Vec<usize> = ancestors.iter().map(BTreeSet::len).collect();
+        let n = classes.len();
+        let mut score = vec![0.0; n * n];
+        for a in 0..n {
+            for b in 0..n {
+                let wp = if a == b {
+                    1.0
+                } else {
+                    let lca = ancestors[a]
+                        .intersection(&ancestors[b])
+                        .map(|&c| depth[c])
+                        .max()
+                        .unwrap_or(0);
+                    (2 * lca + 1) as f64 / (depth[a] + depth[b] + 1) as f64
+                };
+                score[a * n + b] = wp.ln();
+            }
+        }
+        Taxonomy {
+            index,
+            depth,
+            score,
+        }
+    }
+
+    /// The index of a class (`None`: not in the ontology).
+    pub fn id(&self, class: &str) -> Option<usize> {
+        self.index.get(class).copied()
+    }
+
+    /// `ln(wu_palmer)` of two class indices. A class outside the ontology
+    /// sits under a virtual root (depth 0) with depth 1: a stranger to
+    /// every class, itself included (names are not compared).
+    fn ln_wp(&self, a: Option<usize>, b: Option<usize>) -> f64 {
+        let n = self.depth.len();
+        match (a, b) {
+            (Some(a), Some(b)) => self.score[a * n + b],
+            (Some(x), None) | (None, Some(x)) => (1.0 / (self.depth[x] + 2) as f64).ln(),
+            (None, None) => (1.0f64 / 3.0).ln(),
+        }
     }
 
     /// Wu-Palmer similarity of two classes, in (0, 1] (1 when equal;
@@ -273,26 +323,25 @@ impl Taxonomy {
         if a == b {
             return 1.0;
         }
-        let (Some(ua), Some(ub)) = (self.ancestors.get(a), self.ancestors.get(b)) else {
-            return 1.0 / (self.depth(a) + self.depth(b) + 2) as f64;
-        };
-        let lca = ua
-            .intersection(ub)
-            .map(|c| self.depth(c))
-            .max()
-            .unwrap_or(0);
-        (2 * lca + 1) as f64 / (self.depth(a) + self.depth(b) + 1) as f64
+        self.ln_wp(self.id(a), self.id(b)).exp()
     }
 
     /// SkillMaN's situation similarity: for each query part, the best
     /// `ln(wu_palmer)` against the stored parts, summed (0 = identical).
     pub fn similarity(&self, query: &[String], stored: &[String]) -> f64 {
+        let q: Vec<Option<usize>> = query.iter().map(|c| self.id(c)).collect();
+        let s: Vec<Option<usize>> = stored.iter().map(|c| self.id(c)).collect();
+        self.similarity_ids(&q, &s)
+    }
+
+    /// [`Taxonomy::similarity`] over class indices.
+    pub fn similarity_ids(&self, query: &[Option<usize>], stored: &[Option<usize>]) -> f64 {
         query
             .iter()
-            .map(|q| {
+            .map(|&q| {
                 stored
                     .iter()
-                    .map(|s| self.wu_palmer(q, s).ln())
+                    .map(|&s| self.ln_wp(q, s))
                     .fold(f64::NEG_INFINITY, f64::max)
             })
             .map(|s| if s.is_finite() { s } else { -10.0 })
@@ -305,6 +354,8 @@ impl Taxonomy {
 pub struct Library {
     /// Every stored situation.
     pub situations: Vec<Stored>,
+    /// Each situation's participant classes as taxonomy indices.
+    parts: Vec<Vec<Option<usize>>>,
     by_skill: HashMap<String, Vec<usize>>,
 }
 
@@ -335,25 +386,27 @@ impl Library {
             .entry(s.skill.clone())
             .or_default()
             .push(self.situations.len());
+        let t = Taxonomy::bundled();
+        self.parts.push(s.classes.iter().map(|c| t.id(c)).collect());
         self.situations.push(s);
     }
 
     /// The situations of `skill`, most similar to `classes` first (ties:
-    /// successes first, then by IRI), with their scores.
-    pub fn retrieve<'l>(
-        &'l self,
-        taxonomy: &Taxonomy,
-        skill: &str,
-        classes: &[String],
-    ) -> Vec<(f64, &'l Stored)> {
+    /// successes first, then by IRI), with their scores, over the bundled
+    /// taxonomy.
+    pub fn retrieve(&self, skill: &str, classes: &[String]) -> Vec<(f64, &Stored)> {
+        let taxonomy = Taxonomy::bundled();
+        let query: Vec<Option<usize>> = classes.iter().map(|c| taxonomy.id(c)).collect();
         let mut out: Vec<(f64, &Stored)> = self
             .by_skill
             .get(skill)
             .into_iter()
             .flatten()
             .map(|&i| {
-                let s = &self.situations[i];
-                (taxonomy.similarity(classes, &s.classes), s)
+                (
+                    taxonomy.similarity_ids(&query, &self.parts[i]),
+                    &self.situations[i],
+                )
             })
             .collect();
         out.sort_by(|a, b| {

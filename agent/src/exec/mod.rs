@@ -408,7 +408,6 @@ pub(crate) fn run_action(
     let calls = book.expand(action, &platform)?;
     let me = ModelId::new(exec.robot()).map_err(|e| ExecError::Request(e.to_string()))?;
     let skill_name = book.name_of(action);
-    let taxonomy = Taxonomy::bundled();
     let library = Library::from_kb(kb);
     let mut run = Run {
         kb,
@@ -440,7 +439,25 @@ pub(crate) fn run_action(
     let owned = ids(run.exec.holding());
     let named: Vec<Option<&str>> = owned.iter().map(Option::as_deref).collect();
     let parts = participants(run.exec.world(), run.kb, &me, &named);
-    for call in &calls {
+    let object_id = object.as_ref().and_then(Arg::id).map(str::to_owned);
+    let location_id = location.as_ref().and_then(Arg::id).map(str::to_owned);
+    let args = (object_id.as_deref(), location_id.as_deref());
+    for (k, call) in calls.iter().enumerate() {
+        // The composites that start at this step (their preconditions are
+        // checked now) and those that end with it (effects after it).
+        let mut starting: Vec<&NamedNode> = call
+            .within
+            .iter()
+            .filter(|a| k == 0 || !calls[k - 1].within.contains(a))
+            .collect();
+        starting.push(&call.action);
+        let mut ending: Vec<&NamedNode> = vec![&call.action];
+        ending.extend(
+            call.within
+                .iter()
+                .rev()
+                .filter(|a| k + 1 == calls.len() || !calls[k + 1].within.contains(a)),
+        );
         perceive(run.kb, run.exec.world(), platforms)?;
         let releasing = call.name == "release";
         let arg = if releasing { &location } else { &object };
@@ -470,14 +487,14 @@ pub(crate) fn run_action(
             );
         }
         if let Some(why) =
-            unmet_preconditions(run.kb, &me, book, call, &*run.exec, target.as_deref())?
+            unmet_preconditions(run.kb, &me, book, &call.name, &starting, &*run.exec, args)?
         {
             let what = target.clone().unwrap_or_else(|| "it".into());
             return run.fail(&call.name, &what, &why, used_grasp, &parts);
         }
         let grasps: Vec<GraspType> = if call.name == "grasp" {
             let classes = participant_classes(run.exec.world(), run.kb, &me, target.as_deref());
-            let ranked = library.retrieve(&taxonomy, action.as_str(), &classes);
+            let ranked = library.retrieve(action.as_str(), &classes);
             if run.report.retrieved.is_empty() {
                 run.report.retrieved = ranked
                     .iter()
@@ -526,7 +543,15 @@ pub(crate) fn run_action(
                     used_grasp = Some(g);
                     trajectory = result.trajectory.clone();
                 }
-                assert_effects(run.kb, &me, book, call, &*run.exec, target.as_deref())?;
+                assert_effects(
+                    run.kb,
+                    &me,
+                    book,
+                    (&call.name, target.as_deref()),
+                    &ending,
+                    &*run.exec,
+                    args,
+                )?;
                 done = true;
                 break;
             }
@@ -705,9 +730,14 @@ fn record(
 }
 
 /// The statements an action's `kb:precondition` / `kb:effect` literals
-/// say, with `?self` the robot, `?x`/`?object` the object and
-/// `?y`/`?location` the location.
-fn statements(terms: &[Term], world: &World, me: &str, target: Option<&str>) -> Vec<String> {
+/// say, with `?self` the robot, `?object`/`?x` the object and
+/// `?location`/`?y` the location.
+fn statements(
+    terms: &[Term],
+    world: &World,
+    me: &str,
+    (object, location): (Option<&str>, Option<&str>),
+) -> Vec<String> {
     terms
         .iter()
         .filter_map(|t| match t {
@@ -716,10 +746,11 @@ fn statements(terms: &[Term], world: &World, me: &str, target: Option<&str>) -> 
         })
         .map(|s| {
             let mut s = s.replace("?self", &format!("<{}>", world.iri(me)));
-            if let Some(t) = target {
-                let iri = format!("<{}>", world.iri(t));
-                for v in ["?object", "?location", "?x", "?y"] {
-                    s = s.replace(v, &iri);
+            for (value, vars) in [(object, ["?object", "?x"]), (location, ["?location", "?y"])] {
+                if let Some(v) = value {
+                    for var in vars {
+                        s = s.replace(var, &format!("<{}>", world.iri(v)));
+                    }
                 }
             }
             s
@@ -727,59 +758,67 @@ fn statements(terms: &[Term], world: &World, me: &str, target: Option<&str>) -> 
         .collect()
 }
 
+/// The first precondition of `actions` (the atomic step and the
+/// composites starting with it) that the robot's model does not hold.
 fn unmet_preconditions(
     kb: &mut Kb,
     me: &ModelId,
     book: &SkillBook,
-    call: &skills::AtomicCall,
+    step: &str,
+    actions: &[&NamedNode],
     exec: &dyn Executor,
-    target: Option<&str>,
+    args: (Option<&str>, Option<&str>),
 ) -> Result<Option<String>, ExecError> {
-    if call.name == "release" && exec.holding().is_none() {
+    if step == "release" && exec.holding().is_none() {
         return Ok(Some("I am not holding anything".into()));
     }
-    let Some(a) = book.actions.get(call.action.as_str()) else {
-        return Ok(None);
-    };
-    for s in statements(&a.preconditions, exec.world(), exec.robot(), target) {
-        if !kb.exists(me, &[&s])? {
-            return Ok(Some(format!("it is not the case that {s}")));
+    for action in actions {
+        let Some(a) = book.actions.get(action.as_str()) else {
+            continue;
+        };
+        for s in statements(&a.preconditions, exec.world(), exec.robot(), args) {
+            if !kb.exists(me, &[&s])? {
+                return Ok(Some(format!("{s} does not hold")));
+            }
         }
     }
     Ok(None)
 }
 
+/// After a step ran: what a grasp or a release changes in the hand, and
+/// the `kb:effect` of `actions` (the step, then the composites ending
+/// with it).
 fn assert_effects(
     kb: &mut Kb,
     me: &ModelId,
     book: &SkillBook,
-    call: &skills::AtomicCall,
+    (step, target): (&str, Option<&str>),
+    actions: &[&NamedNode],
     exec: &dyn Executor,
-    target: Option<&str>,
+    args: (Option<&str>, Option<&str>),
 ) -> Result<(), ExecError> {
     let self_iri = exec.world().iri(exec.robot());
-    match (call.name.as_str(), target) {
+    match (step, target) {
         ("grasp", Some(t)) => {
-            kb.add(
-                me,
-                &[&format!(
-                    "<{self_iri}> <{}> <{}>",
-                    kb::IS_HOLDING,
-                    exec.world().iri(t)
-                )],
-                Profile::LongTerm,
-            )?;
+            let held = format!(
+                "<{self_iri}> <{}> <{}>",
+                kb::IS_HOLDING,
+                exec.world().iri(t)
+            );
+            kb.add(me, &[&held], Profile::LongTerm)?;
         }
         ("release", _) => {
             kb.remove(me, &[&format!("<{self_iri}> <{}> ?x", kb::IS_HOLDING)])?;
         }
         _ => {}
     }
-    if let Some(a) = book.actions.get(call.action.as_str()) {
-        let effects = statements(&a.effects, exec.world(), exec.robot(), target);
-        let refs: Vec<&str> = effects.iter().map(String::as_str).collect();
-        if !refs.is_empty() {
-            kb.add(me, &refs, Profile::LongTerm)?;
+    for action in actions {
+        if let Some(a) = book.actions.get(action.as_str()) {
+            let effects = statements(&a.effects, exec.world(), exec.robot(), args);
+            let refs: Vec<&str> = effects.iter().map(String::as_str).collect();
+            if !refs.is_empty() {
+                kb.add(me, &refs, Profile::LongTerm)?;
+            }
         }
     }
     Ok(())
