@@ -258,17 +258,7 @@ fn a_serving_agent_owns_its_folder_syncs_by_itself_and_cli_commands_go_through_i
     }
     eventually("r1's perception reaches its live graph on the hub", || {
         let q = "ASK { GRAPH ?g { ?s ?p ?o } FILTER(STRENDS(STR(?g), \"live/r1\")) }";
-        let path = format!("/fleets/lab/sparql?query={}", urlencode(q));
-        let a = request(
-            &f.hub.addr,
-            "GET",
-            &path,
-            Some("tok-op"),
-            &[("Accept", "application/sparql-results+json")],
-            b"",
-        )
-        .expect("hub SPARQL");
-        a.body.contains("true")
+        hub_sparql(&f.hub.addr, q).contains("true")
     });
     let bad = request(
         &served.http,
@@ -291,6 +281,21 @@ fn a_serving_agent_owns_its_folder_syncs_by_itself_and_cli_commands_go_through_i
     let status = json(&fleetkb(&["agent", "status", "--kb", &r1]));
     assert!(status.get("service").is_none(), "{status}");
     assert!(has_item(&r1, "cup"));
+}
+
+/// The operator's SPARQL query on the hub's `lab` fleet; the JSON results.
+fn hub_sparql(hub: &str, q: &str) -> String {
+    let path = format!("/fleets/lab/sparql?query={}", urlencode(q));
+    request(
+        hub,
+        "GET",
+        &path,
+        Some("tok-op"),
+        &[("Accept", "application/sparql-results+json")],
+        b"",
+    )
+    .expect("hub SPARQL")
+    .body
 }
 
 fn urlencode(s: &str) -> String {
@@ -412,16 +417,7 @@ fn a_served_robot_acts_through_post_do_and_its_experiences_reach_the_hub() {
     // The background sync shares both situations with the fleet.
     eventually("r1's experiences reach the hub", || {
         let q = "SELECT ?g ?o WHERE { ?s a <https://w3id.org/fleetkb#Situation> ; <https://w3id.org/fleetkb#graspType> ?g ; <https://w3id.org/fleetkb#outcome> ?o }";
-        let path = format!("/fleets/lab/sparql?query={}", urlencode(q));
-        let a = request(
-            &f.hub.addr,
-            "GET",
-            &path,
-            Some("tok-op"),
-            &[("Accept", "application/sparql-results+json")],
-            b"",
-        )
-        .expect("hub SPARQL");
-        a.body.contains("topGrasp") && a.body.contains("sideGrasp") && a.body.contains("Failure")
+        let a = hub_sparql(&f.hub.addr, q);
+        a.contains("topGrasp") && a.contains("sideGrasp") && a.contains("Failure")
     });
 }

@@ -26,14 +26,14 @@ const TAKE: &str = include_str!("../tests/fixtures/exec/take.ttl");
 const STOREROOM: &str = include_str!("../tests/fixtures/exec/can_in_drawer_tiago.json");
 const KITCHEN: &str = include_str!("../tests/fixtures/exec/can_in_drawer_panda.json");
 
-struct Lcg(u64);
+/// The benchmark's seeded random numbers.
+struct Lcg(rand::rngs::StdRng);
 impl Lcg {
+    fn seeded(seed: u64) -> Lcg {
+        Lcg(rand::SeedableRng::seed_from_u64(seed))
+    }
     fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        rand::Rng::random::<f64>(&mut self.0)
     }
     fn pick<'a, T>(&mut self, v: &'a [T]) -> &'a T {
         &v[((self.next() * v.len() as f64) as usize).min(v.len() - 1)]
@@ -87,7 +87,7 @@ fn retrieval(smoke: bool) {
     let n = if smoke { 500 } else { 10_000 };
     let queries = if smoke { 11 } else { 101 };
     let taxonomy = Taxonomy::bundled();
-    let mut rng = Lcg(7);
+    let mut rng = Lcg::seeded(7);
     println!("retrieval: filter by skill, rank by Wu-Palmer with part matching");
     for (label, skills) in [("every situation the query's skill", 1), ("10 skills", 10)] {
         let (lib, classes) = library(n, skills, &mut rng);
@@ -140,7 +140,7 @@ fn kb(dir: &Path, robot: &str) -> Kb {
 /// A kitchen: the fixture's drawer and can moved by a seeded offset.
 fn kitchen(seed: u64) -> World {
     let mut v: serde_json::Value = serde_json::from_str(KITCHEN).expect("fixture");
-    let mut rng = Lcg(seed);
+    let mut rng = Lcg::seeded(seed);
     let (dx, dy) = (rng.next() * 0.12 - 0.06, rng.next() * 0.3 - 0.15);
     let (cx, cy) = (rng.next() * 0.1 - 0.05, rng.next() * 0.1 - 0.05);
     for o in v["objects"].as_array_mut().expect("objects") {

@@ -4,76 +4,35 @@
 //! people's steps are answered by the test (it moves what they move and
 //! says "done").
 
-use fleetkb_agent::assess::World;
+mod exec_support;
+
+use exec_support::{graph, kb_with, options, platforms, run, world};
 use fleetkb_agent::exec::plan::reverse_roles;
 use fleetkb_agent::exec::{
-    self, Attribution, DoOptions, Executor, Order, Performer, PlanRun, PlanStatus, Selected,
-    SimExecutor, SkillBook,
+    Attribution, Executor, Order, Performer, PlanRun, PlanStatus, Selected, SimExecutor, SkillBook,
 };
-use fleetkb_agent::kb::{Kb, KbConfig, ManualClock};
-use fleetkb_agent::platform::PlatformLibrary;
-use fleetkb_core::canonical::CanonicalGraph;
-use fleetkb_core::ids::{FleetId, ItemId, ItemKind, MemberId};
+use fleetkb_agent::kb::Kb;
+use fleetkb_core::ids::ItemKind;
 use fleetkb_core::items::SharedPlan;
-use fleetkb_core::rdf_input::RdfSyntax;
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-use std::sync::Arc;
-
-fn fixtures() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/exec")
-}
-
-fn platforms() -> PlatformLibrary {
-    PlatformLibrary::new(Path::new(env!("CARGO_MANIFEST_DIR")).join("../robots"))
-}
-
-fn world(name: &str) -> World {
-    let text = std::fs::read_to_string(fixtures().join(name)).expect("fixture world");
-    World::from_json(&text).expect("valid world")
-}
-
-fn graph(kb: &Kb, file: &str) -> CanonicalGraph {
-    let text = std::fs::read_to_string(fixtures().join(file)).expect("fixture");
-    let genid = kb.config().graph_base.genid_prefix();
-    CanonicalGraph::parse(text.as_bytes(), RdfSyntax::Turtle, &genid).expect("turtle")
-}
 
 /// panda-1's KB with the fleet's actions and plans staged.
 fn kb() -> (tempfile::TempDir, Kb) {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let config = KbConfig::new(
-        "http://127.0.0.1:9",
-        FleetId::new("lab").expect("fleet"),
-        MemberId::new("panda-1").expect("robot"),
-    );
-    Kb::create(dir.path(), &config).expect("create");
-    let mut kb = Kb::open(dir.path(), Arc::new(ManualClock::new(0))).expect("open");
-    let items = [
-        (ItemKind::Actions, "take", "take.ttl"),
-        (ItemKind::Actions, "put", "put.ttl"),
-        (ItemKind::Actions, "pour", "pour.ttl"),
-        (ItemKind::Plans, "uncover-the-toy", "uncover-the-toy.ttl"),
-        (ItemKind::Plans, "pour-water", "pour-water.ttl"),
-        (ItemKind::Plans, "cranfield", "cranfield.ttl"),
-    ];
-    for (kind, id, file) in items {
-        let g = graph(&kb, file);
-        kb.stage_put(kind, &ItemId::new(id).expect("id"), g)
-            .expect("stage");
-    }
-    (dir, kb)
+    kb_with(
+        "panda-1",
+        &[
+            (ItemKind::Actions, "take", "take.ttl"),
+            (ItemKind::Actions, "put", "put.ttl"),
+            (ItemKind::Actions, "pour", "pour.ttl"),
+            (ItemKind::Plans, "uncover-the-toy", "uncover-the-toy.ttl"),
+            (ItemKind::Plans, "pour-water", "pour-water.ttl"),
+            (ItemKind::Plans, "cranfield", "cranfield.ttl"),
+        ],
+    )
 }
 
 fn plan(kb: &Kb, file: &str) -> SharedPlan {
     SharedPlan::from_graph(&graph(kb, file)).expect("a plan")
-}
-
-fn options() -> DoOptions {
-    DoOptions {
-        now_secs: 1_797_000_000,
-        ..DoOptions::default()
-    }
 }
 
 /// A person puts `object` on `place` (what the test does for their step).
@@ -211,12 +170,11 @@ fn pour_water_is_selected_by_its_trigger_and_balanced_person_robot_person() {
             "http://example.org/fleet/plans/pour-water"
         ))
     );
-    let err = exec::perform(
+    let err = run(
         &mut kb,
         &mut sim,
         &lib,
-        &Order::words("pour", Some("drink"), None),
-        &options(),
+        Order::words("pour", Some("drink"), None),
     )
     .unwrap_err();
     assert!(err.to_string().contains("shared plan"), "{err}");

@@ -2,60 +2,28 @@
 //! skills, the simulated executor's geometric grasps, experiences recorded
 //! and reused by a robot of another body.
 
+mod exec_support;
+
+use exec_support::{iri, kb_with, platforms, run, stage, world};
 use fleetkb_agent::assess::World;
-use fleetkb_agent::exec::{self, DoOptions, Executor, GraspType, Order, SimExecutor};
-use fleetkb_agent::kb::{Kb, KbConfig, ManualClock};
-use fleetkb_agent::platform::PlatformLibrary;
-use fleetkb_core::canonical::CanonicalGraph;
-use fleetkb_core::ids::{FleetId, ItemId, ItemKind, MemberId};
-use fleetkb_core::rdf_input::RdfSyntax;
-use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use fleetkb_agent::exec::{self, Executor, GraspType, Order, SimExecutor};
+use fleetkb_agent::kb::Kb;
+use fleetkb_core::ids::{ItemKind, ItemRef};
 
-fn fixtures() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/exec")
-}
-
-fn platforms() -> PlatformLibrary {
-    PlatformLibrary::new(Path::new(env!("CARGO_MANIFEST_DIR")).join("../robots"))
-}
-
-fn world(name: &str) -> World {
-    let text = std::fs::read_to_string(fixtures().join(name)).expect("fixture world");
-    World::from_json(&text).expect("valid world")
-}
-
-/// A robot's KB with the fleet's actions staged.
+/// A robot's KB with the fleet's take and put staged.
 fn kb(robot: &str) -> (tempfile::TempDir, Kb) {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let config = KbConfig::new(
-        "http://127.0.0.1:9",
-        FleetId::new("kitchen").expect("fleet"),
-        MemberId::new(robot).expect("robot"),
-    );
-    Kb::create(dir.path(), &config).expect("create");
-    let mut kb = Kb::open(dir.path(), Arc::new(ManualClock::new(0))).expect("open");
-    for (id, file) in [("take", "take.ttl"), ("put", "put.ttl")] {
-        stage(&mut kb, ItemKind::Actions, id, &fixtures().join(file));
-    }
-    (dir, kb)
+    kb_with(
+        robot,
+        &[
+            (ItemKind::Actions, "take", "take.ttl"),
+            (ItemKind::Actions, "put", "put.ttl"),
+        ],
+    )
 }
 
-fn stage(kb: &mut Kb, kind: ItemKind, id: &str, file: &Path) {
-    let text = std::fs::read_to_string(file).expect("fixture");
-    let genid = kb.config().graph_base.genid_prefix();
-    let graph = CanonicalGraph::parse(text.as_bytes(), RdfSyntax::Turtle, &genid).expect("turtle");
-    kb.stage_put(kind, &ItemId::new(id).expect("id"), graph)
-        .expect("stage");
-}
-
-const NOW: i64 = 1_797_000_000;
-
-fn options() -> DoOptions {
-    DoOptions {
-        now_secs: NOW,
-        ..DoOptions::default()
-    }
+/// The experience items a report names.
+fn refs(report: &exec::DoReport) -> Vec<ItemRef> {
+    exec::staged_refs(report)
 }
 
 #[test]
@@ -63,15 +31,13 @@ fn a_side_grasp_into_a_drawer_fails_on_its_wall_and_a_top_grasp_takes_the_can() 
     let (_d, mut kb) = kb("panda-1");
     let lib = platforms();
     let mut sim = SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").unwrap();
-    let report = exec::perform(
+    let report = run(
         &mut kb,
         &mut sim,
         &lib,
-        &Order::words("pick", Some("can-1"), None),
-        &options(),
+        Order::words("pick", Some("can-1"), None),
     )
     .unwrap();
-    eprintln!("{report:#?}");
     assert!(report.success, "{}", report.said);
     let grasps: Vec<(Option<GraspType>, bool)> =
         report.steps.iter().map(|s| (s.grasp, s.ok)).collect();
@@ -85,11 +51,6 @@ fn a_side_grasp_into_a_drawer_fails_on_its_wall_and_a_top_grasp_takes_the_can() 
         report.steps[0].said
     );
     assert_eq!(sim.holding(), Some("can-1"));
-}
-
-/// The world's IRI of a local id, for statements.
-fn iri(w: &World, id: &str) -> String {
-    format!("<{}>", w.iri(id))
 }
 
 #[test]
@@ -113,12 +74,11 @@ fn put_moves_the_can_into_the_gripper_then_onto_the_tray_and_assessment_sees_it(
     );
 
     // Grasp alone first: the can is held and out of the drawer.
-    let take = exec::perform(
+    let take = run(
         &mut kb,
         &mut sim,
         &lib,
-        &Order::words("take", Some("can-7"), None),
-        &options(),
+        Order::words("take", Some("can-7"), None),
     )
     .unwrap();
     assert!(take.success, "{}", take.said);
@@ -146,7 +106,7 @@ fn put_moves_the_can_into_the_gripper_then_onto_the_tray_and_assessment_sees_it(
             oxigraph::model::NamedNode::new_unchecked(w.iri("tray-2")),
         )],
     );
-    let put = exec::perform(&mut kb, &mut sim, &lib, &order, &options()).unwrap();
+    let put = run(&mut kb, &mut sim, &lib, order.clone()).unwrap();
     assert!(put.success, "{}", put.said);
     assert_eq!(put.steps[0].said, "I put the can-7 on the tray-2.");
     assert_eq!(sim.holding(), None);
@@ -169,12 +129,11 @@ fn a_composite_put_expands_to_grasp_then_release_on_the_platform() {
     let (_d, mut kb) = kb("tiago-1");
     let lib = platforms();
     let mut sim = SimExecutor::new(world("can_in_drawer_tiago.json"), &lib, "tiago-1").unwrap();
-    let report = exec::perform(
+    let report = run(
         &mut kb,
         &mut sim,
         &lib,
-        &Order::words("place", Some("can"), Some("tray")),
-        &options(),
+        Order::words("place", Some("can"), Some("tray")),
     )
     .unwrap();
     assert!(report.success, "{}", report.said);
@@ -208,16 +167,15 @@ fn a_step_that_cannot_run_is_explained_in_words() {
         ),
     ];
     for (order, said) in cases {
-        let report = exec::perform(&mut kb, &mut sim, &lib, &order, &options()).unwrap();
+        let report = run(&mut kb, &mut sim, &lib, order.clone()).unwrap();
         assert!(!report.success);
         assert_eq!(report.said, said);
     }
-    let err = exec::perform(
+    let err = run(
         &mut kb,
         &mut sim,
         &lib,
-        &Order::words("juggle", Some("can-1"), None),
-        &options(),
+        Order::words("juggle", Some("can-1"), None),
     )
     .unwrap_err();
     assert_eq!(err.to_string(), "I do not know how to juggle");
@@ -229,24 +187,18 @@ fn a_robot_of_another_body_reuses_the_grasp_that_worked_for_the_fleet() {
     let (_a, mut tiago) = kb("tiago-1");
     let lib = platforms();
     let mut sim = SimExecutor::new(world("can_in_drawer_tiago.json"), &lib, "tiago-1").unwrap();
-    let learned = exec::perform(
+    let learned = run(
         &mut tiago,
         &mut sim,
         &lib,
-        &Order::words("pick", Some("can-7"), None),
-        &options(),
+        Order::words("pick", Some("can-7"), None),
     )
     .unwrap();
     assert!(learned.success);
     assert_eq!(learned.experiences.len(), 2, "{:?}", learned.experiences);
-    let stored: Vec<exec::Stored> = learned
-        .experiences
+    let stored: Vec<exec::Stored> = refs(&learned)
         .iter()
-        .map(|e| {
-            let (kind, id) = e.split_once('/').unwrap();
-            let item = fleetkb_core::ids::ItemRef::parse(kind, id).unwrap();
-            exec::Stored::from_graph(tiago.item(&item).unwrap()).unwrap()
-        })
+        .map(|item| exec::Stored::from_graph(tiago.item(item).unwrap()).unwrap())
         .collect();
     assert_eq!(
         stored
@@ -265,19 +217,16 @@ fn a_robot_of_another_body_reuses_the_grasp_that_worked_for_the_fleet() {
     // panda-1 gets them (as a sync would bring them) and takes another can
     // from another drawer in another room: the top grasp comes first.
     let (_b, mut panda) = kb("panda-1");
-    for e in &learned.experiences {
-        let (kind, id) = e.split_once('/').unwrap();
-        let item = fleetkb_core::ids::ItemRef::parse(kind, id).unwrap();
+    for item in refs(&learned) {
         let graph = tiago.item(&item).unwrap().clone();
         panda.stage_put(item.kind, &item.id, graph).unwrap();
     }
     let mut sim = SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").unwrap();
-    let reused = exec::perform(
+    let reused = run(
         &mut panda,
         &mut sim,
         &lib,
-        &Order::words("pick", Some("can-1"), None),
-        &options(),
+        Order::words("pick", Some("can-1"), None),
     )
     .unwrap();
     assert!(reused.success, "{}", reused.said);
@@ -288,12 +237,11 @@ fn a_robot_of_another_body_reuses_the_grasp_that_worked_for_the_fleet() {
     // Without the fleet's experience the same robot fails first.
     let (_c, mut alone) = kb("panda-1");
     let mut sim = SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").unwrap();
-    let fresh = exec::perform(
+    let fresh = run(
         &mut alone,
         &mut sim,
         &lib,
-        &Order::words("pick", Some("can-1"), None),
-        &options(),
+        Order::words("pick", Some("can-1"), None),
     )
     .unwrap();
     assert_eq!(fresh.steps.len(), 2);
@@ -333,22 +281,16 @@ fn a_world_written_back_as_json_reads_as_the_same_world() {
 #[test]
 fn a_trigger_on_a_superclass_selects_the_skill_and_its_precondition_and_effect_are_in_the_model() {
     let (_d, mut kb) = kb("panda-1");
-    stage(
-        &mut kb,
-        ItemKind::Actions,
-        "fetch",
-        &fixtures().join("fetch.ttl"),
-    );
+    stage(&mut kb, ItemKind::Actions, "fetch", "fetch.ttl");
     let lib = platforms();
     let mut sim = SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").unwrap();
     // "bring" is no label or synonym: only the trigger (bring, Container)
     // names it, and a can is a container.
-    let report = exec::perform(
+    let report = run(
         &mut kb,
         &mut sim,
         &lib,
-        &Order::words("bring", Some("can-1"), None),
-        &options(),
+        Order::words("bring", Some("can-1"), None),
     )
     .unwrap();
     assert_eq!(report.skill, "http://example.org/fleet/actions/fetch");
@@ -373,12 +315,11 @@ fn a_trigger_on_a_superclass_selects_the_skill_and_its_precondition_and_effect_a
     let can = far.objects.iter_mut().find(|o| o.id == "can-1").unwrap();
     can.pose.translation.vector.x = 0.75;
     let mut sim = SimExecutor::new(far, &lib, "panda-1").unwrap();
-    let report = exec::perform(
+    let report = run(
         &mut kb,
         &mut sim,
         &lib,
-        &Order::words("bring", Some("can-1"), None),
-        &options(),
+        Order::words("bring", Some("can-1"), None),
     )
     .unwrap();
     assert_eq!(
@@ -393,12 +334,11 @@ fn a_trigger_on_a_superclass_selects_the_skill_and_its_precondition_and_effect_a
         "nothing moved"
     );
     // A tray is no container: "bring" names nothing for it.
-    let err = exec::perform(
+    let err = run(
         &mut kb,
         &mut sim,
         &lib,
-        &Order::words("bring", Some("tray-1"), None),
-        &options(),
+        Order::words("bring", Some("tray-1"), None),
     )
     .unwrap_err();
     assert_eq!(err.to_string(), "I do not know how to bring");
@@ -409,12 +349,11 @@ fn an_action_nobody_taught_steps_for_is_refused_naming_it_and_the_platform() {
     let (_d, mut kb) = kb("panda-1");
     let lib = platforms();
     let mut sim = SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").unwrap();
-    let err = exec::perform(
+    let err = run(
         &mut kb,
         &mut sim,
         &lib,
-        &Order::words("give", Some("can-1"), None),
-        &options(),
+        Order::words("give", Some("can-1"), None),
     )
     .unwrap_err();
     assert_eq!(

@@ -97,10 +97,11 @@ pub fn solve_position(
     (target_in_root - tip).norm() <= t.ik_tolerance
 }
 
-/// A small fixed pseudo-random sequence in [0, 1).
-struct Lcg(u64);
+/// A small fixed pseudo-random sequence in [0, 1) (IK seeds, path
+/// via-points): the same numbers on every machine.
+pub(crate) struct Lcg(pub(crate) u64);
 impl Lcg {
-    fn next(&mut self) -> f64 {
+    pub(crate) fn next(&mut self) -> f64 {
         self.0 = self
             .0
             .wrapping_mul(6364136223846793005)

@@ -363,17 +363,8 @@ impl Library {
     /// Every experiences item the robot has (staged over synced).
     pub fn from_kb(kb: &Kb) -> Library {
         let mut lib = Library::default();
-        let refs: BTreeSet<_> = kb
-            .synced()
-            .keys()
-            .chain(kb.staged().keys())
-            .cloned()
-            .collect();
-        for item in refs {
-            if item.kind != ItemKind::Experiences {
-                continue;
-            }
-            if let Some(s) = kb.item(&item).and_then(Stored::from_graph) {
+        for graph in super::items_of(kb, ItemKind::Experiences) {
+            if let Some(s) = Stored::from_graph(graph) {
                 lib.push(s);
             }
         }

@@ -824,6 +824,20 @@ fn assert_effects(
     Ok(())
 }
 
+/// Every item of `kind` the robot has (staged over synced), once each.
+pub(crate) fn items_of(
+    kb: &Kb,
+    kind: fleetkb_core::ids::ItemKind,
+) -> Vec<&fleetkb_core::canonical::CanonicalGraph> {
+    let refs: std::collections::BTreeSet<&ItemRef> = kb
+        .synced()
+        .keys()
+        .chain(kb.staged().keys())
+        .filter(|i| i.kind == kind)
+        .collect();
+    refs.into_iter().filter_map(|i| kb.item(i)).collect()
+}
+
 /// Items staged by a report, as item refs.
 pub fn staged_refs(report: &DoReport) -> Vec<ItemRef> {
     report

@@ -72,16 +72,12 @@ pub fn plan_path(
     if segment_free(start, goal, effort) {
         return Some(vec![start.to_vec(), goal.to_vec()]);
     }
-    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut rng = crate::assess::reach::Lcg(0x9e37_79b9_7f4a_7c15);
     for _ in 0..VIA_POINTS {
         let mut via = start.to_vec();
         for (k, &j) in joints.iter().enumerate() {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let u = (state >> 11) as f64 / (1u64 << 53) as f64;
             let (lo, hi) = limits[k];
-            via[j] = lo + (hi - lo) * u;
+            via[j] = lo + (hi - lo) * rng.next();
         }
         if segment_free(start, &via, effort) && segment_free(&via, goal, effort) {
             return Some(vec![start.to_vec(), via, goal.to_vec()]);

@@ -52,28 +52,14 @@ impl SkillBook {
     /// skipped (it was validated when it was staged or pulled).
     pub fn from_kb(kb: &Kb) -> SkillBook {
         let mut book = SkillBook::baseline();
-        let refs: Vec<_> = kb
-            .synced()
-            .keys()
-            .chain(kb.staged().keys())
-            .cloned()
-            .collect();
-        for item in refs {
-            let Some(graph) = kb.item(&item) else {
-                continue;
-            };
-            match item.kind {
-                ItemKind::Actions => {
-                    if let Ok(a) = Action::from_graph(graph) {
-                        book.add_action(a);
-                    }
-                }
-                ItemKind::Plans => {
-                    if let Ok(p) = SharedPlan::from_graph(graph) {
-                        book.add_plan(p);
-                    }
-                }
-                _ => {}
+        for graph in super::items_of(kb, ItemKind::Actions) {
+            if let Ok(a) = Action::from_graph(graph) {
+                book.add_action(a);
+            }
+        }
+        for graph in super::items_of(kb, ItemKind::Plans) {
+            if let Ok(p) = SharedPlan::from_graph(graph) {
+                book.add_plan(p);
             }
         }
         book
