@@ -162,7 +162,8 @@ struct Column {
     successes: usize,
     checks: usize,
     ik: usize,
-    micros_to_success: u64,
+    /// Per successful task: wall time of every attempt up to the success, ms.
+    to_success: Vec<f64>,
 }
 
 fn dividend(smoke: bool) {
@@ -194,7 +195,12 @@ fn dividend(smoke: bool) {
     let mut with = Column::default();
     let mut without = Column::default();
     for t in 0..tasks {
-        for (use_fleet, col) in [(true, &mut with), (false, &mut without)] {
+        // Alternate which condition runs first, so warm caches favour neither.
+        let mut conditions = [(true, &mut with), (false, &mut without)];
+        if t % 2 == 1 {
+            conditions.reverse();
+        }
+        for (use_fleet, col) in conditions {
             let dir = tmp.path().join(format!("panda-{t}-{use_fleet}"));
             let mut panda = kb(&dir, "panda-1");
             if use_fleet {
@@ -227,18 +233,22 @@ fn dividend(smoke: bool) {
             col.ik += effort.ik_solves;
             if r.success {
                 col.successes += 1;
-                col.micros_to_success += effort.micros;
+                col.to_success.push(effort.micros as f64 / 1000.0);
             }
         }
     }
     let row = |name: &str, c: &Column| {
         println!(
-            "  {name:<38} success {}/{}  collision checks {:>6.1}/task  IK solves {:>5.1}/task  time to first success {:>7.2} ms",
+            "  {name:<38} success {}/{}  collision checks {:>6.1}/task  IK solves {:>5.1}/task  time to first success {:>7.3} ms (median)",
             c.successes,
             c.tasks,
             c.checks as f64 / c.tasks as f64,
             c.ik as f64 / c.tasks as f64,
-            c.micros_to_success as f64 / 1000.0 / c.successes.max(1) as f64
+            if c.to_success.is_empty() {
+                0.0
+            } else {
+                median(c.to_success.clone())
+            }
         );
     };
     println!("  panda-1 (never did the task), {tasks} kitchens:");
@@ -247,10 +257,18 @@ fn dividend(smoke: bool) {
     println!(
         "  adapt from the fleet's stored motion: not measured (tiago-1's motion is in tiago's joint space; panda-1 has none of its own)"
     );
+    let time = |c: &Column| {
+        if c.to_success.is_empty() {
+            0.0
+        } else {
+            median(c.to_success.clone())
+        }
+    };
     println!(
-        "  effort ratio without/with: {:.1}x collision checks, {:.1}x time (goal >= 3x)",
+        "  effort ratio without/with: {:.1}x collision checks, {:.1}x IK solves, {:.1}x time to first success (goal >= 3x)",
         without.checks as f64 / with.checks.max(1) as f64,
-        without.micros_to_success as f64 / with.micros_to_success.max(1) as f64
+        without.ik as f64 / with.ik.max(1) as f64,
+        time(&without) / time(&with).max(1e-9)
     );
 }
 

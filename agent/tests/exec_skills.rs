@@ -21,6 +21,17 @@ fn kb(robot: &str) -> (tempfile::TempDir, Kb) {
     )
 }
 
+/// The error a `(verb, object)` request is refused with.
+fn refusal(
+    kb: &mut Kb,
+    sim: &mut SimExecutor,
+    lib: &fleetkb_agent::platform::PlatformLibrary,
+    verb: &str,
+    object: &str,
+) -> exec::ExecError {
+    run(kb, sim, lib, Order::words(verb, Some(object), None)).expect_err("refused")
+}
+
 /// The experience items a report names.
 fn refs(report: &exec::DoReport) -> Vec<ItemRef> {
     exec::staged_refs(report)
@@ -171,13 +182,7 @@ fn a_step_that_cannot_run_is_explained_in_words() {
         assert!(!report.success);
         assert_eq!(report.said, said);
     }
-    let err = run(
-        &mut kb,
-        &mut sim,
-        &lib,
-        Order::words("juggle", Some("can-1"), None),
-    )
-    .unwrap_err();
+    let err = refusal(&mut kb, &mut sim, &lib, "juggle", "can-1");
     assert_eq!(err.to_string(), "I do not know how to juggle");
 }
 
@@ -334,13 +339,7 @@ fn a_trigger_on_a_superclass_selects_the_skill_and_its_precondition_and_effect_a
         "nothing moved"
     );
     // A tray is no container: "bring" names nothing for it.
-    let err = run(
-        &mut kb,
-        &mut sim,
-        &lib,
-        Order::words("bring", Some("tray-1"), None),
-    )
-    .unwrap_err();
+    let err = refusal(&mut kb, &mut sim, &lib, "bring", "tray-1");
     assert_eq!(err.to_string(), "I do not know how to bring");
 }
 
@@ -349,13 +348,7 @@ fn an_action_nobody_taught_steps_for_is_refused_naming_it_and_the_platform() {
     let (_d, mut kb) = kb("panda-1");
     let lib = platforms();
     let mut sim = SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").unwrap();
-    let err = run(
-        &mut kb,
-        &mut sim,
-        &lib,
-        Order::words("give", Some("can-1"), None),
-    )
-    .unwrap_err();
+    let err = refusal(&mut kb, &mut sim, &lib, "give", "can-1");
     assert_eq!(
         err.to_string(),
         "I do not know how to give on a panda: nobody taught me its steps"
