@@ -383,12 +383,13 @@ impl Library {
     }
 
     /// The situations of `skill`, most similar to `classes` first (ties:
-    /// successes first, then by IRI), with their scores, over the bundled
-    /// taxonomy.
+    /// successes first, then in the order they were added, which
+    /// [`Library::from_kb`] makes the items' order), with their scores,
+    /// over the bundled taxonomy.
     pub fn retrieve(&self, skill: &str, classes: &[String]) -> Vec<(f64, &Stored)> {
         let taxonomy = Taxonomy::bundled();
         let query: Vec<Option<usize>> = classes.iter().map(|c| taxonomy.id(c)).collect();
-        let mut out: Vec<(f64, &Stored)> = self
+        let mut scored: Vec<(f64, bool, usize)> = self
             .by_skill
             .get(skill)
             .into_iter()
@@ -396,16 +397,16 @@ impl Library {
             .map(|&i| {
                 (
                     taxonomy.similarity_ids(&query, &self.parts[i]),
-                    &self.situations[i],
+                    self.situations[i].outcome != Outcome::Success,
+                    i,
                 )
             })
             .collect();
-        out.sort_by(|a, b| {
-            b.0.total_cmp(&a.0)
-                .then((a.1.outcome != Outcome::Success).cmp(&(b.1.outcome != Outcome::Success)))
-                .then(a.1.iri.cmp(&b.1.iri))
-        });
-        out
+        scored.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+        scored
+            .into_iter()
+            .map(|(score, _, i)| (score, &self.situations[i]))
+            .collect()
     }
 
     /// The grasp types to try, in order, given the retrieved situations:
