@@ -358,3 +358,33 @@ fn an_action_nobody_taught_steps_for_is_refused_naming_it_and_the_platform() {
         "nothing ran, nothing is recorded"
     );
 }
+
+#[test]
+fn an_icub_puts_a_mug_into_a_storage_box_it_reaches_with_its_right_arm() {
+    // No seed has this: another platform (revolute fingers), another
+    // container, the object put into it rather than onto it.
+    let (_d, mut kb) = kb("icub-1");
+    let lib = platforms();
+    let mut sim = SimExecutor::new(world("mug_to_box_icub.json"), &lib, "icub-1").unwrap();
+    let report = run(
+        &mut kb,
+        &mut sim,
+        &lib,
+        Order::words("put", Some("mug"), Some("box-1")),
+    )
+    .unwrap();
+    assert!(report.success, "{report:#?}");
+    let w = sim.world().clone();
+    let me = kb.me();
+    assert!(
+        kb.exists(
+            &me,
+            &[&format!(
+                "{} kb:isIn {}",
+                iri(&w, "mug-1"),
+                iri(&w, "box-1")
+            )]
+        )
+        .unwrap()
+    );
+}

@@ -19,7 +19,7 @@
 use super::motion::{Effort, plan_path};
 use crate::assess::reach::{arm_free, mounts, solve_ik, solve_position};
 use crate::assess::{ReachStats, Scene, Thresholds, World};
-use crate::platform::PlatformLibrary;
+use crate::platform::{JointKind, Platform, PlatformLibrary};
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use parry3d::shape::Cuboid;
 use serde::{Deserialize, Serialize};
@@ -121,6 +121,26 @@ struct Target {
     bottom: f64,
     towards: Vector3<f64>,
     opening: f64,
+}
+
+impl Target {
+    /// Half the object's extent along the unit vector `dir`: exact for a
+    /// convex shape (its support points), the box's otherwise.
+    fn half_along(&self, scene: &Scene, dir: &Vector3<f64>) -> f64 {
+        let body = &scene.bodies[self.index];
+        match body.shape.as_support_map() {
+            Some(sm) => {
+                let d = dir.cast::<f32>();
+                let hi = sm.support_point(&body.pose, &d).coords.dot(&d);
+                let lo = sm.support_point(&body.pose, &-d).coords.dot(&d);
+                f64::from(hi - lo) / 2.0
+            }
+            None => {
+                let h = self.half;
+                dir.x.abs() * h.x + dir.y.abs() * h.y + dir.z.abs() * h.z
+            }
+        }
+    }
 }
 
 /// A successful approach: where the object ends up lifted, the arm's path
@@ -237,13 +257,7 @@ impl<'p> SimExecutor<'p> {
                 v.normalize()
             }
         };
-        let opening = robot
-            .platform
-            .profile
-            .gripper
-            .as_ref()
-            .map(|g| 2.0 * g.open.abs().max(g.closed.abs()))
-            .unwrap_or(0.0);
+        let opening = gripper_opening(&robot.platform);
         // The approach directions a grasp type allows: from above; from the
         // side, straight from the robot, then from its left and its right.
         let approaches: Vec<Vector3<f64>> = match grasp {
@@ -301,8 +315,7 @@ impl<'p> SimExecutor<'p> {
         } else {
             Vector3::z().cross(&d)
         };
-        let half = t.half;
-        let width = 2.0 * (w.x.abs() * half.x + w.y.abs() * half.y + w.z.abs() * half.z);
+        let width = 2.0 * t.half_along(scene, &w);
         if width > t.opening {
             return Err(format!(
                 "it is {:.0} mm wide across a {} and my gripper opens {:.0} mm",
@@ -311,7 +324,7 @@ impl<'p> SimExecutor<'p> {
                 t.opening * 1000.0
             ));
         }
-        let along = d.x.abs() * half.x + d.y.abs() * half.y + d.z.abs() * half.z;
+        let along = t.half_along(scene, &d);
         // Where the hand closes: the centre, except that a top grasp stops
         // with the fingertips just above the object's bottom (a flat part
         // is pinched, the fingers never dig into what it stands on).
@@ -355,7 +368,7 @@ impl<'p> SimExecutor<'p> {
             for (shape, at) in parts {
                 effort.collision_checks += 1;
                 let pose = Isometry3::from_parts(Translation3::from(at), frame).cast::<f32>();
-                if let Some(hit) = first_hit(scene, r, shape, &pose, &[Some(t.index), held]) {
+                if let Some(hit) = first_hit(scene, shape, &pose, &[Some(t.index), held]) {
                     return Err(format!(
                         "my fingers would hit the {} on the way in ({})",
                         self.world.objects[hit].id,
@@ -458,7 +471,7 @@ impl<'p> SimExecutor<'p> {
         let rotation = self.world.objects[h].pose.rotation;
         let pose = Isometry3::from_parts(Translation3::from(place), rotation).cast::<f32>();
         effort.collision_checks += 1;
-        if let Some(hit) = first_hit(&scene, r, &*shape, &pose, &[Some(h)]) {
+        if let Some(hit) = first_hit(&scene, &*shape, &pose, &[Some(h)]) {
             return fail(
                 format!(
                     "there is no room on the {location}: the {} is in the way",
@@ -584,11 +597,33 @@ impl Executor for SimExecutor<'_> {
     }
 }
 
+/// How wide the gripper opens, metres: for prismatic fingers the sum of
+/// their travel (the profile's open or closed position, whichever is
+/// further from zero); for a hand of revolute fingers (iCub)
+/// [`HAND_SPAN`]; 0 without a gripper.
+pub fn gripper_opening(p: &Platform) -> f64 {
+    let Some(g) = &p.profile.gripper else {
+        return 0.0;
+    };
+    let joints: Vec<usize> = g.joints.iter().filter_map(|n| p.model.joint(n)).collect();
+    if !joints.is_empty()
+        && joints
+            .iter()
+            .all(|&j| p.model.joints[j].kind == JointKind::Prismatic)
+    {
+        joints.len() as f64 * g.open.abs().max(g.closed.abs())
+    } else {
+        HAND_SPAN
+    }
+}
+
+/// What a hand of revolute fingers closes around, metres.
+pub const HAND_SPAN: f64 = 0.08;
+
 /// The first object body (index) `shape` at `pose` intersects, skipping
 /// `ignore` and every robot link.
 fn first_hit(
     scene: &Scene,
-    _robot: usize,
     shape: &dyn parry3d::shape::Shape,
     pose: &Isometry3<f32>,
     ignore: &[Option<usize>],
