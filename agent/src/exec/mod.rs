@@ -281,7 +281,7 @@ pub fn perform(
                 Selected::Action(a) => a,
                 Selected::Plan(p) => {
                     return Err(ExecError::Request(format!(
-                        "{} is a shared plan: run it with its roles (fleetkb agent do --plan)",
+                        "{} is a shared plan: run it with PlanRun and its roles, or with the robot doing every step (fleetkb agent do --autonomous)",
                         p.as_str()
                     )));
                 }
