@@ -67,10 +67,11 @@ fn holds(kb: &mut Kb, sim: &SimExecutor, s: &str, p: &str, o: &str) -> bool {
 fn uncover_the_toy_runs_with_the_robot_as_robert_and_waits_for_larrys_done() {
     let (_d, mut kb) = kb();
     let lib = platforms();
-    let mut sim = SimExecutor::new(world("uncover_toy_panda.json"), &lib, "panda-1").unwrap();
+    let mut sim =
+        SimExecutor::new(world("uncover_toy_panda.json"), &lib, "panda-1").expect("as set up");
     let book = SkillBook::from_kb(&kb);
     let words = ["toy".to_owned()];
-    let Selected::Plan(iri) = book.select("uncover", &words).unwrap() else {
+    let Selected::Plan(iri) = book.select("uncover", &words).expect("as set up") else {
         panic!("uncover the toy is a plan");
     };
     assert_eq!(
@@ -89,8 +90,10 @@ fn uncover_the_toy_runs_with_the_robot_as_robert_and_waits_for_larrys_done() {
         "larry",
         Attribution::Roles,
     )
-    .unwrap();
-    let status = run.advance(&mut kb, &mut sim, &lib, &options()).unwrap();
+    .expect("as set up");
+    let status = run
+        .advance(&mut kb, &mut sim, &lib, &options())
+        .expect("as set up");
     assert_eq!(
         status,
         PlanStatus::WaitingFor {
@@ -107,8 +110,10 @@ fn uncover_the_toy_runs_with_the_robot_as_robert_and_waits_for_larrys_done() {
     // A "done" from someone else closes nothing.
     assert!(run.done_by("tom").is_err());
     person_puts(&mut sim, "toy", "left");
-    run.done_by("larry").unwrap();
-    let status = run.advance(&mut kb, &mut sim, &lib, &options()).unwrap();
+    run.done_by("larry").expect("as set up");
+    let status = run
+        .advance(&mut kb, &mut sim, &lib, &options())
+        .expect("as set up");
     assert_eq!(status, PlanStatus::Finished);
     assert_eq!(sim.holding(), None);
     assert!(holds(&mut kb, &sim, "box", "kb:isOn", "middle"));
@@ -119,7 +124,8 @@ fn uncover_the_toy_runs_with_the_robot_as_robert_and_waits_for_larrys_done() {
 fn role_reversal_gives_the_robot_larrys_put_and_the_person_roberts_steps() {
     let (_d, mut kb) = kb();
     let lib = platforms();
-    let mut sim = SimExecutor::new(world("uncover_toy_panda.json"), &lib, "panda-1").unwrap();
+    let mut sim =
+        SimExecutor::new(world("uncover_toy_panda.json"), &lib, "panda-1").expect("as set up");
     let bindings = BTreeMap::from([
         ("robert".to_owned(), "panda-1".to_owned()),
         ("larry".to_owned(), "larry".to_owned()),
@@ -133,16 +139,20 @@ fn role_reversal_gives_the_robot_larrys_put_and_the_person_roberts_steps() {
         "larry",
         Attribution::Roles,
     )
-    .unwrap();
-    let status = run.advance(&mut kb, &mut sim, &lib, &options()).unwrap();
+    .expect("as set up");
+    let status = run
+        .advance(&mut kb, &mut sim, &lib, &options())
+        .expect("as set up");
     assert!(
         matches!(status, PlanStatus::WaitingFor { step: 1, .. }),
         "{status:?}"
     );
     // Larry, now robert, lifts the box away.
     person_puts(&mut sim, "box", "middle");
-    run.done_by("larry").unwrap();
-    let status = run.advance(&mut kb, &mut sim, &lib, &options()).unwrap();
+    run.done_by("larry").expect("as set up");
+    let status = run
+        .advance(&mut kb, &mut sim, &lib, &options())
+        .expect("as set up");
     assert!(
         matches!(status, PlanStatus::WaitingFor { step: 3, .. }),
         "{status:?}"
@@ -151,9 +161,10 @@ fn role_reversal_gives_the_robot_larrys_put_and_the_person_roberts_steps() {
         holds(&mut kb, &sim, "toy", "kb:isOn", "left"),
         "the robot put the toy left"
     );
-    run.done_by("larry").unwrap();
+    run.done_by("larry").expect("as set up");
     assert_eq!(
-        run.advance(&mut kb, &mut sim, &lib, &options()).unwrap(),
+        run.advance(&mut kb, &mut sim, &lib, &options())
+            .expect("as set up"),
         PlanStatus::Finished
     );
 }
@@ -162,10 +173,12 @@ fn role_reversal_gives_the_robot_larrys_put_and_the_person_roberts_steps() {
 fn pour_water_is_selected_by_its_trigger_and_balanced_person_robot_person() {
     let (_d, mut kb) = kb();
     let lib = platforms();
-    let mut sim = SimExecutor::new(world("pour_water_panda.json"), &lib, "panda-1").unwrap();
+    let mut sim =
+        SimExecutor::new(world("pour_water_panda.json"), &lib, "panda-1").expect("as set up");
     let book = SkillBook::from_kb(&kb);
     assert_eq!(
-        book.select("serve", &["water".to_owned()]).unwrap(),
+        book.select("serve", &["water".to_owned()])
+            .expect("as set up"),
         Selected::Plan(oxigraph::model::NamedNode::new_unchecked(
             "http://example.org/fleet/plans/pour-water"
         ))
@@ -176,7 +189,7 @@ fn pour_water_is_selected_by_its_trigger_and_balanced_person_robot_person() {
         &lib,
         Order::words("pour", Some("drink"), None),
     )
-    .unwrap_err();
+    .expect_err("refused");
     assert!(err.to_string().contains("shared plan"), "{err}");
 
     let mut run = PlanRun::new(
@@ -186,7 +199,7 @@ fn pour_water_is_selected_by_its_trigger_and_balanced_person_robot_person() {
         "tom",
         Attribution::Balanced,
     )
-    .unwrap();
+    .expect("as set up");
     let who: Vec<Performer> = run
         .order
         .iter()
@@ -201,12 +214,15 @@ fn pour_water_is_selected_by_its_trigger_and_balanced_person_robot_person() {
         ]
     );
     assert!(matches!(
-        run.advance(&mut kb, &mut sim, &lib, &options()).unwrap(),
+        run.advance(&mut kb, &mut sim, &lib, &options())
+            .expect("as set up"),
         PlanStatus::WaitingFor { step: 1, .. }
     ));
     person_puts(&mut sim, "glass", "spot");
-    run.done_by("tom").unwrap();
-    let status = run.advance(&mut kb, &mut sim, &lib, &options()).unwrap();
+    run.done_by("tom").expect("as set up");
+    let status = run
+        .advance(&mut kb, &mut sim, &lib, &options())
+        .expect("as set up");
     assert!(
         matches!(status, PlanStatus::WaitingFor { step: 3, .. }),
         "{status:?}"
@@ -220,9 +236,10 @@ fn pour_water_is_selected_by_its_trigger_and_balanced_person_robot_person() {
         .map(|s| s.action.as_str())
         .collect();
     assert_eq!(steps, ["grasp", "orient"]);
-    run.done_by("tom").unwrap();
+    run.done_by("tom").expect("as set up");
     assert_eq!(
-        run.advance(&mut kb, &mut sim, &lib, &options()).unwrap(),
+        run.advance(&mut kb, &mut sim, &lib, &options())
+            .expect("as set up"),
         PlanStatus::Finished
     );
 }
@@ -231,7 +248,8 @@ fn pour_water_is_selected_by_its_trigger_and_balanced_person_robot_person() {
 fn cranfield_alternates_eight_steps_and_the_robot_places_its_four_parts() {
     let (_d, mut kb) = kb();
     let lib = platforms();
-    let mut sim = SimExecutor::new(world("cranfield_panda.json"), &lib, "panda-1").unwrap();
+    let mut sim =
+        SimExecutor::new(world("cranfield_panda.json"), &lib, "panda-1").expect("as set up");
     let mut run = PlanRun::new(
         plan(&kb, "cranfield.ttl"),
         &BTreeMap::new(),
@@ -239,7 +257,7 @@ fn cranfield_alternates_eight_steps_and_the_robot_places_its_four_parts() {
         "ann",
         Attribution::Balanced,
     )
-    .unwrap();
+    .expect("as set up");
     let robot_steps: Vec<i64> = run
         .order
         .iter()
@@ -254,7 +272,10 @@ fn cranfield_alternates_eight_steps_and_the_robot_places_its_four_parts() {
         (7, "square-peg-2", "slot-6"),
     ];
     for (step, part, slot) in person_parts {
-        match run.advance(&mut kb, &mut sim, &lib, &options()).unwrap() {
+        match run
+            .advance(&mut kb, &mut sim, &lib, &options())
+            .expect("as set up")
+        {
             PlanStatus::WaitingFor {
                 step: s, person, ..
             } => {
@@ -263,10 +284,11 @@ fn cranfield_alternates_eight_steps_and_the_robot_places_its_four_parts() {
             other => panic!("step {step}: {other:?}"),
         }
         person_puts(&mut sim, part, slot);
-        run.done_by("ann").unwrap();
+        run.done_by("ann").expect("as set up");
     }
     assert_eq!(
-        run.advance(&mut kb, &mut sim, &lib, &options()).unwrap(),
+        run.advance(&mut kb, &mut sim, &lib, &options())
+            .expect("as set up"),
         PlanStatus::Finished
     );
     for (part, slot) in [
@@ -286,11 +308,17 @@ fn cranfield_alternates_eight_steps_and_the_robot_places_its_four_parts() {
 fn a_plan_whose_steps_depend_in_a_circle_is_refused() {
     let (_d, kb) = kb();
     let mut p = plan(&kb, "uncover-the-toy.ttl");
-    let last = p.steps.iter().find(|s| s.order == 3).unwrap().iri.clone();
+    let last = p
+        .steps
+        .iter()
+        .find(|s| s.order == 3)
+        .expect("as set up")
+        .iri
+        .clone();
     p.steps
         .iter_mut()
         .find(|s| s.order == 1)
-        .unwrap()
+        .expect("as set up")
         .depends_on
         .push(last);
     let err = PlanRun::new(
@@ -300,6 +328,6 @@ fn a_plan_whose_steps_depend_in_a_circle_is_refused() {
         "larry",
         Attribution::Autonomous,
     )
-    .unwrap_err();
+    .expect_err("refused");
     assert!(err.to_string().contains("cycle"), "{err}");
 }

@@ -41,14 +41,15 @@ fn refs(report: &exec::DoReport) -> Vec<ItemRef> {
 fn a_side_grasp_into_a_drawer_fails_on_its_wall_and_a_top_grasp_takes_the_can() {
     let (_d, mut kb) = kb("panda-1");
     let lib = platforms();
-    let mut sim = SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").unwrap();
+    let mut sim =
+        SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").expect("as set up");
     let report = run(
         &mut kb,
         &mut sim,
         &lib,
         Order::words("pick", Some("can-1"), None),
     )
-    .unwrap();
+    .expect("as set up");
     assert!(report.success, "{}", report.said);
     let grasps: Vec<(Option<GraspType>, bool)> =
         report.steps.iter().map(|s| (s.grasp, s.ok)).collect();
@@ -68,9 +69,10 @@ fn a_side_grasp_into_a_drawer_fails_on_its_wall_and_a_top_grasp_takes_the_can() 
 fn put_moves_the_can_into_the_gripper_then_onto_the_tray_and_assessment_sees_it() {
     let (_d, mut kb) = kb("tiago-1");
     let lib = platforms();
-    let mut sim = SimExecutor::new(world("can_in_drawer_tiago.json"), &lib, "tiago-1").unwrap();
+    let mut sim =
+        SimExecutor::new(world("can_in_drawer_tiago.json"), &lib, "tiago-1").expect("as set up");
     let me = kb.me();
-    exec::perceive(&mut kb, sim.world(), &lib).unwrap();
+    exec::perceive(&mut kb, sim.world(), &lib).expect("as set up");
     let w = sim.world().clone();
     assert!(
         kb.exists(
@@ -81,7 +83,7 @@ fn put_moves_the_can_into_the_gripper_then_onto_the_tray_and_assessment_sees_it(
                 iri(&w, "drawer-2")
             )]
         )
-        .unwrap()
+        .expect("as set up")
     );
 
     // Grasp alone first: the can is held and out of the drawer.
@@ -91,11 +93,11 @@ fn put_moves_the_can_into_the_gripper_then_onto_the_tray_and_assessment_sees_it(
         &lib,
         Order::words("take", Some("can-7"), None),
     )
-    .unwrap();
+    .expect("as set up");
     assert!(take.success, "{}", take.said);
     assert_eq!(sim.holding(), Some("can-7"));
     let held = format!("{} kb:isHolding {}", iri(&w, "tiago-1"), iri(&w, "can-7"));
-    assert!(kb.exists(&me, &[&held]).unwrap());
+    assert!(kb.exists(&me, &[&held]).expect("as set up"));
     assert!(
         !kb.exists(
             &me,
@@ -105,7 +107,7 @@ fn put_moves_the_can_into_the_gripper_then_onto_the_tray_and_assessment_sees_it(
                 iri(&w, "drawer-2")
             )]
         )
-        .unwrap()
+        .expect("as set up")
     );
 
     // Then the rest of put: the grasp step finds its hand full, so a plain
@@ -117,7 +119,7 @@ fn put_moves_the_can_into_the_gripper_then_onto_the_tray_and_assessment_sees_it(
             oxigraph::model::NamedNode::new_unchecked(w.iri("tray-2")),
         )],
     );
-    let put = run(&mut kb, &mut sim, &lib, order.clone()).unwrap();
+    let put = run(&mut kb, &mut sim, &lib, order.clone()).expect("as set up");
     assert!(put.success, "{}", put.said);
     assert_eq!(put.steps[0].said, "I put the can-7 on the tray-2.");
     assert_eq!(sim.holding(), None);
@@ -130,23 +132,24 @@ fn put_moves_the_can_into_the_gripper_then_onto_the_tray_and_assessment_sees_it(
                 iri(&w, "tray-2")
             )]
         )
-        .unwrap()
+        .expect("as set up")
     );
-    assert!(!kb.exists(&me, &[&held]).unwrap());
+    assert!(!kb.exists(&me, &[&held]).expect("as set up"));
 }
 
 #[test]
 fn a_composite_put_expands_to_grasp_then_release_on_the_platform() {
     let (_d, mut kb) = kb("tiago-1");
     let lib = platforms();
-    let mut sim = SimExecutor::new(world("can_in_drawer_tiago.json"), &lib, "tiago-1").unwrap();
+    let mut sim =
+        SimExecutor::new(world("can_in_drawer_tiago.json"), &lib, "tiago-1").expect("as set up");
     let report = run(
         &mut kb,
         &mut sim,
         &lib,
         Order::words("place", Some("can"), Some("tray")),
     )
-    .unwrap();
+    .expect("as set up");
     assert!(report.success, "{}", report.said);
     let actions: Vec<&str> = report
         .steps
@@ -162,7 +165,8 @@ fn a_composite_put_expands_to_grasp_then_release_on_the_platform() {
 fn a_step_that_cannot_run_is_explained_in_words() {
     let (_d, mut kb) = kb("panda-1");
     let lib = platforms();
-    let mut sim = SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").unwrap();
+    let mut sim =
+        SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").expect("as set up");
     let cases = [
         (
             Order::words("release", None, Some("tray-1")),
@@ -178,7 +182,7 @@ fn a_step_that_cannot_run_is_explained_in_words() {
         ),
     ];
     for (order, said) in cases {
-        let report = run(&mut kb, &mut sim, &lib, order.clone()).unwrap();
+        let report = run(&mut kb, &mut sim, &lib, order.clone()).expect("as set up");
         assert!(!report.success);
         assert_eq!(report.said, said);
     }
@@ -191,19 +195,22 @@ fn a_robot_of_another_body_reuses_the_grasp_that_worked_for_the_fleet() {
     // tiago-1 learns alone: the side grasp fails, the top grasp works.
     let (_a, mut tiago) = kb("tiago-1");
     let lib = platforms();
-    let mut sim = SimExecutor::new(world("can_in_drawer_tiago.json"), &lib, "tiago-1").unwrap();
+    let mut sim =
+        SimExecutor::new(world("can_in_drawer_tiago.json"), &lib, "tiago-1").expect("as set up");
     let learned = run(
         &mut tiago,
         &mut sim,
         &lib,
         Order::words("pick", Some("can-7"), None),
     )
-    .unwrap();
+    .expect("as set up");
     assert!(learned.success);
     assert_eq!(learned.experiences.len(), 2, "{:?}", learned.experiences);
     let stored: Vec<exec::Stored> = refs(&learned)
         .iter()
-        .map(|item| exec::Stored::from_graph(tiago.item(item).unwrap()).unwrap())
+        .map(|item| {
+            exec::Stored::from_graph(tiago.item(item).expect("as set up")).expect("as set up")
+        })
         .collect();
     assert_eq!(
         stored
@@ -223,17 +230,20 @@ fn a_robot_of_another_body_reuses_the_grasp_that_worked_for_the_fleet() {
     // from another drawer in another room: the top grasp comes first.
     let (_b, mut panda) = kb("panda-1");
     for item in refs(&learned) {
-        let graph = tiago.item(&item).unwrap().clone();
-        panda.stage_put(item.kind, &item.id, graph).unwrap();
+        let graph = tiago.item(&item).expect("as set up").clone();
+        panda
+            .stage_put(item.kind, &item.id, graph)
+            .expect("as set up");
     }
-    let mut sim = SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").unwrap();
+    let mut sim =
+        SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").expect("as set up");
     let reused = run(
         &mut panda,
         &mut sim,
         &lib,
         Order::words("pick", Some("can-1"), None),
     )
-    .unwrap();
+    .expect("as set up");
     assert!(reused.success, "{}", reused.said);
     assert_eq!(reused.retrieved.len(), 2);
     let tries: Vec<_> = reused.steps.iter().map(|s| (s.grasp, s.ok)).collect();
@@ -241,14 +251,15 @@ fn a_robot_of_another_body_reuses_the_grasp_that_worked_for_the_fleet() {
 
     // Without the fleet's experience the same robot fails first.
     let (_c, mut alone) = kb("panda-1");
-    let mut sim = SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").unwrap();
+    let mut sim =
+        SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").expect("as set up");
     let fresh = run(
         &mut alone,
         &mut sim,
         &lib,
         Order::words("pick", Some("can-1"), None),
     )
-    .unwrap();
+    .expect("as set up");
     assert_eq!(fresh.steps.len(), 2);
 }
 
@@ -288,7 +299,8 @@ fn a_trigger_on_a_superclass_selects_the_skill_and_its_precondition_and_effect_a
     let (_d, mut kb) = kb("panda-1");
     stage(&mut kb, ItemKind::Actions, "fetch", "fetch.ttl");
     let lib = platforms();
-    let mut sim = SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").unwrap();
+    let mut sim =
+        SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").expect("as set up");
     // "bring" is no label or synonym: only the trigger (bring, Container)
     // names it, and a can is a container.
     let report = run(
@@ -297,7 +309,7 @@ fn a_trigger_on_a_superclass_selects_the_skill_and_its_precondition_and_effect_a
         &lib,
         Order::words("bring", Some("can-1"), None),
     )
-    .unwrap();
+    .expect("as set up");
     assert_eq!(report.skill, "http://example.org/fleet/actions/fetch");
     let w = sim.world().clone();
     let me = kb.me();
@@ -312,21 +324,25 @@ fn a_trigger_on_a_superclass_selects_the_skill_and_its_precondition_and_effect_a
                 iri(&w, "can-1")
             )]
         )
-        .unwrap()
+        .expect("as set up")
     );
 
     // Out of reach, the composite's precondition stops it before any motion.
     let mut far = world("can_in_drawer_panda.json");
-    let can = far.objects.iter_mut().find(|o| o.id == "can-1").unwrap();
+    let can = far
+        .objects
+        .iter_mut()
+        .find(|o| o.id == "can-1")
+        .expect("as set up");
     can.pose.translation.vector.x = 0.75;
-    let mut sim = SimExecutor::new(far, &lib, "panda-1").unwrap();
+    let mut sim = SimExecutor::new(far, &lib, "panda-1").expect("as set up");
     let report = run(
         &mut kb,
         &mut sim,
         &lib,
         Order::words("bring", Some("can-1"), None),
     )
-    .unwrap();
+    .expect("as set up");
     assert_eq!(
         report.said,
         format!("I cannot reach the can-1 because {reach} does not hold.")
@@ -347,7 +363,8 @@ fn a_trigger_on_a_superclass_selects_the_skill_and_its_precondition_and_effect_a
 fn an_action_nobody_taught_steps_for_is_refused_naming_it_and_the_platform() {
     let (_d, mut kb) = kb("panda-1");
     let lib = platforms();
-    let mut sim = SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").unwrap();
+    let mut sim =
+        SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").expect("as set up");
     let err = refusal(&mut kb, &mut sim, &lib, "give", "can-1");
     assert_eq!(
         err.to_string(),
@@ -365,14 +382,15 @@ fn an_icub_puts_a_mug_into_a_storage_box_it_reaches_with_its_right_arm() {
     // container, the object put into it rather than onto it.
     let (_d, mut kb) = kb("icub-1");
     let lib = platforms();
-    let mut sim = SimExecutor::new(world("mug_to_box_icub.json"), &lib, "icub-1").unwrap();
+    let mut sim =
+        SimExecutor::new(world("mug_to_box_icub.json"), &lib, "icub-1").expect("as set up");
     let report = run(
         &mut kb,
         &mut sim,
         &lib,
         Order::words("put", Some("mug"), Some("box-1")),
     )
-    .unwrap();
+    .expect("as set up");
     assert!(report.success, "{report:#?}");
     let w = sim.world().clone();
     let me = kb.me();
@@ -385,6 +403,6 @@ fn an_icub_puts_a_mug_into_a_storage_box_it_reaches_with_its_right_arm() {
                 iri(&w, "box-1")
             )]
         )
-        .unwrap()
+        .expect("as set up")
     );
 }

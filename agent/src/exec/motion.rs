@@ -147,7 +147,7 @@ impl Dmp {
         if n < 3 || samples.iter().any(|s| s.len() != samples[0].len()) {
             return Err(DmpError::TooShort(n));
         }
-        if !(duration > 0.0) {
+        if duration.is_nan() || duration <= 0.0 {
             return Err(DmpError::Duration(duration));
         }
         let dims = samples[0].len();
@@ -283,7 +283,7 @@ mod tests {
     #[test]
     fn a_dmp_reproduces_its_demonstration() {
         let d = demo();
-        let dmp = Dmp::learn(&d, 1.0, 30).unwrap();
+        let dmp = Dmp::learn(&d, 1.0, 30).expect("as set up");
         let out = dmp.rollout(&d[0], &d[100], 101);
         let worst = out
             .iter()
@@ -296,9 +296,9 @@ mod tests {
     #[test]
     fn a_retargeted_dmp_reaches_the_new_goal_and_keeps_the_shape() {
         let d = demo();
-        let dmp = Dmp::learn(&d, 1.0, 30).unwrap();
+        let dmp = Dmp::learn(&d, 1.0, 30).expect("as set up");
         let out = dmp.rollout(&[0.5, 0.0], &[2.0, 0.5], 101);
-        let end = out.last().unwrap();
+        let end = out.last().expect("as set up");
         assert!(
             (end[0] - 2.0).abs() < 0.02 && (end[1] - 0.5).abs() < 0.02,
             "{end:?}"
@@ -321,7 +321,7 @@ mod tests {
             &mut effort,
             blocked,
         )
-        .unwrap();
+        .expect("as set up");
         assert_eq!(path.len(), 3);
         assert!(effort.collision_checks > 0);
     }
