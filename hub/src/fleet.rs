@@ -157,6 +157,28 @@ pub struct LogEntry {
     pub time: String,
     pub added: u64,
     pub removed: u64,
+    /// The items the commit changed, as `{kind}/{id}`.
+    pub items: Vec<String>,
+    /// Conflict records the commit opened.
+    pub conflicts: Vec<String>,
+    /// Conflict records the commit resolved.
+    pub resolved: Vec<String>,
+}
+
+/// One robot's sync state, an entry of `GET /robots`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RobotStatus {
+    pub id: String,
+    pub platform: Option<String>,
+    /// The robot's last pushed commit (`refs/robots/{robot}`), if any.
+    pub last_push: Option<String>,
+    /// When that commit was made (UTC).
+    pub last_push_time: Option<String>,
+    /// Main's commits since the robot's last push reached main: what it
+    /// has not pushed on top of. `None` before its first push.
+    pub behind: Option<usize>,
+    /// Seconds until its live graph expires; `None` when it has none.
+    pub live_for: Option<u64>,
 }
 
 /// Options of a fleet at start.
@@ -499,6 +521,56 @@ impl Fleet {
                         time: rfc3339(c.time),
                         added: t.added,
                         removed: t.removed,
+                        items: t.items.iter().map(|(i, _)| i.to_string()).collect(),
+                        conflicts: t.conflicts,
+                        resolved: t.resolved,
+                    })
+                })
+                .collect()
+        })
+    }
+
+    /// Every robot member's last push, how far main moved since it reached
+    /// main, and whether its live graph is up.
+    pub fn robots(&self) -> Result<Vec<RobotStatus>, FleetError> {
+        let config = self.current_config();
+        let pushed: Vec<(String, Option<String>, Option<(Oid, usize)>)> = {
+            let ix = self.index();
+            config
+                .members
+                .iter()
+                .filter(|m| m.role == crate::config::Role::Robot)
+                .map(|m| {
+                    let last = ix.robots.get(m.id.as_str()).copied();
+                    (
+                        m.id.to_string(),
+                        m.platform.clone(),
+                        last.map(|c| (c, ix.behind(c))),
+                    )
+                })
+                .collect()
+        };
+        let now = Instant::now();
+        let live = lock(&self.live).clone();
+        self.with_repo(|r| {
+            pushed
+                .into_iter()
+                .map(|(id, platform, last)| {
+                    let time = match last {
+                        Some((c, _)) => Some(rfc3339(repo::commit_info(r, c)?.time)),
+                        None => None,
+                    };
+                    let live_for = live
+                        .get(&id)
+                        .filter(|t| **t > now)
+                        .map(|t| t.duration_since(now).as_secs());
+                    Ok(RobotStatus {
+                        last_push: last.map(|(c, _)| c.to_string()),
+                        last_push_time: time,
+                        behind: last.map(|(_, b)| b),
+                        live_for,
+                        id,
+                        platform,
                     })
                 })
                 .collect()

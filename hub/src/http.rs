@@ -511,12 +511,15 @@ async fn blocking<T: Send + 'static>(
 pub fn app(state: AppState) -> Router {
     Router::new()
         .route("/", get(crate::console::page))
+        .route("/console.js", get(crate::console::script))
+        .route("/console.css", get(crate::console::style))
         .route("/healthz", get(healthz))
         .route("/metrics", get(metrics))
         .route("/openapi.json", get(crate::openapi::document))
         .route("/fleets", get(list_fleets))
         .route("/fleets/{fleet}", get(fleet_summary))
         .route("/fleets/{fleet}/log", get(log))
+        .route("/fleets/{fleet}/robots", get(robots))
         .route("/fleets/{fleet}/items", get(list_items))
         .route(
             "/fleets/{fleet}/items/{kind}/{id}",
@@ -729,6 +732,18 @@ async fn log(
     };
     let entries = blocking(move || f.log(limit)).await?;
     Ok(axum::Json(entries).into_response())
+}
+
+async fn robots(
+    State(hub): State<AppState>,
+    Path(fleet): Path<String>,
+    Query(q): Query<HashMap<String, String>>,
+    headers: HeaderMap,
+) -> ApiResult {
+    let (f, _) = authorize(&hub, &headers, &fleet, Need::Read)?;
+    query_map(&q, &[])?;
+    let list = blocking(move || f.robots()).await?;
+    Ok(axum::Json(list).into_response())
 }
 
 fn parse_kind(kind: &str) -> ApiResult<ItemKind> {

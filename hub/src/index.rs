@@ -580,6 +580,27 @@ impl Index {
         true
     }
 
+    /// Main's commits after the one that took in `commit` (a robot's
+    /// push): the commit itself when it is on main, else the first main
+    /// commit a push record names as its outcome, else its anchor.
+    pub fn behind(&self, commit: Oid) -> usize {
+        let at = match self.place(commit) {
+            Some(Place::Main(p)) => Some(p),
+            Some(Place::Side) => {
+                let id = commit.to_string();
+                self.patches
+                    .values()
+                    .filter(|p| p.outcome.commit == id)
+                    .filter_map(|p| Oid::from_str(&p.outcome.head).ok())
+                    .filter_map(|h| self.pos.get(&h).copied())
+                    .min()
+                    .or_else(|| self.side.get(&commit).map(|s| s.anchor))
+            }
+            None => None,
+        };
+        at.map_or(self.main.len(), |p| self.main.len().saturating_sub(p + 1))
+    }
+
     /// Number of open conflicts.
     pub fn open_conflicts(&self) -> usize {
         self.conflicts

@@ -861,15 +861,26 @@ async fn the_console_page_is_for_browsers_and_holds_no_fleet_data() {
     );
     let csp = page.header("content-security-policy").expect("a CSP");
     assert!(csp.contains("connect-src 'self'"), "{csp}");
+    assert!(csp.contains("script-src 'self'"), "{csp}");
+    assert!(!csp.contains("unsafe-inline"), "no inline script or style: {csp}");
     let html = page.text();
-    assert!(
-        html.contains("/sparql"),
-        "the page queries the SPARQL endpoint"
+    assert!(html.contains("/console.js"), "the page loads its script");
+    let script = t.call("GET", "/console.js", None, &[], "").await;
+    assert_eq!(script.status, 200);
+    assert_eq!(
+        script.header("content-type").as_deref(),
+        Some("text/javascript; charset=utf-8")
     );
-    // Served without a token, so nothing of any fleet is in it.
-    assert!(
-        !html.contains(GRAPH_BASE),
-        "no fleet's graph base in the page"
-    );
-    assert!(!html.contains(&t.head()), "no commit in the page");
+    let js = script.text();
+    assert!(js.contains("/sparql"), "the script queries the SPARQL endpoint");
+    let style = t.call("GET", "/console.css", None, &[], "").await;
+    assert_eq!(style.status, 200);
+    // Served without a token, so nothing of any fleet is in them.
+    for (name, text) in [("page", &html), ("script", &js), ("style", &style.text())] {
+        assert!(
+            !text.contains(GRAPH_BASE),
+            "no fleet's graph base in the {name}"
+        );
+        assert!(!text.contains(&t.head()), "no commit in the {name}");
+    }
 }

@@ -7,88 +7,16 @@
 //! reader and an operator, hands the script the core's valid action
 //! fixtures to put, and fails with the script's output when a check fails.
 
-use fleetkb_hub::config::{NewMember, add_member_with_token};
-use fleetkb_hub::server::{ServeOptions, serve};
-use fleetkb_hub::sparql::SparqlLimits;
+#[path = "support/loopback_hub.rs"]
+mod loopback_hub;
+
 use fleetkb_testsuite::python_modules;
-use std::net::SocketAddr;
+use loopback_hub::{Hub, Member};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 const READER: &str = "tok-python-reader";
 const OPERATOR: &str = "tok-python-operator";
-
-/// A hub serving fleet `lab` from a temporary folder, stopped on drop.
-struct Hub {
-    addr: SocketAddr,
-    stop: Option<tokio::sync::oneshot::Sender<()>>,
-    thread: Option<std::thread::JoinHandle<()>>,
-    _dir: tempfile::TempDir,
-}
-
-impl Hub {
-    fn start() -> Hub {
-        let dir = tempfile::tempdir().expect("temp dir");
-        let fleets = dir.path().join("fleets");
-        std::fs::create_dir_all(&fleets).expect("fleets folder");
-        for (id, role, token) in [("viewer", "reader", READER), ("op", "operator", OPERATOR)] {
-            let member = NewMember {
-                fleet: "lab",
-                id,
-                role,
-                platform: None,
-            };
-            add_member_with_token(&fleets, &member, token).expect("member added");
-        }
-        let options = ServeOptions {
-            listen: "127.0.0.1:0".into(),
-            data: dir.path().join("data"),
-            fleets,
-            max_body: 16 * 1024 * 1024,
-            limits: fleetkb_core::limits::InputLimits::DEFAULT,
-            sparql: SparqlLimits::default(),
-            connections: fleetkb_hub::connections::ConnLimits::DEFAULT,
-            write_queue: fleetkb_hub::supervisor::DEFAULT_QUEUE,
-        };
-        let (ready_tx, ready_rx) = std::sync::mpsc::channel();
-        let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
-        let thread = std::thread::spawn(move || {
-            let runtime = tokio::runtime::Runtime::new().expect("tokio runtime");
-            let result = runtime.block_on(serve(
-                options,
-                move |addr| {
-                    let _ = ready_tx.send(addr);
-                },
-                async move {
-                    let _ = stop_rx.await;
-                },
-            ));
-            if let Err(e) = result {
-                panic!("the hub failed: {e}");
-            }
-        });
-        let addr = ready_rx
-            .recv()
-            .expect("the hub reports its address once it listens");
-        Hub {
-            addr,
-            stop: Some(stop_tx),
-            thread: Some(thread),
-            _dir: dir,
-        }
-    }
-}
-
-impl Drop for Hub {
-    fn drop(&mut self) {
-        if let Some(stop) = self.stop.take() {
-            let _ = stop.send(());
-        }
-        if let Some(thread) = self.thread.take() {
-            let _ = thread.join();
-        }
-    }
-}
 
 fn workspace() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -103,12 +31,25 @@ fn sparqlwrapper_and_rdflib_sparqlstore_query_the_hub_as_they_come() {
     if !python_modules(test, &["SPARQLWrapper", "rdflib"]) {
         return;
     }
-    let hub = Hub::start();
+    let hub = Hub::start(&[
+        Member {
+            id: "viewer",
+            role: "reader",
+            token: READER,
+            platform: None,
+        },
+        Member {
+            id: "op",
+            role: "operator",
+            token: OPERATOR,
+            platform: None,
+        },
+    ]);
     let script = workspace().join("testsuite/python/sparql_clients.py");
     let items = workspace().join("core/tests/fixtures/valid/actions");
     let output = Command::new("python3")
         .arg(&script)
-        .arg(format!("http://{}/fleets/lab", hub.addr))
+        .arg(hub.fleet_url())
         .args([READER, OPERATOR])
         .arg(&items)
         .output()
