@@ -884,3 +884,58 @@ async fn the_console_page_is_for_browsers_and_holds_no_fleet_data() {
         assert!(!text.contains(&t.head()), "no commit in the {name}");
     }
 }
+
+#[tokio::test]
+async fn robots_report_their_last_push_how_far_main_moved_since_and_whether_they_are_live() {
+    let t = TestHub::new(2);
+    let robots = || t.call("GET", "/fleets/lab/robots", Some("tok-viewer"), &[], "");
+    let of = |list: &serde_json::Value, id: &str| {
+        list.as_array()
+            .expect("a list")
+            .iter()
+            .find(|r| r["id"] == id)
+            .cloned()
+            .unwrap_or_else(|| panic!("{id} listed: {list}"))
+    };
+    let before = robots().await.json();
+    assert_eq!(before.as_array().map(Vec::len), Some(2), "robots only: {before}");
+    for id in ["r1", "r2"] {
+        let r = of(&before, id);
+        assert_eq!(r["last_push"], json!(null), "{r}");
+        assert_eq!(r["behind"], json!(null), "{r}");
+        assert_eq!(r["live_for"], json!(null), "{r}");
+    }
+    let c0 = t.fleet().head().expect("head");
+    // r1's push lands on main as is; r2's, from the same base, is merged.
+    let first = t.push("r1", "urn:p:1", c0, create("objects/cup", "cup")).await;
+    let after_first = robots().await.json();
+    assert_eq!(of(&after_first, "r1")["last_push"], json!(first.commit));
+    assert_eq!(of(&after_first, "r1")["behind"], json!(0));
+    let second = t
+        .push("r2", "urn:p:2", c0, create("objects/plate", "plate"))
+        .await;
+    assert!(second.merged);
+    let after = robots().await.json();
+    assert_eq!(of(&after, "r1")["behind"], json!(1), "{after}");
+    assert_eq!(of(&after, "r2")["behind"], json!(0), "{after}");
+    assert_eq!(of(&after, "r2")["last_push"], json!(second.commit));
+    assert!(of(&after, "r2")["last_push_time"].is_string(), "{after}");
+    let live = t
+        .call(
+            "PUT",
+            "/fleets/lab/live/r1?ttl=30",
+            Some("tok-r1"),
+            &[("content-type", "text/turtle")],
+            "<http://example.org/a> <http://example.org/b> <http://example.org/c> .",
+        )
+        .await;
+    assert_eq!(live.status, 200, "{}", live.text());
+    let now = robots().await.json();
+    let live_for = of(&now, "r1")["live_for"].as_u64().expect("r1 is live");
+    assert!((1..=30).contains(&live_for), "{now}");
+    assert_eq!(of(&now, "r2")["live_for"], json!(null), "{now}");
+    let unknown = t
+        .call("GET", "/fleets/lab/robots?x=1", Some("tok-viewer"), &[], "")
+        .await;
+    assert_eq!(unknown.status, 400);
+}

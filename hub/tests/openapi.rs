@@ -624,6 +624,13 @@ async fn json_answers_have_the_described_shapes() {
             .await
             .json(),
         ),
+        (
+            "/fleets/{fleet}/robots",
+            "get",
+            "200",
+            "robots",
+            get("/fleets/lab/robots").await.json(),
+        ),
     ];
     assert_eq!(resolved_record.json()["state"], "resolved");
     for (path, method, status, what, value) in &cases {

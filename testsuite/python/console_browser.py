@@ -155,7 +155,16 @@ with sync_playwright() as p:
     text = page.locator("#turtle-errors .errors").inner_text()
     check("a bad edit's error names its line", "line" in text, text)
     check("the bad edit is marked invalid", page.get_attribute("#resolve-turtle", "aria-invalid") == "true")
-    shot(page, "13-conflict-bad-edit")
+    shot(page, "13-conflict-bad-edit-syntax")
+
+    # An edit that parses but breaks the item's shapes: the violation is listed.
+    page.fill("#resolve-turtle", "@prefix kb: <https://w3id.org/fleetkb#> .\n"
+              "<https://kb.example.org/lab/experiences/cup-grasp#s> a kb:Situation ; kb:skill kb:grasp .\n")
+    page.click("#resolve-edit")
+    page.wait_for_selector("#turtle-errors .errors li")
+    text = page.locator("#turtle-errors .errors").inner_text()
+    check("an edit that breaks the shapes lists the violations", "participant" in text and "outcome" in text, text)
+    shot(page, "13-conflict-invalid-edit")
 
     # A second operator watches the same conflict in another tab.
     other = new_page(browser)

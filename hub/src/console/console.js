@@ -43,7 +43,7 @@ function svg(tag, attrs, ...children) {
   return e;
 }
 const view = () => document.getElementById("view");
-function show(...nodes) { view().replaceChildren(...nodes); }
+function show(...nodes) { view().replaceChildren(...nodes.flat(Infinity).filter((n) => n !== null && n !== undefined && n !== false)); }
 function toast(text) {
   const t = el("div", { text });
   document.getElementById("toast").append(t);
@@ -167,7 +167,7 @@ function itemLink(key) {
 // The hub's messages name terms as <IRI> or kb:name; a person reads labels.
 function plainIris(text) {
   return text.replace(/<([^>\s]+)>/g, (m, i) => "\u201c" + label(i) + "\u201d")
-    .replace(/\bkb:([A-Za-z][\w-]*)/g, (m, n) => "\u201c" + label(KB + n) + "\u201d");
+    .replace(/(\^\^)?\b(kb|prov|rdfs|rdf|owl|xsd):([A-Za-z][\w-]*)/g, (m, dt, p, n) => dt ? m : "\u201c" + label(PREFIXES[p] + n) + "\u201d");
 }
 // Conflict reasons in plain words: the hub's message with IRIs replaced by labels.
 function plainReason(r) {
@@ -412,8 +412,8 @@ async function viewConflict(parts) {
     nodes.push(el("div", { class: "banner", role: "status", id: "resolved-banner" }, "Resolved by ", el("strong", { text: c.resolution.by }), " at " + when(c.resolution.time) + ", taking " + c.resolution.take,
       c.resolved_in ? [" in commit ", el("code", { title: c.resolved_in }, short(c.resolved_in))] : null, c.resolution.message ? " \u2014 " + c.resolution.message : ""));
   }
-  nodes.push(el("p", { class: "legend" }, el("span", {}, el("span", { class: "swatch", style: null }), "Highlighted triples are not on every side: "),
-    el("span", { class: "diff-add" }, "+ added since base"), " ", el("span", { class: "diff-del" }, "\u2212 gone from a side"), " ", el("span", { style: null, class: "" }, "~ kept by one side only")));
+  nodes.push(el("p", { class: "legend" }, "Highlighted triples are not on every side: ",
+    el("span", { class: "diff-add" }, "+ added since base"), " ", el("span", { class: "diff-del" }, "\u2212 gone from a side"), " ", el("span", { class: "diff-chg" }, "~ kept by one side only")));
   nodes.push(el("div", { class: "three" },
     sideColumn("Base (common ancestor)", null, base, [ours, theirs], base, true),
     sideColumn("Ours (main)", c.ours_by ? "written by " + c.ours_by : null, ours, [base, theirs], base, false),
@@ -507,7 +507,7 @@ async function viewHistory(_, params) {
         (c.conflicts || []).map((id) => el("a", { class: "tag conflict", href: "#/conflict/" + id }, "conflict " + id)),
         (c.resolved || []).map((id) => el("a", { class: "tag resolved", href: "#/conflict/" + id }, "resolves " + id))),
       el("td", {}, (c.items || []).slice(0, 6).map((k) => el("div", {}, itemLink(k))), (c.items || []).length > 6 ? el("div", { class: "muted", text: "and " + (c.items.length - 6) + " more" }) : null)))));
-  show(el("h2", { text: "History of main" }), el("p", { class: "legend" }, el("span", {}, el("span", { class: "swatch", style: null }), "Lanes are authors; "),
+  show(el("h2", { text: "History of main" }), el("p", { class: "legend" }, "Lanes are authors; ",
     el("span", {}, "\u25cf commit, \u25c6 merge; red opened a conflict, green resolved one. Select a commit to see its changed triples.")),
     filter ? el("p", {}, "Showing commits by " + filter + ". ", el("a", { href: "#/history" }, "Show all")) : null,
     el("div", { class: "timeline" }, g), detail, table);
@@ -616,8 +616,10 @@ async function viewScene(_, params) {
   const objects = [...nodes].filter((n) => !agents.includes(n));
   const W = 760, H = 520, cx = W / 2, cy = H / 2 + 40;
   const pos = new Map();
-  agents.forEach((a, i) => pos.set(a, { x: cx + (i - (agents.length - 1) / 2) * 160, y: cy + (i ? -180 : 0) }));
-  const me = agents[0];
+  // The robot whose scene this is stands in the middle, facing up; other agents to its right.
+  const me = agents.find((a) => a.endsWith("/" + chosen)) || agents[0];
+  agents.sort((a, b) => (a === me ? -1 : b === me ? 1 : 0));
+  agents.forEach((a, i) => pos.set(a, i === 0 ? { x: cx, y: cy } : { x: cx + 250, y: cy - 220 + (i - 1) * 90 }));
   let free = 0;
   objects.forEach((o) => {
     let dx = 0, dy = 0;
@@ -628,15 +630,23 @@ async function viewScene(_, params) {
   rest.forEach((o, i) => { const a = -Math.PI / 2 + (i + 0.5) * (2 * Math.PI / Math.max(1, rest.length)); pos.set(o, { x: cx + Math.cos(a) * 220, y: cy + Math.sin(a) * 190 }); });
   const pic = svg("svg", { width: W, height: H, role: "img", "aria-label": "Top-down view of what robot " + chosen + " perceives" });
   pic.append(svg("rect", { x: 0, y: 0, width: W, height: H, fill: "#fafafa" }));
-  if (me) pic.append(svg("path", { d: "M" + cx + " " + cy + " L" + (cx - 170) + " " + (cy - 300) + " A 340 340 0 0 1 " + (cx + 170) + " " + (cy - 300) + " Z", fill: "#0b57d0", opacity: "0.07" }), svg("text", { x: cx + 8, y: cy - 250, fill: "#0b57d0", text: "view cone (front)" }));
+  if (me) {
+    const m = pos.get(me);
+    pic.append(svg("path", { d: "M" + m.x + " " + m.y + " L" + (m.x - 170) + " " + (m.y - 300) + " A 340 340 0 0 1 " + (m.x + 170) + " " + (m.y - 300) + " Z", fill: "#0b57d0", opacity: "0.07" }),
+      svg("text", { x: m.x + 8, y: m.y - 250, fill: "#0b57d0", text: label(me) + "'s view cone (front)" }));
+  }
+  const pairs = new Map();
   const STYLE = { sees: ["#0b57d0", ""], looksAt: ["#0b57d0", "6 4"], pointsAt: ["#e8710a", "2 3"], canReach: ["#137333", "1 4"], isOn: ["#555", ""], isIn: ["#555", "4 2"], isNextTo: ["#999", "3 3"], isAt: ["#999", ""], focusesOn: ["#b00020", ""] };
   for (const t of triples) {
     const p = localName(t.p.v);
     if (!STYLE[p] || !pos.has(t.s.v) || !pos.has(t.o.v)) continue;
     const a = pos.get(t.s.v), b = pos.get(t.o.v);
-    pic.append(svg("line", { x1: a.x, y1: a.y, x2: b.x, y2: b.y, stroke: STYLE[p][0], "stroke-dasharray": STYLE[p][1], "stroke-width": 1.5 }, svg("title", { text: label(t.s.v) + " " + p + " " + label(t.o.v) })),
-      svg("text", { x: (a.x + b.x) / 2 + 4, y: (a.y + b.y) / 2 - 3, fill: STYLE[p][0], text: p }));
+    pic.append(svg("line", { x1: a.x, y1: a.y, x2: b.x, y2: b.y, stroke: STYLE[p][0], "stroke-dasharray": STYLE[p][1], "stroke-width": 1.5 }, svg("title", { text: label(t.s.v) + " " + p + " " + label(t.o.v) })));
+    const pair = [t.s.v, t.o.v].sort().join(" ");
+    if (!pairs.has(pair)) pairs.set(pair, { a, b, names: [], colour: STYLE[p][0] });
+    pairs.get(pair).names.push(p);
   }
+  for (const { a, b, names, colour } of pairs.values()) pic.append(svg("text", { x: (a.x + b.x) / 2 + 4, y: (a.y + b.y) / 2 - 3, fill: colour, text: names.join(", ") }));
   for (const [n, p] of pos) {
     const agent = agents.includes(n);
     const human = all(g, n, RDF_TYPE).some((o) => /Human$/.test(o.v));
