@@ -118,6 +118,10 @@ with sync_playwright() as p:
 
     visit(page, "history", ".timeline svg circle, .timeline svg rect.node", "05-history")
     check("the history marks the conflict", page.locator("a.tag.conflict").count() >= 1)
+    page.get_by_role("button", name="Show commit").nth(1).click()
+    page.wait_for_selector("#commit-detail .diff-add")
+    check("a commit shows its changed triples", "10:00:05" in page.locator("#commit-detail").inner_text())
+    shot(page, "05-history-commit")
     visit(page, "plans", ".timeline svg rect", "06-plan")
     check("the plan graph has a dependsOn edge", page.locator(".timeline svg line").count() >= 1)
     visit(page, "scene", ".timeline svg circle", "07-scene")

@@ -390,7 +390,7 @@ function sideColumn(title, who, triples, others, base, isBase) {
       else if (!baseSet.has(t.key)) { cls = "added"; mark = "+"; }
       else { cls = "differs"; mark = "~"; }
     }
-    return el("li", { class: cls, title: cls ? (cls === "added" ? "not in base" : cls === "removed" ? "missing from a side" : "not on every side") : null },
+    return el("li", { class: cls || "same", title: cls ? (cls === "added" ? "not in base" : cls === "removed" ? "missing from a side" : "not on every side") : null },
       mark ? el("span", { class: "mark", "aria-label": cls }, mark) : null, tripleNode(t));
   });
   return el("section", { class: "side", "aria-label": title },
@@ -414,10 +414,14 @@ async function viewConflict(parts) {
   }
   nodes.push(el("p", { class: "legend" }, "Highlighted triples are not on every side: ",
     el("span", { class: "diff-add" }, "+ added since base"), " ", el("span", { class: "diff-del" }, "\u2212 gone from a side"), " ", el("span", { class: "diff-chg" }, "~ kept by one side only")));
-  nodes.push(el("div", { class: "three" },
+  const many = Math.max(base.length, ours.length, theirs.length) > 10;
+  const three = el("div", { class: "three" + (many ? " only-diff" : "") });
+  nodes.push(el("p", {}, el("label", {}, el("input", { type: "checkbox", id: "only-diff", checked: many, onchange: (e) => three.classList.toggle("only-diff", e.target.checked) }), " Show only the triples that differ")));
+  three.append(
     sideColumn("Base (common ancestor)", null, base, [ours, theirs], base, true),
     sideColumn("Ours (main)", c.ours_by ? "written by " + c.ours_by : null, ours, [base, theirs], base, false),
-    sideColumn("Theirs (robot " + c.robot + ")", c.theirs_by ? "written by " + c.theirs_by : null, theirs, [base, ours], base, false)));
+    sideColumn("Theirs (robot " + c.robot + ")", c.theirs_by ? "written by " + c.theirs_by : null, theirs, [base, ours], base, false));
+  nodes.push(three);
   if (c.state === "open") {
     if (!operator) nodes.push(el("p", { class: "banner warn", text: "Only an operator may resolve; your token is a " + S.summary.you.role + "'s." }));
     const message = el("input", { type: "text", id: "resolve-message", placeholder: "why (optional)" });
@@ -595,7 +599,14 @@ async function viewPlans(_, params) {
 }
 
 // ---------- pictures: scene ----------
+// A top-down view in the robot's own frame, from the relations its live
+// graph states about each object relative to the robot (no coordinates
+// are shared): in front / behind / left / right give the direction,
+// isNear / isFar the distance; other agents stand along the top, and
+// lines show who sees, looks at, points at or reaches what.
 const REL = { isInFrontOf: [0, -1], isBehind: [0, 1], isLeftOf: [-1, 0], isRightOf: [1, 0] };
+const SCENE_LINES = { sees: ["#0b57d0", "", "sees"], looksAt: ["#0b57d0", "6 4", "looks at"], pointsAt: ["#e8710a", "2 3", "points at"],
+  focusesOn: ["#b00020", "", "focuses on"], canReach: ["#137333", "1 4", "can reach"], isOn: ["#555", "", "on"], isIn: ["#555", "4 2", "in"], isNextTo: ["#999", "3 3", "next to"] };
 async function viewScene(_, params) {
   const robots = await getJson("/robots");
   const live = robots.filter((r) => r.live_for !== null);
@@ -609,52 +620,75 @@ async function viewScene(_, params) {
   const triples = ((r.results && r.results.bindings) || []).map((b) => ({ s: { t: "iri", v: b.s.value }, p: { t: "iri", v: b.p.value }, o: b.o.type === "uri" ? { t: "iri", v: b.o.value } : { t: "lit", v: b.o.value } }));
   if (!triples.length) return show(...head, el("p", { class: "muted", text: "Robot " + chosen + " has no live graph now (it expires when the robot stops writing it)." }));
   const g = graphOf(triples);
-  const isAgent = (s) => all(g, s, RDF_TYPE).some((o) => /(Agent|Robot|Human)$/.test(o.v)) || ["sees", "looksAt", "pointsAt", "canReach"].some((p) => all(g, s, KB + p).length);
+  const types = (n) => all(g, n, RDF_TYPE).map((o) => o.v);
+  const isAgent = (n) => types(n).some((t) => /(Agent|Robot|Human)$/.test(t)) || ["sees", "looksAt", "pointsAt", "canReach"].some((p) => all(g, n, KB + p).length);
   const nodes = new Set();
-  for (const t of triples) { if (t.p.v.startsWith(KB) && t.o.t === "iri" && t.p.v !== RDF_TYPE) { nodes.add(t.s.v); nodes.add(t.o.v); } }
+  for (const t of triples) if (t.o.t === "iri" && t.p.v.startsWith(KB)) { nodes.add(t.s.v); nodes.add(t.o.v); }
   const agents = [...nodes].filter(isAgent);
+  const me = agents.find((a) => new RegExp("[/#]" + chosen.replace(/[.*+?^${}()|[\]\\]/g, "\\$&") + "$").test(a)) || agents.find((a) => types(a).some((t) => /Robot$/.test(t))) || agents[0];
   const objects = [...nodes].filter((n) => !agents.includes(n));
-  const W = 760, H = 520, cx = W / 2, cy = H / 2 + 40;
+  const relTo = (o, p) => me && all(g, o, KB + p).some((x) => x.v === me);
+  const W = 900, H = 560, cx = W / 2, cy = H - 90;
   const pos = new Map();
-  // The robot whose scene this is stands in the middle, facing up; other agents to its right.
-  const me = agents.find((a) => a.endsWith("/" + chosen)) || agents[0];
-  agents.sort((a, b) => (a === me ? -1 : b === me ? 1 : 0));
-  agents.forEach((a, i) => pos.set(a, i === 0 ? { x: cx, y: cy } : { x: cx + 250, y: cy - 220 + (i - 1) * 90 }));
-  let free = 0;
-  objects.forEach((o) => {
+  if (me) pos.set(me, { x: cx, y: cy });
+  const groups = new Map();
+  for (const o of objects) {
     let dx = 0, dy = 0;
-    for (const [p, v] of Object.entries(REL)) if (me && all(g, o, KB + p).some((x) => x.v === me)) { dx += v[0]; dy += v[1]; }
-    if (dx || dy) { const n = Math.hypot(dx, dy); const jitter = (free++ % 3) * 40; pos.set(o, { x: cx + dx / n * (160 + jitter), y: cy + dy / n * (160 + jitter) }); }
-  });
+    for (const [p, v] of Object.entries(REL)) if (relTo(o, p)) { dx += v[0]; dy += v[1]; }
+    if (!dx && !dy) continue;
+    const dist = relTo(o, "isNear") ? 170 : relTo(o, "isFar") ? 360 : 260;
+    const key = dx + "," + dy + "," + dist;
+    if (!groups.has(key)) groups.set(key, { dx, dy, dist, members: [] });
+    groups.get(key).members.push(o);
+  }
+  for (const { dx, dy, dist, members } of groups.values()) {
+    const n = Math.hypot(dx, dy), ux = dx / n, uy = dy / n;
+    members.sort().forEach((o, j) => {
+      const spread = (j - (members.length - 1) / 2) * 150;
+      pos.set(o, { x: cx + ux * dist - uy * spread, y: cy + uy * dist + ux * spread });
+    });
+  }
+  // Objects placed only by what they rest on or are in: beside their support.
+  for (const o of objects) {
+    if (pos.has(o)) continue;
+    const support = [...all(g, o, KB + "isOn"), ...all(g, o, KB + "isIn")].find((x) => pos.has(x.v));
+    if (support) { const p = pos.get(support.v); pos.set(o, { x: p.x + 30, y: p.y - 34 }); }
+  }
   const rest = objects.filter((o) => !pos.has(o));
-  rest.forEach((o, i) => { const a = -Math.PI / 2 + (i + 0.5) * (2 * Math.PI / Math.max(1, rest.length)); pos.set(o, { x: cx + Math.cos(a) * 220, y: cy + Math.sin(a) * 190 }); });
-  const pic = svg("svg", { width: W, height: H, role: "img", "aria-label": "Top-down view of what robot " + chosen + " perceives" });
+  rest.forEach((o, i) => pos.set(o, { x: 40 + i * 110, y: 40 }));
+  agents.filter((a) => a !== me).forEach((a, i) => pos.set(a, { x: W - 60, y: 50 + i * 80 }));
+  const pic = svg("svg", { width: W, height: H, role: "img", "aria-label": "Top-down view of what robot " + chosen + " perceives, in its own frame" });
   pic.append(svg("rect", { x: 0, y: 0, width: W, height: H, fill: "#fafafa" }));
   if (me) {
-    const m = pos.get(me);
-    pic.append(svg("path", { d: "M" + m.x + " " + m.y + " L" + (m.x - 170) + " " + (m.y - 300) + " A 340 340 0 0 1 " + (m.x + 170) + " " + (m.y - 300) + " Z", fill: "#0b57d0", opacity: "0.07" }),
-      svg("text", { x: m.x + 8, y: m.y - 250, fill: "#0b57d0", text: label(me) + "'s view cone (front)" }));
+    pic.append(svg("path", { d: "M" + cx + " " + cy + " L" + (cx - 260) + " " + (cy - 450) + " L" + (cx + 260) + " " + (cy - 450) + " Z", fill: "#0b57d0", opacity: "0.07" }),
+      svg("text", { x: cx + 10, y: cy - 420, fill: "#0b57d0", text: label(me) + "'s view (front is up)" }));
   }
   const pairs = new Map();
-  const STYLE = { sees: ["#0b57d0", ""], looksAt: ["#0b57d0", "6 4"], pointsAt: ["#e8710a", "2 3"], canReach: ["#137333", "1 4"], isOn: ["#555", ""], isIn: ["#555", "4 2"], isNextTo: ["#999", "3 3"], isAt: ["#999", ""], focusesOn: ["#b00020", ""] };
   for (const t of triples) {
     const p = localName(t.p.v);
-    if (!STYLE[p] || !pos.has(t.s.v) || !pos.has(t.o.v)) continue;
-    const a = pos.get(t.s.v), b = pos.get(t.o.v);
-    pic.append(svg("line", { x1: a.x, y1: a.y, x2: b.x, y2: b.y, stroke: STYLE[p][0], "stroke-dasharray": STYLE[p][1], "stroke-width": 1.5 }, svg("title", { text: label(t.s.v) + " " + p + " " + label(t.o.v) })));
+    if (!SCENE_LINES[p] || !pos.has(t.s.v) || !pos.has(t.o.v)) continue;
+    const a = pos.get(t.s.v), b = pos.get(t.o.v), [colour, dash, words] = SCENE_LINES[p];
+    pic.append(svg("line", { x1: a.x, y1: a.y, x2: b.x, y2: b.y, stroke: colour, "stroke-dasharray": dash, "stroke-width": 1.5, opacity: "0.8" }, svg("title", { text: label(t.s.v) + " " + words + " " + label(t.o.v) })));
+    if (agents.includes(t.s.v)) continue; // agents' lines are told apart by colour and dash (legend)
     const pair = [t.s.v, t.o.v].sort().join(" ");
-    if (!pairs.has(pair)) pairs.set(pair, { a, b, names: [], colour: STYLE[p][0] });
-    pairs.get(pair).names.push(p);
+    if (!pairs.has(pair)) pairs.set(pair, { a, b, names: [], colour });
+    if (!pairs.get(pair).names.includes(words)) pairs.get(pair).names.push(words);
   }
   for (const { a, b, names, colour } of pairs.values()) pic.append(svg("text", { x: (a.x + b.x) / 2 + 4, y: (a.y + b.y) / 2 - 3, fill: colour, text: names.join(", ") }));
   for (const [n, p] of pos) {
-    const agent = agents.includes(n);
-    const human = all(g, n, RDF_TYPE).some((o) => /Human$/.test(o.v));
-    pic.append(agent ? svg("circle", { cx: p.x, cy: p.y, r: 16, fill: human ? "#e8710a" : "#0b57d0" }) : svg("rect", { x: p.x - 11, y: p.y - 11, width: 22, height: 22, rx: 3, fill: "#fff", stroke: "#333" }),
-      svg("text", { x: p.x + 20, y: p.y + 4, text: label(n) }));
+    const human = types(n).some((t) => /Human$/.test(t));
+    const hidden = all(g, n, KB + "isVisible").some((o) => o.v === "false");
+    const shape = agents.includes(n)
+      ? svg("circle", { cx: p.x, cy: p.y, r: n === me ? 18 : 14, fill: human ? "#e8710a" : "#0b57d0" })
+      : svg("rect", { x: p.x - 12, y: p.y - 12, width: 24, height: 24, rx: 3, fill: "#fff", stroke: hidden ? "#999" : "#333", "stroke-dasharray": hidden ? "3 3" : "" });
+    pic.append(svg("g", {}, shape, svg("text", { x: p.x + 20, y: p.y + 4, fill: hidden ? "#777" : "#1d1d1f", text: label(n) + (hidden ? " (not visible)" : "") }),
+      svg("title", { text: n + " " + types(n).map(localName).join(", ") })));
   }
-  show(...head, el("p", { class: "legend" }, el("span", { text: "\u25cf agents (blue robot, orange human), \u25a1 objects; placed by isInFrontOf / isBehind / isLeftOf / isRightOf relative to " + (me ? label(me) : "the robot") + ", the rest around it. Lines: sees, looksAt (dashed), pointsAt, canReach, isOn, isIn, isNextTo." })),
+  show(...head, el("p", { class: "legend" }, "In " + (me ? label(me) : "the robot") + "'s frame, front up, from its relations (in front, behind, left, right; near, far). ",
+    el("span", {}, "\u25cf agents (blue robot, orange human), \u25a1 objects (dashed: not visible). Lines: "),
+    Object.values(SCENE_LINES).map(([c, d, w]) => el("span", { class: "line-key", "data-colour": c }, w + (d ? " (dashed)" : "")))),
     el("div", { class: "timeline" }, pic), el("h3", { text: "Triples of the live graph" }), el("ul", {}, triples.map((t) => el("li", {}, tripleNode(t)))));
+  for (const k of document.querySelectorAll(".line-key[data-colour]")) k.style.color = k.dataset.colour;
 }
 
 // ---------- pictures: experiences ----------
