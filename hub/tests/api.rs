@@ -862,7 +862,10 @@ async fn the_console_page_is_for_browsers_and_holds_no_fleet_data() {
     let csp = page.header("content-security-policy").expect("a CSP");
     assert!(csp.contains("connect-src 'self'"), "{csp}");
     assert!(csp.contains("script-src 'self'"), "{csp}");
-    assert!(!csp.contains("unsafe-inline"), "no inline script or style: {csp}");
+    assert!(
+        !csp.contains("unsafe-inline"),
+        "no inline script or style: {csp}"
+    );
     let html = page.text();
     assert!(html.contains("/console.js"), "the page loads its script");
     let script = t.call("GET", "/console.js", None, &[], "").await;
@@ -872,7 +875,10 @@ async fn the_console_page_is_for_browsers_and_holds_no_fleet_data() {
         Some("text/javascript; charset=utf-8")
     );
     let js = script.text();
-    assert!(js.contains("/sparql"), "the script queries the SPARQL endpoint");
+    assert!(
+        js.contains("/sparql"),
+        "the script queries the SPARQL endpoint"
+    );
     let style = t.call("GET", "/console.css", None, &[], "").await;
     assert_eq!(style.status, 200);
     // Served without a token, so nothing of any fleet is in them.
@@ -898,7 +904,11 @@ async fn robots_report_their_last_push_how_far_main_moved_since_and_whether_they
             .unwrap_or_else(|| panic!("{id} listed: {list}"))
     };
     let before = robots().await.json();
-    assert_eq!(before.as_array().map(Vec::len), Some(2), "robots only: {before}");
+    assert_eq!(
+        before.as_array().map(Vec::len),
+        Some(2),
+        "robots only: {before}"
+    );
     for id in ["r1", "r2"] {
         let r = of(&before, id);
         assert_eq!(r["last_push"], json!(null), "{r}");
@@ -907,7 +917,9 @@ async fn robots_report_their_last_push_how_far_main_moved_since_and_whether_they
     }
     let c0 = t.fleet().head().expect("head");
     // r1's push lands on main as is; r2's, from the same base, is merged.
-    let first = t.push("r1", "urn:p:1", c0, create("objects/cup", "cup")).await;
+    let first = t
+        .push("r1", "urn:p:1", c0, create("objects/cup", "cup"))
+        .await;
     let after_first = robots().await.json();
     assert_eq!(of(&after_first, "r1")["last_push"], json!(first.commit));
     assert_eq!(of(&after_first, "r1")["behind"], json!(0));

@@ -172,7 +172,7 @@ impl Stage {
             self.url
         ))?;
         n.line(&format!(
-            "Open {}/ in a browser for a SPARQL console.",
+            "Open {}/ in a browser for the operator's console.",
             self.url
         ))?;
         n.line("Tokens: demo-panda-1-token, demo-tiago-1-token, demo-icub-1-token (robots), demo-operator-token (operator), demo-viewer-token (reader). Try:")?;

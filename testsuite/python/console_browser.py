@@ -163,7 +163,7 @@ with sync_playwright() as p:
 
     # An edit that parses but breaks the item's shapes: the violation is listed.
     page.fill("#resolve-turtle", "@prefix kb: <https://w3id.org/fleetkb#> .\n"
-              "<https://kb.example.org/lab/experiences/cup-grasp#s> a kb:Situation ; kb:skill kb:grasp .\n")
+              "<https://kb.example.org/lab/experiences/cup-grasp#attempt> a kb:Situation ; kb:skill kb:grasp .\n")
     page.click("#resolve-edit")
     page.wait_for_selector("#turtle-errors .errors li")
     text = page.locator("#turtle-errors .errors").inner_text()

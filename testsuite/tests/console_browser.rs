@@ -32,7 +32,7 @@ fn experience(base: &str) -> String {
         "@prefix kb: <https://w3id.org/fleetkb#> .\n\
          @prefix prov: <http://www.w3.org/ns/prov#> .\n\
          @prefix xsd: <http://www.w3.org/2001/XMLSchema#> .\n\
-         <{base}experiences/cup-grasp#s> a kb:Situation ;\n\
+         <{base}experiences/cup-grasp#attempt> a kb:Situation ;\n\
            kb:skill kb:grasp ; kb:participant <{base}objects/cup> ;\n\
            kb:performedBy <{base}robots/panda-1> ;\n\
            kb:graspType kb:topGrasp ; kb:outcome kb:Success ;\n\
@@ -56,7 +56,7 @@ fn scene(base: &str) -> String {
 
 /// A push changing the experience's time from the base's to `time`.
 fn retime(id: &str, base_commit: &str, base: &str, time: &str) -> String {
-    let s = format!("<{base}experiences/cup-grasp#s>");
+    let s = format!("<{base}experiences/cup-grasp#attempt>");
     let g = format!("<{base}experiences/cup-grasp>");
     format!(
         "H id <urn:uuid:{id}> .\nH prev <urn:fleetkb:commit:{base_commit}> .\nTX .\n\
@@ -124,7 +124,10 @@ fn an_operator_resolves_a_real_conflict_by_clicking_in_chromium_and_main_changes
         return;
     }
     if !std::path::Path::new(CHROMIUM).exists() {
-        skip(test, "Debian's chromium at /usr/bin/chromium (apt-get install chromium)");
+        skip(
+            test,
+            "Debian's chromium at /usr/bin/chromium (apt-get install chromium)",
+        );
         return;
     }
     let member = |id, role, token, platform| Member {
@@ -152,7 +155,10 @@ fn an_operator_resolves_a_real_conflict_by_clicking_in_chromium_and_main_changes
         let fixtures = workspace_root().join("core/tests/fixtures/valid");
         for (item, file) in [
             ("plans/cranfield", "plans/cranfield.ttl"),
-            ("experiences/can-side-grasp", "experiences/can-side-grasp.ttl"),
+            (
+                "experiences/can-side-grasp",
+                "experiences/can-side-grasp.ttl",
+            ),
             ("experiences/can-top-grasp", "experiences/can-top-grasp.ttl"),
         ] {
             let ttl = std::fs::read_to_string(fixtures.join(file)).expect("a fixture");

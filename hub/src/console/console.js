@@ -295,7 +295,7 @@ async function viewOverview() {
       el("td", { class: "num", text: r.behind === null ? "\u2014" : r.behind === 0 ? "up to date" : r.behind + " commit" + (r.behind === 1 ? "" : "s") }),
       el("td", {}, r.live_for !== null ? [el("span", { class: "tag live" }, "live"), " ", el("a", { href: "#/scene?robot=" + encodeURIComponent(r.id) }, "scene"), el("span", { class: "muted" }, " expires in " + r.live_for + " s")] : el("span", { class: "muted" }, "not live"))))));
   const others = s.members.filter((m) => m.role !== "robot");
-  show(el("h2", { text: "Fleet " + s.name }), el("p", { class: "muted" }, s.description || "", " Main is at ", el("code", { title: s.head || "" }, short(s.head) || "nothing yet"), "."),
+  show(el("h2", { text: "Fleet " + s.name }), el("p", { class: "muted" }, s.description ? s.description.replace(/\.?$/, ". ") : "", "Main is at ", el("code", { title: s.head || "" }, short(s.head) || "nothing yet"), "."),
     cards, el("h3", { text: "Robots" }), robots.length ? table : el("p", { class: "muted", text: "No robots in this fleet." }),
     el("h3", { text: "Other members" }), el("p", {}, others.map((m) => el("span", { class: "tag" }, m.id + " (" + m.role + ")"))));
 }
