@@ -534,7 +534,10 @@ impl Fleet {
     /// main, and whether its live graph is up.
     pub fn robots(&self) -> Result<Vec<RobotStatus>, FleetError> {
         let config = self.current_config();
-        let pushed: Vec<(String, Option<String>, Option<(Oid, usize)>)> = {
+        let now = Instant::now();
+        let live = lock(&self.live).clone();
+        // Under the index's lock only what it knows; commit times after.
+        let robots: Vec<(RobotStatus, Option<Oid>)> = {
             let ix = self.index();
             config
                 .members
@@ -542,36 +545,29 @@ impl Fleet {
                 .filter(|m| m.role == crate::config::Role::Robot)
                 .map(|m| {
                     let last = ix.robots.get(m.id.as_str()).copied();
-                    (
-                        m.id.to_string(),
-                        m.platform.clone(),
-                        last.map(|c| (c, ix.behind(c))),
-                    )
+                    let status = RobotStatus {
+                        id: m.id.to_string(),
+                        platform: m.platform.clone(),
+                        last_push: last.map(|c| c.to_string()),
+                        last_push_time: None,
+                        behind: last.map(|c| ix.behind(c)),
+                        live_for: live
+                            .get(m.id.as_str())
+                            .filter(|t| **t > now)
+                            .map(|t| t.duration_since(now).as_secs()),
+                    };
+                    (status, last)
                 })
                 .collect()
         };
-        let now = Instant::now();
-        let live = lock(&self.live).clone();
         self.with_repo(|r| {
-            pushed
+            robots
                 .into_iter()
-                .map(|(id, platform, last)| {
-                    let time = match last {
-                        Some((c, _)) => Some(rfc3339(repo::commit_info(r, c)?.time)),
-                        None => None,
-                    };
-                    let live_for = live
-                        .get(&id)
-                        .filter(|t| **t > now)
-                        .map(|t| t.duration_since(now).as_secs());
-                    Ok(RobotStatus {
-                        last_push: last.map(|(c, _)| c.to_string()),
-                        last_push_time: time,
-                        behind: last.map(|(_, b)| b),
-                        live_for,
-                        id,
-                        platform,
-                    })
+                .map(|(mut status, last)| {
+                    if let Some(c) = last {
+                        status.last_push_time = Some(rfc3339(repo::commit_info(r, c)?.time));
+                    }
+                    Ok(status)
                 })
                 .collect()
         })
