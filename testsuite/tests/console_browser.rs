@@ -12,10 +12,9 @@
 mod loopback_hub;
 
 use fleetkb_testsuite::{python_modules, skip, workspace_root};
-use loopback_hub::{Hub, Member};
+use loopback_hub::{Hub, Member, python_checks};
 use serde_json::Value;
 use std::path::PathBuf;
-use std::process::Command;
 
 const OPERATOR: &str = "tok-console-op";
 const OPERATOR2: &str = "tok-console-op2";
@@ -198,21 +197,15 @@ fn an_operator_resolves_a_real_conflict_by_clicking_in_chromium_and_main_changes
     let dir = screenshots();
     let _ = std::fs::remove_dir_all(&dir);
     let script = workspace_root().join("testsuite/python/console_browser.py");
-    let output = Command::new("python3")
-        .arg(&script)
-        .arg(format!("http://{}", hub.addr))
-        .args([OPERATOR, OPERATOR2, &conflict])
-        .arg(&dir)
-        .output()
-        .expect("python3 runs");
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(
-        output.status.success(),
-        "the console failed in Chromium:\n{stdout}\n{stderr}"
-    );
-    let last = stdout.lines().last().unwrap_or_default();
-    assert!(last.ends_with(" passed, 0 failed"), "{stdout}\n{stderr}");
+    let url = format!("http://{}", hub.addr);
+    let args = [
+        url.as_ref(),
+        OPERATOR.as_ref(),
+        OPERATOR2.as_ref(),
+        conflict.as_ref(),
+        dir.as_os_str(),
+    ];
+    python_checks(&script, &args, "the console failed in Chromium");
 
     // Main changed, to the robot's side, by the operator's click.
     runtime.block_on(async {

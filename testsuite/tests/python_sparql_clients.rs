@@ -11,9 +11,8 @@
 mod loopback_hub;
 
 use fleetkb_testsuite::python_modules;
-use loopback_hub::{Hub, Member};
+use loopback_hub::{Hub, Member, python_checks};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 const READER: &str = "tok-python-reader";
 const OPERATOR: &str = "tok-python-operator";
@@ -47,26 +46,13 @@ fn sparqlwrapper_and_rdflib_sparqlstore_query_the_hub_as_they_come() {
     ]);
     let script = workspace().join("testsuite/python/sparql_clients.py");
     let items = workspace().join("core/tests/fixtures/valid/actions");
-    let output = Command::new("python3")
-        .arg(&script)
-        .arg(hub.fleet_url())
-        .args([READER, OPERATOR])
-        .arg(&items)
-        .output()
-        .expect("python3 runs");
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(
-        output.status.success(),
-        "the Python clients failed against the hub:\n{stdout}\n{stderr}"
-    );
-    // Every check ran: the script's last line counts them.
-    let last = stdout.lines().last().unwrap_or_default();
-    assert!(last.ends_with(" passed, 0 failed"), "{stdout}\n{stderr}");
-    let passed: usize = last
-        .split(' ')
-        .next()
-        .and_then(|n| n.parse().ok())
-        .unwrap_or(0);
-    assert!(passed >= 12, "only {passed} checks ran:\n{stdout}");
+    let url = hub.fleet_url();
+    let args = [
+        url.as_ref(),
+        READER.as_ref(),
+        OPERATOR.as_ref(),
+        items.as_os_str(),
+    ];
+    let passed = python_checks(&script, &args, "the Python clients failed against the hub");
+    assert!(passed >= 12, "only {passed} checks ran");
 }

@@ -106,6 +106,16 @@ function errorBox(e, where) {
   return box;
 }
 
+// A parse error's line, selected in the text area that holds the input.
+function selectErrorLine(area, e) {
+  const d = (e.details || []).find((x) => x.line);
+  if (!d) return;
+  const lines = area.value.split("\n");
+  const start = lines.slice(0, d.line - 1).reduce((n, l) => n + l.length + 1, 0);
+  area.focus();
+  area.setSelectionRange(start, start + (lines[d.line - 1] || "").length);
+}
+
 // ---------- RDF: N-Triples terms and labels ----------
 const TERM = /<([^>]*)>|(_:[A-Za-z0-9_.\-]+)|"((?:[^"\\]|\\.)*)"(?:@([A-Za-z0-9-]+)|\^\^<([^>]*)>)?/g;
 function unescapeLit(s) { return s.replace(/\\u([0-9A-Fa-f]{4})|\\U([0-9A-Fa-f]{8})|\\(.)/g, (m, u, U, c) => u || U ? String.fromCodePoint(parseInt(u || U, 16)) : ({ n: "\n", t: "\t", r: "\r" }[c] || c)); }
@@ -468,13 +478,7 @@ async function resolve(c, body, status, message, area, errors) {
     if (area && errors) {
       errors.replaceChildren(box);
       area.setAttribute("aria-invalid", "true");
-      const d = (e.details || []).find((x) => x.line);
-      if (d) {
-        const lines = area.value.split("\n");
-        const start = lines.slice(0, d.line - 1).reduce((n, l) => n + l.length + 1, 0);
-        area.focus();
-        area.setSelectionRange(start, start + (lines[d.line - 1] || "").length);
-      }
+      selectErrorLine(area, e);
     } else status.replaceChildren(box);
   }
 }
@@ -744,13 +748,7 @@ async function viewSparql() {
     } catch (e) {
       area.setAttribute("aria-invalid", "true");
       out.replaceChildren(errorBox(e, "The query failed"));
-      const d = (e.details || []).find((x) => x.line);
-      if (d) {
-        const lines = area.value.split("\n");
-        const start = lines.slice(0, d.line - 1).reduce((n, l) => n + l.length + 1, 0);
-        area.focus();
-        area.setSelectionRange(start, start + (lines[d.line - 1] || "").length);
-      }
+      selectErrorLine(area, e);
     } finally {
       run.disabled = false;
       busy.textContent = "";

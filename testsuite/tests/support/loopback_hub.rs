@@ -1,12 +1,14 @@
 //! A real hub (`hub serve`'s own code) on 127.0.0.1:0 for the conformance
 //! tests that drive it with outside clients (Python, a browser): fleet `lab`
 //! in a temporary folder with the members the test names, stopped and
-//! removed on drop.
+//! removed on drop; and [`python_checks`], which runs such a client's script.
 
 use fleetkb_hub::config::{NewMember, add_member_with_token};
 use fleetkb_hub::server::{ServeOptions, serve};
 use fleetkb_hub::sparql::SparqlLimits;
 use std::net::SocketAddr;
+use std::path::Path;
+use std::process::Command;
 
 /// One member of fleet `lab`: id, role, token and platform.
 pub struct Member<'a> {
@@ -91,4 +93,24 @@ impl Drop for Hub {
             let _ = thread.join();
         }
     }
+}
+
+/// Runs `python3 script args...`, a script that prints one line per check
+/// and ends with "N passed, M failed"; panics with its output (naming
+/// `what`) unless it exits 0 with no failure. Returns N.
+pub fn python_checks(script: &Path, args: &[&std::ffi::OsStr], what: &str) -> usize {
+    let output = Command::new("python3")
+        .arg(script)
+        .args(args)
+        .output()
+        .expect("python3 runs");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{what}:\n{stdout}\n{stderr}");
+    let last = stdout.lines().last().unwrap_or_default();
+    assert!(last.ends_with(" passed, 0 failed"), "{stdout}\n{stderr}");
+    last.split(' ')
+        .next()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0)
 }
