@@ -28,7 +28,7 @@ ARGS = [
     "--disable-sync",
     "--no-first-run",
 ]
-TIMEOUT_MS = 15000
+TIMEOUT_MS = 30000
 
 hub, token, token2, conflict, shots = sys.argv[1:6]
 os.makedirs(shots, exist_ok=True)

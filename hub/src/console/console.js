@@ -336,8 +336,13 @@ async function mainLog(limit) { return getJson("/log?limit=" + (limit || 1000));
 async function viewItem(parts) {
   const [kind, id] = parts;
   const key = kind + "/" + id;
-  const r = await api("/items/" + kind + "/" + encodeURIComponent(id), { headers: { Accept: "text/turtle" } });
-  const turtle = await r.text();
+  let turtle;
+  try {
+    turtle = await (await api("/items/" + kind + "/" + encodeURIComponent(id), { headers: { Accept: "text/turtle" } })).text();
+  } catch (e) {
+    if (e.status !== 404) throw e;
+    turtle = "# not on main: deleted (its versions are below)";
+  }
   const log = await mainLog(1000);
   const versions = log.filter((c) => (c.items || []).includes(key)).reverse(); // oldest first
   const head = el("div");
