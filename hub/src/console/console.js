@@ -94,11 +94,13 @@ async function sparql(query) {
 }
 function prefixes() { return Object.entries(PREFIXES).map(([p, i]) => "PREFIX " + p + ": <" + i + ">\n").join(""); }
 
+// A parser's list of every token it would have taken is long; a person needs its start.
+function shorten(text) { return text.replace(/(expected one of .{0,70},)[^]{40,}$/, "$1 \u2026"); }
 function errorBox(e, where) {
-  const box = el("div", { class: "errors", role: "alert" }, el("strong", { text: (where ? where + ": " : "") + e.message }));
+  const box = el("div", { class: "errors", role: "alert" }, el("strong", { text: (where ? where + ": " : "") + shorten(e.message) }));
   const items = [];
   for (const d of e.details || []) {
-    if (d.line) items.push("line " + d.line + (d.column ? ", column " + d.column : "") + ": " + (d.message || ""));
+    if (d.line) items.push("at line " + d.line + (d.column ? ", column " + d.column : "") + (d.message && !e.message.includes(d.message) ? ": " + shorten(d.message) : ""));
     else if (d.message) items.push((d.item ? d.item + ": " : "") + plainIris(d.message) + (d.component ? " (" + d.component + ")" : ""));
     else items.push(JSON.stringify(d));
   }
@@ -707,7 +709,7 @@ async function viewExperiences() {
   OPTIONAL { ?s kb:graspType ?grasp }
 } GROUP BY ?skill ?grasp ORDER BY ?skill ?grasp`;
   const r = await sparql(q);
-  const rows = ((r.results && r.results.bindings) || []).map((b) => ({ skill: label(b.skill.value), grasp: b.grasp ? label(b.grasp.value) : "any grasp", n: Number(b.n.value), ok: Number(b.ok ? b.ok.value : 0) }));
+  const rows = ((r.results && r.results.bindings) || []).map((b) => ({ skill: label(b.skill.value), grasp: b.grasp ? label(b.grasp.value) : "no grasp type", n: Number(b.n.value), ok: Number(b.ok ? b.ok.value : 0) }));
   if (!rows.length) return show(el("h2", { text: "Experiences" }), el("p", { class: "muted", text: "No experiences with a skill and an outcome yet." }));
   const W = 760, row = 30, H = rows.length * row + 40;
   const pic = svg("svg", { width: W, height: H, role: "img", "aria-label": "Success rate per skill and grasp" });
