@@ -157,6 +157,28 @@ pub struct LogEntry {
     pub time: String,
     pub added: u64,
     pub removed: u64,
+    /// The items the commit changed, as `{kind}/{id}`.
+    pub items: Vec<String>,
+    /// Conflict records the commit opened.
+    pub conflicts: Vec<String>,
+    /// Conflict records the commit resolved.
+    pub resolved: Vec<String>,
+}
+
+/// One robot's sync state, an entry of `GET /robots`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RobotStatus {
+    pub id: String,
+    pub platform: Option<String>,
+    /// The robot's last pushed commit (`refs/robots/{robot}`), if any.
+    pub last_push: Option<String>,
+    /// When that commit was made (UTC).
+    pub last_push_time: Option<String>,
+    /// Main's commits since the robot's last push reached main: what it
+    /// has not pushed on top of. `None` before its first push.
+    pub behind: Option<usize>,
+    /// Seconds until its live graph expires; `None` when it has none.
+    pub live_for: Option<u64>,
 }
 
 /// Options of a fleet at start.
@@ -499,7 +521,53 @@ impl Fleet {
                         time: rfc3339(c.time),
                         added: t.added,
                         removed: t.removed,
+                        items: t.items.iter().map(|(i, _)| i.to_string()).collect(),
+                        conflicts: t.conflicts,
+                        resolved: t.resolved,
                     })
+                })
+                .collect()
+        })
+    }
+
+    /// Every robot member's last push, how far main moved since it reached
+    /// main, and whether its live graph is up.
+    pub fn robots(&self) -> Result<Vec<RobotStatus>, FleetError> {
+        let config = self.current_config();
+        let now = Instant::now();
+        let live = lock(&self.live).clone();
+        // Under the index's lock only what it knows; commit times after.
+        let robots: Vec<(RobotStatus, Option<Oid>)> = {
+            let ix = self.index();
+            config
+                .members
+                .iter()
+                .filter(|m| m.role == crate::config::Role::Robot)
+                .map(|m| {
+                    let last = ix.robots.get(m.id.as_str()).copied();
+                    let status = RobotStatus {
+                        id: m.id.to_string(),
+                        platform: m.platform.clone(),
+                        last_push: last.map(|c| c.to_string()),
+                        last_push_time: None,
+                        behind: last.map(|c| ix.behind(c)),
+                        live_for: live
+                            .get(m.id.as_str())
+                            .filter(|t| **t > now)
+                            .map(|t| t.duration_since(now).as_secs()),
+                    };
+                    (status, last)
+                })
+                .collect()
+        };
+        self.with_repo(|r| {
+            robots
+                .into_iter()
+                .map(|(mut status, last)| {
+                    if let Some(c) = last {
+                        status.last_push_time = Some(rfc3339(repo::commit_info(r, c)?.time));
+                    }
+                    Ok(status)
                 })
                 .collect()
         })
