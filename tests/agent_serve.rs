@@ -255,6 +255,7 @@ fn a_serving_agent_owns_its_folder_syncs_by_itself_and_cli_commands_go_through_i
     let again = post();
     for (model, change) in again["models"].as_object().expect("models") {
         assert_eq!(change["removed"], 0, "{model}: {again}");
+        assert_eq!(change["added"], 0, "{model}: {again}");
     }
     eventually("r1's perception reaches its live graph on the hub", || {
         let q = "ASK { GRAPH ?g { ?s ?p ?o } FILTER(STRENDS(STR(?g), \"live/r1\")) }";

@@ -69,8 +69,13 @@ fn moving_to_london_seed_001_section_5_3() {
             ("jido", "videoTape1", "isNextTo", "toolbox", true),
             ("jido", "videoTape1", "isOn", "table", true),
             ("jido", "videoTape2", "isIn", "cardBoardBox", true),
-            ("tom", "videoTape2", "isIn", "cardBoardBox", true),
+            // Tom's model holds only what Tom perceives: he sees the tape
+            // on the table, not the one in the box (how Table 1's
+            // `videoTape2 isIn cardBoardBox` got there, Tom having seen it
+            // put in, is tests/service_world.rs).
+            ("tom", "videoTape2", "isIn", "cardBoardBox", false),
             ("tom", "videoTape1", "isOn", "table", true),
+            ("tom", "cardBoardBox", "isOn", "table", true),
             ("jido", "videoTape2", "isOn", "table", false),
             ("jido", "videoTape2", "isOn", "cardBoardBox", false),
             ("jido", "videoTape2", "isNextTo", "table", false),
@@ -161,10 +166,17 @@ fn sight_edges_occlusion_field_of_view_and_pointing() {
             ("eve", "eve", "pointsAt", "big_box", true),
             ("eve", "eve", "pointsAt", "hidden_ball", false),
             ("eve", "eve", "looksAt", "hidden_ball", false),
-            // A pointing ray passing between two posts points at neither.
-            ("pam", "pam", "pointsAt", "post_left", false),
-            ("pam", "pam", "pointsAt", "post_right", false),
+            // Pointing is a narrow cone: between two close posts it gives
+            // both, for dialogue to tell apart; aimed at one, that one.
+            ("pam", "pam", "pointsAt", "post_left", true),
+            ("pam", "pam", "pointsAt", "post_right", true),
             ("pat", "pat", "pointsAt", "post_left", true),
+            ("pat", "pat", "pointsAt", "post_right", false),
+            // A small object in front of a big one: both are candidates
+            // (seed 001, 3.1); the hidden one behind stays out.
+            ("ned", "ned", "pointsAt", "front_ball", true),
+            ("ned", "ned", "pointsAt", "big_box", true),
+            ("ned", "ned", "pointsAt", "hidden_ball", false),
             // Outside the field of view (beside the head).
             ("pam", "side_ball", "isVisible", "false", true),
             ("pam", "post_left", "isVisible", "true", true),
@@ -189,6 +201,29 @@ fn reach_edges_mounted_robot_and_people() {
             ("ann", "ann", "canReach", "ann_near", true),
             ("ann", "ann", "canReach", "ann_far", false),
             ("arm", "ann", "canReach", "ann_near", true),
+        ],
+    );
+}
+
+#[test]
+fn people_are_bodies_that_occlude_can_be_pointed_at_and_block_reach() {
+    check(
+        "edges_people",
+        &[
+            // Bob stands between Ann and the ball; his own body does not
+            // hide it from him.
+            ("ann", "ball", "isVisible", "false", true),
+            ("bob", "ball", "isVisible", "true", true),
+            // Ann points at Bob, not at the ball behind him.
+            ("ann", "ann", "pointsAt", "bob", true),
+            ("arm", "ann", "pointsAt", "bob", true),
+            ("ann", "ann", "pointsAt", "ball", false),
+            // Dee stands between Cy and one cup.
+            ("arm", "cy", "canReach", "free_cup", true),
+            ("arm", "cy", "canReach", "blocked_cup", false),
+            // The arm reaches the free cube, not the one a person leans over.
+            ("arm", "arm", "canReach", "free_cube", true),
+            ("arm", "arm", "canReach", "guarded_cube", false),
         ],
     );
 }

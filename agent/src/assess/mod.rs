@@ -4,17 +4,20 @@
 //! of snapshots (seed 002 section III-A).
 //!
 //! Which model holds what (docs/situation-assessment.md has the full table):
-//! every model holds the object types and the perspective-free relations
-//! isOn/isIn/isNextTo (seed 001 Table 1 keeps `videoTape2 isIn
-//! cardBoardBox` in Tom's model although Tom cannot see the tape); each
-//! agent's own model holds its own isVisible (true or false for every
-//! object), looksAt, pointsAt, canReach and the objects' places relative to
-//! it; a robot's model also holds what it computes from the others'
+//! a model holds only what its agent perceives (`perspective`). Every model
+//! holds the object and agent types and its agent's own isVisible (true or
+//! false for every object), looksAt, pointsAt; a robot's model holds every
+//! object-object relation (isOn/isIn/isNextTo), its canReach and the
+//! objects' places relative to it, plus what it computes from the others'
 //! perspectives (their looksAt, pointsAt, canReach and relative places),
-//! which is perspective taking. All thresholds are in [`Thresholds`].
+//! which is perspective taking; a person's model holds the relations
+//! between objects they see and their reach and places of those objects
+//! only. People are bodies (head and torso): they occlude, can be pointed
+//! at and block reach. All thresholds are in [`Thresholds`].
 
 pub mod location;
 pub mod output;
+pub mod perspective;
 pub mod primitives;
 pub mod reach;
 pub mod relations;
@@ -23,6 +26,7 @@ pub mod visibility;
 pub mod world;
 
 pub use output::{Fact, Value, to_quads, write_nquads};
+pub use perspective::Perspective;
 pub use reach::ReachStats;
 pub use scene::Scene;
 pub use world::{Human, Object, Robot, Sequence, ShapeSpec, World, WorldError, WorldWarning};
@@ -32,7 +36,7 @@ use fleetkb_core::vocab::{kb, rdf};
 use location::Sector;
 use nalgebra::{Point3, Vector3};
 use oxigraph::model::Quad;
-use visibility::Eye;
+use visibility::{Eye, Target};
 
 /// Every threshold of the assessment, with the documented defaults.
 #[derive(Debug, Clone, PartialEq)]
@@ -64,6 +68,8 @@ pub struct Thresholds {
     pub visible_fraction: f64,
     /// Longest pointing ray, metres. Default 10.
     pub pointing_range: f64,
+    /// Full angle of the pointing cone, degrees. Default 10.
+    pub pointing_cone_deg: f64,
     /// Half angle of the front (and behind) sector, degrees. Default 45.
     pub front_half_angle_deg: f64,
     /// isNear up to this horizontal distance, isFar beyond, metres. Default 1.5.
@@ -94,6 +100,7 @@ impl Default for Thresholds {
             sample_scale: 0.8,
             visible_fraction: 0.2,
             pointing_range: 10.0,
+            pointing_cone_deg: 10.0,
             front_half_angle_deg: 45.0,
             near_distance: 1.5,
             ik_tolerance: 0.02,
@@ -147,8 +154,9 @@ pub struct AgentView {
     pub visible: Vec<bool>,
     /// Objects looked at.
     pub looks_at: Vec<usize>,
-    /// Object pointed at.
-    pub points_at: Option<usize>,
+    /// What the pointing cone meets first (several candidates when a small
+    /// thing stands in front of a bigger one).
+    pub points_at: Vec<Target>,
     /// Objects within reach.
     pub can_reach: Vec<usize>,
     /// Per object: place relative to this agent.
@@ -162,6 +170,8 @@ pub struct Assessment {
     pub symbolic: relations::Symbolic,
     /// Per agent (humans first, then robots, in world order).
     pub views: Vec<AgentView>,
+    /// Per agent, in the order of `views`: what its model may hold.
+    pub perspectives: Vec<Perspective>,
     /// Every fact, in its model.
     pub facts: Vec<Fact>,
     /// Reachability work done.
@@ -169,6 +179,11 @@ pub struct Assessment {
 }
 
 impl Assessment {
+    /// What the agent with this local id perceives of the snapshot.
+    pub fn perspective(&self, agent: &str) -> Option<&Perspective> {
+        self.perspectives.iter().find(|p| p.agent == agent)
+    }
+
     /// The facts as sorted quads.
     pub fn quads(&self) -> Result<Vec<Quad>, AssessError> {
         Ok(to_quads(&self.facts)?)
@@ -188,7 +203,7 @@ pub fn assess(
 /// The eye of every agent (humans, then robots).
 pub fn eyes(scene: &Scene, t: &Thresholds) -> Vec<(String, Eye)> {
     let mut out = Vec::new();
-    for h in &scene.world.humans {
+    for (i, h) in scene.world.humans.iter().enumerate() {
         let fov = h.fov_deg.unwrap_or(t.human_fov_deg);
         let foa = h.foa_deg.unwrap_or(t.human_foa_deg);
         out.push((
@@ -199,6 +214,7 @@ pub fn eyes(scene: &Scene, t: &Thresholds) -> Vec<(String, Eye)> {
                 fov_half: (fov / 2.0).to_radians() as f32,
                 foa_half: (foa / 2.0).to_radians() as f32,
                 robot: None,
+                human: Some(i),
             },
         ));
     }
@@ -213,6 +229,7 @@ pub fn eyes(scene: &Scene, t: &Thresholds) -> Vec<(String, Eye)> {
                 fov_half: (cam.fov_deg / 2.0).to_radians() as f32,
                 foa_half: (cam.foa_deg / 2.0).to_radians() as f32,
                 robot: Some(r),
+                human: None,
             },
         ));
     }
@@ -237,14 +254,15 @@ pub fn assess_scene(scene: &Scene, t: &Thresholds) -> Assessment {
                     scene,
                     &Point3::from(hand.translation.vector).cast::<f32>(),
                     &(hand.rotation * Vector3::x()).cast::<f32>(),
+                    Some(a),
                     t,
                 ),
-                _ => None,
+                _ => Vec::new(),
             };
             let head = Point3::from(h.head.translation.vector);
             let reach = h.reach.unwrap_or(t.human_reach);
             let can: Vec<usize> = (0..n)
-                .filter(|&i| reach::human_can_reach(scene, &head, reach, i, t))
+                .filter(|&i| reach::human_can_reach(scene, a, &head, reach, i, t))
                 .collect();
             (points, can, h.head)
         } else {
@@ -254,7 +272,7 @@ pub fn assess_scene(scene: &Scene, t: &Thresholds) -> Assessment {
                 .filter(|i| !mount.contains(i))
                 .filter(|&i| reach::robot_can_reach(scene, r, i, &symbolic, &mount, t, &mut stats))
                 .collect();
-            (None, can, scene.robots[r].base_pose())
+            (Vec::new(), can, scene.robots[r].base_pose())
         };
         let places = (0..n)
             .map(|i| {
@@ -275,21 +293,63 @@ pub fn assess_scene(scene: &Scene, t: &Thresholds) -> Assessment {
             places,
         });
     }
-    let facts = facts(world, &symbolic, &views);
+    let perspectives: Vec<Perspective> = views.iter().map(|v| perspective(world, v)).collect();
+    let facts = facts(world, &symbolic, &views, &perspectives);
     Assessment {
         symbolic,
         views,
+        perspectives,
         facts,
         reach_stats: stats,
     }
 }
 
-fn facts(world: &World, s: &relations::Symbolic, views: &[AgentView]) -> Vec<Fact> {
+/// What an agent perceives: everything for a robot (the snapshot is its
+/// perception), the agents and the objects they see for a person.
+fn perspective(world: &World, view: &AgentView) -> Perspective {
+    if view.is_robot {
+        return Perspective::everything(&view.id);
+    }
+    let agents = world.humans.iter().map(|h| &h.id);
+    let agents = agents.chain(world.robots.iter().map(|r| &r.id));
+    let seen = world
+        .objects
+        .iter()
+        .zip(&view.visible)
+        .filter(|(_, v)| **v)
+        .map(|(o, _)| &o.id);
+    Perspective {
+        agent: view.id.clone(),
+        perceived: Some(agents.chain(seen).map(|id| world.iri(id)).collect()),
+    }
+}
+
+fn target_iri(world: &World, t: Target) -> String {
+    match t {
+        Target::Object(i) => world.iri(&world.objects[i].id),
+        Target::Human(h) => world.iri(&world.humans[h].id),
+        Target::Robot(r) => world.iri(&world.robots[r].id),
+    }
+}
+
+fn facts(
+    world: &World,
+    s: &relations::Symbolic,
+    views: &[AgentView],
+    perspectives: &[Perspective],
+) -> Vec<Fact> {
     let mut out = Vec::new();
     let obj = |i: usize| world.iri(&world.objects[i].id);
-    for view in views {
+    for (view, perspective) in views.iter().zip(perspectives) {
         let graph = world.model_iri(&view.id);
         let mut add = |s: String, p: &str, o: Value| {
+            let object = match &o {
+                Value::Iri(iri) => Some(iri.as_str()),
+                Value::Bool(_) => None,
+            };
+            if !perspective.covers(&s, p, object) {
+                return;
+            }
             out.push(Fact {
                 graph: graph.clone(),
                 subject: s,
@@ -297,7 +357,7 @@ fn facts(world: &World, s: &relations::Symbolic, views: &[AgentView]) -> Vec<Fac
                 object: o,
             })
         };
-        // Shared by every model: types and object-object relations.
+        // Types in every model; object-object relations as perceived.
         for o in &world.objects {
             if let Some(c) = &o.class {
                 add(world.iri(&o.id), rdf::TYPE, Value::Iri(kb::iri(c)));
@@ -332,8 +392,12 @@ fn facts(world: &World, s: &relations::Symbolic, views: &[AgentView]) -> Vec<Fac
             for &i in &other.looks_at {
                 add(agent.clone(), kb::LOOKS_AT, Value::Iri(obj(i)));
             }
-            if let Some(i) = other.points_at {
-                add(agent.clone(), kb::POINTS_AT, Value::Iri(obj(i)));
+            for &target in &other.points_at {
+                add(
+                    agent.clone(),
+                    kb::POINTS_AT,
+                    Value::Iri(target_iri(world, target)),
+                );
             }
             for &i in &other.can_reach {
                 add(agent.clone(), kb::CAN_REACH, Value::Iri(obj(i)));

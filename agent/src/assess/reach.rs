@@ -218,6 +218,8 @@ fn arm_free(
                             continue;
                         }
                     }
+                    // People block the arm.
+                    Owner::Human(_) => {}
                 }
                 if parry3d::query::intersection_test(&pose, &*c.shape, &body.pose, &*body.shape)
                     .unwrap_or(true)
@@ -230,9 +232,12 @@ fn arm_free(
     true
 }
 
-/// Whether a person with head pose `head` reaches the centre of `target`.
+/// Whether person `who`, head pose `head`, reaches the centre of `target`:
+/// within `reach` of the shoulder, and no other person's head or torso in
+/// the way.
 pub fn human_can_reach(
     scene: &Scene,
+    who: usize,
     head: &Point3<f64>,
     reach: f64,
     target: usize,
@@ -241,4 +246,10 @@ pub fn human_can_reach(
     let shoulder = head - Vector3::z() * t.shoulder_drop;
     let goal = Point3::from(scene.world.objects[target].pose.translation.vector);
     (goal - shoulder).norm() <= reach
+        && !scene.blocked(
+            &shoulder.cast::<f32>(),
+            &goal.cast::<f32>(),
+            1e-4,
+            |b| matches!(b.owner, Owner::Human(h) if h != who),
+        )
 }

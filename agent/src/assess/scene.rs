@@ -3,7 +3,8 @@
 //! posed robots.
 //!
 //! Body indices `0..objects.len()` are the world's objects in order; robot
-//! link bodies follow. Every geometric query goes through the BVH, so cost
+//! link bodies follow, then each person's head and torso (people are bodies
+//! too: they occlude, can be pointed at and block reach). Every geometric query goes through the BVH, so cost
 //! grows with what is near a query, not with all pairs. Poses are `f32` here
 //! (parry's precision); kinematics stays `f64` in `platform`.
 
@@ -29,7 +30,17 @@ pub enum Owner {
         /// Link index in the platform model.
         link: usize,
     },
+    /// The head or the torso of the world's human with this index.
+    Human(usize),
 }
+
+/// Radius of a person's head, a ball around the head pose, metres.
+pub const HUMAN_HEAD_RADIUS: f32 = 0.12;
+/// A person's torso: a box this deep (x), wide (y) and tall (z) in the
+/// head's heading (yaw only), metres.
+pub const HUMAN_TORSO: [f32; 3] = [0.25, 0.4, 0.6];
+/// Gap from the head centre down to the top of the torso, metres.
+pub const HUMAN_NECK: f32 = 0.2;
 
 /// A posed shape.
 #[derive(Clone)]
@@ -166,6 +177,32 @@ pub fn object_shape(o: &Object) -> (SharedShape, Isometry3<f32>) {
     }
 }
 
+/// A person's head (a ball at the head pose) and torso (a box under it,
+/// turned with the head's heading only).
+fn human_bodies(h: usize, head: &Isometry3<f64>) -> [Body; 2] {
+    let head = to_f32(head);
+    let head_pose = Isometry3::from_parts(head.translation, UnitQuaternion::identity());
+    let (_, _, yaw) = head.rotation.euler_angles();
+    let [dx, dy, dz] = HUMAN_TORSO;
+    let torso_pose = Isometry3::from_parts(
+        Translation3::from(head.translation.vector - Vector3::z() * (HUMAN_NECK + dz / 2.0)),
+        UnitQuaternion::from_euler_angles(0.0, 0.0, yaw),
+    );
+    let body = |shape: SharedShape, pose: Isometry3<f32>| Body {
+        owner: Owner::Human(h),
+        aabb: shape.compute_aabb(&pose),
+        shape,
+        pose,
+    };
+    [
+        body(SharedShape::ball(HUMAN_HEAD_RADIUS), head_pose),
+        body(
+            SharedShape::cuboid(dx / 2.0, dy / 2.0, dz / 2.0),
+            torso_pose,
+        ),
+    ]
+}
+
 impl<'w> Scene<'w> {
     /// Builds the scene; robots' platforms come from `platforms`.
     pub fn build(world: &'w World, platforms: &PlatformLibrary) -> Result<Scene<'w>, AssessError> {
@@ -224,6 +261,9 @@ impl<'w> Scene<'w> {
                 root_pose,
                 link_poses,
             });
+        }
+        for (h, human) in world.humans.iter().enumerate() {
+            bodies.extend(human_bodies(h, &human.head));
         }
         let aabbs: Vec<Aabb> = bodies.iter().map(|b| b.aabb).collect();
         let bvh = Bvh::from_leaves(BvhBuildStrategy::default(), &aabbs);

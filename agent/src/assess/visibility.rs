@@ -1,13 +1,15 @@
 //! What an agent sees, looks at and points at: field-of-view cones with
-//! occlusion by ray casting, the narrower field of attention, and the first
-//! object hit by a pointing ray (seed 001 section 3.1).
+//! occlusion by ray casting, the narrower field of attention, and what a
+//! narrow pointing cone meets first (seed 001 section 3.1: a small object in
+//! front of a big one gives both, for dialogue to disambiguate).
 //!
 //! An object counts as visible when at least one of its sample points (its
 //! centre, the corners and face centres of its box, pulled in towards the
 //! centre) inside the cone has a clear line of sight, and at least
 //! `visible_fraction` of the samples inside the cone do; the target itself never occludes its
 //! own samples, everything else does (other objects, container walls, other
-//! robots' links, but not the observer's own links).
+//! robots' links, people's heads and torsos, but not the observer's own
+//! links or body).
 
 use super::Thresholds;
 use super::scene::{Body, Owner, Scene};
@@ -27,6 +29,19 @@ pub struct Eye {
     pub foa_half: f32,
     /// The observing robot, whose own links do not occlude.
     pub robot: Option<usize>,
+    /// The observing person, whose own head and torso do not occlude.
+    pub human: Option<usize>,
+}
+
+/// What a pointing gesture can designate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Target {
+    /// The world's object with this index.
+    Object(usize),
+    /// The world's human with this index.
+    Human(usize),
+    /// The world's robot with this index.
+    Robot(usize),
 }
 
 fn angle(a: &Vector3<f32>, b: &Vector3<f32>) -> f32 {
@@ -72,6 +87,7 @@ fn occluder(eye: &Eye, target: usize) -> impl Fn(&Body) -> bool + '_ {
     move |b: &Body| match b.owner {
         Owner::Object(i) => i != target,
         Owner::RobotLink { robot, .. } => Some(robot) != eye.robot,
+        Owner::Human(h) => Some(h) != eye.human,
     }
 }
 
@@ -130,23 +146,62 @@ pub fn looks_at(scene: &Scene, eye: &Eye, visible: &[bool]) -> Vec<usize> {
         .collect()
 }
 
-/// The object first hit by the ray from `origin` along `dir`, if any.
+/// Rays of the pointing cone: its axis, then rings at a third, two thirds
+/// and all of the half angle, 8 rays each.
+const CONE_RINGS: usize = 3;
+const CONE_SPOKES: usize = 8;
+
+/// Unit directions filling a cone of half angle `half` around `axis`.
+pub fn cone_rays(axis: &Vector3<f32>, half: f32) -> Vec<Vector3<f32>> {
+    let axis = axis.normalize();
+    let helper = if axis.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let u = axis.cross(&helper).normalize();
+    let v = axis.cross(&u);
+    let mut out = vec![axis];
+    for ring in 1..=CONE_RINGS {
+        let a = half * ring as f32 / CONE_RINGS as f32;
+        for k in 0..CONE_SPOKES {
+            let phi = k as f32 * std::f32::consts::TAU / CONE_SPOKES as f32;
+            let side = u * phi.cos() + v * phi.sin();
+            out.push((axis * a.cos() + side * a.sin()).normalize());
+        }
+    }
+    out
+}
+
+/// What the pointing cone from `origin` along `dir` (full angle
+/// `pointing_cone_deg`) meets first along each of its rays, up to
+/// `pointing_range`: the pointer's own body (`by`) is transparent. Sorted,
+/// without duplicates; empty when every ray passes between things.
 pub fn points_at(
     scene: &Scene,
     origin: &Point3<f32>,
     dir: &Vector3<f32>,
+    by: Option<usize>,
     t: &Thresholds,
-) -> Option<usize> {
-    let n = dir.norm();
-    if n <= f32::EPSILON {
-        return None;
+) -> Vec<Target> {
+    if dir.norm() <= f32::EPSILON {
+        return Vec::new();
     }
-    let ray = Ray::new(*origin, dir / n);
-    match scene.cast(&ray, t.pointing_range as f32, |_| true) {
-        Some((b, _)) => match scene.bodies[b].owner {
-            Owner::Object(i) => Some(i),
-            Owner::RobotLink { .. } => None,
-        },
-        None => None,
-    }
+    let half = (t.pointing_cone_deg / 2.0).to_radians() as f32;
+    let mut out: Vec<Target> = cone_rays(dir, half)
+        .into_iter()
+        .filter_map(|d| {
+            let ray = Ray::new(*origin, d);
+            let keep = |b: &Body| !matches!(b.owner, Owner::Human(h) if Some(h) == by);
+            let (b, _) = scene.cast(&ray, t.pointing_range as f32, keep)?;
+            Some(match scene.bodies[b].owner {
+                Owner::Object(i) => Target::Object(i),
+                Owner::Human(h) => Target::Human(h),
+                Owner::RobotLink { robot, .. } => Target::Robot(robot),
+            })
+        })
+        .collect();
+    out.sort();
+    out.dedup();
+    out
 }

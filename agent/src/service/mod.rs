@@ -28,7 +28,7 @@ pub use client::{ClientError, KbApiClient};
 pub use lock::{Holder, KbLock, LockError};
 pub use oro::{MYSELF, Names};
 
-use crate::assess::{Thresholds, World, assess};
+use crate::assess::{Perspective, Thresholds, World, assess};
 use crate::kb::{Kb, KbError, ModelId, Profile, Staged};
 use crate::platform::PlatformLibrary;
 use crate::sync::{SyncError, SyncSummary};
@@ -402,10 +402,12 @@ impl Service {
 
     /// Assesses a world snapshot (SPEC section 7) into the agents' models,
     /// as `agent assess` computes it: each model's perceived relations
-    /// become the snapshot's (those that no longer hold are removed, new
-    /// ones added, unchanged ones left alone, so subscriptions see only
-    /// real changes); the robot's own perception is then republished as
-    /// its live graph on the hub.
+    /// become the snapshot's where its agent perceives them (those that no
+    /// longer hold are removed, new ones added, unchanged ones left alone,
+    /// so subscriptions see only real changes); what the agent does not
+    /// perceive stays as it believed it (`assess::perspective`: a false
+    /// belief lasts until the person sees the change). The robot's own
+    /// perception is then republished as its live graph on the hub.
     pub fn assess_world(&self, text: &str) -> Result<WorldReport, ServiceError> {
         let (world, warnings) =
             World::parse(text).map_err(|e| ServiceError::World(e.to_string()))?;
@@ -443,7 +445,10 @@ impl Service {
             let me = kb.me();
             for (agent, new) in &by_model {
                 let model = ModelId::new(agent).map_err(|e| ServiceError::World(e.to_string()))?;
-                let change = perceive(&mut kb, &model, new)?;
+                let Some(view) = assessment.perspective(agent) else {
+                    continue;
+                };
+                let change = perceive(&mut kb, &model, new, view)?;
                 report.models.insert(agent.clone(), change);
                 if model == me {
                     live = Some(ntriples(new));
@@ -519,8 +524,14 @@ const PERCEIVED: [&str; 13] = [
     kbv::IS_FAR,
 ];
 
-/// Makes a model's perceived relations those of `new`.
-fn perceive(kb: &mut Kb, model: &ModelId, new: &HashSet<Triple>) -> Result<ModelChange, KbError> {
+/// Makes a model's perceived relations those of `new` where `view` covers
+/// them.
+fn perceive(
+    kb: &mut Kb,
+    model: &ModelId,
+    new: &HashSet<Triple>,
+    view: &Perspective,
+) -> Result<ModelChange, KbError> {
     let graph = kb.model_graph(model);
     let list: Vec<String> = PERCEIVED.iter().map(|p| format!("<{p}>")).collect();
     let q = format!(
@@ -542,9 +553,20 @@ fn perceive(kb: &mut Kb, model: &ModelId, new: &HashSet<Triple>) -> Result<Model
             }
         }
     }
+    let covered = |t: &Triple| {
+        let object = match &t.object {
+            Term::NamedNode(o) => Some(o.as_str()),
+            _ => None,
+        };
+        let subject = match &t.subject {
+            NamedOrBlankNode::NamedNode(s) => s.as_str(),
+            NamedOrBlankNode::BlankNode(_) => return false,
+        };
+        view.covers(subject, t.predicate.as_str(), object)
+    };
     let mut gone: Vec<String> = held
         .iter()
-        .filter(|t| !new.contains(*t))
+        .filter(|t| !new.contains(*t) && covered(t))
         .map(|t| format!("{} {} {}", t.subject, t.predicate, t.object))
         .collect();
     gone.sort_unstable();
