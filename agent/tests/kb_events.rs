@@ -331,3 +331,88 @@ fn re_adding_a_fact_refreshes_it_and_never_shortens_it() {
         "long term stays long term"
     );
 }
+
+#[test]
+fn a_tick_that_only_expires_short_term_facts_fires_no_event_for_inferences_that_still_hold() {
+    // Retractions must not make a model's inferences flicker: measured as
+    // the events a tick fires when it only expires short-term facts, in a
+    // model the tables reason over incrementally and in one that needs a
+    // full pass (owl:sameAs), with subscriptions on inferred facts.
+    for full_pass in [false, true] {
+        let clock = ManualClock::new(0);
+        let (_dir, mut kb) = kb_with(&clock);
+        let me = kb.me();
+        let mut long: Vec<String> = (0..20).map(|i| format!("<mug{i}> a kb:Mug")).collect();
+        long.push("<mug0> kb:isOn <table>".into());
+        long.push("<tom> kb:pointsAt <mug0>".into());
+        if full_pass {
+            long.push("<mug1> owl:sameAs <mug1b>".into());
+        }
+        let long: Vec<&str> = long.iter().map(String::as_str).collect();
+        kb.add(&me, &long, Profile::LongTerm)
+            .expect("long-term facts");
+        kb.add(
+            &me,
+            &[
+                "<tom> kb:looksAt <mug0>",
+                "<cup9> a kb:Mug",
+                "<mug3> a kb:Cup",
+            ],
+            Profile::ShortTerm,
+        )
+        .expect("short-term facts");
+        let (log, cb) = recorder();
+        kb.subscribe(
+            &me,
+            &["?x a kb:Tableware"],
+            EventKind::Toggles,
+            Trigger::Repeat,
+            cb,
+        )
+        .expect("subscribed");
+        let (focus_log, cb) = recorder();
+        kb.subscribe(
+            &me,
+            &["<tom> kb:focusesOn ?o"],
+            EventKind::Toggles,
+            Trigger::Repeat,
+            cb,
+        )
+        .expect("subscribed");
+        let (on_log, cb) = recorder();
+        kb.subscribe(
+            &me,
+            &["?x kb:isOn ?y", "?x a kb:Tableware"],
+            EventKind::Toggles,
+            Trigger::Repeat,
+            cb,
+        )
+        .expect("subscribed");
+        clock.advance(Duration::from_secs(11));
+        kb.tick().expect("tick");
+        let mode = if full_pass {
+            "full pass"
+        } else {
+            "incremental"
+        };
+        // Only cup9 stopped being tableware (mug3 is still a Mug).
+        assert_eq!(take(&log), vec![ev(false, &["x=cup9"])], "{mode}");
+        assert_eq!(take(&focus_log), vec![ev(false, &["o=mug0"])], "{mode}");
+        assert_eq!(
+            take(&on_log),
+            Vec::new(),
+            "{mode}: mug0 is still on the table"
+        );
+        assert!(
+            kb.exists(&me, &["<mug3> a kb:Tableware"]).expect("ask"),
+            "{mode}"
+        );
+        // A second tick with nothing due fires nothing.
+        clock.advance(Duration::from_secs(11));
+        kb.tick().expect("tick");
+        assert!(
+            take(&log).is_empty() && take(&focus_log).is_empty(),
+            "{mode}"
+        );
+    }
+}
