@@ -66,7 +66,7 @@ pub struct Thresholds {
     /// Share of the sample points inside the field of view that must have a
     /// clear line of sight (at least one). Default 0.2.
     pub visible_fraction: f64,
-    /// Longest pointing ray, metres. Default 10.
+    /// How far the pointing cone reaches, metres. Default 10.
     pub pointing_range: f64,
     /// Full angle of the pointing cone, degrees. Default 10.
     pub pointing_cone_deg: f64,

@@ -1,6 +1,6 @@
-//! The perspective-free relations between objects: isOn, isIn, isNextTo
-//! (seed 001 section 3.2), from bounding boxes, centres of mass and the
-//! distance between shapes.
+//! The relations between objects: isOn, isIn, isNextTo (seed 001 section
+//! 3.2; which models state them is `perspective`), from bounding boxes,
+//! centres of mass and the distance between shapes.
 //!
 //! The one thing to know: these relations are decided together, not one by
 //! one. isOn keeps only the *direct* support (the highest surface under the
