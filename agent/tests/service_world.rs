@@ -46,8 +46,24 @@ fn start(dir: &Path, clock: Arc<dyn fleetkb_agent::kb::Clock>) -> Service {
     Service::start(kb, lock, options).expect("the service starts")
 }
 
+/// Every file of a folder with its bytes.
+fn folder_bytes(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .expect("models folder")
+        .map(|e| {
+            let e = e.expect("entry");
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                std::fs::read(e.path()).expect("readable"),
+            )
+        })
+        .collect();
+    out.sort();
+    out
+}
+
 #[test]
-fn the_same_snapshot_posted_twice_adds_and_removes_nothing() {
+fn the_same_snapshot_posted_twice_adds_removes_and_writes_nothing() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/worlds");
     let mut files: Vec<String> = std::fs::read_dir(&dir)
         .expect("world fixtures")
@@ -64,7 +80,15 @@ fn the_same_snapshot_posted_twice_adds_and_removes_nothing() {
             let s = start(dir.path(), Arc::new(fleetkb_agent::kb::SystemClock));
             let first = s.assess_world(&world).expect("first snapshot");
             assert!(!first.models.is_empty(), "{file}: {first:?}");
+            let models = dir.path().join("models");
+            let before = folder_bytes(&models);
+            std::thread::sleep(Duration::from_millis(5));
             let again = s.assess_world(&world).expect("same snapshot");
+            assert_eq!(
+                folder_bytes(&models),
+                before,
+                "{file}: an unchanged snapshot writes nothing"
+            );
             for (model, change) in &again.models {
                 assert_eq!(
                     (change.added, change.removed),

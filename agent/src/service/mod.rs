@@ -34,7 +34,7 @@ use crate::platform::PlatformLibrary;
 use crate::sync::{SyncError, SyncSummary};
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::{ItemId, ItemKind};
-use fleetkb_core::vocab::kb as kbv;
+use fleetkb_core::vocab::{kb as kbv, rdf};
 use oxigraph::model::{NamedOrBlankNode, Term, Triple};
 use oxigraph::sparql::QueryResults;
 use serde::Serialize;
@@ -525,7 +525,9 @@ const PERCEIVED: [&str; 13] = [
 ];
 
 /// Makes a model's perceived relations those of `new` where `view` covers
-/// them.
+/// them. Types are diffed too but never removed, so an unchanged snapshot
+/// adds, refreshes and writes nothing (counting every type of the snapshot
+/// as added was how an unchanged snapshot reported ~8 facts added).
 fn perceive(
     kb: &mut Kb,
     model: &ModelId,
@@ -533,7 +535,11 @@ fn perceive(
     view: &Perspective,
 ) -> Result<ModelChange, KbError> {
     let graph = kb.model_graph(model);
-    let list: Vec<String> = PERCEIVED.iter().map(|p| format!("<{p}>")).collect();
+    let list: Vec<String> = PERCEIVED
+        .iter()
+        .chain([&rdf::TYPE])
+        .map(|p| format!("<{p}>"))
+        .collect();
     let q = format!(
         "SELECT ?s ?p ?o WHERE {{ GRAPH <{}> {{ ?s ?p ?o }} FILTER(?p IN ({})) }}",
         graph.as_str(),
@@ -562,7 +568,7 @@ fn perceive(
             NamedOrBlankNode::NamedNode(s) => s.as_str(),
             NamedOrBlankNode::BlankNode(_) => return false,
         };
-        view.covers(subject, t.predicate.as_str(), object)
+        t.predicate.as_str() != rdf::TYPE && view.covers(subject, t.predicate.as_str(), object)
     };
     let mut gone: Vec<String> = held
         .iter()
@@ -578,7 +584,6 @@ fn perceive(
         change.removed = kb.remove(model, &refs)?.retracted.len();
     }
     if !fresh.is_empty() {
-        // Types are among `fresh` every time; only new ones count.
         change.added = kb
             .add_triples(model, &fresh, Profile::LongTerm)?
             .asserted
