@@ -7,23 +7,31 @@ For each server it measures, through pykb:
 
 - the time to add 10,000 facts, one `add` call each;
 - find p50/p99 at 10k and at 100k facts (`?x isOn tableN`, `?x rdf:type
-  Tableware`: Tableware comes from inference, Mug/Cup/Plate are Tableware);
+  Mug`);
 - fact added (on one connection) to event delivered (on another), for a
-  subscription (`?y isIn eventBox`, `?y rdf:type Tableware`) that fires
-  through that inference: delivered is when pykb
-  has read and decoded the event off its socket (its reader thread puts it
-  on its internal queue; the script timestamps that put). pykb then hands
-  events to callbacks from a thread that polls that queue at 20 Hz
+  subscription on `?y isIn eventBox`: delivered is when pykb has read and
+  decoded the event off its socket (its reader thread puts it on its
+  internal queue; the script timestamps that put). pykb then hands events
+  to callbacks from a thread that polls that queue at 20 Hz
   (`EVENT_POLLING_RATE`), which adds up to 50 ms for any server; the
   callback time is printed too;
 
-and prints the figures, fleetkb/KnowledgeCore ratios and the issue's
+and prints the figures, KnowledgeCore/fleetkb ratios and the issue's
 targets (find at 100k p50 <= 1 ms, event <= 5 ms).
+
+KnowledgeCore runs as `pip install KnowledgeCore==2.8.10` installs it:
+without its optional reasoner (`reasonable`), which is how the issue
+measured it (`--no-reasoner` makes that so even where `reasonable` is
+installed). With `--reasoner`, KnowledgeCore reasons and both servers are
+asked for `Tableware` instead of `Mug` (Mug, Cup and Plate are Tableware,
+found by inference on both); KnowledgeCore then re-materializes its whole
+model on every `add`, so only `--smoke` sizes finish (the 10k one-call load
+was 3,400 facts after 19 minutes, docs/benchmarks.md).
 
 Run (release build first):
 
     cargo build --release --locked -p fleetkb --bins
-    python3 -m pip install pykb==2.5.0 KnowledgeCore==2.8.10 reasonable
+    python3 -m pip install pykb==2.5.0 KnowledgeCore==2.8.10
     python3 agent/benches/kb_api_vs_knowledgecore.py [--fleetkb target/release/fleetkb]
 
 `--smoke` runs a few hundred facts in seconds (what CI can afford);
@@ -110,7 +118,7 @@ def start_fleetkb(binary, work):
     return proc, port, []
 
 
-def start_knowledgecore(work):
+def start_knowledgecore(work, reasoner):
     launcher = shutil.which("knowledge_core")
     if launcher is None:
         sys.exit("knowledge_core not found: python3 -m pip install KnowledgeCore==2.8.10")
@@ -124,14 +132,15 @@ def start_knowledgecore(work):
     with open(copy, "w") as f:
         f.write(guarded)
     port = free_port()
+    flags = [] if reasoner else ["--no-reasoner"]
     proc = subprocess.Popen(
-        [sys.executable, copy, "--no-ros", "-q", "-p", str(port)],
+        [sys.executable, copy, "--no-ros", *flags, "-q", "-p", str(port)],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=work,
     )
     wait_port(port, proc, "KnowledgeCore")
     # KnowledgeCore starts with no ontology: the same class hierarchy
     # fleetkb's bundled ontology has, so both infer the same Tableware.
-    schema = [f"{c} rdfs:subClassOf Tableware" for c in TABLEWARE]
+    schema = [f"{c} rdfs:subClassOf Tableware" for c in TABLEWARE] if reasoner else []
     return proc, port, schema
 
 
@@ -150,7 +159,7 @@ def stamp_arrivals(client):
     return arrivals
 
 
-def measure(name, port, schema, sizes, finds, rounds, budget):
+def measure(name, port, schema, sizes, finds, rounds, budget, cls):
     """Returns {metric: value} for one server."""
     out = {}
     k = kb.KB(port=port)
@@ -191,7 +200,7 @@ def measure(name, port, schema, sizes, finds, rounds, budget):
             # At most a minute of finds (at least 50) for a slow server.
             if i >= 50 and time.perf_counter() - find_start > 60:
                 break
-            q = [f"?x isOn table{i % tables}", "?x rdf:type Tableware"]
+            q = [f"?x isOn table{i % tables}", f"?x rdf:type {cls}"]
             t = time.perf_counter()
             r = k.find(q, ["?x"])
             samples.append(time.perf_counter() - t)
@@ -204,8 +213,8 @@ def measure(name, port, schema, sizes, finds, rounds, budget):
         # Add -> event, through inference.
         if not subscribed:
             # Only the benchmark's own objects match (not the bulk loads).
-            sub.subscribe(["?y isIn eventBox", "?y rdf:type Tableware"],
-                          lambda e: events.put((time.perf_counter(), e)))
+            pattern = ["?y isIn eventBox"] + ([f"?y rdf:type {cls}"] if cls == "Tableware" else [])
+            sub.subscribe(pattern, lambda e: events.put((time.perf_counter(), e)))
             subscribed = True
         delivered, called = [], []
         for i in range(rounds):
@@ -236,6 +245,8 @@ def main():
     ap.add_argument("--smoke", action="store_true")
     ap.add_argument("--kc-budget", type=float, default=600.0)
     ap.add_argument("--only", choices=["fleetkb", "knowledgecore"])
+    ap.add_argument("--reasoner", action="store_true",
+                    help="KnowledgeCore with its reasoner; finds and events through inference")
     args = ap.parse_args()
     sizes = [400, 800] if args.smoke else [10_000, 100_000]
     finds = 50 if args.smoke else 1000
@@ -245,13 +256,14 @@ def main():
     with tempfile.TemporaryDirectory(prefix="kbapi-bench-") as work:
         for name, starter, budget in [
             ("fleetkb", lambda: start_fleetkb(binary, work), float("inf")),
-            ("KnowledgeCore", lambda: start_knowledgecore(work), args.kc_budget),
+            ("KnowledgeCore", lambda: start_knowledgecore(work, args.reasoner), args.kc_budget),
         ]:
             if args.only and args.only != name.lower():
                 continue
             proc, port, schema = starter()
             try:
-                results[name] = measure(name, port, schema, sizes, finds, rounds, budget)
+                cls = "Tableware" if args.reasoner else "Mug"
+                results[name] = measure(name, port, schema, sizes, finds, rounds, budget, cls)
             finally:
                 proc.terminate()
                 try:

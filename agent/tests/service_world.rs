@@ -139,8 +139,7 @@ fn a_tape_moved_while_tom_is_away_is_a_false_belief_in_toms_model_until_he_sees_
     create(dir.path(), "jido");
     let clock = Arc::new(ManualClock::new(1_000));
     let s = start(dir.path(), clock.clone());
-    let watching =
-        serde_json::json!({"id": "tom", "head": {"xyz": [1.1, 0, 1.7], "rpy": [0, 0.7, 3.14159]}});
+    let watching = serde_json::json!({"id": "tom", "head": {"xyz": [1.1, 0, 1.7], "rpy": [0, 0.7, std::f64::consts::PI]}});
     let turned_away =
         serde_json::json!({"id": "tom", "head": {"xyz": [1.6, 0, 1.7], "rpy": [0, 0.3, 0]}});
     let in_a = |s: &Service, m: &str| holds(s, m, "tape", "isIn", "boxA");
