@@ -110,16 +110,7 @@ fn main() {
         None,
     );
 
-    let lock = KbLock::acquire(
-        dir.path(),
-        &Holder {
-            pid: std::process::id(),
-            role: "serve".into(),
-            listen: None,
-            kb_api: None,
-        },
-    )
-    .expect("lock");
+    let lock = KbLock::acquire(dir.path(), &Holder::serving()).expect("lock");
     let service = Service::start(
         kb,
         lock,

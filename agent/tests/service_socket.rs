@@ -22,12 +22,7 @@ fn make_kb(dir: &Path) {
 }
 
 fn start(dir: &Path) -> Service {
-    let holder = Holder {
-        pid: std::process::id(),
-        role: "serve".into(),
-        listen: None,
-        kb_api: None,
-    };
+    let holder = Holder::serving();
     let lock = KbLock::acquire(dir, &holder).expect("the folder is free");
     let kb = Kb::open(dir, Arc::new(SystemClock)).expect("the KB opens");
     let options = ServiceOptions {

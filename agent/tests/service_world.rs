@@ -28,12 +28,7 @@ fn create(dir: &Path, robot: &str) {
 }
 
 fn start(dir: &Path, clock: Arc<dyn fleetkb_agent::kb::Clock>) -> Service {
-    let holder = Holder {
-        pid: std::process::id(),
-        role: "serve".into(),
-        listen: None,
-        kb_api: None,
-    };
+    let holder = Holder::serving();
     let lock = KbLock::acquire(dir, &holder).expect("the folder is free");
     let kb = Kb::open(dir, clock).expect("the KB opens");
     let options = ServiceOptions {

@@ -35,6 +35,16 @@ pub struct Holder {
 }
 
 impl Holder {
+    /// This process as `agent serve`, before it knows its addresses.
+    pub fn serving() -> Holder {
+        Holder {
+            pid: std::process::id(),
+            role: "serve".into(),
+            listen: None,
+            kb_api: None,
+        }
+    }
+
     /// Whether the holder is a running `agent serve`.
     pub fn is_service(&self) -> bool {
         self.role == "serve"

@@ -230,10 +230,8 @@ impl Service {
         );
         let (events, _) = tokio::sync::broadcast::channel(1024);
         let holder = Holder {
-            pid: std::process::id(),
-            role: "serve".into(),
-            listen: None,
             kb_api: kb_api.map(|a| a.to_string()),
+            ..Holder::serving()
         };
         let platforms = PlatformLibrary::new(&options.robots);
         let shared = Arc::new(Shared {

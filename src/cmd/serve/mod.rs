@@ -73,12 +73,7 @@ pub fn run(args: &ServeArgs) -> ExitCode {
             ),
         );
     }
-    let holder = Holder {
-        pid: std::process::id(),
-        role: "serve".into(),
-        listen: None,
-        kb_api: None,
-    };
+    let holder = Holder::serving();
     let lock = match KbLock::acquire(&args.kb, &holder) {
         Ok(l) => l,
         Err(e) => return super::fail(2, format!("agent serve: {e}")),
