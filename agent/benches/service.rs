@@ -8,9 +8,10 @@
 //! one call each. Prints p50/p90/p99, ratios and the budgets of the issue
 //! (find p50 <= 1 ms, add-to-event <= 5 ms).
 //!
-//! Not measured here: KnowledgeCore driven by pykb in the same run (a
-//! later step of the issue); the issue's figures for it are printed for
-//! orientation only. `SERVICE_BENCH_FACTS=5000 cargo bench -p
+//! KnowledgeCore driven by pykb in the same run is
+//! `agent/benches/kb_api_vs_knowledgecore.py` (docs/benchmarks.md); the
+//! issue's figures for it are printed here for orientation only.
+//! `SERVICE_BENCH_FACTS=5000 cargo bench -p
 //! fleetkb-agent --bench service` runs a quick smoke version.
 
 use fleetkb_agent::kb::{Kb, KbConfig, Profile, SystemClock};
