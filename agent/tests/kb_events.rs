@@ -337,7 +337,9 @@ fn a_tick_that_only_expires_short_term_facts_fires_no_event_for_inferences_that_
     // Retractions must not make a model's inferences flicker: measured as
     // the events a tick fires when it only expires short-term facts, in a
     // model the tables reason over incrementally and in one that needs a
-    // full pass (owl:sameAs), with subscriptions on inferred facts.
+    // full pass (owl:sameAs: core/tests/reason_fast.rs,
+    // `data_that_changes_the_ontology_takes_the_full_pass`), with
+    // subscriptions on inferred facts.
     for full_pass in [false, true] {
         let clock = ManualClock::new(0);
         let (_dir, mut kb) = kb_with(&clock);
