@@ -194,7 +194,10 @@ pub fn perceive(kb: &mut Kb, world: &World, platforms: &PlatformLibrary) -> Resu
         let Ok(model) = ModelId::new(&agent) else {
             continue;
         };
-        crate::service::perceive(kb, &model, &triples)?;
+        let Some(view) = assessment.perspective(&agent) else {
+            continue;
+        };
+        crate::service::perceive(kb, &model, &triples, view)?;
     }
     Ok(())
 }

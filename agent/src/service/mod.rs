@@ -29,13 +29,13 @@ pub use client::{ClientError, KbApiClient};
 pub use lock::{Holder, KbLock, LockError};
 pub use oro::{MYSELF, Names};
 
-use crate::assess::{Thresholds, World, assess};
+use crate::assess::{Perspective, Thresholds, World, assess};
 use crate::kb::{Kb, KbError, ModelId, Profile, Staged};
 use crate::platform::PlatformLibrary;
 use crate::sync::{SyncError, SyncSummary};
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::{ItemId, ItemKind};
-use fleetkb_core::vocab::kb as kbv;
+use fleetkb_core::vocab::{kb as kbv, rdf};
 use oxigraph::model::{NamedOrBlankNode, Term, Triple};
 use oxigraph::sparql::QueryResults;
 use serde::Serialize;
@@ -231,10 +231,8 @@ impl Service {
         );
         let (events, _) = tokio::sync::broadcast::channel(1024);
         let holder = Holder {
-            pid: std::process::id(),
-            role: "serve".into(),
-            listen: None,
             kb_api: kb_api.map(|a| a.to_string()),
+            ..Holder::serving()
         };
         let platforms = PlatformLibrary::new(&options.robots);
         let shared = Arc::new(Shared {
@@ -403,10 +401,12 @@ impl Service {
 
     /// Assesses a world snapshot (SPEC section 7) into the agents' models,
     /// as `agent assess` computes it: each model's perceived relations
-    /// become the snapshot's (those that no longer hold are removed, new
-    /// ones added, unchanged ones left alone, so subscriptions see only
-    /// real changes); the robot's own perception is then republished as
-    /// its live graph on the hub.
+    /// become the snapshot's where its agent perceives them (those that no
+    /// longer hold are removed, new ones added, unchanged ones left alone,
+    /// so subscriptions see only real changes); what the agent does not
+    /// perceive stays as it believed it (`assess::perspective`: a false
+    /// belief lasts until the person sees the change). The robot's own
+    /// perception is then republished as its live graph on the hub.
     pub fn assess_world(&self, text: &str) -> Result<WorldReport, ServiceError> {
         let (world, warnings) =
             World::parse(text).map_err(|e| ServiceError::World(e.to_string()))?;
@@ -431,7 +431,10 @@ impl Service {
             let me = kb.me();
             for (agent, new) in &by_model {
                 let model = ModelId::new(agent).map_err(|e| ServiceError::World(e.to_string()))?;
-                let change = perceive(&mut kb, &model, new)?;
+                let Some(view) = assessment.perspective(agent) else {
+                    continue;
+                };
+                let change = perceive(&mut kb, &model, new, view)?;
                 report.models.insert(agent.clone(), change);
                 if model == me {
                     live = Some(ntriples(new));
@@ -529,14 +532,22 @@ pub(crate) fn by_model(
     by_model
 }
 
-/// Makes a model's perceived relations those of `new`.
+/// Makes a model's perceived relations those of `new` where `view` covers
+/// them. Types are diffed too but never removed, so an unchanged snapshot
+/// adds, refreshes and writes nothing (counting every type of the snapshot
+/// as added was how an unchanged snapshot reported ~8 facts added).
 pub(crate) fn perceive(
     kb: &mut Kb,
     model: &ModelId,
     new: &HashSet<Triple>,
+    view: &Perspective,
 ) -> Result<ModelChange, KbError> {
     let graph = kb.model_graph(model);
-    let list: Vec<String> = PERCEIVED.iter().map(|p| format!("<{p}>")).collect();
+    let list: Vec<String> = PERCEIVED
+        .iter()
+        .chain([&rdf::TYPE])
+        .map(|p| format!("<{p}>"))
+        .collect();
     let q = format!(
         "SELECT ?s ?p ?o WHERE {{ GRAPH <{}> {{ ?s ?p ?o }} FILTER(?p IN ({})) }}",
         graph.as_str(),
@@ -556,9 +567,20 @@ pub(crate) fn perceive(
             }
         }
     }
+    let covered = |t: &Triple| {
+        let object = match &t.object {
+            Term::NamedNode(o) => Some(o.as_str()),
+            _ => None,
+        };
+        let subject = match &t.subject {
+            NamedOrBlankNode::NamedNode(s) => s.as_str(),
+            NamedOrBlankNode::BlankNode(_) => return false,
+        };
+        t.predicate.as_str() != rdf::TYPE && view.covers(subject, t.predicate.as_str(), object)
+    };
     let mut gone: Vec<String> = held
         .iter()
-        .filter(|t| !new.contains(*t))
+        .filter(|t| !new.contains(*t) && covered(t))
         .map(|t| format!("{} {} {}", t.subject, t.predicate, t.object))
         .collect();
     gone.sort_unstable();
@@ -570,7 +592,6 @@ pub(crate) fn perceive(
         change.removed = kb.remove(model, &refs)?.retracted.len();
     }
     if !fresh.is_empty() {
-        // Types are among `fresh` every time; only new ones count.
         change.added = kb
             .add_triples(model, &fresh, Profile::LongTerm)?
             .asserted
