@@ -1,7 +1,8 @@
 //! The robot-side fleetkb agent: the local knowledge base with per-agent
 //! models (`kb`), robot platforms from URDF plus profile (`platform`), and
 //! situation assessment of world snapshots into per-agent symbolic models
-//! (`assess`), and the agent as a service (`service`: the KB-API socket,
+//! (`assess`), dialogue and grounding of what people say (`dialogue`),
+//! and the agent as a service (`service`: the KB-API socket,
 //! background sync, the folder's owner lock).
 //!
 //! Assessment and platforms are pure computation over values the caller
@@ -11,6 +12,7 @@
 //! nothing else writes there.
 
 pub mod assess;
+pub mod dialogue;
 mod fsio;
 pub mod kb;
 pub mod platform;

@@ -1,0 +1,538 @@
+//! Teaching forms: what people teach becomes items staged for the next
+//! sync, validated like any other change and credited to the robot
+//! (`prov:wasAttributedTo`), so every robot of the fleet understands it
+//! after its next sync.
+//!
+//! - composite actions explained step by step (seed 002 IV-C): an unknown
+//!   order, its steps as orders, "It is finished" → an actions item;
+//! - shared plans told step by step with their roles (seed 002 IV-D) →
+//!   a plans item, each step depending on the one before;
+//! - "X is like Y" (seed 000, Algorithm 4: a new trigger on the known
+//!   action; Algorithm 5: a new class equivalent to the known one) and
+//!   "X is a kind of Y" (a subclass) → an ontology item per taught class;
+//! - naming (seed 001, section 5.1): "This is a mug.", the robot's
+//!   recursive "What is a X?" until a known class is reached.
+
+use super::interpret::article;
+use super::lexicon::{self, ActionDef};
+use super::parse::{Clause, Group, Parsed};
+use super::speak;
+use super::{DialogueError, Mode, Pending, Reply, Session};
+use crate::kb::Kb;
+use fleetkb_core::canonical::CanonicalGraph;
+use fleetkb_core::ids::{ItemId, ItemKind, ItemRef};
+use fleetkb_core::items::{
+    Action, ActionStep, Item, Label, Parameter, PlanStep, Role, SharedPlan, Trigger,
+};
+use fleetkb_core::vocab::{owl, rdf, rdfs};
+use oxigraph::model::{Literal, NamedNode, NamedOrBlankNode, Term, Triple};
+
+const ATTRIBUTED: &str = "http://www.w3.org/ns/prov#wasAttributedTo";
+
+/// A name as an item id and IRI segment: lower-case words joined by '-'.
+fn slug(words: &str) -> String {
+    let mut out = String::new();
+    for c in words.chars() {
+        if c.is_ascii_alphanumeric() {
+            out.push(c.to_ascii_lowercase());
+        } else if !out.ends_with('-') && !out.is_empty() {
+            out.push('-');
+        }
+    }
+    out.trim_end_matches('-').to_owned()
+}
+
+/// "cranfield assembly" → "CranfieldAssembly".
+fn camel(words: &str) -> String {
+    words
+        .split(|c: char| !c.is_alphanumeric())
+        .filter(|w| !w.is_empty())
+        .map(speak::capitalized)
+        .collect()
+}
+
+fn nn(iri: String) -> Result<NamedNode, DialogueError> {
+    NamedNode::new(iri).map_err(|e| DialogueError::Query(e.to_string()))
+}
+
+impl Session {
+    fn attribution(&self, subject: &NamedNode) -> Option<Triple> {
+        let Term::NamedNode(robot) = &self.robot_iri else {
+            return None;
+        };
+        Some(Triple::new(
+            subject.clone(),
+            NamedNode::new_unchecked(ATTRIBUTED),
+            robot.clone(),
+        ))
+    }
+
+    fn stage(
+        &mut self,
+        kb: &mut Kb,
+        kind: ItemKind,
+        id: &str,
+        graph: CanonicalGraph,
+        reply: &mut Reply,
+    ) -> Result<(), DialogueError> {
+        let id = ItemId::new(id).map_err(|e| DialogueError::Query(e.to_string()))?;
+        kb.stage_put(kind, &id, graph)?;
+        let r = ItemRef::new(kind, id);
+        if !reply.staged.contains(&r) {
+            reply.staged.push(r);
+        }
+        Ok(())
+    }
+
+    /// Teaches a class (a new one named `noun`, or adds to a taught one):
+    /// its label in the speaker's language, and `extra` triples about it.
+    fn teach_class(
+        &mut self,
+        kb: &mut Kb,
+        noun: &str,
+        extra: &[(&str, Term)],
+        reply: &mut Reply,
+    ) -> Result<Term, DialogueError> {
+        let class = match self.lexicon().class(kb, noun)? {
+            Some(Term::NamedNode(c)) => c,
+            _ => nn(format!("{}classes/{}", self.entity_base, camel(noun)))?,
+        };
+        let id = format!("taught-{}", slug(noun));
+        let item = ItemRef::new(
+            ItemKind::Ontology,
+            ItemId::new(&id).map_err(|e| DialogueError::Query(e.to_string()))?,
+        );
+        let mut triples: Vec<Triple> = kb
+            .item(&item)
+            .map(CanonicalGraph::triples)
+            .unwrap_or_default();
+        let s = NamedOrBlankNode::NamedNode(class.clone());
+        let mut add = |p: &str, o: Term| {
+            let t = Triple::new(s.clone(), NamedNode::new_unchecked(p), o);
+            if !triples.contains(&t) {
+                triples.push(t);
+            }
+        };
+        if !class.as_str().starts_with(fleetkb_core::vocab::kb::NS) {
+            add(
+                rdf::TYPE,
+                Term::NamedNode(NamedNode::new_unchecked(owl::CLASS)),
+            );
+            add(
+                rdfs::LABEL,
+                Literal::new_language_tagged_literal_unchecked(noun, &self.lang).into(),
+            );
+        }
+        for (p, o) in extra {
+            add(p, o.clone());
+        }
+        if let Some(t) = self.attribution(&class)
+            && !triples.contains(&t)
+        {
+            triples.push(t);
+        }
+        let graph = CanonicalGraph::from_triples(triples, &kb.config().graph_base.genid_prefix());
+        self.stage(kb, ItemKind::Ontology, &id, graph, reply)?;
+        Ok(Term::NamedNode(class))
+    }
+
+    /// "X is like Y": a new trigger on a known action (Algorithm 4), or a
+    /// class equivalent to a known one (Algorithm 5).
+    pub(crate) fn like(
+        &mut self,
+        kb: &mut Kb,
+        new: &[String],
+        known: &[String],
+        reply: &mut Reply,
+    ) -> Result<(), DialogueError> {
+        self.mode = Mode::Listening;
+        let lex = self.lexicon();
+        let known_words = known.join(" ");
+        if let Some(c) = lex.class(kb, &known_words)? {
+            let noun = new.join(" ");
+            self.teach_class(kb, &noun, &[(owl::EQUIVALENT_CLASS, c)], reply)?;
+            reply.say("Understood.");
+            return Ok(());
+        }
+        // Algorithm 4: the known side is a request (verb, target).
+        let library = lexicon::actions(kb)?;
+        let (Some(kverb), Some(nverb)) = (known.first(), new.first()) else {
+            reply.say("I don't understand what is like what.");
+            return Ok(());
+        };
+        let ktarget = known[1..].join(" ");
+        let forms = lexicon::lemmas(kverb);
+        let found = library.iter().find(|a| {
+            a.triggers.iter().any(|(v, t)| {
+                forms.contains(v)
+                    && match t {
+                        None => ktarget.is_empty(),
+                        Some(Term::Literal(l)) => l.value().eq_ignore_ascii_case(&ktarget),
+                        Some(t) => speak::local_words(t) == ktarget,
+                    }
+            })
+        });
+        let found = found.or_else(|| {
+            library
+                .iter()
+                .find(|a| forms.iter().any(|f| a.words.contains(f)))
+        });
+        let Some(action) = found.cloned() else {
+            reply.say(format!("I am sorry, I don't know what {known_words} is."));
+            return Ok(());
+        };
+        let ntarget = new[1..].join(" ");
+        let target = if ntarget.is_empty() {
+            None
+        } else {
+            Some(match lex.class(kb, &ntarget)? {
+                Some(c) => c,
+                None => Literal::new_simple_literal(&ntarget).into(),
+            })
+        };
+        let Some((id, mut a)) = self.action_item(kb, &action)? else {
+            reply.say(format!(
+                "I cannot change {}: it is not one of the fleet's action items.",
+                action.label
+            ));
+            return Ok(());
+        };
+        a.triggers.push(Trigger {
+            verb: Literal::new_simple_literal(nverb).into(),
+            target,
+        });
+        self.credit(&mut a.other, &a.iri.clone(), kb);
+        let graph = Item::Action(a).to_graph(&kb.config().graph_base.genid_prefix());
+        self.stage(kb, ItemKind::Actions, &id, graph, reply)?;
+        reply.say("Understood.");
+        Ok(())
+    }
+
+    fn credit(&self, other: &mut CanonicalGraph, subject: &NamedNode, kb: &Kb) {
+        if let Some(t) = self.attribution(subject) {
+            let mut ts = other.triples();
+            if !ts.contains(&t) {
+                ts.push(t);
+            }
+            *other = CanonicalGraph::from_triples(ts, &kb.config().graph_base.genid_prefix());
+        }
+    }
+
+    /// The actions item holding an action, and its typed view.
+    fn action_item(
+        &self,
+        kb: &Kb,
+        action: &ActionDef,
+    ) -> Result<Option<(String, Action)>, DialogueError> {
+        let refs: Vec<ItemRef> = kb
+            .synced()
+            .keys()
+            .chain(kb.staged().keys())
+            .filter(|r| r.kind == ItemKind::Actions)
+            .cloned()
+            .collect();
+        for r in refs {
+            let Some(g) = kb.item(&r) else { continue };
+            if let Ok(a) = Action::from_graph(g)
+                && a.iri == action.iri
+            {
+                return Ok(Some((r.id.to_string(), a)));
+            }
+        }
+        Ok(None)
+    }
+
+    /// "A mug is a kind of tableware."
+    pub(crate) fn kind_of(
+        &mut self,
+        kb: &mut Kb,
+        new: &Group,
+        known: &Group,
+        reply: &mut Reply,
+    ) -> Result<(), DialogueError> {
+        self.mode = Mode::Listening;
+        self.subclass_of(kb, &new.words.join(" "), &known.words.join(" "), reply)
+    }
+
+    /// `noun` is a kind of `parent`; asks "What is a {parent}?" while the
+    /// parent is unknown (seed 001, figure 11).
+    fn subclass_of(
+        &mut self,
+        kb: &mut Kb,
+        noun: &str,
+        parent: &str,
+        reply: &mut Reply,
+    ) -> Result<(), DialogueError> {
+        let (parent_class, known) = match self.lexicon().class(kb, parent)? {
+            Some(c) => (c, true),
+            None => (self.teach_class(kb, parent, &[], reply)?, false),
+        };
+        self.teach_class(
+            kb,
+            noun,
+            &[(rdfs::SUB_CLASS_OF, parent_class.clone())],
+            reply,
+        )?;
+        if known {
+            reply.say("Ok.");
+        } else {
+            reply.say(format!("What is {}?", article(parent)));
+            reply.asks = true;
+            self.pending = Some(Pending::Parent {
+                class: parent_class,
+            });
+        }
+        Ok(())
+    }
+
+    /// "This is a mug." / "This is \"Rosie's mug\"." while pointing.
+    pub(crate) fn naming(
+        &mut self,
+        kb: &mut Kb,
+        p: &Parsed,
+        subject: &Group,
+        what: &Group,
+        reply: &mut Reply,
+    ) -> Result<(), DialogueError> {
+        let Ok(object) = self.one(kb, p, 0, subject, reply)? else {
+            return Ok(());
+        };
+        if let Some(name) = &what.name {
+            return self.name_object(kb, &object, name, reply);
+        }
+        self.type_object(kb, &object, &what.words.join(" "), reply)
+    }
+
+    fn name_object(
+        &mut self,
+        kb: &mut Kb,
+        object: &Term,
+        name: &str,
+        reply: &mut Reply,
+    ) -> Result<(), DialogueError> {
+        let label: Term = Literal::new_simple_literal(name).into();
+        self.state(
+            kb,
+            &[(
+                object.clone(),
+                Term::NamedNode(NamedNode::new_unchecked(rdfs::LABEL)),
+                label,
+            )],
+            true,
+            reply,
+        )?;
+        reply.say(format!("What kind of object is \"{name}\"?"));
+        reply.asks = true;
+        self.pending = Some(Pending::KindOf {
+            object: object.clone(),
+        });
+        Ok(())
+    }
+
+    fn type_object(
+        &mut self,
+        kb: &mut Kb,
+        object: &Term,
+        noun: &str,
+        reply: &mut Reply,
+    ) -> Result<(), DialogueError> {
+        let (class, known) = match self.lexicon().class(kb, noun)? {
+            Some(c) => (c, true),
+            None => (self.teach_class(kb, noun, &[], reply)?, false),
+        };
+        self.state(
+            kb,
+            &[(
+                object.clone(),
+                Term::NamedNode(NamedNode::new_unchecked(rdf::TYPE)),
+                class.clone(),
+            )],
+            true,
+            reply,
+        )?;
+        if known {
+            reply.say("Ok.");
+        } else {
+            reply.say(format!("What is {}?", article(noun)));
+            reply.asks = true;
+            self.pending = Some(Pending::Parent { class });
+        }
+        Ok(())
+    }
+
+    /// The robot starts naming an object: "What is the name of ...?"
+    pub(crate) fn ask_name(
+        &mut self,
+        kb: &mut Kb,
+        object: &Term,
+        reply: &mut Reply,
+    ) -> Result<(), DialogueError> {
+        let what = speak::name(kb, &self.model, &self.lang, object)?;
+        reply.say(format!("What is the name of {what}?"));
+        reply.asks = true;
+        self.mention(object);
+        self.pending = Some(Pending::Name {
+            object: object.clone(),
+        });
+        Ok(())
+    }
+
+    /// The answer to a naming question.
+    pub(crate) fn answer_teaching(
+        &mut self,
+        kb: &mut Kb,
+        pending: Pending,
+        p: Parsed,
+        reply: &mut Reply,
+    ) -> Result<(), DialogueError> {
+        let words = match &p.clause {
+            Clause::Fragment(g) => g.name.clone().unwrap_or_else(|| g.words.join(" ")),
+            Clause::Order { actor: None, words } => words.join(" "),
+            Clause::KindOf { known, .. } => known.words.join(" "),
+            _ => return self.hear(kb, p, reply),
+        };
+        match pending {
+            Pending::Name { object } => self.name_object(kb, &object, &words, reply),
+            Pending::KindOf { object } => self.type_object(kb, &object, &words, reply),
+            Pending::Parent { class } => {
+                let noun = speak::label(kb, &self.model, &self.lang, &class)?;
+                self.subclass_of(kb, &noun, &words, reply)
+            }
+            Pending::Discriminate { .. } => Ok(()),
+        }
+    }
+
+    /// "It is finished": the action or plan being taught is stored.
+    pub(crate) fn finished(&mut self, kb: &mut Kb, reply: &mut Reply) -> Result<(), DialogueError> {
+        match std::mem::take(&mut self.mode) {
+            Mode::Action { verb, order, steps } => {
+                if steps.is_empty() {
+                    reply.say(format!("You did not tell me how to {verb}."));
+                    return Ok(());
+                }
+                let id = slug(&verb);
+                let iri = nn(format!("{}actions/{id}", self.entity_base))?;
+                let mut params: Vec<Parameter> = Vec::new();
+                for (_, roles) in &steps {
+                    for r in roles {
+                        let name = match r.role.as_str().rsplit('#').next() {
+                            Some("actsOnObject") => "object".to_owned(),
+                            Some("receivedBy") => "recipient".to_owned(),
+                            Some(other) => other.to_owned(),
+                            None => continue,
+                        };
+                        if !params.iter().any(|p| p.thematic_role == r.role) {
+                            params.push(Parameter {
+                                name,
+                                thematic_role: r.role.clone(),
+                                expects_type: None,
+                            });
+                        }
+                    }
+                }
+                let mut action = Action {
+                    iri: iri.clone(),
+                    labels: vec![Label::tagged(&verb, &self.lang)],
+                    synonyms: Vec::new(),
+                    parameters: params,
+                    steps: steps
+                        .iter()
+                        .enumerate()
+                        .map(|(i, (a, _))| ActionStep {
+                            order: i as i64 + 1,
+                            invokes: a.clone(),
+                        })
+                        .collect(),
+                    preconditions: Vec::new(),
+                    effects: Vec::new(),
+                    triggers: Vec::new(),
+                    composite: true,
+                    other: CanonicalGraph::default(),
+                };
+                self.credit(&mut action.other, &iri, kb);
+                let graph = Item::Action(action).to_graph(&kb.config().graph_base.genid_prefix());
+                self.stage(kb, ItemKind::Actions, &id, graph, reply)?;
+                // The order that started it is now understood: its desire
+                // is stated (the steps just did it).
+                let mut inner = Reply::default();
+                self.hear(kb, order, &mut inner)?;
+                reply.stated.extend(inner.stated);
+                reply.orders.extend(inner.orders);
+                reply.say(format!(
+                    "Ok, I know what \"{verb}\" means. What should I do now?"
+                ));
+                Ok(())
+            }
+            Mode::Plan { name, steps } => {
+                if steps.is_empty() {
+                    reply.say("You did not tell me any step.");
+                    return Ok(());
+                }
+                let n = kb.staged().len() + kb.synced().len();
+                let name = if name.is_empty() {
+                    format!("shared plan {n}")
+                } else {
+                    name
+                };
+                let id = slug(&name);
+                let iri = nn(format!("{}plans/{id}", self.entity_base))?;
+                let mut roles: Vec<Role> = Vec::new();
+                for (who, _, _) in &steps {
+                    if !roles.iter().any(|r| r.name == *who) {
+                        roles.push(Role::new(&iri, who));
+                    }
+                }
+                let plan_steps = steps
+                    .iter()
+                    .enumerate()
+                    .map(|(i, (who, a, args))| {
+                        let order = i as i64 + 1;
+                        PlanStep {
+                            iri: PlanStep::iri_for(&iri, order),
+                            order,
+                            invokes: a.clone(),
+                            performed_by: Role::new(&iri, who).iri,
+                            arguments: args.clone(),
+                            depends_on: if i == 0 {
+                                Vec::new()
+                            } else {
+                                vec![PlanStep::iri_for(&iri, order - 1)]
+                            },
+                        }
+                    })
+                    .collect();
+                let mut plan = SharedPlan {
+                    iri: iri.clone(),
+                    labels: vec![Label::tagged(&name, &self.lang)],
+                    roles,
+                    steps: plan_steps,
+                    other: CanonicalGraph::default(),
+                };
+                self.credit(&mut plan.other, &iri, kb);
+                let graph = Item::Plan(plan).to_graph(&kb.config().graph_base.genid_prefix());
+                self.stage(kb, ItemKind::Plans, &id, graph, reply)?;
+                reply.say(format!("Ok, I know how to {name}."));
+                Ok(())
+            }
+            _ => {
+                reply.say("Ok.");
+                Ok(())
+            }
+        }
+    }
+
+    /// An order that names a shared plan ("Uncover the toy."): a desire
+    /// for the plan, its roles to be bound by the executor.
+    pub(crate) fn plan_order(
+        &mut self,
+        kb: &mut Kb,
+        plan: &ActionDef,
+        reply: &mut Reply,
+    ) -> Result<(), DialogueError> {
+        let robot = self.robot_iri.clone();
+        let order = self.desire(kb, plan, robot, Vec::new(), reply)?;
+        reply.orders.push(order);
+        reply.say("I will.");
+        Ok(())
+    }
+}
