@@ -37,6 +37,8 @@ fn full(stmt: &str) -> String {
                 format!("<{KB_NS}{l}>")
             } else if let Some(l) = t.strip_prefix("rdfs:") {
                 format!("<http://www.w3.org/2000/01/rdf-schema#{l}>")
+            } else if let Some(l) = t.strip_prefix("owl:") {
+                format!("<http://www.w3.org/2002/07/owl#{l}>")
             } else if let Some(l) = t.strip_prefix("prov:") {
                 format!("<http://www.w3.org/ns/prov#{l}>")
             } else if t == "a" {
