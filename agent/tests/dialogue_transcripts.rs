@@ -118,6 +118,20 @@ fn play(path: &Path) {
                 .unwrap_or_else(|e| panic!("{at}: {e}"));
             reply = Some(r);
             next_line = 0;
+        } else if let Some(rest) = line.strip_prefix("ask-name ") {
+            check_done(&reply, next_line, &at);
+            let (speaker, object) = rest.split_once(": ").expect("ask-name SPEAKER: <OBJECT>");
+            let object = full(object);
+            let iri = object.trim_start_matches('<').trim_end_matches('>');
+            let term = oxigraph::model::Term::NamedNode(
+                oxigraph::model::NamedNode::new(iri).expect("iri"),
+            );
+            reply = Some(
+                dialogue
+                    .ask_name(&mut kb, speaker, &term, "en")
+                    .unwrap_or_else(|e| panic!("{at}: {e}")),
+            );
+            next_line = 0;
         } else if let Some(expected) = line.strip_prefix("< ") {
             let r = reply
                 .as_ref()

@@ -31,6 +31,9 @@ impl Session {
         if let Some(pending) = self.pending.take() {
             return self.answer_pending(kb, pending, p, reply);
         }
+        if matches!(self.mode, Mode::Spy { .. }) && self.spy_hint(kb, &p, reply)? {
+            return Ok(());
+        }
         match p.clause.clone() {
             Clause::Statement {
                 subject,
@@ -76,6 +79,11 @@ impl Session {
                 Ok(())
             }
             Clause::Finished => self.finished(kb, reply),
+            Clause::SpyGame => {
+                self.mode = Mode::Spy { hints: Vec::new() };
+                reply.say("Ok, think of an object and give me a hint.");
+                Ok(())
+            }
             Clause::Reply(_) => {
                 reply.say("Ok.");
                 Ok(())
@@ -942,7 +950,7 @@ fn preferred(vs: &[Term]) -> Option<&Term> {
         .or_else(|| vs.first())
 }
 
-fn or_list(options: &[String]) -> String {
+pub(crate) fn or_list(options: &[String]) -> String {
     match options {
         [] => String::new(),
         [a] => a.clone(),

@@ -10,6 +10,7 @@
 //! - `interpret`: each form → statements in models, desires, answers;
 //! - `teach`: teaching forms → validated items staged for sync, credited
 //!   to the robot with `prov:wasAttributedTo`;
+//! - `game`: the Spy game (seed 001, section 5.2);
 //! - `speak`: terms → words in the speaker's language.
 //!
 //! The one thing to know: a [`Dialogue`] keeps, per speaker, only the
@@ -18,6 +19,7 @@
 //! executed here: they become a desire in the KB and a typed
 //! [`GroundedOrder`] the executor (section 11) consumes.
 
+mod game;
 mod interpret;
 pub mod lexicon;
 pub mod parse;
@@ -175,6 +177,8 @@ pub(crate) enum Mode {
         order: parse::Parsed,
         steps: Vec<(NamedNode, Vec<RoleBinding>)>,
     },
+    /// The Spy game: the hints so far, as patterns on `?x`.
+    Spy { hints: Vec<String> },
     /// "Learn a shared plan": steps with their performers until finished.
     Plan {
         name: String,

@@ -144,6 +144,8 @@ pub enum Clause {
     PlanIntro { name: Vec<String> },
     /// "It is finished", "That is all".
     Finished,
+    /// "Let's play I spy" (seed 001, section 5.2).
+    SpyGame,
     /// "Yes" / "No".
     Reply(bool),
     /// A bare nominal group: the answer to a question ("The green one",
@@ -329,6 +331,7 @@ fn parse_clause(t: &[String]) -> Clause {
         ["it" | "that" | "this", "is", "finished" | "all" | "done"]
         | ["finished" | "done" | "that's" | "stop"]
         | ["i", "am", "done" | "finished"] => return Clause::Finished,
+        ["let", "us", "play", .., "spy"] | ["play", .., "spy"] => return Clause::SpyGame,
         ["yes" | "yeah" | "right" | "correct", ..] => return Clause::Reply(true),
         ["no" | "nope", ..] => return Clause::Reply(false),
         ["i", "will", "teach", "you", ..] | ["let", "me", "teach", "you", ..] => {

@@ -367,7 +367,37 @@ impl Session {
         object: &Term,
         reply: &mut Reply,
     ) -> Result<(), DialogueError> {
-        let what = speak::name(kb, &self.model, &self.lang, object)?;
+        // "the white physical object on the table": colour, class, support.
+        let mut what = speak::name(kb, &self.model, &self.lang, object)?;
+        let colour = kb.find(
+            &self.model,
+            &["?c"],
+            &[&format!("{object} kb:hasColor ?c")],
+            &[],
+        )?;
+        if let Some(c) = colour
+            .into_iter()
+            .filter_map(|b| b.get("c").cloned())
+            .next()
+            && let Some(rest) = what.strip_prefix("the ")
+        {
+            what = format!(
+                "the {} {rest}",
+                speak::label(kb, &self.model, &self.lang, &c)?
+            );
+        }
+        let on = kb.find(
+            &self.model,
+            &["?s"],
+            &[&format!("{object} kb:isOn ?s")],
+            &[],
+        )?;
+        if let Some(s) = on.into_iter().filter_map(|b| b.get("s").cloned()).next() {
+            what = format!(
+                "{what} on {}",
+                speak::name(kb, &self.model, &self.lang, &s)?
+            );
+        }
         reply.say(format!("What is the name of {what}?"));
         reply.asks = true;
         self.mention(object);
