@@ -79,6 +79,7 @@ impl Session {
                 Ok(())
             }
             Clause::Finished => self.finished(kb, reply),
+            Clause::SwapRoles => self.swap_roles(reply),
             Clause::SpyGame => {
                 self.mode = Mode::Spy { hints: Vec::new() };
                 reply.say("Ok, think of an object and give me a hint.");

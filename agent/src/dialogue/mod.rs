@@ -161,6 +161,11 @@ pub(crate) enum Pending {
     KindOf { object: Term },
     /// "What is the name of ...?": the answer is its label.
     Name { object: Term },
+    /// "Which role do I take: robert or larry?" for a plan just ordered.
+    PlanRole {
+        order: GroundedOrder,
+        roles: Vec<(String, NamedNode)>,
+    },
 }
 
 /// What is being taught (seed 002 IV-C and IV-D, seed 000).
@@ -207,6 +212,8 @@ pub(crate) struct Session {
     pub(crate) context_class: Option<Term>,
     /// ... and the order slots the answers fixed.
     pub(crate) overrides: Vec<(usize, parse::Group)>,
+    /// The shared plan last ordered, its roles, and the robot's role.
+    pub(crate) plan: Option<(GroundedOrder, Vec<(String, NamedNode)>, usize)>,
 }
 
 impl Session {
@@ -358,5 +365,6 @@ fn new_session(kb: &mut Kb, speaker: &str, model: ModelId) -> Result<Session, Di
         mode: Mode::Listening,
         context_class: None,
         overrides: Vec::new(),
+        plan: None,
     })
 }

@@ -146,6 +146,8 @@ pub enum Clause {
     Finished,
     /// "Let's play I spy" (seed 001, section 5.2).
     SpyGame,
+    /// "Let's swap roles" (seed 002: role reversal).
+    SwapRoles,
     /// "Yes" / "No".
     Reply(bool),
     /// A bare nominal group: the answer to a question ("The green one",
@@ -332,6 +334,14 @@ fn parse_clause(t: &[String]) -> Clause {
         | ["finished" | "done" | "that's" | "stop"]
         | ["i", "am", "done" | "finished"] => return Clause::Finished,
         ["let", "us", "play", .., "spy"] | ["play", .., "spy"] => return Clause::SpyGame,
+        [
+            "let",
+            "us",
+            "swap" | "switch" | "exchange" | "reverse",
+            "roles",
+        ]
+        | ["swap" | "switch" | "exchange" | "reverse", "roles"]
+        | ["swap" | "switch" | "exchange" | "reverse", "the", "roles"] => return Clause::SwapRoles,
         ["yes" | "yeah" | "right" | "correct", ..] => return Clause::Reply(true),
         ["no" | "nope", ..] => return Clause::Reply(false),
         ["i", "will", "teach", "you", ..] | ["let", "me", "teach", "you", ..] => {

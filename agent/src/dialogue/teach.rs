@@ -17,7 +17,7 @@ use super::interpret::article;
 use super::lexicon::{self, ActionDef};
 use super::parse::{Clause, Group, Parsed};
 use super::speak;
-use super::{DialogueError, Mode, Pending, Reply, Session};
+use super::{DialogueError, GroundedOrder, Mode, Pending, Reply, RoleBinding, Session};
 use crate::kb::Kb;
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::{ItemId, ItemKind, ItemRef};
@@ -428,6 +428,26 @@ impl Session {
                 let noun = speak::label(kb, &self.model, &self.lang, &class)?;
                 self.subclass_of(kb, &noun, &words, reply)
             }
+            Pending::PlanRole { order, roles } => {
+                let said = words.to_lowercase();
+                let mine = match said.as_str() {
+                    "you" | "you start" => Some(0),
+                    _ => roles.iter().position(|(n, _)| *n == said),
+                };
+                match mine {
+                    Some(i) => self.bind_roles(order, roles, i, reply),
+                    None => {
+                        let names: Vec<String> = roles.iter().map(|(n, _)| n.clone()).collect();
+                        reply.say(format!(
+                            "Please choose {}.",
+                            super::interpret::or_list(&names)
+                        ));
+                        reply.asks = true;
+                        self.pending = Some(Pending::PlanRole { order, roles });
+                    }
+                }
+                Ok(())
+            }
             Pending::Discriminate { .. } => Ok(()),
         }
     }
@@ -561,8 +581,81 @@ impl Session {
     ) -> Result<(), DialogueError> {
         let robot = self.robot_iri.clone();
         let order = self.desire(kb, plan, robot, Vec::new(), reply)?;
-        reply.orders.push(order);
-        reply.say("I will.");
+        let rows = kb.query(&format!(
+            "SELECT DISTINCT ?r ?n WHERE {{ <{}> kb:hasRole ?r . ?r kb:name ?n }} ORDER BY ?n",
+            plan.iri.as_str()
+        ))?;
+        let mut roles: Vec<(String, NamedNode)> = Vec::new();
+        if let oxigraph::sparql::QueryResults::Solutions(sols) = rows {
+            for s in sols {
+                let s = s.map_err(|e| DialogueError::Query(e.to_string()))?;
+                if let (Some(Term::NamedNode(r)), Some(Term::Literal(n))) = (s.get("r"), s.get("n"))
+                {
+                    roles.push((n.value().to_owned(), r.clone()));
+                }
+            }
+        }
+        reply.orders.push(order.clone());
+        if roles.len() < 2 {
+            reply.say("I will.");
+            return Ok(());
+        }
+        let names: Vec<String> = roles.iter().map(|(n, _)| n.clone()).collect();
+        reply.say(format!(
+            "I will. Which role do I take: {}?",
+            super::interpret::or_list(&names)
+        ));
+        reply.asks = true;
+        self.pending = Some(Pending::PlanRole { order, roles });
+        Ok(())
+    }
+
+    /// Binds the plan's roles: the robot takes `mine`, the speaker the
+    /// other (two roles; with more, the robot takes one and the speaker
+    /// the rest).
+    fn bind_roles(
+        &mut self,
+        mut order: GroundedOrder,
+        roles: Vec<(String, NamedNode)>,
+        mine: usize,
+        reply: &mut Reply,
+    ) {
+        order.roles = roles
+            .iter()
+            .enumerate()
+            .map(|(i, (_, r))| RoleBinding {
+                role: r.clone(),
+                holder: if i == mine {
+                    self.robot_iri.clone()
+                } else {
+                    self.speaker_iri.clone()
+                },
+            })
+            .collect();
+        let others: Vec<String> = roles
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != mine)
+            .map(|(_, (n, _))| n.clone())
+            .collect();
+        reply.say(format!(
+            "Ok, I am {} and you are {}.",
+            roles[mine].0,
+            speak::list(&others)
+        ));
+        reply.orders.push(order.clone());
+        self.plan = Some((order, roles, mine));
+    }
+
+    /// Role reversal (seed 002): the robot takes the next role.
+    pub(crate) fn swap_roles(&mut self, reply: &mut Reply) -> Result<(), DialogueError> {
+        match self.plan.take() {
+            Some((order, roles, mine)) => {
+                let next = (mine + 1) % roles.len();
+                self.bind_roles(order, roles, next, reply);
+            }
+            None => reply.say("We are not doing a shared plan."),
+        }
         Ok(())
     }
 }
