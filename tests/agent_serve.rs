@@ -281,8 +281,40 @@ fn a_serving_agent_owns_its_folder_syncs_by_itself_and_cli_commands_go_through_i
     .expect("POST /world");
     assert_eq!(bad.status, 400, "a bad snapshot is refused: {}", bad.body);
     let say = request(&served.http, "POST", "/say", None, &[], b"{}").expect("POST /say");
-    assert_eq!(say.status, 501, "{}", say.body);
-    assert!(say.body.contains("issue 13"), "{}", say.body);
+    assert_eq!(
+        say.status, 400,
+        "a say without a speaker is refused: {}",
+        say.body
+    );
+    assert!(say.body.contains("speaker"), "{}", say.body);
+    let say = request(
+        &served.http,
+        "POST",
+        "/say",
+        None,
+        &[],
+        br#"{"speaker": "tom", "text": "A gizmo is a kind of tableware."}"#,
+    )
+    .expect("POST /say");
+    assert_eq!(say.status, 200, "{}", say.body);
+    let said: serde_json::Value = serde_json::from_str(&say.body).expect("JSON");
+    assert_eq!(said["answer"], "Ok.", "{said}");
+    assert_eq!(said["staged"][0], "ontology/taught-gizmo", "{said}");
+    let say = request(
+        &served.http,
+        "POST",
+        "/say",
+        None,
+        &[],
+        br#"{"speaker": "tom", "text": "What is a gizmo?"}"#,
+    )
+    .expect("POST /say");
+    assert_eq!(say.status, 200, "{}", say.body);
+    assert!(
+        say.body.contains("A gizmo is a kind of tableware."),
+        "{}",
+        say.body
+    );
 
     sigterm(&served.child);
     let code = served.child.wait().expect("the service stops");

@@ -136,6 +136,9 @@ pub enum AgentCommand {
     /// Run the robot's agent as a service: KB-API socket, local HTTP, sync.
     #[command(after_help = super::serve::HELP)]
     Serve(super::serve::ServeArgs),
+    /// Talk to the robot: one utterance a line on stdin, one answer a line.
+    #[command(after_help = super::chat::HELP)]
+    Chat(super::chat::ChatArgs),
 }
 
 #[derive(Debug, Args)]
@@ -222,6 +225,7 @@ pub fn run(command: AgentCommand) -> ExitCode {
         AgentCommand::Status(args) => status(&args),
         AgentCommand::Query(args) => query(&args),
         AgentCommand::Serve(args) => super::serve::run(&args),
+        AgentCommand::Chat(args) => super::chat::run(&args),
     }
 }
 
@@ -733,4 +737,20 @@ pub(crate) fn built_in_platforms() -> anyhow::Result<tempfile::TempDir> {
         .context("cannot make a temporary folder for the built-in platforms")?;
     crate::demo::write_platforms(&dir.path().join("robots"))?;
     Ok(dir)
+}
+
+/// The platforms folder: `explicit`, else `./robots` when it exists, else
+/// the built-in platforms in a temporary folder (held by the first value).
+pub(crate) fn platforms_dir(
+    explicit: Option<&std::path::Path>,
+) -> anyhow::Result<(Option<tempfile::TempDir>, PathBuf)> {
+    match explicit {
+        Some(dir) => Ok((None, dir.to_path_buf())),
+        None if std::path::Path::new("robots").is_dir() => Ok((None, PathBuf::from("robots"))),
+        None => {
+            let dir = built_in_platforms()?;
+            let path = dir.path().join("robots");
+            Ok((Some(dir), path))
+        }
+    }
 }

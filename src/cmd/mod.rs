@@ -2,6 +2,7 @@
 //! a `run` that maps outcomes to exit codes.
 
 pub mod agent;
+pub mod chat;
 pub mod check;
 pub mod demo;
 pub mod hub;

@@ -347,6 +347,9 @@ fn agent_iri(kb: &mut Kb, model: &ModelId, id: &str) -> Result<Term, DialogueErr
 }
 
 fn new_session(kb: &mut Kb, speaker: &str, model: ModelId) -> Result<Session, DialogueError> {
+    // A speaker the robot has not perceived yet gets an empty model, so
+    // words are read over the ontology all the same.
+    kb.add_triples(&model, &[], crate::kb::Profile::LongTerm)?;
     let me = kb.me();
     let robot = me.to_string();
     let speaker_iri = agent_iri(kb, &model, speaker)?;

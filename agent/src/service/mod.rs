@@ -192,6 +192,8 @@ pub struct Service {
     threads: Vec<JoinHandle<()>>,
     kb_api: Option<SocketAddr>,
     platforms: PlatformLibrary,
+    /// The conversations `POST /say` continues.
+    dialogue: Mutex<crate::dialogue::Dialogue>,
 }
 
 impl std::fmt::Debug for Service {
@@ -277,6 +279,7 @@ impl Service {
             threads,
             kb_api,
             platforms,
+            dialogue: Mutex::new(crate::dialogue::Dialogue::new()),
         })
     }
 
@@ -407,49 +410,13 @@ impl Service {
     /// real changes); the robot's own perception is then republished as
     /// its live graph on the hub.
     pub fn assess_world(&self, text: &str) -> Result<WorldReport, ServiceError> {
-        let (world, warnings) =
-            World::parse(text).map_err(|e| ServiceError::World(e.to_string()))?;
-        let assessment = assess(&world, &self.platforms, &Thresholds::default())
-            .map_err(|e| ServiceError::World(e.to_string()))?;
-        let quads = assessment
-            .quads()
-            .map_err(|e| ServiceError::World(e.to_string()))?;
-        let prefix = world.model_iri("");
-        let mut by_model: BTreeMap<String, HashSet<Triple>> = BTreeMap::new();
-        for q in quads {
-            let oxigraph::model::GraphName::NamedNode(g) = &q.graph_name else {
-                continue;
-            };
-            let Some(agent) = g.as_str().strip_prefix(&prefix) else {
-                continue;
-            };
-            by_model
-                .entry(agent.to_owned())
-                .or_default()
-                .insert(Triple::new(q.subject, q.predicate, q.object));
-        }
+        let (world, mut report, by_model) = world_models(text, &self.platforms)?;
         if let Ok(mut names) = self.shared.names.write()
             && !names.world_bases.contains(&world.base)
         {
             names.world_bases.push(world.base.clone());
         }
-        let mut report = WorldReport {
-            warnings: warnings.iter().map(ToString::to_string).collect(),
-            ..WorldReport::default()
-        };
-        let mut live = None;
-        {
-            let mut kb = self.kb()?;
-            let me = kb.me();
-            for (agent, new) in &by_model {
-                let model = ModelId::new(agent).map_err(|e| ServiceError::World(e.to_string()))?;
-                let change = perceive(&mut kb, &model, new)?;
-                report.models.insert(agent.clone(), change);
-                if model == me {
-                    live = Some(ntriples(new));
-                }
-            }
-        }
+        let live = perceive_models(&mut *self.kb()?, &by_model, &mut report)?;
         if let Some(text) = live {
             self.shared.sync.publish_live(text);
         }
@@ -457,6 +424,28 @@ impl Service {
             report: report.clone(),
         });
         Ok(report)
+    }
+
+    /// Hears one utterance of `speaker` (SPEC section 10, `POST /say`):
+    /// the robot's answer and what it did, as JSON.
+    pub fn say(
+        &self,
+        speaker: &str,
+        text: &str,
+        lang: &str,
+    ) -> Result<serde_json::Value, ServiceError> {
+        let mut kb = self.kb()?;
+        let mut dialogue = self.dialogue.lock().map_err(|_| ServiceError::Stopping)?;
+        let reply = dialogue
+            .say(&mut kb, speaker, text, lang)
+            .map_err(|e| match e {
+                crate::dialogue::DialogueError::Kb(k) => ServiceError::Kb(k),
+                other => ServiceError::Bad(other.to_string()),
+            })?;
+        if !reply.staged.is_empty() {
+            self.shared.sync.changed();
+        }
+        Ok(reply.to_json())
     }
 
     /// Stops the threads, makes the model journals durable and releases
@@ -520,6 +509,73 @@ const PERCEIVED: [&str; 13] = [
 ];
 
 /// Makes a model's perceived relations those of `new`.
+/// A world snapshot assessed into each agent's perceived facts, before
+/// any knowledge base is touched.
+type ByModel = BTreeMap<String, HashSet<Triple>>;
+
+fn world_models(
+    text: &str,
+    platforms: &PlatformLibrary,
+) -> Result<(World, WorldReport, ByModel), ServiceError> {
+    let (world, warnings) = World::parse(text).map_err(|e| ServiceError::World(e.to_string()))?;
+    let assessment = assess(&world, platforms, &Thresholds::default())
+        .map_err(|e| ServiceError::World(e.to_string()))?;
+    let quads = assessment
+        .quads()
+        .map_err(|e| ServiceError::World(e.to_string()))?;
+    let prefix = world.model_iri("");
+    let mut by_model: ByModel = BTreeMap::new();
+    for q in quads {
+        let oxigraph::model::GraphName::NamedNode(g) = &q.graph_name else {
+            continue;
+        };
+        let Some(agent) = g.as_str().strip_prefix(&prefix) else {
+            continue;
+        };
+        by_model
+            .entry(agent.to_owned())
+            .or_default()
+            .insert(Triple::new(q.subject, q.predicate, q.object));
+    }
+    let report = WorldReport {
+        warnings: warnings.iter().map(ToString::to_string).collect(),
+        ..WorldReport::default()
+    };
+    Ok((world, report, by_model))
+}
+
+/// Each model's perceived facts become the snapshot's; the robot's own
+/// perception is returned as N-Triples (its live graph).
+fn perceive_models(
+    kb: &mut Kb,
+    by_model: &ByModel,
+    report: &mut WorldReport,
+) -> Result<Option<String>, ServiceError> {
+    let me = kb.me();
+    let mut live = None;
+    for (agent, new) in by_model {
+        let model = ModelId::new(agent).map_err(|e| ServiceError::World(e.to_string()))?;
+        let change = perceive(kb, &model, new)?;
+        report.models.insert(agent.clone(), change);
+        if model == me {
+            live = Some(ntriples(new));
+        }
+    }
+    Ok(live)
+}
+
+/// Assesses a world snapshot into a knowledge base opened directly (what
+/// `agent chat --world` does without a running service).
+pub fn assess_into(
+    kb: &mut Kb,
+    text: &str,
+    platforms: &PlatformLibrary,
+) -> Result<WorldReport, ServiceError> {
+    let (_, mut report, by_model) = world_models(text, platforms)?;
+    perceive_models(kb, &by_model, &mut report)?;
+    Ok(report)
+}
+
 fn perceive(kb: &mut Kb, model: &ModelId, new: &HashSet<Triple>) -> Result<ModelChange, KbError> {
     let graph = kb.model_graph(model);
     let list: Vec<String> = PERCEIVED.iter().map(|p| format!("<{p}>")).collect();

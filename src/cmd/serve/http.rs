@@ -1,7 +1,7 @@
 //! The service's local HTTP API (SPEC section 9), on `--listen`: status,
 //! world snapshots in, SPARQL, the event stream, sync, item staging for
-//! CLI commands; `POST /say` and `POST /do` answer 501 until issues 13
-//! and 14 build them.
+//! CLI commands, `POST /say` (dialogue); `POST /do` answers 501 until
+//! issue 14 builds it.
 //!
 //! The one thing to know: this is glue. Every handler calls one method of
 //! `fleetkb_agent::service::Service` on a blocking thread (the KB is
@@ -262,12 +262,24 @@ async fn events(State(s): State<Arc<Service>>) -> impl IntoResponse {
     Sse::new(stream).keep_alive(KeepAlive::default())
 }
 
-async fn say() -> ApiError {
-    ApiError::new(
-        StatusCode::NOT_IMPLEMENTED,
-        "not_implemented",
-        "POST /say (dialogue, SPEC section 10) is not built yet: it is issue 13",
-    )
+/// `POST /say`: `{"speaker", "text", "lang"?}` (SPEC section 10) → the
+/// robot's answer and what it did: `{answer, lines[], asks, stated[],
+/// orders[], staged[]}`.
+async fn say(State(s): State<Arc<Service>>, body: Bytes) -> Result<axum::Json<Value>, ApiError> {
+    let bad = |m: String| ApiError::new(StatusCode::BAD_REQUEST, "bad_request", m);
+    let v: Value = serde_json::from_slice(&body).map_err(|e| {
+        bad(format!(
+            "the body is not JSON {{\"speaker\", \"text\"}}: {e}"
+        ))
+    })?;
+    let field = |k: &str| v.get(k).and_then(Value::as_str).map(str::to_owned);
+    let speaker =
+        field("speaker").ok_or_else(|| bad("the body has no \"speaker\" string".into()))?;
+    let text = field("text").ok_or_else(|| bad("the body has no \"text\" string".into()))?;
+    let lang = field("lang").unwrap_or_else(|| "en".to_owned());
+    Ok(axum::Json(
+        blocking(move || s.say(&speaker, &text, &lang)).await?,
+    ))
 }
 
 async fn act() -> ApiError {
