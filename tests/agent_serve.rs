@@ -280,40 +280,26 @@ fn a_serving_agent_owns_its_folder_syncs_by_itself_and_cli_commands_go_through_i
     )
     .expect("POST /world");
     assert_eq!(bad.status, 400, "a bad snapshot is refused: {}", bad.body);
-    let say = request(&served.http, "POST", "/say", None, &[], b"{}").expect("POST /say");
+    let say =
+        |body: &[u8]| request(&served.http, "POST", "/say", None, &[], body).expect("POST /say");
+    let refused = say(b"{}");
     assert_eq!(
-        say.status, 400,
+        refused.status, 400,
         "a say without a speaker is refused: {}",
-        say.body
+        refused.body
     );
-    assert!(say.body.contains("speaker"), "{}", say.body);
-    let say = request(
-        &served.http,
-        "POST",
-        "/say",
-        None,
-        &[],
-        br#"{"speaker": "tom", "text": "A gizmo is a kind of tableware."}"#,
-    )
-    .expect("POST /say");
-    assert_eq!(say.status, 200, "{}", say.body);
-    let said: serde_json::Value = serde_json::from_str(&say.body).expect("JSON");
+    assert!(refused.body.contains("speaker"), "{}", refused.body);
+    let taught = say(br#"{"speaker": "tom", "text": "A gizmo is a kind of tableware."}"#);
+    assert_eq!(taught.status, 200, "{}", taught.body);
+    let said: serde_json::Value = serde_json::from_str(&taught.body).expect("JSON");
     assert_eq!(said["answer"], "Ok.", "{said}");
     assert_eq!(said["staged"][0], "ontology/taught-gizmo", "{said}");
-    let say = request(
-        &served.http,
-        "POST",
-        "/say",
-        None,
-        &[],
-        br#"{"speaker": "tom", "text": "What is a gizmo?"}"#,
-    )
-    .expect("POST /say");
-    assert_eq!(say.status, 200, "{}", say.body);
+    let asked = say(br#"{"speaker": "tom", "text": "What is a gizmo?"}"#);
+    assert_eq!(asked.status, 200, "{}", asked.body);
     assert!(
-        say.body.contains("A gizmo is a kind of tableware."),
+        asked.body.contains("A gizmo is a kind of tableware."),
         "{}",
-        say.body
+        asked.body
     );
 
     sigterm(&served.child);

@@ -277,14 +277,42 @@ impl Session {
             };
             triples.push((s.clone(), prop, o));
         }
+        let Some(more) = self.complement_facts(kb, p, &s, attribute, phrase, reply)? else {
+            return Ok(());
+        };
+        triples.extend(more);
+        if !triples.is_empty() {
+            self.mention(&s);
+            self.last = Some(s.clone());
+        }
+        self.state(kb, &triples, true, reply)?;
+        reply.say("Ok.");
+        Ok(())
+    }
+
+    /// The facts a complement after the copula makes about `s`: "a
+    /// fruit" a type, each adjective its property's value (`kb:hasFeature`
+    /// when none), "in the box" a relation. `None` once the robot said
+    /// what it lacks (or asked which).
+    fn complement_facts(
+        &mut self,
+        kb: &mut Kb,
+        p: &Parsed,
+        s: &Term,
+        attribute: Option<Group>,
+        phrase: Option<Phrase>,
+        reply: &mut Reply,
+    ) -> Result<Option<Vec<(Term, Term, Term)>>, DialogueError> {
+        let lex = self.lexicon();
+        let mut facts = Vec::new();
         if let Some(a) = attribute {
             if a.det == Det::Indefinite {
                 let noun = a.words.join(" ");
                 let Some(c) = lex.class(kb, &noun)? else {
                     reply.say(format!("I am sorry, I don't know what {noun} is."));
-                    return Ok(());
+                    return Ok(None);
                 };
-                triples.push((
+                facts.push((
                     s.clone(),
                     Term::NamedNode(NamedNode::new_unchecked(rdf::TYPE)),
                     c,
@@ -295,7 +323,7 @@ impl Session {
                         Some(pv) => pv,
                         None => (kb_term("hasFeature"), self.feature(w)?),
                     };
-                    triples.push((s.clone(), prop, value));
+                    facts.push((s.clone(), prop, value));
                 }
             }
         }
@@ -305,20 +333,14 @@ impl Session {
                     "I am sorry, I don't know what \"{}\" means.",
                     ph.prep
                 ));
-                return Ok(());
+                return Ok(None);
             };
             let Ok(o) = self.one(kb, p, 2, &ph.group, reply)? else {
-                return Ok(());
+                return Ok(None);
             };
-            triples.push((s.clone(), rel, o));
+            facts.push((s.clone(), rel, o));
         }
-        if !triples.is_empty() {
-            self.mention(&s);
-            self.last = Some(s.clone());
-        }
-        self.state(kb, &triples, true, reply)?;
-        reply.say("Ok.");
-        Ok(())
+        Ok(Some(facts))
     }
 
     /// A feature value the ontology has no individual for ("good"): an
@@ -800,41 +822,13 @@ impl Session {
         let Ok(s) = self.one(kb, p, 0, subject, reply)? else {
             return Ok(());
         };
-        let lex = self.lexicon();
-        let mut patterns = Vec::new();
-        if let Some(a) = attribute {
-            if a.det == Det::Indefinite {
-                let noun = a.words.join(" ");
-                match lex.class(kb, &noun)? {
-                    Some(c) => patterns.push(format!("{s} a {c}")),
-                    None => {
-                        reply.say(format!("I am sorry, I don't know what {noun} is."));
-                        return Ok(());
-                    }
-                }
-            } else {
-                for w in &a.words {
-                    let (prop, v) = match lex.adjective(kb, w)? {
-                        Some(pv) => pv,
-                        None => (kb_term("hasFeature"), self.feature(w)?),
-                    };
-                    patterns.push(format!("{s} {prop} {v}"));
-                }
-            }
-        }
-        if let Some(ph) = phrase {
-            let Some(rel) = lex.relation(kb, &ph.prep)? else {
-                reply.say(format!(
-                    "I am sorry, I don't know what \"{}\" means.",
-                    ph.prep
-                ));
-                return Ok(());
-            };
-            let Ok(o) = self.one(kb, p, 2, &ph.group, reply)? else {
-                return Ok(());
-            };
-            patterns.push(format!("{s} {rel} {o}"));
-        }
+        let Some(facts) = self.complement_facts(kb, p, &s, attribute, phrase, reply)? else {
+            return Ok(());
+        };
+        let patterns: Vec<String> = facts
+            .iter()
+            .map(|(s, p, o)| format!("{s} {p} {o}"))
+            .collect();
         // The topic stays the subject ("Is the tape on the table? Where is it?").
         self.last = Some(s.clone());
         let refs: Vec<&str> = patterns.iter().map(String::as_str).collect();

@@ -258,23 +258,19 @@ impl Lexicon {
     /// The property a preposition names after the copula ("on" → isOn,
     /// "next to" → isNextTo), through the labels "is {prep}".
     pub fn relation(&self, kb: &mut Kb, prep: &str) -> Result<Option<Term>, DialogueError> {
-        for form in [format!("is {prep}"), prep.to_owned()] {
-            if let Some(f) = self
-                .meanings(kb, &form)?
-                .into_iter()
-                .find(|f| f.kind == ResourceKind::Property)
-            {
-                return Ok(Some(f.resource));
-            }
-        }
-        Ok(None)
+        self.property(kb, &[format!("is {prep}"), prep.to_owned()])
     }
 
     /// The property a verb names ("like" → kb:likes).
     pub fn verb_property(&self, kb: &mut Kb, verb: &str) -> Result<Option<Term>, DialogueError> {
-        for form in [format!("{verb}s"), verb.to_owned()] {
+        self.property(kb, &[format!("{verb}s"), verb.to_owned()])
+    }
+
+    /// The first property labelled with one of `forms`.
+    fn property(&self, kb: &mut Kb, forms: &[String]) -> Result<Option<Term>, DialogueError> {
+        for form in forms {
             if let Some(f) = self
-                .meanings(kb, &form)?
+                .meanings(kb, form)?
                 .into_iter()
                 .find(|f| f.kind == ResourceKind::Property)
             {

@@ -201,6 +201,7 @@ pub(crate) struct Session {
     pub(crate) speaker_iri: Term,
     pub(crate) robot_iri: Term,
     pub(crate) entity_base: String,
+    pub(crate) graph_base: String,
     /// The last referent ("it").
     pub(crate) last: Option<Term>,
     /// Referents in the order they were spoken of.
@@ -259,25 +260,10 @@ impl Dialogue {
         text: &str,
         lang: &str,
     ) -> Result<Reply, DialogueError> {
-        if !LANGUAGES.contains(&lang) {
-            return Err(DialogueError::Language(lang.to_owned()));
-        }
-        let model = ModelId::new(speaker).map_err(|e| DialogueError::Speaker {
-            speaker: speaker.to_owned(),
-            message: e.to_string(),
-        })?;
         let robot = kb.config().robot.to_string();
         let vocatives = [robot.as_str(), "robot", "jido", "rosie"];
         let clauses = parse::parse(text, &vocatives)?;
-        if !self.sessions.contains_key(speaker) {
-            let s = new_session(kb, speaker, model)?;
-            self.sessions.insert(speaker.to_owned(), s);
-        }
-        let session = self
-            .sessions
-            .get_mut(speaker)
-            .ok_or_else(|| DialogueError::Query("session vanished".into()))?;
-        session.lang = lang.to_owned();
+        let session = self.session(kb, speaker, lang)?;
         let mut reply = Reply::default();
         for c in clauses {
             session.hear(kb, c, &mut reply)?;
@@ -286,6 +272,32 @@ impl Dialogue {
             }
         }
         Ok(reply)
+    }
+
+    /// The conversation with `speaker`, begun if need be, in `lang`.
+    fn session(
+        &mut self,
+        kb: &mut Kb,
+        speaker: &str,
+        lang: &str,
+    ) -> Result<&mut Session, DialogueError> {
+        if !LANGUAGES.contains(&lang) {
+            return Err(DialogueError::Language(lang.to_owned()));
+        }
+        if !self.sessions.contains_key(speaker) {
+            let model = ModelId::new(speaker).map_err(|e| DialogueError::Speaker {
+                speaker: speaker.to_owned(),
+                message: e.to_string(),
+            })?;
+            let s = new_session(kb, speaker, model)?;
+            self.sessions.insert(speaker.to_owned(), s);
+        }
+        let session = self
+            .sessions
+            .get_mut(speaker)
+            .ok_or_else(|| DialogueError::Query("session vanished".into()))?;
+        session.lang = lang.to_owned();
+        Ok(session)
     }
 
     /// The robot starts the naming game (seed 001, section 5.1): "What is
@@ -297,22 +309,7 @@ impl Dialogue {
         object: &Term,
         lang: &str,
     ) -> Result<Reply, DialogueError> {
-        if !LANGUAGES.contains(&lang) {
-            return Err(DialogueError::Language(lang.to_owned()));
-        }
-        let model = ModelId::new(speaker).map_err(|e| DialogueError::Speaker {
-            speaker: speaker.to_owned(),
-            message: e.to_string(),
-        })?;
-        if !self.sessions.contains_key(speaker) {
-            let s = new_session(kb, speaker, model)?;
-            self.sessions.insert(speaker.to_owned(), s);
-        }
-        let session = self
-            .sessions
-            .get_mut(speaker)
-            .ok_or_else(|| DialogueError::Query("session vanished".into()))?;
-        session.lang = lang.to_owned();
+        let session = self.session(kb, speaker, lang)?;
         let mut reply = Reply::default();
         session.ask_name(kb, object, &mut reply)?;
         Ok(reply)
@@ -362,6 +359,7 @@ fn new_session(kb: &mut Kb, speaker: &str, model: ModelId) -> Result<Session, Di
         speaker_iri,
         robot_iri,
         entity_base: kb.config().entity_base.clone(),
+        graph_base: kb.config().graph_base.as_str().to_owned(),
         last: None,
         history: Vec::new(),
         pending: None,

@@ -56,14 +56,14 @@ fn nn(iri: String) -> Result<NamedNode, DialogueError> {
 }
 
 impl Session {
+    /// `prov:wasAttributedTo` the robot as a fleet member,
+    /// `{graph_base}members/{robot}` (the fleet's convention, docs/demo.md).
     fn attribution(&self, subject: &NamedNode) -> Option<Triple> {
-        let Term::NamedNode(robot) = &self.robot_iri else {
-            return None;
-        };
+        let robot = NamedNode::new(format!("{}members/{}", self.graph_base, self.me)).ok()?;
         Some(Triple::new(
             subject.clone(),
             NamedNode::new_unchecked(ATTRIBUTED),
-            robot.clone(),
+            robot,
         ))
     }
 

@@ -1,5 +1,6 @@
 //! Scene 1 (seed 002, section C): panda-1 learns from Larry that put is
-//! grasp then release, pushes it; tiago-1 and icub-1 pull it, answer how to
+//! grasp then release, by dialogue (the robot's lines are what its
+//! dialogue answered), pushes it; tiago-1 and icub-1 pull it, answer how to
 //! put from their own knowledge base, and map it onto their own bodies.
 
 use super::super::Narrator;
@@ -9,19 +10,13 @@ use super::{PREFIXES, get};
 use fleetkb_agent::platform::{Motion, Platform};
 use fleetkb_core::ids::ItemKind;
 
-const PUT: &str = include_str!("../data/put.ttl");
-
-/// Seed 002's dialogue, as the robot and Larry had it.
-const DIALOGUE: [(&str, &str); 6] = [
-    ("Larry", "Put the toy on the left."),
-    (
-        "panda-1",
-        "Sorry, I don't know what \"put\" means. Explain it to me.",
-    ),
-    ("Larry", "Grasp the toy."),
-    ("panda-1", "Grasping... (grasps the toy)"),
-    ("Larry", "Release toy on left."),
-    ("panda-1", "Releasing... Ok, I know what \"put\" means."),
+/// What Larry says in seed 002's dialogue; panda-1's lines are what its
+/// dialogue answers (`fleetkb_agent::dialogue`).
+const LARRY: [&str; 4] = [
+    "Put the toy on the left.",
+    "Grasp the toy.",
+    "Release toy on left.",
+    "It is finished.",
 ];
 
 pub fn play(stage: &mut Stage, n: &mut Narrator) -> anyhow::Result<()> {
@@ -30,11 +25,30 @@ pub fn play(stage: &mut Stage, n: &mut Narrator) -> anyhow::Result<()> {
         "panda-1 learns what \"put\" means and the fleet shares it",
         "seed 002, IV-C: put x on y = grasp x, release y",
     )?;
-    for (who, line) in DIALOGUE {
-        n.say(who, line)?;
-    }
     let panda = stage.robot("panda-1")?;
-    let graph = panda.stage(ItemKind::Actions, "put", PUT)?;
+    let larry = fleetkb_agent::kb::ModelId::new("larry")?;
+    panda.kb.add(
+        &larry,
+        &["<larry> a kb:Human", "<toy> a kb:Toy"],
+        fleetkb_agent::kb::Profile::LongTerm,
+    )?;
+    let mut dialogue = fleetkb_agent::dialogue::Dialogue::new();
+    let mut staged = Vec::new();
+    for line in LARRY {
+        n.say("Larry", line)?;
+        let reply = dialogue.say(&mut panda.kb, "larry", line, "en")?;
+        for said in &reply.lines {
+            n.say("panda-1", said)?;
+        }
+        staged.extend(reply.staged);
+    }
+    n.check(
+        staged.iter().any(|i| i.to_string() == "actions/put"),
+        "panda-1's dialogue staged actions/put",
+    )?;
+    let graph = panda
+        .item(ItemKind::Actions, "put")?
+        .ok_or_else(|| anyhow::anyhow!("actions/put is not staged"))?;
     n.say(
         "panda-1",
         format!(
