@@ -301,6 +301,23 @@ fn a_serving_agent_owns_its_folder_syncs_by_itself_and_cli_commands_go_through_i
         "{}",
         asked.body
     );
+    // `agent chat` on the same folder goes through the service.
+    let mut chat = Command::new(env!("CARGO_BIN_EXE_fleetkb"))
+        .args(["agent", "chat", "--kb", &r1, "--speaker", "tom"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("agent chat");
+    use std::io::Write as _;
+    chat.stdin
+        .take()
+        .expect("stdin")
+        .write_all(b"Is a gizmo a tableware?\n")
+        .expect("write");
+    let chatted = chat.wait_with_output().expect("chat");
+    assert!(chatted.status.success(), "{}", text(&chatted));
+    assert_eq!(String::from_utf8_lossy(&chatted.stdout), "Yes.\n");
 
     sigterm(&served.child);
     let code = served.child.wait().expect("the service stops");

@@ -4,7 +4,6 @@
 //! (seed 002) is understood on tiago-1, and a kind taught on panda-1
 //! removes the question tiago-1 asked about it.
 
-#[allow(dead_code)]
 mod hub_support;
 
 use hub_support::{fleetkb, start_hub, text};

@@ -14,6 +14,9 @@ use crate::kb::{Kb, ModelId, Profile};
 use fleetkb_core::vocab::rdf;
 use oxigraph::model::{NamedNode, NamedOrBlankNode, Term, Triple};
 
+/// A fact to state: subject, predicate, object.
+pub(crate) type Fact = (Term, Term, Term);
+
 /// A group that did not resolve to one thing, as the answer to give.
 pub(crate) enum Miss {
     /// The robot asked a question (discrimination) or said what it lacks.
@@ -212,7 +215,7 @@ impl Session {
                     } else if adjective {
                         speak::label(kb, &self.model, &self.lang, v)?
                     } else {
-                        format!("{}", speak::name(kb, &self.model, &self.lang, v)?)
+                        speak::name(kb, &self.model, &self.lang, v)?
                     };
                     options.push(if adjective {
                         format!("the {word} one")
@@ -302,7 +305,7 @@ impl Session {
         attribute: Option<Group>,
         phrase: Option<Phrase>,
         reply: &mut Reply,
-    ) -> Result<Option<Vec<(Term, Term, Term)>>, DialogueError> {
+    ) -> Result<Option<Vec<Fact>>, DialogueError> {
         let lex = self.lexicon();
         let mut facts = Vec::new();
         if let Some(a) = attribute {
@@ -360,7 +363,7 @@ impl Session {
     pub(crate) fn state(
         &mut self,
         kb: &mut Kb,
-        facts: &[(Term, Term, Term)],
+        facts: &[Fact],
         believe: bool,
         reply: &mut Reply,
     ) -> Result<(), DialogueError> {
@@ -662,7 +665,7 @@ impl Session {
         if !matches!(self.mode, Mode::Plan { .. }) {
             self.mode = Mode::Action {
                 verb: verb.to_owned(),
-                order: p.clone(),
+                order: Box::new(p.clone()),
                 steps: Vec::new(),
             };
         }
@@ -819,6 +822,25 @@ impl Session {
         phrase: Option<Phrase>,
         reply: &mut Reply,
     ) -> Result<(), DialogueError> {
+        // "Is a mug a tableware?": a question about classes.
+        if subject.det == Det::Indefinite
+            && let Some(a) = attribute.as_ref().filter(|a| a.det == Det::Indefinite)
+        {
+            let lex = self.lexicon();
+            let (noun, parent) = (subject.words.join(" "), a.words.join(" "));
+            let (Some(c), Some(d)) = (lex.class(kb, &noun)?, lex.class(kb, &parent)?) else {
+                let unknown = if lex.class(kb, &noun)?.is_none() {
+                    noun
+                } else {
+                    parent
+                };
+                reply.say(format!("I am sorry, I don't know what {unknown} is."));
+                return Ok(());
+            };
+            let yes = c == d || self.subclass(kb, &c, &d)?;
+            reply.say(if yes { "Yes." } else { "No." });
+            return Ok(());
+        }
         let Ok(s) = self.one(kb, p, 0, subject, reply)? else {
             return Ok(());
         };

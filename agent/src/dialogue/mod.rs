@@ -168,6 +168,9 @@ pub(crate) enum Pending {
     },
 }
 
+/// A shared plan's roles: each name and IRI.
+pub(crate) type PlanRoles = Vec<(String, NamedNode)>;
+
 /// What is being taught (seed 002 IV-C and IV-D, seed 000).
 #[derive(Debug, Clone, Default)]
 pub(crate) enum Mode {
@@ -179,7 +182,7 @@ pub(crate) enum Mode {
     /// are steps until "It is finished".
     Action {
         verb: String,
-        order: parse::Parsed,
+        order: Box<parse::Parsed>,
         steps: Vec<(NamedNode, Vec<RoleBinding>)>,
     },
     /// The Spy game: the hints so far, as patterns on `?x`.
@@ -214,7 +217,7 @@ pub(crate) struct Session {
     /// ... and the order slots the answers fixed.
     pub(crate) overrides: Vec<(usize, parse::Group)>,
     /// The shared plan last ordered, its roles, and the robot's role.
-    pub(crate) plan: Option<(GroundedOrder, Vec<(String, NamedNode)>, usize)>,
+    pub(crate) plan: Option<(GroundedOrder, PlanRoles, usize)>,
 }
 
 impl Session {

@@ -113,11 +113,14 @@ pub fn capitalized(s: &str) -> String {
 pub fn gerund(verb: &str) -> String {
     let v = verb.split(' ').next().unwrap_or(verb);
     let b = v.as_bytes();
-    if v.ends_with("ie") {
-        return format!("{}ying", &v[..v.len() - 2]);
+    if let Some(stem) = v.strip_suffix("ie") {
+        return format!("{stem}ying");
     }
-    if v.ends_with('e') && !v.ends_with("ee") && v.len() > 2 {
-        return format!("{}ing", &v[..v.len() - 1]);
+    if let Some(stem) = v.strip_suffix('e')
+        && !v.ends_with("ee")
+        && v.len() > 2
+    {
+        return format!("{stem}ing");
     }
     let vowel = |c: u8| b"aeiou".contains(&c);
     if b.len() == 3 && !vowel(b[0]) && vowel(b[1]) && !vowel(b[2]) && !b"wxy".contains(&b[2]) {

@@ -505,7 +505,7 @@ impl Session {
                 // The order that started it is now understood: its desire
                 // is stated (the steps just did it).
                 let mut inner = Reply::default();
-                self.hear(kb, order, &mut inner)?;
+                self.hear(kb, *order, &mut inner)?;
                 reply.stated.extend(inner.stated);
                 reply.orders.extend(inner.orders);
                 reply.say(format!(
