@@ -271,9 +271,44 @@ fn a_serving_agent_owns_its_folder_syncs_by_itself_and_cli_commands_go_through_i
     )
     .expect("POST /world");
     assert_eq!(bad.status, 400, "a bad snapshot is refused: {}", bad.body);
-    let say = request(&served.http, "POST", "/say", None, &[], b"{}").expect("POST /say");
-    assert_eq!(say.status, 501, "{}", say.body);
-    assert!(say.body.contains("issue 13"), "{}", say.body);
+    let say =
+        |body: &[u8]| request(&served.http, "POST", "/say", None, &[], body).expect("POST /say");
+    let refused = say(b"{}");
+    assert_eq!(
+        refused.status, 400,
+        "a say without a speaker is refused: {}",
+        refused.body
+    );
+    assert!(refused.body.contains("speaker"), "{}", refused.body);
+    let taught = say(br#"{"speaker": "tom", "text": "A gizmo is a kind of tableware."}"#);
+    assert_eq!(taught.status, 200, "{}", taught.body);
+    let said: serde_json::Value = serde_json::from_str(&taught.body).expect("JSON");
+    assert_eq!(said["answer"], "Ok.", "{said}");
+    assert_eq!(said["staged"][0], "ontology/taught-gizmo", "{said}");
+    let asked = say(br#"{"speaker": "tom", "text": "What is a gizmo?"}"#);
+    assert_eq!(asked.status, 200, "{}", asked.body);
+    assert!(
+        asked.body.contains("A gizmo is a kind of tableware."),
+        "{}",
+        asked.body
+    );
+    // `agent chat` on the same folder goes through the service.
+    let mut chat = Command::new(env!("CARGO_BIN_EXE_fleetkb"))
+        .args(["agent", "chat", "--kb", &r1, "--speaker", "tom"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("agent chat");
+    use std::io::Write as _;
+    chat.stdin
+        .take()
+        .expect("stdin")
+        .write_all(b"Is a gizmo a tableware?\n")
+        .expect("write");
+    let chatted = chat.wait_with_output().expect("chat");
+    assert!(chatted.status.success(), "{}", text(&chatted));
+    assert_eq!(String::from_utf8_lossy(&chatted.stdout), "Yes.\n");
 
     sigterm(&served.child);
     let code = served.child.wait().expect("the service stops");

@@ -139,6 +139,9 @@ pub enum AgentCommand {
     /// Carry out a request in a world snapshot (simulated); JSON on stdout.
     #[command(after_help = super::agent_do::HELP)]
     Do(super::agent_do::DoArgs),
+    /// Talk to the robot: one utterance a line on stdin, one answer a line.
+    #[command(after_help = super::chat::HELP)]
+    Chat(super::chat::ChatArgs),
 }
 
 #[derive(Debug, Args)]
@@ -226,6 +229,7 @@ pub fn run(command: AgentCommand) -> ExitCode {
         AgentCommand::Query(args) => query(&args),
         AgentCommand::Serve(args) => super::serve::run(&args),
         AgentCommand::Do(args) => super::agent_do::run(&args),
+        AgentCommand::Chat(args) => super::chat::run(&args),
     }
 }
 
@@ -737,4 +741,20 @@ pub(crate) fn built_in_platforms() -> anyhow::Result<tempfile::TempDir> {
         .context("cannot make a temporary folder for the built-in platforms")?;
     crate::demo::write_platforms(&dir.path().join("robots"))?;
     Ok(dir)
+}
+
+/// The platforms folder: `explicit`, else `./robots` when it exists, else
+/// the built-in platforms in a temporary folder (held by the first value).
+pub(crate) fn platforms_dir(
+    explicit: Option<&std::path::Path>,
+) -> anyhow::Result<(Option<tempfile::TempDir>, PathBuf)> {
+    match explicit {
+        Some(dir) => Ok((None, dir.to_path_buf())),
+        None if std::path::Path::new("robots").is_dir() => Ok((None, PathBuf::from("robots"))),
+        None => {
+            let dir = built_in_platforms()?;
+            let path = dir.path().join("robots");
+            Ok((Some(dir), path))
+        }
+    }
 }

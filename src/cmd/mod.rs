@@ -3,6 +3,7 @@
 
 pub mod agent;
 pub mod agent_do;
+pub mod chat;
 pub mod check;
 pub mod demo;
 pub mod hub;

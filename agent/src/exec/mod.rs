@@ -24,7 +24,7 @@ pub use plan::{Attribution, Performer, PlanRun, PlanStatus};
 pub use sim::{Executor, GraspType, SimExecutor, StepRequest, StepResult};
 pub use skills::{Selected, SkillBook};
 
-use crate::assess::{Thresholds, World, assess};
+use crate::assess::World;
 use crate::kb::{Kb, KbError, ModelId, Profile};
 use crate::platform::PlatformLibrary;
 use fleetkb_core::ids::ItemRef;
@@ -185,20 +185,11 @@ pub struct DoReport {
 /// Assesses the executor's world into the knowledge base's models (as the
 /// service does with a snapshot), so preconditions see the world as it is.
 pub fn perceive(kb: &mut Kb, world: &World, platforms: &PlatformLibrary) -> Result<(), ExecError> {
-    let assessment = assess(world, platforms, &Thresholds::default())
+    let (assessment, by_model) =
+        crate::service::assessed(world, platforms).map_err(ExecError::World)?;
+    let mut report = crate::service::WorldReport::default();
+    crate::service::perceive_models(kb, &assessment, &by_model, &mut report)
         .map_err(|e| ExecError::World(e.to_string()))?;
-    let quads = assessment
-        .quads()
-        .map_err(|e| ExecError::World(e.to_string()))?;
-    for (agent, triples) in crate::service::by_model(world, quads) {
-        let Ok(model) = ModelId::new(&agent) else {
-            continue;
-        };
-        let Some(view) = assessment.perspective(&agent) else {
-            continue;
-        };
-        crate::service::perceive(kb, &model, &triples, view)?;
-    }
     Ok(())
 }
 

@@ -29,7 +29,7 @@ pub use client::{ClientError, KbApiClient};
 pub use lock::{Holder, KbLock, LockError};
 pub use oro::{MYSELF, Names};
 
-use crate::assess::{Perspective, Thresholds, World, assess};
+use crate::assess::{Assessment, Perspective, Thresholds, World, assess};
 use crate::kb::{Kb, KbError, ModelId, Profile, Staged};
 use crate::platform::PlatformLibrary;
 use crate::sync::{SyncError, SyncSummary};
@@ -193,6 +193,8 @@ pub struct Service {
     threads: Vec<JoinHandle<()>>,
     kb_api: Option<SocketAddr>,
     platforms: PlatformLibrary,
+    /// The conversations `POST /say` continues.
+    dialogue: Mutex<crate::dialogue::Dialogue>,
 }
 
 impl std::fmt::Debug for Service {
@@ -276,6 +278,7 @@ impl Service {
             threads,
             kb_api,
             platforms,
+            dialogue: Mutex::new(crate::dialogue::Dialogue::new()),
         })
     }
 
@@ -408,39 +411,13 @@ impl Service {
     /// belief lasts until the person sees the change). The robot's own
     /// perception is then republished as its live graph on the hub.
     pub fn assess_world(&self, text: &str) -> Result<WorldReport, ServiceError> {
-        let (world, warnings) =
-            World::parse(text).map_err(|e| ServiceError::World(e.to_string()))?;
-        let assessment = assess(&world, &self.platforms, &Thresholds::default())
-            .map_err(|e| ServiceError::World(e.to_string()))?;
-        let quads = assessment
-            .quads()
-            .map_err(|e| ServiceError::World(e.to_string()))?;
-        let by_model = by_model(&world, quads);
+        let (world, mut report, assessment, by_model) = world_models(text, &self.platforms)?;
         if let Ok(mut names) = self.shared.names.write()
             && !names.world_bases.contains(&world.base)
         {
             names.world_bases.push(world.base.clone());
         }
-        let mut report = WorldReport {
-            warnings: warnings.iter().map(ToString::to_string).collect(),
-            ..WorldReport::default()
-        };
-        let mut live = None;
-        {
-            let mut kb = self.kb()?;
-            let me = kb.me();
-            for (agent, new) in &by_model {
-                let model = ModelId::new(agent).map_err(|e| ServiceError::World(e.to_string()))?;
-                let Some(view) = assessment.perspective(agent) else {
-                    continue;
-                };
-                let change = perceive(&mut kb, &model, new, view)?;
-                report.models.insert(agent.clone(), change);
-                if model == me {
-                    live = Some(ntriples(new));
-                }
-            }
-        }
+        let live = perceive_models(&mut *self.kb()?, &assessment, &by_model, &mut report)?;
         if let Some(text) = live {
             self.shared.sync.publish_live(text);
         }
@@ -448,6 +425,28 @@ impl Service {
             report: report.clone(),
         });
         Ok(report)
+    }
+
+    /// Hears one utterance of `speaker` (SPEC section 10, `POST /say`):
+    /// the robot's answer and what it did, as JSON.
+    pub fn say(
+        &self,
+        speaker: &str,
+        text: &str,
+        lang: &str,
+    ) -> Result<serde_json::Value, ServiceError> {
+        let mut kb = self.kb()?;
+        let mut dialogue = self.dialogue.lock().map_err(|_| ServiceError::Stopping)?;
+        let reply = dialogue
+            .say(&mut kb, speaker, text, lang)
+            .map_err(|e| match e {
+                crate::dialogue::DialogueError::Kb(k) => ServiceError::Kb(k),
+                other => ServiceError::Bad(other.to_string()),
+            })?;
+        if !reply.staged.is_empty() {
+            self.shared.sync.changed();
+        }
+        Ok(reply.to_json())
     }
 
     /// Stops the threads, makes the model journals durable and releases
@@ -510,13 +509,32 @@ const PERCEIVED: [&str; 13] = [
     kbv::IS_FAR,
 ];
 
-/// An assessment's quads as triples per agent model (by agent id).
-pub(crate) fn by_model(
+/// A world snapshot assessed into each agent's perceived facts (by agent
+/// id), before any knowledge base is touched.
+pub(crate) type ByModel = BTreeMap<String, HashSet<Triple>>;
+
+fn world_models(
+    text: &str,
+    platforms: &PlatformLibrary,
+) -> Result<(World, WorldReport, Assessment, ByModel), ServiceError> {
+    let (world, warnings) = World::parse(text).map_err(|e| ServiceError::World(e.to_string()))?;
+    let (assessment, by_model) = assessed(&world, platforms).map_err(ServiceError::World)?;
+    let report = WorldReport {
+        warnings: warnings.iter().map(ToString::to_string).collect(),
+        ..WorldReport::default()
+    };
+    Ok((world, report, assessment, by_model))
+}
+
+/// A world assessed, and its quads as triples per agent model.
+pub(crate) fn assessed(
     world: &World,
-    quads: Vec<oxigraph::model::Quad>,
-) -> BTreeMap<String, HashSet<Triple>> {
+    platforms: &PlatformLibrary,
+) -> Result<(Assessment, ByModel), String> {
+    let assessment = assess(world, platforms, &Thresholds::default()).map_err(|e| e.to_string())?;
+    let quads = assessment.quads().map_err(|e| e.to_string())?;
     let prefix = world.model_iri("");
-    let mut by_model: BTreeMap<String, HashSet<Triple>> = BTreeMap::new();
+    let mut by_model: ByModel = BTreeMap::new();
     for q in quads {
         let oxigraph::model::GraphName::NamedNode(g) = &q.graph_name else {
             continue;
@@ -529,14 +547,51 @@ pub(crate) fn by_model(
             .or_default()
             .insert(Triple::new(q.subject, q.predicate, q.object));
     }
-    by_model
+    Ok((assessment, by_model))
+}
+
+/// Each model's perceived facts become the snapshot's where its agent
+/// perceives them; the robot's own perception is returned as N-Triples
+/// (its live graph).
+pub(crate) fn perceive_models(
+    kb: &mut Kb,
+    assessment: &Assessment,
+    by_model: &ByModel,
+    report: &mut WorldReport,
+) -> Result<Option<String>, ServiceError> {
+    let me = kb.me();
+    let mut live = None;
+    for (agent, new) in by_model {
+        let model = ModelId::new(agent).map_err(|e| ServiceError::World(e.to_string()))?;
+        let Some(view) = assessment.perspective(agent) else {
+            continue;
+        };
+        let change = perceive(kb, &model, new, view)?;
+        report.models.insert(agent.clone(), change);
+        if model == me {
+            live = Some(ntriples(new));
+        }
+    }
+    Ok(live)
+}
+
+/// Assesses a world snapshot into a knowledge base opened directly (what
+/// `agent chat --world` does without a running service).
+pub fn assess_into(
+    kb: &mut Kb,
+    text: &str,
+    platforms: &PlatformLibrary,
+) -> Result<WorldReport, ServiceError> {
+    let (_, mut report, assessment, by_model) = world_models(text, platforms)?;
+    perceive_models(kb, &assessment, &by_model, &mut report)?;
+    Ok(report)
 }
 
 /// Makes a model's perceived relations those of `new` where `view` covers
 /// them. Types are diffed too but never removed, so an unchanged snapshot
 /// adds, refreshes and writes nothing (counting every type of the snapshot
 /// as added was how an unchanged snapshot reported ~8 facts added).
-pub(crate) fn perceive(
+fn perceive(
     kb: &mut Kb,
     model: &ModelId,
     new: &HashSet<Triple>,
