@@ -5,15 +5,17 @@
 //! The one thing to know before changing it: the inferred graph lags main.
 //! The writer acknowledges a push once it is durable and published, then
 //! only *signals* this thread with what the batch changed ([`Changes`]);
-//! the thread coalesces every signal that came in meanwhile. When they only
-//! added triples to non-ontology items (a robot's new experience, the usual
-//! push), it adds them to the materialization it keeps
-//! (`fleetkb_core::reason::Materialization`, over the bundled ontology) and
-//! writes only what they entail: a cost of the change, not of the fleet.
-//! Anything else (a triple removed, an ontology item changed, a fleet with
-//! its own ontology) is one full pass over the store's item graphs as they
-//! are at that moment with `fleetkb_core::reason::Reasoner`, which costs
-//! about 6 µs a triple (seconds at a million triples). Either way the
+//! the thread coalesces every signal that came in meanwhile. When they
+//! only added and removed triples of non-ontology items (a robot's new
+//! experience, an edit, a deleted item: every usual push), it applies them
+//! in order to the materialization it keeps
+//! (`fleetkb_core::reason::Materialization`, over the fleet's ontology):
+//! additions semi-naively, removals by delete and rederive, and writes
+//! only what changed in what they entail: a cost of the change, not of the
+//! fleet. Anything else (an ontology item changed, the first pass, a
+//! failed pass) is one full pass over the store's item graphs as they are
+//! at that moment with `fleetkb_core::reason::Reasoner`, which costs about
+//! 6 µs a triple (seconds at a million triples). Either way the
 //! result is swapped in with one store transaction (only the triples that
 //! changed). Passes are paced: after a pass of T the next starts no sooner
 //! than `max(2T, 20 ms)` later, so reasoning takes at most a third of a
@@ -55,10 +57,13 @@ struct Progress {
 /// What one published batch changed in the store's item graphs.
 #[derive(Debug, Default)]
 pub struct Changes {
-    /// Triples now in non-ontology item graphs that were not before.
+    /// Triples now in non-ontology item graphs that were not in the graph
+    /// that now holds them (they may have been in another one: adding an
+    /// asserted triple changes nothing).
     pub added: Vec<Triple>,
-    /// A triple was removed or an ontology item changed: only a full pass
-    /// is sound then (a materialization only grows).
+    /// Triples that were in a non-ontology item graph and are now in none.
+    pub removed: Vec<Triple>,
+    /// An ontology item changed: only a full pass is sound then.
     pub full: bool,
 }
 
@@ -66,8 +71,8 @@ impl Changes {
     /// Changes that need a full pass.
     pub fn full() -> Changes {
         Changes {
-            added: Vec::new(),
             full: true,
+            ..Changes::default()
         }
     }
 }
@@ -178,15 +183,16 @@ fn run(job: Job, rx: mpsc::Receiver<(u64, Changes)>, progress: Arc<(Mutex<Progre
         if next_start > now {
             std::thread::sleep(next_start - now);
         }
-        let (mut full, mut added) = (first.full, first.added);
+        let mut full = first.full;
+        let mut steps = vec![first];
         while let Ok((s, c)) = rx.try_recv() {
             seq = seq.max(s);
             full |= c.full;
-            added.extend(c.added);
+            steps.push(c);
         }
         let started = Instant::now();
         let outcome = match kept.as_mut() {
-            Some(m) if !full => add_pass(&job, &mut current, m, &added),
+            Some(m) if !full => change_pass(&job, &mut current, m, &steps),
             _ => full_pass(&job, &mut current, &mut kept, &mut reported),
         };
         match outcome {
@@ -196,7 +202,9 @@ fn run(job: Job, rx: mpsc::Receiver<(u64, Changes)>, progress: Arc<(Mutex<Progre
                 p.triples = current.len();
                 p.diagnostics = match diagnostics {
                     Diagnostics::Total(n) => n,
-                    Diagnostics::More(n) => p.diagnostics + n,
+                    Diagnostics::Changed { found, resolved } => {
+                        (p.diagnostics + found).saturating_sub(resolved)
+                    }
                 };
             }
             Err(e) => {
@@ -207,7 +215,10 @@ fn run(job: Job, rx: mpsc::Receiver<(u64, Changes)>, progress: Arc<(Mutex<Progre
         }
         progress.1.notify_all();
         let took = started.elapsed();
-        tracing::debug!(fleet = %job.fleet, micros = took.as_micros() as u64, full, added = added.len(), triples = current.len(), "inference pass");
+        let (added, removed) = steps
+            .iter()
+            .fold((0, 0), |(a, r), c| (a + c.added.len(), r + c.removed.len()));
+        tracing::debug!(fleet = %job.fleet, micros = took.as_micros() as u64, full, added, removed, triples = current.len(), "inference pass");
         next_start = Instant::now() + (took * 2).max(MIN_GAP);
     }
     let mut p = lock(&progress.0);
@@ -215,10 +226,11 @@ fn run(job: Job, rx: mpsc::Receiver<(u64, Changes)>, progress: Arc<(Mutex<Progre
     progress.1.notify_all();
 }
 
-/// Reasoner diagnostics a pass reports: all of them, or those it added.
+/// Reasoner diagnostics a pass reports: all of them, or how many it found
+/// and resolved.
 enum Diagnostics {
     Total(usize),
-    More(usize),
+    Changed { found: usize, resolved: usize },
 }
 
 /// A full pass: reason over the store's item graphs and swap the inferred
@@ -281,36 +293,72 @@ fn full_pass(
     Ok(Diagnostics::Total(inference.diagnostics.len()))
 }
 
-/// An addition-only pass: what `added` entails on top of the kept
-/// materialization goes in, and inferred triples now asserted go out.
-fn add_pass(
+/// A pass over the kept materialization: each batch's removals, then its
+/// additions, in the order they were published (a batch's two lists are
+/// disjoint; a later batch may undo an earlier one). Only what changed in
+/// the inferred graph is written, in one transaction.
+fn change_pass(
     job: &Job,
     current: &mut HashSet<Triple>,
     m: &mut Materialization,
-    added: &[Triple],
+    steps: &[Changes],
 ) -> Result<Diagnostics, String> {
-    if added.is_empty() {
-        return Ok(Diagnostics::More(0));
+    let mut edit = GraphEdit::default();
+    let (mut found, mut resolved) = (0, 0);
+    for step in steps {
+        if !step.removed.is_empty() {
+            let delta = m.remove(&step.removed);
+            edit.apply(current, &delta.lost, &delta.inferred);
+            found += delta.diagnostics.len();
+            resolved += delta.resolved.len();
+        }
+        if !step.added.is_empty() {
+            let delta = m.add(&step.added);
+            edit.apply(current, &delta.now_asserted, &delta.inferred);
+            found += delta.diagnostics.len();
+        }
     }
-    let delta = m.add(added);
-    let mut tx = job.store.start_transaction().map_err(|e| e.to_string())?;
-    let g = GraphNameRef::NamedNode(job.inferred.as_ref());
-    for t in &delta.now_asserted {
-        if current.contains(t) {
+    if !edit.is_empty() {
+        let mut tx = job.store.start_transaction().map_err(|e| e.to_string())?;
+        let g = GraphNameRef::NamedNode(job.inferred.as_ref());
+        for t in &edit.out {
             tx.remove(t.as_ref().in_graph(g));
         }
-    }
-    for t in &delta.inferred {
-        if !current.contains(t) {
+        for t in &edit.into {
             tx.insert(t.as_ref().in_graph(g));
         }
+        tx.commit().map_err(|e| e.to_string())?;
     }
-    tx.commit().map_err(|e| e.to_string())?;
-    for t in &delta.now_asserted {
-        current.remove(t);
+    Ok(Diagnostics::Changed { found, resolved })
+}
+
+/// What a [`change_pass`] does to the inferred graph in the store, netted
+/// over its steps.
+#[derive(Default)]
+struct GraphEdit {
+    into: HashSet<Triple>,
+    out: HashSet<Triple>,
+}
+
+impl GraphEdit {
+    /// Takes `gone` out of and puts `came` into `current`, noting what
+    /// the store must do for it.
+    fn apply(&mut self, current: &mut HashSet<Triple>, gone: &[Triple], came: &[Triple]) {
+        for t in gone {
+            if current.remove(t) && !self.into.remove(t) {
+                self.out.insert(t.clone());
+            }
+        }
+        for t in came {
+            if current.insert(t.clone()) && !self.out.remove(t) {
+                self.into.insert(t.clone());
+            }
+        }
     }
-    current.extend(delta.inferred);
-    Ok(Diagnostics::More(delta.diagnostics.len()))
+
+    fn is_empty(&self) -> bool {
+        self.into.is_empty() && self.out.is_empty()
+    }
 }
 
 /// Logs, once per item and content, the literals the reasoner cannot use

@@ -22,11 +22,11 @@ use crate::index::{
 use crate::infer::Changes;
 use crate::repo::{Author, MAIN_REF, REPACK_THRESHOLD, RepoWriter, robot_ref};
 use fleetkb_core::canonical::CanonicalGraph;
-use fleetkb_core::ids::{ItemKind, ItemRef};
+use fleetkb_core::ids::{GraphBase, ItemKind, ItemRef};
 use fleetkb_core::merge::{ItemMerge, MergeRules, merge_item};
 use git2::{Oid, Repository};
 use oxigraph::io::{RdfFormat, RdfParser};
-use oxigraph::model::{GraphNameRef, NamedNode, Triple};
+use oxigraph::model::{GraphName, GraphNameRef, NamedNode, Triple};
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::sync::mpsc;
 use tokio::sync::oneshot;
@@ -306,17 +306,20 @@ fn publish(fleet: &Fleet, batch: Batch) {
 }
 
 /// Replaces each changed item graph in the store, in one transaction, and
-/// tells what changed for the inference thread: the triples added to
-/// non-ontology items, or that only a full pass will do (a triple removed,
-/// an ontology item changed). Reading a graph's old triples costs that
-/// item, not the fleet.
+/// tells what changed for the inference thread: the triples added to and
+/// removed from non-ontology items, or that only a full pass will do (an
+/// ontology item changed). Reading a graph's old triples, and asking the
+/// store whether a triple taken out of one item is still in another, costs
+/// the change, not the fleet.
 fn update_store(fleet: &Fleet, changes: &[(String, Option<String>)]) -> Result<Changes, String> {
     let mut out = Changes::default();
     if changes.is_empty() {
         return Ok(out);
     }
+    let graph_base = &fleet.config.graph_base;
     // A graph's content as of this batch so far (an item may change twice).
     let mut latest: HashMap<&str, HashSet<Triple>> = HashMap::new();
+    let mut taken_out: HashSet<Triple> = HashSet::new();
     let mut tx = fleet.store.start_transaction().map_err(|e| e.to_string())?;
     for (graph, content) in changes {
         let g = NamedNode::new_unchecked(graph.clone());
@@ -340,23 +343,46 @@ fn update_store(fleet: &Fleet, changes: &[(String, Option<String>)]) -> Result<C
                 new.insert(Triple::from(quad));
             }
         }
-        let ontology = fleet
-            .config
-            .graph_base
+        let ontology = graph_base
             .item_of_graph(graph)
             .is_ok_and(|i| i.kind == ItemKind::Ontology);
-        if !out.full {
-            if (ontology && old != new) || !old.is_subset(&new) {
-                out.full = true;
-                out.added.clear();
-            } else {
-                out.added.extend(new.difference(&old).cloned());
-            }
+        if ontology {
+            out.full |= old != new;
+        } else {
+            taken_out.extend(old.difference(&new).cloned());
+            out.added.extend(new.difference(&old).cloned());
         }
         latest.insert(graph.as_str(), new);
     }
     tx.commit().map_err(|e| e.to_string())?;
+    if out.full {
+        out.added.clear();
+        return Ok(out);
+    }
+    // Taken out of one item, a triple may still be asserted by another.
+    out.removed = taken_out
+        .into_iter()
+        .filter(|t| !in_an_item(&fleet.store, graph_base, t))
+        .collect();
     Ok(out)
+}
+
+/// Whether a non-ontology item graph of the store holds `t`.
+fn in_an_item(store: &oxigraph::store::Store, graph_base: &GraphBase, t: &Triple) -> bool {
+    store
+        .quads_for_pattern(
+            Some(t.subject.as_ref()),
+            Some(t.predicate.as_ref()),
+            Some(t.object.as_ref()),
+            None,
+        )
+        .filter_map(Result::ok)
+        .any(|q| match &q.graph_name {
+            GraphName::NamedNode(g) => graph_base
+                .item_of_graph(g.as_str())
+                .is_ok_and(|i| i.kind != ItemKind::Ontology),
+            _ => false,
+        })
 }
 
 fn process(fleet: &Fleet, w: &mut RepoWriter<'_>, ix: &mut Index, batch: &mut Batch, job: Job) {

@@ -953,3 +953,157 @@ async fn incrementally_inferred_triples_are_what_a_full_pass_gives() {
     let t = t.restart();
     assert_eq!(snapshot(&t.fleet()), incremental);
 }
+
+/// Issue 18: a push that removes triples (an edit, a deleted item) is
+/// reasoned over incrementally too (delete and rederive); after every push
+/// of every case the inferred graph must be exactly what a full pass over
+/// main's items gives. Each push is lines `{op} {run} {s} {p} {o}` (`+`
+/// adds, `-` deletes a triple of experience `run`; `a` is rdf:type, other
+/// predicates and capitalized objects are `kb:` terms, the rest
+/// `http://example.org/`), or `new {run}` / `drop {run}` for a whole item.
+#[tokio::test]
+async fn inferred_triples_after_removals_are_what_a_full_pass_gives() {
+    let cases: &[(&str, &[&[&str]])] = &[
+        (
+            "a type removed takes what it entailed with it",
+            &[
+                &["new r0", "+ r0 t0 a Mug", "+ r0 r0 participant t0"],
+                &["- r0 t0 a Mug"],
+            ],
+        ),
+        (
+            "an edit replaces a class in one push",
+            &[
+                &["new r0", "+ r0 t0 a Mug"],
+                &["- r0 t0 a Mug", "+ r0 t0 a Plate"],
+            ],
+        ),
+        (
+            "a deleted item takes its entailments with it",
+            &[
+                &["new r0", "+ r0 t0 a Cup", "+ r0 r0 participant t0"],
+                &["new r1", "+ r1 t1 a Mug"],
+                &["drop r0", "- r0 t0 a Cup", "- r0 r0 participant t0"],
+            ],
+        ),
+        (
+            "a triple another item still asserts stays asserted",
+            &[
+                &["new r0", "+ r0 t0 a Mug"],
+                &["new r1", "+ r1 t0 a Mug"],
+                &["- r0 t0 a Mug"],
+                &["- r1 t0 a Mug"],
+            ],
+        ),
+        (
+            "a removed triple that still follows becomes inferred",
+            &[
+                &["new r0", "+ r0 t0 a Mug", "+ r0 t0 a Artifact"],
+                &["- r0 t0 a Artifact"],
+                &["+ r0 t0 a Artifact"],
+            ],
+        ),
+        (
+            "a triple moved between items in one push",
+            &[
+                &["new r0", "new r1", "+ r0 t0 a Mug"],
+                &["- r0 t0 a Mug", "+ r1 t0 a Mug"],
+                &["- r1 t0 a Mug", "+ r1 t0 a Plate"],
+            ],
+        ),
+    ];
+    for (name, pushes) in cases {
+        let t = TestHub::new(1);
+        let fleet = t.fleet();
+        let mut prev = fleet.head().expect("root");
+        for (n, lines) in pushes.iter().enumerate() {
+            let changes = lines.iter().flat_map(|l| removal_case_line(l)).collect();
+            let out = fleet
+                .push(&t.caller("r1"), format!("urn:rm:{n}"), prev, changes)
+                .await
+                .unwrap_or_else(|e| panic!("{name}: push {n}: {e}"));
+            prev = fleet.known_commit(&out.head).expect("head");
+            assert!(fleet.wait_inferred(std::time::Duration::from_secs(30)));
+            assert_eq!(
+                inferred_lines(&fleet),
+                full_pass_lines(&fleet),
+                "{name}: after push {n}"
+            );
+        }
+    }
+}
+
+/// One line of a removal case as changes (see the test above).
+fn removal_case_line(line: &str) -> Vec<fleetkb_core::patch::Change> {
+    use oxigraph::model::{GraphName, NamedNode, Quad};
+    let words: Vec<&str> = line.split(' ').collect();
+    let item = |run: &str| format!("experiences/{run}");
+    match words.as_slice() {
+        ["new", run] => create(&item(run), run),
+        ["drop", run] => whole(Op::Delete, &item(run), run),
+        [op, run, s, p, o] => {
+            let kb =
+                |l: &str| NamedNode::new(format!("https://w3id.org/fleetkb#{l}")).expect("iri");
+            let predicate = match *p {
+                "a" => NamedNode::new(fleetkb_core::vocab::rdf::TYPE).expect("iri"),
+                p => kb(p),
+            };
+            let object = if o.starts_with(char::is_uppercase) {
+                kb(o)
+            } else {
+                ex(o)
+            };
+            let graph = GraphName::NamedNode(NamedNode::new(graph_of(&item(run))).expect("iri"));
+            vec![fleetkb_core::patch::Change {
+                op: if *op == "+" { Op::Add } else { Op::Delete },
+                quad: Quad::new(ex(s), predicate, object, graph),
+            }]
+        }
+        _ => panic!("bad case line {line:?}"),
+    }
+}
+
+/// The fleet's inferred graph as sorted N-Triples lines.
+fn inferred_lines(fleet: &fleetkb_hub::fleet::Fleet) -> Vec<String> {
+    use oxigraph::model::{GraphNameRef, NamedNode};
+    let inferred = NamedNode::new(format!("{GRAPH_BASE}inferred")).expect("iri");
+    let mut lines: Vec<String> = fleet
+        .store()
+        .quads_for_pattern(
+            None,
+            None,
+            None,
+            Some(GraphNameRef::NamedNode(inferred.as_ref())),
+        )
+        .map(|q| oxigraph::model::Triple::from(q.expect("store")).to_string())
+        .collect();
+    lines.sort();
+    lines
+}
+
+/// What a full pass of the bundled reasoner infers from main's
+/// non-ontology items as they are in the store, as sorted lines.
+fn full_pass_lines(fleet: &fleetkb_hub::fleet::Fleet) -> Vec<String> {
+    use oxigraph::model::{GraphName, Triple};
+    let graph_base = fleet.current_config().graph_base.clone();
+    let data: Vec<Triple> = fleet
+        .store()
+        .iter()
+        .map(|q| q.expect("store"))
+        .filter(|q| match &q.graph_name {
+            GraphName::NamedNode(g) => graph_base
+                .item_of_graph(g.as_str())
+                .is_ok_and(|i| i.kind != fleetkb_core::ids::ItemKind::Ontology),
+            _ => false,
+        })
+        .map(Triple::from)
+        .collect();
+    let mut lines: Vec<String> = fleetkb_core::reason::Reasoner::bundled()
+        .infer(&data)
+        .triples
+        .iter()
+        .map(ToString::to_string)
+        .collect();
+    lines.sort();
+    lines
+}
