@@ -29,6 +29,7 @@ use oxigraph::model::{GraphName, Literal, NamedNode, Quad, Term};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+mod footprint;
 mod http1;
 mod scale;
 
@@ -879,6 +880,16 @@ fn main() {
         .build()
         .expect("runtime");
     runtime.block_on(async {
+        let args: Vec<String> = std::env::args().collect();
+        // The children `--scale` runs (see `footprint.rs`).
+        match args.get(1..).unwrap_or_default() {
+            [mode, file] if mode == "--bare-store" => return footprint::bare_store(file.as_ref()),
+            [mode, data, fleets, pushes] if mode == "--reopen" => {
+                let pushes = pushes.parse().expect("--reopen takes a number of pushes");
+                return footprint::reopen(data.as_ref(), fleets.as_ref(), pushes).await;
+            }
+            _ => {}
+        }
         if std::env::args().any(|a| a == "--scale") {
             // `--large N` picks the large fleet's size (triples).
             let args: Vec<String> = std::env::args().collect();

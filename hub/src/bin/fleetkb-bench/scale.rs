@@ -38,6 +38,23 @@ struct Figures {
     /// Bytes the sequential pushes added under `objects/`, per push.
     growth: f64,
     many: Rate,
+    /// The time the first full inference pass over the grown fleet took.
+    first_pass: Duration,
+    /// Memory, restart and bulk load (the large fleet only).
+    footprint: Option<Footprint>,
+}
+
+/// What the children of [`crate::footprint`] measured on the large fleet.
+struct Footprint {
+    /// The hub's quads (items and inferred graph) and bare Oxigraph's.
+    quads: u64,
+    bare_load: Duration,
+    bare_rss_kib: u64,
+    first_query: Duration,
+    settled: Duration,
+    hub_rss_kib: u64,
+    hub_rss_after_kib: u64,
+    pushes_after: usize,
 }
 
 /// The sizes of one run.
@@ -112,7 +129,7 @@ fn rate(mut latencies: Vec<Duration>, elapsed: Duration) -> Rate {
     }
 }
 
-async fn one_size(triples: usize, plan: &Plan) -> Figures {
+async fn one_size(triples: usize, plan: &Plan, footprint: bool) -> Figures {
     let s = setup(plan.robots);
     let configs = load_fleets(&s.fleets).expect("configs");
     let hub = Arc::new(Hub::open(configs, &s.data, 1 << 20, FleetOptions::default()).expect("hub"));
@@ -122,7 +139,9 @@ async fn one_size(triples: usize, plan: &Plan) -> Figures {
     let mut head = fill(&fleet, &caller, triples).await.to_string();
     let fill_time = t.elapsed();
     // The first pass over the grown fleet is not a push's cost.
+    let t = Instant::now();
     fleet.wait_inferred(Duration::from_secs(1800));
+    let first_pass = t.elapsed();
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
         .await
         .expect("bind");
@@ -165,13 +184,46 @@ async fn one_size(triples: usize, plan: &Plan) -> Figures {
     let many = rate(lat, t.elapsed());
     server.abort();
     let _ = server.await;
+    let dump = s.data.with_file_name("store.nq");
+    if footprint {
+        fleet.wait_inferred(Duration::from_secs(1800));
+        let file = std::io::BufWriter::new(std::fs::File::create(&dump).expect("dump file"));
+        fleet
+            .store()
+            .dump_to_writer(oxigraph::io::RdfFormat::NQuads, file)
+            .expect("dump");
+    }
+    drop(fleet);
     hub.shutdown();
+    drop(hub);
     Figures {
         triples,
         fill: fill_time,
         one,
         growth,
         many,
+        first_pass,
+        footprint: footprint.then(|| measure_footprint(&s, &dump, plan.sequential)),
+    }
+}
+
+/// Bare Oxigraph on the dump, then the hub reopened on the data folder.
+fn measure_footprint(s: &crate::Setup, dump: &Path, pushes: usize) -> Footprint {
+    let path = |p: &Path| p.to_str().expect("UTF-8 temporary path").to_owned();
+    let bare = crate::footprint::child(&["--bare-store", &path(dump)]);
+    let pushes_arg = pushes.to_string();
+    let hub = crate::footprint::child(&["--reopen", &path(&s.data), &path(&s.fleets), &pushes_arg]);
+    let ms = |m: &std::collections::HashMap<String, u64>, k: &str| Duration::from_millis(m[k]);
+    assert_eq!(bare["quads"], hub["quads"], "the same quads");
+    Footprint {
+        quads: bare["quads"],
+        bare_load: ms(&bare, "load_ms"),
+        bare_rss_kib: bare["rss_kib"],
+        first_query: ms(&hub, "first_query_ms"),
+        settled: ms(&hub, "settled_ms"),
+        hub_rss_kib: hub["rss_settled_kib"],
+        hub_rss_after_kib: hub["rss_after_kib"],
+        pushes_after: pushes,
     }
 }
 
@@ -200,9 +252,9 @@ pub async fn bench(plan: Plan) {
         "push cost vs fleet size, over HTTP ({} graph base, 20-triple experiences, inference running):",
         BASE
     );
-    let small = one_size(plan.small, &plan).await;
+    let small = one_size(plan.small, &plan, false).await;
     line(&small, &plan);
-    let large = one_size(plan.large, &plan).await;
+    let large = one_size(plan.large, &plan, true).await;
     line(&large, &plan);
     let slow = |a: Duration, b: Duration| a.as_secs_f64() / b.as_secs_f64().max(1e-9);
     println!(
@@ -221,5 +273,39 @@ pub async fn bench(plan: Plan) {
         large.growth / 1024.0,
         small.growth / 1024.0,
         plan.small
+    );
+    if let Some(f) = &large.footprint {
+        footprint_lines(f, &large);
+    }
+}
+
+fn footprint_lines(f: &Footprint, large: &Figures) {
+    let mib = |kib: u64| kib as f64 / 1024.0;
+    println!(
+        "  memory at {} quads: hub {:.0} MiB RSS once inferred, {:.0} MiB after {} more pushes ({:+.0} MiB); bare Oxigraph {:.0} MiB: {:.2}x (target <= 1.5x, flat under pushes)",
+        f.quads,
+        mib(f.hub_rss_kib),
+        mib(f.hub_rss_after_kib),
+        f.pushes_after,
+        mib(f.hub_rss_after_kib) - mib(f.hub_rss_kib),
+        mib(f.bare_rss_kib),
+        f.hub_rss_kib as f64 / f.bare_rss_kib.max(1) as f64,
+    );
+    println!(
+        "  restart: first query answered {:.3} s after open (target <= 1 s), inferred graph complete at {:.3} s",
+        f.first_query.as_secs_f64(),
+        f.settled.as_secs_f64(),
+    );
+    let hub_rate = large.triples as f64 / large.fill.as_secs_f64().max(1e-9);
+    let with_pass = large.triples as f64 / (large.fill + large.first_pass).as_secs_f64().max(1e-9);
+    let bare_rate = f.quads as f64 / f.bare_load.as_secs_f64().max(1e-9);
+    println!(
+        "  bulk ingest: hub {:.0} triples/s through Fleet::push in 5,000-item pushes ({:.0}/s counting the first inference pass of {:.1} s); bare Oxigraph bulk load {:.0} quads/s: {:.2}x the time per triple ({:.2}x with the pass; target <= 1.5x)",
+        hub_rate,
+        with_pass,
+        large.first_pass.as_secs_f64(),
+        bare_rate,
+        bare_rate / hub_rate,
+        bare_rate / with_pass,
     );
 }
