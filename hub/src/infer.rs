@@ -172,7 +172,8 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 }
 
 fn run(job: Job, rx: mpsc::Receiver<(u64, Changes)>, progress: Arc<(Mutex<Progress>, Condvar)>) {
-    let mut current: HashSet<Triple> = HashSet::new();
+    // Triples in the inferred graph (the graph itself is only in the store).
+    let mut count: usize = 0;
     // Kept between passes when the fleet reasons with the bundled ontology.
     let mut kept: Option<Materialization> = None;
     let mut reported: HashMap<ItemRef, String> = HashMap::new();
@@ -192,14 +193,14 @@ fn run(job: Job, rx: mpsc::Receiver<(u64, Changes)>, progress: Arc<(Mutex<Progre
         }
         let started = Instant::now();
         let outcome = match kept.as_mut() {
-            Some(m) if !full => change_pass(&job, &mut current, m, &steps),
-            _ => full_pass(&job, &mut current, &mut kept, &mut reported),
+            Some(m) if !full => change_pass(&job, &mut count, m, &steps),
+            _ => full_pass(&job, &mut count, &mut kept, &mut reported),
         };
         match outcome {
             Ok(diagnostics) => {
                 let mut p = lock(&progress.0);
                 p.done = p.done.max(seq);
-                p.triples = current.len();
+                p.triples = count;
                 p.diagnostics = match diagnostics {
                     Diagnostics::Total(n) => n,
                     Diagnostics::Changed { found, resolved } => {
@@ -218,7 +219,7 @@ fn run(job: Job, rx: mpsc::Receiver<(u64, Changes)>, progress: Arc<(Mutex<Progre
         let (added, removed) = steps
             .iter()
             .fold((0, 0), |(a, r), c| (a + c.added.len(), r + c.removed.len()));
-        tracing::debug!(fleet = %job.fleet, micros = took.as_micros() as u64, full, added, removed, triples = current.len(), "inference pass");
+        tracing::debug!(fleet = %job.fleet, micros = took.as_micros() as u64, full, added, removed, triples = count, "inference pass");
         next_start = Instant::now() + (took * 2).max(MIN_GAP);
     }
     let mut p = lock(&progress.0);
@@ -238,7 +239,7 @@ enum Diagnostics {
 /// kept for the additions that follow.
 fn full_pass(
     job: &Job,
-    current: &mut HashSet<Triple>,
+    count: &mut usize,
     kept: &mut Option<Materialization>,
     reported: &mut HashMap<ItemRef, String>,
 ) -> Result<Diagnostics, String> {
@@ -279,17 +280,35 @@ fn full_pass(
     let m = reasoner_for(&ontology).materialize(&data);
     let inference = m.inference();
     *kept = Some(m);
-    let new: HashSet<Triple> = inference.triples.into_iter().collect();
-    let mut tx = job.store.start_transaction().map_err(|e| e.to_string())?;
+    let new: HashSet<&Triple> = inference.triples.iter().collect();
     let g = GraphNameRef::NamedNode(job.inferred.as_ref());
-    for t in current.difference(&new) {
-        tx.remove(t.as_ref().in_graph(g));
+    let mut tx = job.store.start_transaction().map_err(|e| e.to_string())?;
+    // Only what changed, so unchanged quads keep their store entries.
+    let stale: Vec<Quad> = job
+        .store
+        .quads_for_pattern(None, None, None, Some(g))
+        .filter(|q| {
+            q.as_ref().is_ok_and(|q| {
+                !new.contains(&Triple::new(
+                    q.subject.clone(),
+                    q.predicate.clone(),
+                    q.object.clone(),
+                ))
+            })
+        })
+        .collect::<Result<_, _>>()
+        .map_err(|e| e.to_string())?;
+    for q in &stale {
+        tx.remove(q.as_ref());
     }
-    for t in new.difference(current) {
-        tx.insert(t.as_ref().in_graph(g));
+    for t in &inference.triples {
+        let q = t.as_ref().in_graph(g);
+        if !job.store.contains(q).map_err(|e| e.to_string())? {
+            tx.insert(q);
+        }
     }
     tx.commit().map_err(|e| e.to_string())?;
-    *current = new;
+    *count = inference.triples.len();
     Ok(Diagnostics::Total(inference.diagnostics.len()))
 }
 
@@ -299,28 +318,33 @@ fn full_pass(
 /// the inferred graph is written, in one transaction.
 fn change_pass(
     job: &Job,
-    current: &mut HashSet<Triple>,
+    count: &mut usize,
     m: &mut Materialization,
     steps: &[Changes],
 ) -> Result<Diagnostics, String> {
-    let mut edit = GraphEdit::default();
+    let mut edit = GraphEdit {
+        store: &job.store,
+        graph: GraphNameRef::NamedNode(job.inferred.as_ref()),
+        into: HashSet::new(),
+        out: HashSet::new(),
+    };
     let (mut found, mut resolved) = (0, 0);
     for step in steps {
         if !step.removed.is_empty() {
             let delta = m.remove(&step.removed);
-            edit.apply(current, &delta.lost, &delta.inferred);
+            edit.apply(&delta.lost, &delta.inferred)?;
             found += delta.diagnostics.len();
             resolved += delta.resolved.len();
         }
         if !step.added.is_empty() {
             let delta = m.add(&step.added);
-            edit.apply(current, &delta.now_asserted, &delta.inferred);
+            edit.apply(&delta.now_asserted, &delta.inferred)?;
             found += delta.diagnostics.len();
         }
     }
-    if !edit.is_empty() {
+    if !edit.into.is_empty() || !edit.out.is_empty() {
+        let g = edit.graph;
         let mut tx = job.store.start_transaction().map_err(|e| e.to_string())?;
-        let g = GraphNameRef::NamedNode(job.inferred.as_ref());
         for t in &edit.out {
             tx.remove(t.as_ref().in_graph(g));
         }
@@ -328,36 +352,43 @@ fn change_pass(
             tx.insert(t.as_ref().in_graph(g));
         }
         tx.commit().map_err(|e| e.to_string())?;
+        *count = (*count + edit.into.len()).saturating_sub(edit.out.len());
     }
     Ok(Diagnostics::Changed { found, resolved })
 }
 
 /// What a [`change_pass`] does to the inferred graph in the store, netted
-/// over its steps.
-#[derive(Default)]
-struct GraphEdit {
+/// over its steps. The graph is not copied in memory: whether it holds a
+/// triple is the store's answer, corrected by what this edit did.
+struct GraphEdit<'a> {
+    store: &'a Store,
+    graph: GraphNameRef<'a>,
+    /// To insert (not in the store's graph).
     into: HashSet<Triple>,
+    /// To remove (in the store's graph).
     out: HashSet<Triple>,
 }
 
-impl GraphEdit {
-    /// Takes `gone` out of and puts `came` into `current`, noting what
-    /// the store must do for it.
-    fn apply(&mut self, current: &mut HashSet<Triple>, gone: &[Triple], came: &[Triple]) {
+impl GraphEdit<'_> {
+    /// Takes `gone` out of the inferred graph and puts `came` into it.
+    fn apply(&mut self, gone: &[Triple], came: &[Triple]) -> Result<(), String> {
         for t in gone {
-            if current.remove(t) && !self.into.remove(t) {
+            if !self.into.remove(t) && self.stored(t)? {
                 self.out.insert(t.clone());
             }
         }
         for t in came {
-            if current.insert(t.clone()) && !self.out.remove(t) {
+            if !self.out.remove(t) && !self.stored(t)? {
                 self.into.insert(t.clone());
             }
         }
+        Ok(())
     }
 
-    fn is_empty(&self) -> bool {
-        self.into.is_empty() && self.out.is_empty()
+    fn stored(&self, t: &Triple) -> Result<bool, String> {
+        self.store
+            .contains(t.as_ref().in_graph(self.graph))
+            .map_err(|e| e.to_string())
     }
 }
 

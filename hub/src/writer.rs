@@ -331,17 +331,21 @@ fn update_store(fleet: &Fleet, changes: &[(String, Option<String>)]) -> Result<C
                 .map(|q| q.map(Triple::from).map_err(|e| e.to_string()))
                 .collect::<Result<_, _>>()?,
         };
-        tx.clear_graph(g.as_ref()).map_err(|e| e.to_string())?;
         let mut new = HashSet::new();
         if let Some(text) = content {
-            for quad in RdfParser::from_format(RdfFormat::NTriples)
-                .with_default_graph(g.clone())
-                .for_slice(text.as_bytes())
-            {
-                let quad = quad.map_err(|e| e.to_string())?;
-                tx.insert(quad.as_ref());
-                new.insert(Triple::from(quad));
+            for quad in RdfParser::from_format(RdfFormat::NTriples).for_slice(text.as_bytes()) {
+                new.insert(Triple::from(quad.map_err(|e| e.to_string())?));
             }
+        }
+        // Only what changed: an unchanged triple keeps its store entry
+        // (the memory store never frees one, and each removal and
+        // re-insertion lengthens its version list).
+        let in_g = GraphNameRef::NamedNode(g.as_ref());
+        for t in old.difference(&new) {
+            tx.remove(t.as_ref().in_graph(in_g));
+        }
+        for t in new.difference(&old) {
+            tx.insert(t.as_ref().in_graph(in_g));
         }
         let ontology = graph_base
             .item_of_graph(graph)
