@@ -145,6 +145,7 @@ pub struct Author {
 /// Opens a fleet repository, creating an empty bare one (HEAD on `main`, no
 /// refs yet) when the folder does not exist.
 pub fn open_or_init(path: &Path) -> Result<(Repository, bool), RepoError> {
+    trust_stored_objects();
     if path.join("HEAD").exists() {
         return Ok((Repository::open_bare(path)?, false));
     }
@@ -160,7 +161,18 @@ pub fn open_or_init(path: &Path) -> Result<(Repository, bool), RepoError> {
 
 /// Opens an existing fleet repository for reading.
 pub fn open(path: &Path) -> Result<Repository, RepoError> {
+    trust_stored_objects();
     Ok(Repository::open_bare(path)?)
+}
+
+/// Turns off libgit2's re-hashing of every object it reads (SHA-1 of each
+/// tree a push or a repack reads back: a tenth of the writer's time at a
+/// million triples). Git itself does not re-hash on read either; a
+/// damaged entry still fails its zlib checksum, and `git fsck` checks the
+/// hashes.
+fn trust_stored_objects() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| git2::opts::strict_hash_verification(false));
 }
 
 /// One commit as read back at start.

@@ -380,12 +380,44 @@ pub(super) const PUSH_LEVEL: u32 = 1;
 /// zlib level of what a repack writes anew (deltas, recompressed entries).
 pub(super) const REPACK_LEVEL: u32 = 6;
 
-/// `data` as a zlib stream at `level` (0 to 9).
+thread_local! {
+    /// One compressor per zlib level and thread, reset between streams:
+    /// making one allocates and clears a few hundred KiB, which cost more
+    /// than compressing a small tree or delta (a repack writes thousands).
+    static COMPRESSORS: std::cell::RefCell<Vec<(u32, flate2::Compress)>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// `data` as a zlib stream at `level` (0 to 9), appended to `out`.
 pub(super) fn zlib(out: &mut Vec<u8>, data: &[u8], level: u32) {
-    let mut z = flate2::write::ZlibEncoder::new(out, flate2::Compression::new(level));
-    // Writing into a Vec cannot fail.
-    z.write_all(data).expect("writing to memory");
-    z.finish().expect("writing to memory");
+    COMPRESSORS.with_borrow_mut(|all| {
+        let at = match all.iter().position(|(l, _)| *l == level) {
+            Some(at) => at,
+            None => {
+                all.push((
+                    level,
+                    flate2::Compress::new(flate2::Compression::new(level), true),
+                ));
+                all.len() - 1
+            }
+        };
+        let z = &mut all[at].1;
+        z.reset();
+        let mut rest = data;
+        out.reserve(data.len() / 2 + 64);
+        loop {
+            let before = z.total_in();
+            // Compressing into memory cannot fail.
+            let status = z
+                .compress_vec(rest, out, flate2::FlushCompress::Finish)
+                .expect("compressing in memory");
+            rest = &rest[(z.total_in() - before) as usize..];
+            if status == flate2::Status::StreamEnd {
+                break;
+            }
+            out.reserve(out.capacity().max(64));
+        }
+    });
 }
 
 /// The inflated bytes of a zlib stream that should hold `size` bytes.
