@@ -335,6 +335,25 @@ impl Materialization {
         }
     }
 
+    /// Calls `f` with each triple of [`Materialization::inference`],
+    /// unsorted, without collecting them (at a million facts that list is
+    /// hundreds of MB a caller that only writes them out need not hold).
+    pub fn for_each_inferred(&self, mut f: impl FnMut(Triple)) {
+        match &self.state {
+            State::Fast(layer) => layer.for_each_inferred(f),
+            State::Full { inference, .. } => inference.triples.iter().cloned().for_each(&mut f),
+        }
+    }
+
+    /// The diagnostics of [`Materialization::inference`], without its
+    /// triples.
+    pub fn diagnostics(&self) -> Vec<Diagnostic> {
+        match &self.state {
+            State::Fast(layer) => layer.all_diagnostics(),
+            State::Full { inference, .. } => inference.diagnostics.clone(),
+        }
+    }
+
     /// Everything asserted, schema triples included (unsorted).
     fn asserted(&self) -> Vec<Triple> {
         match &self.state {

@@ -359,15 +359,39 @@ fn adding_then_removing_a_fact_gives_back_the_closure_for_every_rule() {
             let without = reasoner.infer_full(&rest);
             let mut m = reasoner.materialize(&rest);
             assert_eq!(m.inference(), without, "{rule}: without {fact}");
+            streamed_is_listed(&m, rule);
             let added = m.add(std::slice::from_ref(fact));
             assert_eq!(m.inference(), all, "{rule}: after adding {fact}");
             check_delta(&without, &all, &added, rule, fact);
+            streamed_is_listed(&m, rule);
             let removed = m.remove(std::slice::from_ref(fact));
             assert_eq!(m.inference(), without, "{rule}: after removing {fact}");
             check_delta(&all, &without, &removed, rule, fact);
+            streamed_is_listed(&m, rule);
             assert!(m.is_incremental(), "{rule}: stays incremental");
         }
     }
+}
+
+/// `for_each_inferred` streams exactly what `inference` lists, once each
+/// (the hub writes a full pass's result from it).
+fn streamed_is_listed(m: &fleetkb_core::reason::Materialization, rule: &str) {
+    let mut streamed = Vec::new();
+    m.for_each_inferred(|t| streamed.push(t.to_string()));
+    streamed.sort();
+    let mut listed: Vec<String> = m
+        .inference()
+        .triples
+        .iter()
+        .map(ToString::to_string)
+        .collect();
+    listed.sort();
+    assert_eq!(streamed, listed, "{rule}: streamed inference");
+    assert_eq!(
+        m.diagnostics(),
+        m.inference().diagnostics,
+        "{rule}: diagnostics"
+    );
 }
 
 /// The delta of one step is the difference between the two inferences.

@@ -277,39 +277,60 @@ fn full_pass(
         spans.push((is_ontology, into.len(), item));
     }
     report_literal_subjects(job, &ontology, &data, &spans, reported);
+    drop(spans);
     let m = reasoner_for(&ontology).materialize(&data);
-    let inference = m.inference();
-    *kept = Some(m);
-    let new: HashSet<&Triple> = inference.triples.iter().collect();
+    drop(data);
     let g = GraphNameRef::NamedNode(job.inferred.as_ref());
     let mut tx = job.store.start_transaction().map_err(|e| e.to_string())?;
-    // Only what changed, so unchanged quads keep their store entries.
-    let stale: Vec<Quad> = job
+    let empty = job
         .store
         .quads_for_pattern(None, None, None, Some(g))
-        .filter(|q| {
-            q.as_ref().is_ok_and(|q| {
-                !new.contains(&Triple::new(
-                    q.subject.clone(),
-                    q.predicate.clone(),
-                    q.object.clone(),
-                ))
+        .next()
+        .is_none();
+    let diagnostics = if empty {
+        // The usual full pass, the first after start: the inferred triples
+        // go from the materialization to the store one at a time (listing
+        // them all first would hold millions of triples at once).
+        let mut n = 0;
+        m.for_each_inferred(|t| {
+            tx.insert(t.as_ref().in_graph(g));
+            n += 1;
+        });
+        *count = n;
+        m.diagnostics().len()
+    } else {
+        let inference = m.inference();
+        let new: HashSet<&Triple> = inference.triples.iter().collect();
+        // Only what changed, so unchanged quads keep their store entries.
+        let stale: Vec<Quad> = job
+            .store
+            .quads_for_pattern(None, None, None, Some(g))
+            .filter(|q| {
+                q.as_ref().is_ok_and(|q| {
+                    !new.contains(&Triple::new(
+                        q.subject.clone(),
+                        q.predicate.clone(),
+                        q.object.clone(),
+                    ))
+                })
             })
-        })
-        .collect::<Result<_, _>>()
-        .map_err(|e| e.to_string())?;
-    for q in &stale {
-        tx.remove(q.as_ref());
-    }
-    for t in &inference.triples {
-        let q = t.as_ref().in_graph(g);
-        if !job.store.contains(q).map_err(|e| e.to_string())? {
-            tx.insert(q);
+            .collect::<Result<_, _>>()
+            .map_err(|e| e.to_string())?;
+        for q in &stale {
+            tx.remove(q.as_ref());
         }
-    }
+        for t in &inference.triples {
+            let q = t.as_ref().in_graph(g);
+            if !job.store.contains(q).map_err(|e| e.to_string())? {
+                tx.insert(q);
+            }
+        }
+        *count = inference.triples.len();
+        inference.diagnostics.len()
+    };
     tx.commit().map_err(|e| e.to_string())?;
-    *count = inference.triples.len();
-    Ok(Diagnostics::Total(inference.diagnostics.len()))
+    *kept = Some(m);
+    Ok(Diagnostics::Total(diagnostics))
 }
 
 /// A pass over the kept materialization: each batch's removals, then its

@@ -1647,7 +1647,7 @@ impl<C: Deref<Target = Compiled> + Clone> Layer<C> {
 
     /// Every diagnostic: the ontology's, the functional clashes, this
     /// layer's; sorted, unique.
-    fn all_diagnostics(&self) -> Vec<Diagnostic> {
+    pub(super) fn all_diagnostics(&self) -> Vec<Diagnostic> {
         let mut out: Vec<Diagnostic> = self.c.diagnostics.clone();
         for (k, d) in &self.c.clashes {
             if !self.clashes.contains_key(k) {
@@ -1662,6 +1662,31 @@ impl<C: Deref<Target = Compiled> + Clone> Layer<C> {
     }
 
     /// The inference over the ontology and everything asserted so far.
+    /// Calls `f` with each triple [`Layer::inference`] lists, unsorted and
+    /// one at a time, so that a caller writing them elsewhere never holds
+    /// them all.
+    pub(super) fn for_each_inferred(&self, mut f: impl FnMut(Triple)) {
+        let c = &*self.c;
+        for (fact, triple) in c.output.iter().zip(&c.output_triples) {
+            if self.asserted.is_empty() || !self.asserted.contains(fact) {
+                f(triple.clone());
+            }
+        }
+        // Stale entries may be gone or listed twice.
+        let mut seen: FastSet<Fact> = FastSet::default();
+        for &fact in &self.new_facts {
+            if self.stale != 0 && (!self.store.facts.contains(&fact) || !seen.insert(fact)) {
+                continue;
+            }
+            if self.shown(fact)
+                && !self.asserted.contains(&fact)
+                && let Some(t) = self.triple(fact)
+            {
+                f(t);
+            }
+        }
+    }
+
     pub(super) fn inference(&self) -> Inference {
         let new = if self.stale == 0 {
             self.shown_sorted(&self.new_facts)
