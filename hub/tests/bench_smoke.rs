@@ -39,7 +39,13 @@ fn storage_benchmark_smoke_mode_runs() {
 fn scale_benchmark_smoke_mode_runs_over_http() {
     check(
         &["--scale", "--smoke"],
-        &["KiB added/push", "target <= 1.25x"],
+        &[
+            "KiB added/push",
+            "target <= 1.25x",
+            "bare Oxigraph",
+            "first query answered",
+            "bulk ingest",
+        ],
     );
 }
 
