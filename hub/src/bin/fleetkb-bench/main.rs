@@ -458,6 +458,35 @@ fn folder_bytes(dir: &std::path::Path) -> u64 {
     total
 }
 
+/// The bytes under `objects/` of a bare clone of the repository at `path`
+/// after `git gc --aggressive --prune=now`, and the seconds clone and gc
+/// took; `None` without a working `git`.
+fn gc_copy_bytes(path: &std::path::Path) -> Option<(u64, f64)> {
+    let copy = tempfile::tempdir().expect("temp dir");
+    let gc_repo = copy.path().join("gc.git");
+    let git = |dir: &std::path::Path, args: &[&str]| {
+        std::process::Command::new("git")
+            .args(args)
+            .current_dir(dir)
+            .env("GIT_CONFIG_GLOBAL", "/dev/null")
+            .env("GIT_CONFIG_NOSYSTEM", "1")
+            .status()
+            .is_ok_and(|s| s.success())
+    };
+    let t = Instant::now();
+    let from = path.to_str().expect("utf-8 path");
+    let ok = git(
+        copy.path(),
+        &["clone", "--quiet", "--bare", "--no-local", from, "gc.git"],
+    ) && git(&gc_repo, &["gc", "--quiet", "--aggressive", "--prune=now"]);
+    ok.then(|| {
+        (
+            folder_bytes(&gc_repo.join("objects")),
+            t.elapsed().as_secs_f64(),
+        )
+    })
+}
+
 fn mib(bytes: u64) -> String {
     format!("{:.2} MiB", bytes as f64 / (1 << 20) as f64)
 }
@@ -584,32 +613,10 @@ async fn storage_bench(smoke: bool) {
     drop(pb);
     drop(walk);
     drop(repo);
-    // git gc --aggressive on a copy.
-    let copy = tempfile::tempdir().expect("temp dir");
-    let gc_repo = copy.path().join("gc.git");
-    let git = |dir: &std::path::Path, args: &[&str]| {
-        std::process::Command::new("git")
-            .args(args)
-            .current_dir(dir)
-            .env("GIT_CONFIG_GLOBAL", "/dev/null")
-            .env("GIT_CONFIG_NOSYSTEM", "1")
-            .status()
-            .is_ok_and(|s| s.success())
+    let (gc, gc_s) = match gc_copy_bytes(&path) {
+        Some((bytes, s)) => (Some(bytes), s),
+        None => (None, 0.0),
     };
-    let t = Instant::now();
-    let gc = (git(
-        copy.path(),
-        &[
-            "clone",
-            "--quiet",
-            "--bare",
-            "--no-local",
-            path.to_str().expect("utf-8 path"),
-            "gc.git",
-        ],
-    ) && git(&gc_repo, &["gc", "--quiet", "--aggressive", "--prune=now"]))
-    .then(|| folder_bytes(&gc_repo.join("objects")));
-    let gc_s = t.elapsed().as_secs_f64();
     println!(
         "storage after {edits} edits of a {} item (one push each; {push_rate:.0} pushes/s):",
         mib(size as u64)

@@ -42,6 +42,9 @@ struct Figures {
     first_pass: Duration,
     /// Memory, restart and bulk load (the large fleet only).
     footprint: Option<Footprint>,
+    /// The repository's objects after the pushes, and a `git gc
+    /// --aggressive` copy's (the large fleet only; `None` without git).
+    gc: Option<(u64, u64)>,
 }
 
 /// What the children of [`crate::footprint`] measured on the large fleet.
@@ -193,10 +196,14 @@ async fn one_size(triples: usize, plan: &Plan, footprint: bool) -> Figures {
             .dump_to_writer(oxigraph::io::RdfFormat::NQuads, file)
             .expect("dump");
     }
+    let gc = footprint
+        .then(|| crate::gc_copy_bytes(fleet.path()).map(|(g, _)| (dir_bytes(&objects), g)))
+        .flatten();
     drop(fleet);
     hub.shutdown();
     drop(hub);
     Figures {
+        gc,
         triples,
         fill: fill_time,
         one,
@@ -274,6 +281,15 @@ pub async fn bench(plan: Plan) {
         small.growth / 1024.0,
         plan.small
     );
+    if let Some((ours, gc)) = large.gc {
+        println!(
+            "  repository at {} triples after the pushes: {:.1} MiB, git gc --aggressive {:.1} MiB: {:.2}x",
+            plan.large,
+            ours as f64 / (1 << 20) as f64,
+            gc as f64 / (1 << 20) as f64,
+            ours as f64 / gc.max(1) as f64
+        );
+    }
     if let Some(f) = &large.footprint {
         footprint_lines(f, &large);
     }
