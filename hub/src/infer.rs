@@ -5,15 +5,17 @@
 //! The one thing to know before changing it: the inferred graph lags main.
 //! The writer acknowledges a push once it is durable and published, then
 //! only *signals* this thread with what the batch changed ([`Changes`]);
-//! the thread coalesces every signal that came in meanwhile. When they only
-//! added triples to non-ontology items (a robot's new experience, the usual
-//! push), it adds them to the materialization it keeps
-//! (`fleetkb_core::reason::Materialization`, over the bundled ontology) and
-//! writes only what they entail: a cost of the change, not of the fleet.
-//! Anything else (a triple removed, an ontology item changed, a fleet with
-//! its own ontology) is one full pass over the store's item graphs as they
-//! are at that moment with `fleetkb_core::reason::Reasoner`, which costs
-//! about 6 µs a triple (seconds at a million triples). Either way the
+//! the thread coalesces every signal that came in meanwhile. When they
+//! only added and removed triples of non-ontology items (a robot's new
+//! experience, an edit, a deleted item: every usual push), it applies them
+//! in order to the materialization it keeps
+//! (`fleetkb_core::reason::Materialization`, over the fleet's ontology):
+//! additions semi-naively, removals by delete and rederive, and writes
+//! only what changed in what they entail: a cost of the change, not of the
+//! fleet. Anything else (an ontology item changed, the first pass, a
+//! failed pass) is one full pass over the store's item graphs as they are
+//! at that moment with `fleetkb_core::reason::Reasoner`, which costs about
+//! 6 µs a triple (seconds at a million triples). Either way the
 //! result is swapped in with one store transaction (only the triples that
 //! changed). Passes are paced: after a pass of T the next starts no sooner
 //! than `max(2T, 20 ms)` later, so reasoning takes at most a third of a
@@ -55,10 +57,13 @@ struct Progress {
 /// What one published batch changed in the store's item graphs.
 #[derive(Debug, Default)]
 pub struct Changes {
-    /// Triples now in non-ontology item graphs that were not before.
+    /// Triples now in non-ontology item graphs that were not in the graph
+    /// that now holds them (they may have been in another one: adding an
+    /// asserted triple changes nothing).
     pub added: Vec<Triple>,
-    /// A triple was removed or an ontology item changed: only a full pass
-    /// is sound then (a materialization only grows).
+    /// Triples that were in a non-ontology item graph and are now in none.
+    pub removed: Vec<Triple>,
+    /// An ontology item changed: only a full pass is sound then.
     pub full: bool,
 }
 
@@ -66,8 +71,8 @@ impl Changes {
     /// Changes that need a full pass.
     pub fn full() -> Changes {
         Changes {
-            added: Vec::new(),
             full: true,
+            ..Changes::default()
         }
     }
 }
@@ -167,7 +172,8 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 }
 
 fn run(job: Job, rx: mpsc::Receiver<(u64, Changes)>, progress: Arc<(Mutex<Progress>, Condvar)>) {
-    let mut current: HashSet<Triple> = HashSet::new();
+    // Triples in the inferred graph (the graph itself is only in the store).
+    let mut count: usize = 0;
     // Kept between passes when the fleet reasons with the bundled ontology.
     let mut kept: Option<Materialization> = None;
     let mut reported: HashMap<ItemRef, String> = HashMap::new();
@@ -178,25 +184,28 @@ fn run(job: Job, rx: mpsc::Receiver<(u64, Changes)>, progress: Arc<(Mutex<Progre
         if next_start > now {
             std::thread::sleep(next_start - now);
         }
-        let (mut full, mut added) = (first.full, first.added);
+        let mut full = first.full;
+        let mut steps = vec![first];
         while let Ok((s, c)) = rx.try_recv() {
             seq = seq.max(s);
             full |= c.full;
-            added.extend(c.added);
+            steps.push(c);
         }
         let started = Instant::now();
         let outcome = match kept.as_mut() {
-            Some(m) if !full => add_pass(&job, &mut current, m, &added),
-            _ => full_pass(&job, &mut current, &mut kept, &mut reported),
+            Some(m) if !full => change_pass(&job, &mut count, m, &steps),
+            _ => full_pass(&job, &mut count, &mut kept, &mut reported),
         };
         match outcome {
             Ok(diagnostics) => {
                 let mut p = lock(&progress.0);
                 p.done = p.done.max(seq);
-                p.triples = current.len();
+                p.triples = count;
                 p.diagnostics = match diagnostics {
                     Diagnostics::Total(n) => n,
-                    Diagnostics::More(n) => p.diagnostics + n,
+                    Diagnostics::Changed { found, resolved } => {
+                        (p.diagnostics + found).saturating_sub(resolved)
+                    }
                 };
             }
             Err(e) => {
@@ -207,7 +216,10 @@ fn run(job: Job, rx: mpsc::Receiver<(u64, Changes)>, progress: Arc<(Mutex<Progre
         }
         progress.1.notify_all();
         let took = started.elapsed();
-        tracing::debug!(fleet = %job.fleet, micros = took.as_micros() as u64, full, added = added.len(), triples = current.len(), "inference pass");
+        let (added, removed) = steps
+            .iter()
+            .fold((0, 0), |(a, r), c| (a + c.added.len(), r + c.removed.len()));
+        tracing::debug!(fleet = %job.fleet, micros = took.as_micros() as u64, full, added, removed, triples = count, "inference pass");
         next_start = Instant::now() + (took * 2).max(MIN_GAP);
     }
     let mut p = lock(&progress.0);
@@ -215,10 +227,11 @@ fn run(job: Job, rx: mpsc::Receiver<(u64, Changes)>, progress: Arc<(Mutex<Progre
     progress.1.notify_all();
 }
 
-/// Reasoner diagnostics a pass reports: all of them, or those it added.
+/// Reasoner diagnostics a pass reports: all of them, or how many it found
+/// and resolved.
 enum Diagnostics {
     Total(usize),
-    More(usize),
+    Changed { found: usize, resolved: usize },
 }
 
 /// A full pass: reason over the store's item graphs and swap the inferred
@@ -226,7 +239,7 @@ enum Diagnostics {
 /// kept for the additions that follow.
 fn full_pass(
     job: &Job,
-    current: &mut HashSet<Triple>,
+    count: &mut usize,
     kept: &mut Option<Materialization>,
     reported: &mut HashMap<ItemRef, String>,
 ) -> Result<Diagnostics, String> {
@@ -264,53 +277,140 @@ fn full_pass(
         spans.push((is_ontology, into.len(), item));
     }
     report_literal_subjects(job, &ontology, &data, &spans, reported);
+    drop(spans);
     let m = reasoner_for(&ontology).materialize(&data);
-    let inference = m.inference();
-    *kept = Some(m);
-    let new: HashSet<Triple> = inference.triples.into_iter().collect();
-    let mut tx = job.store.start_transaction().map_err(|e| e.to_string())?;
+    drop(data);
     let g = GraphNameRef::NamedNode(job.inferred.as_ref());
-    for t in current.difference(&new) {
-        tx.remove(t.as_ref().in_graph(g));
-    }
-    for t in new.difference(current) {
-        tx.insert(t.as_ref().in_graph(g));
-    }
+    let mut tx = job.store.start_transaction().map_err(|e| e.to_string())?;
+    let empty = job
+        .store
+        .quads_for_pattern(None, None, None, Some(g))
+        .next()
+        .is_none();
+    let diagnostics = if empty {
+        // The usual full pass, the first after start: the inferred triples
+        // go from the materialization to the store one at a time (listing
+        // them all first would hold millions of triples at once).
+        let mut n = 0;
+        m.for_each_inferred(|t| {
+            tx.insert(t.as_ref().in_graph(g));
+            n += 1;
+        });
+        *count = n;
+        m.diagnostics().len()
+    } else {
+        let inference = m.inference();
+        let new: HashSet<&Triple> = inference.triples.iter().collect();
+        // Only what changed, so unchanged quads keep their store entries.
+        let stale: Vec<Quad> = job
+            .store
+            .quads_for_pattern(None, None, None, Some(g))
+            .filter(|q| {
+                q.as_ref().is_ok_and(|q| {
+                    !new.contains(&Triple::new(
+                        q.subject.clone(),
+                        q.predicate.clone(),
+                        q.object.clone(),
+                    ))
+                })
+            })
+            .collect::<Result<_, _>>()
+            .map_err(|e| e.to_string())?;
+        for q in &stale {
+            tx.remove(q.as_ref());
+        }
+        for t in &inference.triples {
+            let q = t.as_ref().in_graph(g);
+            if !job.store.contains(q).map_err(|e| e.to_string())? {
+                tx.insert(q);
+            }
+        }
+        *count = inference.triples.len();
+        inference.diagnostics.len()
+    };
     tx.commit().map_err(|e| e.to_string())?;
-    *current = new;
-    Ok(Diagnostics::Total(inference.diagnostics.len()))
+    *kept = Some(m);
+    Ok(Diagnostics::Total(diagnostics))
 }
 
-/// An addition-only pass: what `added` entails on top of the kept
-/// materialization goes in, and inferred triples now asserted go out.
-fn add_pass(
+/// A pass over the kept materialization: each batch's removals, then its
+/// additions, in the order they were published (a batch's two lists are
+/// disjoint; a later batch may undo an earlier one). Only what changed in
+/// the inferred graph is written, in one transaction.
+fn change_pass(
     job: &Job,
-    current: &mut HashSet<Triple>,
+    count: &mut usize,
     m: &mut Materialization,
-    added: &[Triple],
+    steps: &[Changes],
 ) -> Result<Diagnostics, String> {
-    if added.is_empty() {
-        return Ok(Diagnostics::More(0));
+    let mut edit = GraphEdit {
+        store: &job.store,
+        graph: GraphNameRef::NamedNode(job.inferred.as_ref()),
+        into: HashSet::new(),
+        out: HashSet::new(),
+    };
+    let (mut found, mut resolved) = (0, 0);
+    for step in steps {
+        if !step.removed.is_empty() {
+            let delta = m.remove(&step.removed);
+            edit.apply(&delta.lost, &delta.inferred)?;
+            found += delta.diagnostics.len();
+            resolved += delta.resolved.len();
+        }
+        if !step.added.is_empty() {
+            let delta = m.add(&step.added);
+            edit.apply(&delta.now_asserted, &delta.inferred)?;
+            found += delta.diagnostics.len();
+        }
     }
-    let delta = m.add(added);
-    let mut tx = job.store.start_transaction().map_err(|e| e.to_string())?;
-    let g = GraphNameRef::NamedNode(job.inferred.as_ref());
-    for t in &delta.now_asserted {
-        if current.contains(t) {
+    if !edit.into.is_empty() || !edit.out.is_empty() {
+        let g = edit.graph;
+        let mut tx = job.store.start_transaction().map_err(|e| e.to_string())?;
+        for t in &edit.out {
             tx.remove(t.as_ref().in_graph(g));
         }
-    }
-    for t in &delta.inferred {
-        if !current.contains(t) {
+        for t in &edit.into {
             tx.insert(t.as_ref().in_graph(g));
         }
+        tx.commit().map_err(|e| e.to_string())?;
+        *count = (*count + edit.into.len()).saturating_sub(edit.out.len());
     }
-    tx.commit().map_err(|e| e.to_string())?;
-    for t in &delta.now_asserted {
-        current.remove(t);
+    Ok(Diagnostics::Changed { found, resolved })
+}
+
+/// What a [`change_pass`] does to the inferred graph in the store, netted
+/// over its steps. The graph is not copied in memory: whether it holds a
+/// triple is the store's answer, corrected by what this edit did.
+struct GraphEdit<'a> {
+    store: &'a Store,
+    graph: GraphNameRef<'a>,
+    /// To insert (not in the store's graph).
+    into: HashSet<Triple>,
+    /// To remove (in the store's graph).
+    out: HashSet<Triple>,
+}
+
+impl GraphEdit<'_> {
+    /// Takes `gone` out of the inferred graph and puts `came` into it.
+    fn apply(&mut self, gone: &[Triple], came: &[Triple]) -> Result<(), String> {
+        for t in gone {
+            if !self.into.remove(t) && self.stored(t)? {
+                self.out.insert(t.clone());
+            }
+        }
+        for t in came {
+            if !self.out.remove(t) && !self.stored(t)? {
+                self.into.insert(t.clone());
+            }
+        }
+        Ok(())
     }
-    current.extend(delta.inferred);
-    Ok(Diagnostics::More(delta.diagnostics.len()))
+
+    fn stored(&self, t: &Triple) -> Result<bool, String> {
+        self.store
+            .contains(t.as_ref().in_graph(self.graph))
+            .map_err(|e| e.to_string())
+    }
 }
 
 /// Logs, once per item and content, the literals the reasoner cannot use
