@@ -42,6 +42,29 @@ fn slug(words: &str) -> String {
     out.trim_end_matches('-').to_owned()
 }
 
+/// `new` with the `prov:wasAttributedTo` of `old` on the subjects `new`
+/// describes: an item taught again (a plan told with one more step) keeps
+/// the credit of whoever taught it first, beside the robot's own.
+fn keep_credits(old: Option<&CanonicalGraph>, new: CanonicalGraph, genid: &str) -> CanonicalGraph {
+    let Some(old) = old else {
+        return new;
+    };
+    let mut triples = new.triples();
+    let subjects: std::collections::HashSet<_> =
+        triples.iter().map(|t| t.subject.clone()).collect();
+    let credits: Vec<Triple> = old
+        .triples()
+        .into_iter()
+        .filter(|t| t.predicate.as_str() == ATTRIBUTED && subjects.contains(&t.subject))
+        .filter(|t| !triples.contains(t))
+        .collect();
+    if credits.is_empty() {
+        return new;
+    }
+    triples.extend(credits);
+    CanonicalGraph::from_triples(triples, genid)
+}
+
 /// "cranfield assembly" → "CranfieldAssembly".
 fn camel(words: &str) -> String {
     words
@@ -76,8 +99,10 @@ impl Session {
         reply: &mut Reply,
     ) -> Result<(), DialogueError> {
         let id = ItemId::new(id).map_err(|e| DialogueError::Query(e.to_string()))?;
+        let r = ItemRef::new(kind, id.clone());
+        let genid = kb.config().graph_base.genid_prefix();
+        let graph = keep_credits(kb.item(&r), graph, &genid);
         kb.stage_put(kind, &id, graph)?;
-        let r = ItemRef::new(kind, id);
         if !reply.staged.contains(&r) {
             reply.staged.push(r);
         }
@@ -657,5 +682,32 @@ impl Session {
             None => reply.say("We are not doing a shared plan."),
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn graph(lines: &str) -> CanonicalGraph {
+        CanonicalGraph::parse_ntriples(lines, "https://x/.well-known/genid/").expect("n-triples")
+    }
+
+    #[test]
+    fn an_item_taught_again_keeps_the_first_teachers_credit_beside_the_new_one() {
+        let plan = "<https://x/plans/p> <http://www.w3.org/1999/02/22-rdf-syntax-ns#type> <https://w3id.org/fleetkb#SharedPlan> .\n";
+        let old = graph(&format!(
+            "{plan}<https://x/plans/p> <{ATTRIBUTED}> <https://x/members/icub-1> .\n<https://x/other> <{ATTRIBUTED}> <https://x/members/nobody> .\n"
+        ));
+        let new = graph(&format!(
+            "{plan}<https://x/plans/p> <{ATTRIBUTED}> <https://x/members/panda-1> .\n"
+        ));
+        let kept = keep_credits(Some(&old), new.clone(), "https://x/.well-known/genid/");
+        let text = kept.to_ntriples();
+        assert!(text.contains("members/icub-1"), "{text}");
+        assert!(text.contains("members/panda-1"), "{text}");
+        // Credits of subjects the new version no longer describes stay out.
+        assert!(!text.contains("members/nobody"), "{text}");
+        assert_eq!(keep_credits(None, new.clone(), ""), new);
     }
 }

@@ -6,33 +6,29 @@
 
 use super::super::Narrator;
 use super::super::narrate::{local, short};
+use super::super::robot::DemoRobot;
 use super::super::stage::Stage;
 use anyhow::Context;
+use fleetkb_agent::dialogue::Dialogue;
+use fleetkb_agent::kb::{ModelId, Profile};
 use fleetkb_agent::sync::held;
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::ItemKind;
 use fleetkb_core::items::SharedPlan;
 use oxigraph::model::Term;
 
-const PLAN: &str = include_str!("../data/uncover-the-toy.ttl");
 const TOY: &str = include_str!("../data/toy.ttl");
 const ID: &str = "uncover-the-toy";
 
-/// panda-1's partner: "and then Larry takes the toy".
-const PANDA_STEP: &str = "
-<https://kb.example.org/demo/plans/uncover-the-toy> kb:hasStep p:step-4 ;
-    prov:wasAttributedTo m:panda-1 .
-p:step-4 a kb:PlanStep ; kb:order 4 ; kb:invokes kb:take ;
-    kb:performedBy p:role-larry ; kb:argument w:toy ; kb:dependsOn p:step-3 .
-";
-
-/// tiago-1's partner: "and then Robert gives the toy to Larry".
-const TIAGO_STEP: &str = "
-<https://kb.example.org/demo/plans/uncover-the-toy> kb:hasStep p:step-4 ;
-    prov:wasAttributedTo m:tiago-1 .
-p:step-4 a kb:PlanStep ; kb:order 4 ; kb:invokes kb:give ;
-    kb:performedBy p:role-robert ; kb:argument w:toy , p:role-larry ; kb:dependsOn p:step-3 .
-";
+/// Tom tells a robot the shared plan step by step (seed 002, IV-D: "robert
+/// grasp box; larry put toy left; robert release box middle"); Robert and
+/// Larry are roles, which the robot and a partner take at execution.
+const TOLD: [&str; 4] = [
+    "Learn a shared plan to uncover the toy.",
+    "Robert grasps the box.",
+    "Larry puts the toy on the left.",
+    "Robert releases the box on middle.",
+];
 
 pub fn play(stage: &mut Stage, n: &mut Narrator) -> anyhow::Result<()> {
     n.scene(
@@ -41,12 +37,17 @@ pub fn play(stage: &mut Stage, n: &mut Narrator) -> anyhow::Result<()> {
         "seed 002, IV-D: uncover the toy; three-way merge and conflicts",
     )?;
     let icub = stage.robot("icub-1")?;
-    let plan = icub.stage(ItemKind::Plans, ID, PLAN)?;
+    // icub-1 knows "put" from panda-1 (scene 1) once it has synced.
+    icub.sync()?;
+    tell_plan(icub, n, "icub-1", None)?;
+    let plan = icub
+        .item(ItemKind::Plans, ID)?
+        .context("icub-1's dialogue staged the plan")?;
     let learned = icub.sync()?;
     n.say(
         "icub-1",
         format!(
-            "learned by speech and pushed plans/{ID}: {} ({})",
+            "pushed plans/{ID}: {} ({})",
             steps(&plan)?,
             short(&learned.head)
         ),
@@ -59,16 +60,26 @@ pub fn play(stage: &mut Stage, n: &mut Narrator) -> anyhow::Result<()> {
         )?;
     }
 
-    let panda = stage.robot("panda-1")?;
-    panda.stage(ItemKind::Plans, ID, &format!("{PLAN}{PANDA_STEP}"))?;
-    n.say(
+    // From that base each robot is told the plan again, with a fourth step.
+    tell_plan(
+        stage.robot("panda-1")?,
+        n,
         "panda-1",
-        "its partner adds step 4: \"Larry takes the toy\" (take, performed by larry)",
+        Some("Larry takes the toy."),
     )?;
-    let tiago = stage.robot("tiago-1")?;
-    tiago.stage(ItemKind::Plans, ID, &format!("{PLAN}{TIAGO_STEP}"))?;
-    tiago.stage(ItemKind::Objects, "toy", TOY)?;
-    n.say("tiago-1", "offline from the same base, its partner adds step 4: \"Robert gives the toy to Larry\" (give, performed by robert); it also measured the toy (objects/toy)")?;
+    tell_plan(
+        stage.robot("tiago-1")?,
+        n,
+        "tiago-1",
+        Some("Robert takes the toy."),
+    )?;
+    stage
+        .robot("tiago-1")?
+        .stage(ItemKind::Objects, "toy", TOY)?;
+    n.say(
+        "tiago-1",
+        "offline from the same base; it also measured the toy (objects/toy)",
+    )?;
 
     let first = stage.robot("panda-1")?.sync()?;
     n.say(
@@ -130,7 +141,7 @@ pub fn play(stage: &mut Stage, n: &mut Narrator) -> anyhow::Result<()> {
     )?;
     let decision = serde_json::json!({
         "take": "theirs",
-        "message": "the robot hands the toy over: Larry keeps both hands free"
+        "message": "robert takes the toy: larry keeps both hands free"
     });
     let resolved = operator.resolve(&record.id, &decision)?;
     n.say(
@@ -175,11 +186,42 @@ pub fn play(stage: &mut Stage, n: &mut Narrator) -> anyhow::Result<()> {
     let fourth = plan.steps.iter().find(|s| s.order == 4);
     n.check(
         fourth.is_some_and(|s| {
-            local(s.invokes.as_str()) == "give"
+            local(s.invokes.as_str()) == "take"
                 && role_or_local(&plan, s.performed_by.as_str()) == "robert"
         }),
-        "step 4 is the operator's choice (robert gives the toy to larry)",
+        "step 4 is the operator's choice (robert takes the toy)",
     )
+}
+
+/// Tom tells `robot` the plan, then `fourth` as a fourth step if given; the
+/// robot's lines are what its dialogue answered, and the plan it stages
+/// is credited to it.
+fn tell_plan(
+    robot: &mut DemoRobot,
+    n: &mut Narrator,
+    id: &str,
+    fourth: Option<&str>,
+) -> anyhow::Result<()> {
+    let tom = ModelId::new("tom")?;
+    robot.kb.add(
+        &tom,
+        &["<tom> a kb:Human", "<toy> a kb:Toy", "<box> a kb:Box"],
+        Profile::LongTerm,
+    )?;
+    let mut dialogue = Dialogue::new();
+    let lines = TOLD
+        .iter()
+        .copied()
+        .chain(fourth)
+        .chain(["It is finished."]);
+    for line in lines {
+        n.say("Tom", line)?;
+        let reply = dialogue.say(&mut robot.kb, "tom", line, "en")?;
+        for said in &reply.lines {
+            n.say(id, said)?;
+        }
+    }
+    Ok(())
 }
 
 /// A plan's steps as the seed writes them, `agent action {arguments}` in
