@@ -6,7 +6,7 @@
 
 mod exec_support;
 
-use exec_support::{graph, kb_with, options, platforms, run, world};
+use exec_support::{graph, kb_with, options, platforms, run, sim_in};
 use fleetkb_agent::exec::plan::reverse_roles;
 use fleetkb_agent::exec::{
     Attribution, Executor, Order, Performer, PlanRun, PlanStatus, Selected, SimExecutor, SkillBook,
@@ -67,8 +67,7 @@ fn holds(kb: &mut Kb, sim: &SimExecutor, s: &str, p: &str, o: &str) -> bool {
 fn uncover_the_toy_runs_with_the_robot_as_robert_and_waits_for_larrys_done() {
     let (_d, mut kb) = kb();
     let lib = platforms();
-    let mut sim =
-        SimExecutor::new(world("uncover_toy_panda.json"), &lib, "panda-1").expect("as set up");
+    let mut sim = sim_in(&lib, "uncover_toy_panda.json", "panda-1");
     let book = SkillBook::from_kb(&kb);
     let words = ["toy".to_owned()];
     let Selected::Plan(iri) = book.select("uncover", &words).expect("as set up") else {
@@ -124,8 +123,7 @@ fn uncover_the_toy_runs_with_the_robot_as_robert_and_waits_for_larrys_done() {
 fn role_reversal_gives_the_robot_larrys_put_and_the_person_roberts_steps() {
     let (_d, mut kb) = kb();
     let lib = platforms();
-    let mut sim =
-        SimExecutor::new(world("uncover_toy_panda.json"), &lib, "panda-1").expect("as set up");
+    let mut sim = sim_in(&lib, "uncover_toy_panda.json", "panda-1");
     let bindings = BTreeMap::from([
         ("robert".to_owned(), "panda-1".to_owned()),
         ("larry".to_owned(), "larry".to_owned()),
@@ -173,8 +171,7 @@ fn role_reversal_gives_the_robot_larrys_put_and_the_person_roberts_steps() {
 fn pour_water_is_selected_by_its_trigger_and_balanced_person_robot_person() {
     let (_d, mut kb) = kb();
     let lib = platforms();
-    let mut sim =
-        SimExecutor::new(world("pour_water_panda.json"), &lib, "panda-1").expect("as set up");
+    let mut sim = sim_in(&lib, "pour_water_panda.json", "panda-1");
     let book = SkillBook::from_kb(&kb);
     assert_eq!(
         book.select("serve", &["water".to_owned()])
@@ -248,8 +245,7 @@ fn pour_water_is_selected_by_its_trigger_and_balanced_person_robot_person() {
 fn cranfield_alternates_eight_steps_and_the_robot_places_its_four_parts() {
     let (_d, mut kb) = kb();
     let lib = platforms();
-    let mut sim =
-        SimExecutor::new(world("cranfield_panda.json"), &lib, "panda-1").expect("as set up");
+    let mut sim = sim_in(&lib, "cranfield_panda.json", "panda-1");
     let mut run = PlanRun::new(
         plan(&kb, "cranfield.ttl"),
         &BTreeMap::new(),

@@ -4,7 +4,7 @@
 
 mod exec_support;
 
-use exec_support::{iri, kb_with, platforms, run, stage, world};
+use exec_support::{iri, kb_with, platforms, run, sim_in, stage, world};
 use fleetkb_agent::assess::World;
 use fleetkb_agent::exec::{self, Executor, GraspType, Order, SimExecutor};
 use fleetkb_agent::kb::Kb;
@@ -41,8 +41,7 @@ fn refs(report: &exec::DoReport) -> Vec<ItemRef> {
 fn a_side_grasp_into_a_drawer_fails_on_its_wall_and_a_top_grasp_takes_the_can() {
     let (_d, mut kb) = kb("panda-1");
     let lib = platforms();
-    let mut sim =
-        SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").expect("as set up");
+    let mut sim = sim_in(&lib, "can_in_drawer_panda.json", "panda-1");
     let report = run(
         &mut kb,
         &mut sim,
@@ -69,8 +68,7 @@ fn a_side_grasp_into_a_drawer_fails_on_its_wall_and_a_top_grasp_takes_the_can() 
 fn put_moves_the_can_into_the_gripper_then_onto_the_tray_and_assessment_sees_it() {
     let (_d, mut kb) = kb("tiago-1");
     let lib = platforms();
-    let mut sim =
-        SimExecutor::new(world("can_in_drawer_tiago.json"), &lib, "tiago-1").expect("as set up");
+    let mut sim = sim_in(&lib, "can_in_drawer_tiago.json", "tiago-1");
     let me = kb.me();
     exec::perceive(&mut kb, sim.world(), &lib).expect("as set up");
     let w = sim.world().clone();
@@ -141,8 +139,7 @@ fn put_moves_the_can_into_the_gripper_then_onto_the_tray_and_assessment_sees_it(
 fn a_composite_put_expands_to_grasp_then_release_on_the_platform() {
     let (_d, mut kb) = kb("tiago-1");
     let lib = platforms();
-    let mut sim =
-        SimExecutor::new(world("can_in_drawer_tiago.json"), &lib, "tiago-1").expect("as set up");
+    let mut sim = sim_in(&lib, "can_in_drawer_tiago.json", "tiago-1");
     let report = run(
         &mut kb,
         &mut sim,
@@ -165,8 +162,7 @@ fn a_composite_put_expands_to_grasp_then_release_on_the_platform() {
 fn a_step_that_cannot_run_is_explained_in_words() {
     let (_d, mut kb) = kb("panda-1");
     let lib = platforms();
-    let mut sim =
-        SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").expect("as set up");
+    let mut sim = sim_in(&lib, "can_in_drawer_panda.json", "panda-1");
     let cases = [
         (
             Order::words("release", None, Some("tray-1")),
@@ -195,8 +191,7 @@ fn a_robot_of_another_body_reuses_the_grasp_that_worked_for_the_fleet() {
     // tiago-1 learns alone: the side grasp fails, the top grasp works.
     let (_a, mut tiago) = kb("tiago-1");
     let lib = platforms();
-    let mut sim =
-        SimExecutor::new(world("can_in_drawer_tiago.json"), &lib, "tiago-1").expect("as set up");
+    let mut sim = sim_in(&lib, "can_in_drawer_tiago.json", "tiago-1");
     let learned = run(
         &mut tiago,
         &mut sim,
@@ -235,8 +230,7 @@ fn a_robot_of_another_body_reuses_the_grasp_that_worked_for_the_fleet() {
             .stage_put(item.kind, &item.id, graph)
             .expect("as set up");
     }
-    let mut sim =
-        SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").expect("as set up");
+    let mut sim = sim_in(&lib, "can_in_drawer_panda.json", "panda-1");
     let reused = run(
         &mut panda,
         &mut sim,
@@ -251,8 +245,7 @@ fn a_robot_of_another_body_reuses_the_grasp_that_worked_for_the_fleet() {
 
     // Without the fleet's experience the same robot fails first.
     let (_c, mut alone) = kb("panda-1");
-    let mut sim =
-        SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").expect("as set up");
+    let mut sim = sim_in(&lib, "can_in_drawer_panda.json", "panda-1");
     let fresh = run(
         &mut alone,
         &mut sim,
@@ -299,8 +292,7 @@ fn a_trigger_on_a_superclass_selects_the_skill_and_its_precondition_and_effect_a
     let (_d, mut kb) = kb("panda-1");
     stage(&mut kb, ItemKind::Actions, "fetch", "fetch.ttl");
     let lib = platforms();
-    let mut sim =
-        SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").expect("as set up");
+    let mut sim = sim_in(&lib, "can_in_drawer_panda.json", "panda-1");
     // "bring" is no label or synonym: only the trigger (bring, Container)
     // names it, and a can is a container.
     let report = run(
@@ -363,8 +355,7 @@ fn a_trigger_on_a_superclass_selects_the_skill_and_its_precondition_and_effect_a
 fn an_action_nobody_taught_steps_for_is_refused_naming_it_and_the_platform() {
     let (_d, mut kb) = kb("panda-1");
     let lib = platforms();
-    let mut sim =
-        SimExecutor::new(world("can_in_drawer_panda.json"), &lib, "panda-1").expect("as set up");
+    let mut sim = sim_in(&lib, "can_in_drawer_panda.json", "panda-1");
     let err = refusal(&mut kb, &mut sim, &lib, "give", "can-1");
     assert_eq!(
         err.to_string(),
@@ -382,8 +373,7 @@ fn an_icub_puts_a_mug_into_a_storage_box_it_reaches_with_its_right_arm() {
     // container, the object put into it rather than onto it.
     let (_d, mut kb) = kb("icub-1");
     let lib = platforms();
-    let mut sim =
-        SimExecutor::new(world("mug_to_box_icub.json"), &lib, "icub-1").expect("as set up");
+    let mut sim = sim_in(&lib, "mug_to_box_icub.json", "icub-1");
     let report = run(
         &mut kb,
         &mut sim,

@@ -30,6 +30,11 @@ pub fn world(name: &str) -> World {
     World::from_json(&text).expect("valid world")
 }
 
+/// The simulated executor of `robot` in the fixture world `file`.
+pub fn sim_in<'p>(lib: &'p PlatformLibrary, file: &str, robot: &str) -> SimExecutor<'p> {
+    SimExecutor::new(world(file), lib, robot).expect("as set up")
+}
+
 /// A fixture item file as the item's canonical graph.
 pub fn graph(kb: &Kb, file: &str) -> CanonicalGraph {
     let text = std::fs::read_to_string(fixtures().join(file)).expect("fixture");
