@@ -34,17 +34,6 @@ fn set_class(class: &str) -> Vec<Change> {
     ]
 }
 
-async fn post_patch(t: &TestHub, member: &str, text: String) -> Reply {
-    t.call(
-        "POST",
-        "/fleets/lab/changes",
-        Some(&format!("tok-{member}")),
-        &[("content-type", "application/rdf-patch")],
-        text,
-    )
-    .await
-}
-
 /// A fleet with `objects/victim` on main and an open conflict on
 /// `objects/cup`; returns the hub, the conflict id and the commit after
 /// the victim was pushed (a robot's base).
@@ -282,12 +271,12 @@ async fn a_forged_patch_id_does_not_swallow_a_later_push() {
     assert_eq!(r.status, 200, "{}", r.text());
     let t = t.restart();
     let head = t.head();
-    let r = post_patch(
-        &t,
-        "r1",
-        patch_text("urn:later", &head, create("objects/later", "later")),
-    )
-    .await;
+    let r = t
+        .post_patch(
+            "r1",
+            patch_text("urn:later", &head, create("objects/later", "later")),
+        )
+        .await;
     assert_eq!(r.status, 201, "{}", r.text());
     assert_ne!(r.json()["head"], json!(head), "the push applied nothing");
     assert!(!item_text(&t.fleet(), "objects/later").is_empty());
@@ -424,24 +413,26 @@ async fn an_old_repository_opens_and_its_forged_lines_are_not_history() {
     assert_eq!(log[2]["added"], json!(3));
     // The old push id still answers r1's retry with its first result (old
     // records kept no digest), and is r1's only.
-    let retry = post_patch(&t, "r1", patch_text("urn:old:1", &forged, vec![])).await;
+    let retry = t
+        .post_patch("r1", patch_text("urn:old:1", &forged, vec![]))
+        .await;
     assert_eq!(retry.status, 201, "{}", retry.text());
     assert_eq!(retry.json()["commit"], json!(pushed));
     // The forged id in the operator's text is not one.
-    let later = post_patch(
-        &t,
-        "op",
-        patch_text("urn:forged", &forged, create("objects/plate", "plate")),
-    )
-    .await;
+    let later = t
+        .post_patch(
+            "op",
+            patch_text("urn:forged", &forged, create("objects/plate", "plate")),
+        )
+        .await;
     assert_eq!(later.status, 201, "{}", later.text());
     assert!(!item_text(&fleet, "objects/plate").is_empty());
-    let other = post_patch(
-        &t,
-        "r2",
-        patch_text("urn:old:1", &t.head(), create("objects/fork", "fork")),
-    )
-    .await;
+    let other = t
+        .post_patch(
+            "r2",
+            patch_text("urn:old:1", &t.head(), create("objects/fork", "fork")),
+        )
+        .await;
     assert_eq!(other.status, 201, "{}", other.text());
     assert!(!item_text(&fleet, "objects/fork").is_empty());
     // The repository's main was a loose ref (`pack-refs` without
@@ -459,20 +450,20 @@ async fn an_old_repository_opens_and_its_forged_lines_are_not_history() {
 async fn another_robots_push_with_the_same_id_is_not_dropped() {
     let t = TestHub::new(2);
     let root = t.head();
-    let a = post_patch(
-        &t,
-        "r1",
-        patch_text("urn:same", &root, create("objects/a", "a")),
-    )
-    .await;
+    let a = t
+        .post_patch(
+            "r1",
+            patch_text("urn:same", &root, create("objects/a", "a")),
+        )
+        .await;
     assert_eq!(a.status, 201, "{}", a.text());
     let head = t.head();
-    let b = post_patch(
-        &t,
-        "r2",
-        patch_text("urn:same", &head, create("objects/b", "b")),
-    )
-    .await;
+    let b = t
+        .post_patch(
+            "r2",
+            patch_text("urn:same", &head, create("objects/b", "b")),
+        )
+        .await;
     assert_eq!(b.status, 201, "{}", b.text());
     assert_ne!(b.json()["commit"], a.json()["commit"]);
     let fleet = t.fleet();
@@ -482,12 +473,12 @@ async fn another_robots_push_with_the_same_id_is_not_dropped() {
     );
     // Both stay independent after a restart.
     let t = t.restart();
-    let again = post_patch(
-        &t,
-        "r2",
-        patch_text("urn:same", &head, create("objects/b", "b")),
-    )
-    .await;
+    let again = t
+        .post_patch(
+            "r2",
+            patch_text("urn:same", &head, create("objects/b", "b")),
+        )
+        .await;
     assert_eq!(again.json(), b.json());
 }
 
@@ -496,7 +487,7 @@ async fn a_reused_push_id_with_another_body_is_refused_naming_the_id() {
     let t = TestHub::new(1);
     let root = t.head();
     let body = patch_text("urn:once", &root, create("objects/a", "a"));
-    let first = post_patch(&t, "r1", body.clone()).await;
+    let first = t.post_patch("r1", body.clone()).await;
     assert_eq!(first.status, 201, "{}", first.text());
     let head = t.head();
     let mut t = t;
@@ -504,12 +495,12 @@ async fn a_reused_push_id_with_another_body_is_refused_naming_the_id() {
         if round == "after" {
             t = t.restart();
         }
-        let other = post_patch(
-            &t,
-            "r1",
-            patch_text("urn:once", &root, create("objects/z", "z")),
-        )
-        .await;
+        let other = t
+            .post_patch(
+                "r1",
+                patch_text("urn:once", &root, create("objects/z", "z")),
+            )
+            .await;
         assert_eq!(other.status, 409, "{round}: {}", other.text());
         let e = other.json();
         assert_eq!(e["error"], json!("conflict"));
@@ -521,7 +512,7 @@ async fn a_reused_push_id_with_another_body_is_refused_naming_the_id() {
         assert_eq!(t.head(), head, "{round}: the refused push changed main");
         assert!(item_text(&t.fleet(), "objects/z").is_empty());
         // The same patch again is a retry: the first result, nothing applied.
-        let retry = post_patch(&t, "r1", body.clone()).await;
+        let retry = t.post_patch("r1", body.clone()).await;
         assert_eq!(retry.status, 201);
         assert_eq!(retry.json(), first.json());
         assert_eq!(t.head(), head);
@@ -554,7 +545,7 @@ async fn a_patch_that_changes_nothing_makes_no_commit() {
             ),
         ),
     ] {
-        let r = post_patch(&t, "r1", text).await;
+        let r = t.post_patch("r1", text).await;
         assert_eq!(r.status, 201, "{name}: {}", r.text());
         let v: Value = r.json();
         assert_eq!(v["commit"], json!(root), "{name}");

@@ -48,8 +48,6 @@ fn comment(value: &str) -> Change {
     }
 }
 
-const PATCH: [(&str, &str); 1] = [("content-type", "application/rdf-patch")];
-
 /// The answer is `item_too_large` about `item`, naming the limit.
 fn assert_too_large(r: &Reply, item: &str, what: &str) {
     assert_eq!(r.status.as_u16(), 413, "{what}: {}", r.text());
@@ -79,13 +77,7 @@ async fn a_2_mib_literal_is_refused_on_every_write_path_naming_the_item() {
     let mut changes = create("objects/cup", "cup");
     changes.push(comment(&big));
     let r = t
-        .call(
-            "POST",
-            "/fleets/lab/changes",
-            Some("tok-r1"),
-            &PATCH,
-            patch_text("urn:uuid:big", &root, changes.clone()),
-        )
+        .post_patch("r1", patch_text("urn:uuid:big", &root, changes.clone()))
         .await;
     assert_too_large(&r, "objects/cup", "patch");
     assert_eq!(
@@ -224,13 +216,7 @@ async fn a_literal_within_the_limit_goes_in_however_it_is_written() {
     changes.push(comment(&exact));
     changes.push(comment(&newlines));
     let r = t
-        .call(
-            "POST",
-            "/fleets/lab/changes",
-            Some("tok-r1"),
-            &PATCH,
-            patch_text("urn:uuid:exact", &t.head(), changes),
-        )
+        .post_patch("r1", patch_text("urn:uuid:exact", &t.head(), changes))
         .await;
     assert_eq!(r.status, 201, "{}", r.text());
     // The stored item reads back, and goes in again as Turtle and through
@@ -272,24 +258,12 @@ async fn a_hub_configured_larger_takes_larger_literals() {
     let mut changes = create("objects/cup", "cup");
     changes.push(comment(&"x".repeat(2 * MIB)));
     let r = t
-        .call(
-            "POST",
-            "/fleets/lab/changes",
-            Some("tok-r1"),
-            &PATCH,
-            patch_text("urn:uuid:big", &t.head(), changes),
-        )
+        .post_patch("r1", patch_text("urn:uuid:big", &t.head(), changes))
         .await;
     assert_eq!(r.status, 201, "{}", r.text());
     let changes = vec![comment(&"x".repeat(4 * MIB + 1))];
     let r = t
-        .call(
-            "POST",
-            "/fleets/lab/changes",
-            Some("tok-r1"),
-            &PATCH,
-            patch_text("urn:uuid:bigger", &t.head(), changes),
-        )
+        .post_patch("r1", patch_text("urn:uuid:bigger", &t.head(), changes))
         .await;
     assert_eq!(r.status.as_u16(), 413, "{}", r.text());
     assert_eq!(r.json()["details"][0]["limit"], json!(4 * MIB));

@@ -526,11 +526,8 @@ async fn json_answers_have_the_described_shapes() {
     t.push("r1", "urn:p:2", c1, whole(Op::Delete, "objects/cup", "cup"))
         .await;
     let pushed = t
-        .call(
-            "POST",
-            "/fleets/lab/changes",
-            Some("tok-r2"),
-            &[("content-type", "application/rdf-patch")],
+        .post_patch(
+            "r2",
             patch_text(
                 "urn:p:3",
                 &created.head,

@@ -72,11 +72,8 @@ async fn a_writer_that_keeps_failing_makes_healthz_unhealthy_and_writes_503() {
     assert!(r.text().contains("fleet lab: writer down"), "{}", r.text());
     let head = fleet.head().expect("head").to_string();
     let r = t
-        .call(
-            "POST",
-            "/fleets/lab/changes",
-            Some("tok-r1"),
-            &[("content-type", "application/rdf-patch")],
+        .post_patch(
+            "r1",
             patch_text("urn:while-down", &head, create("experiences/down", "down")),
         )
         .await;

@@ -117,6 +117,18 @@ impl TestHub {
         call(&self.app, method, path, token, headers, body).await
     }
 
+    /// `member` POSTs the RDF Patch `text` to `/fleets/lab/changes`.
+    pub async fn post_patch(&self, member: &str, text: String) -> Reply {
+        self.call(
+            "POST",
+            "/fleets/lab/changes",
+            Some(&format!("tok-{member}")),
+            &[("content-type", "application/rdf-patch")],
+            text,
+        )
+        .await
+    }
+
     /// `member` pushes `changes` based on `prev`; panics unless accepted.
     pub async fn push(
         &self,
