@@ -7,7 +7,7 @@
 
 mod hub_support;
 
-use hub_support::{HubProcess, fleetkb, request, start_hub_with, text, write_fleet};
+use hub_support::{HubProcess, fleetkb, init_kb, request, start_hub_with, text, write_fleet};
 use std::path::Path;
 use std::process::Output;
 
@@ -39,15 +39,7 @@ impl Fixture {
     }
 
     fn init(&self, robot: &str) -> String {
-        let kb = self.root.join(format!("kb-{robot}")).display().to_string();
-        let url = format!("http://{}", self.hub.addr);
-        let token = format!("tok-{robot}");
-        let o = fleetkb(&[
-            "agent", "init", "--kb", &kb, "--hub", &url, "--fleet", "lab", "--robot", robot,
-            "--token", &token,
-        ]);
-        assert!(o.status.success(), "{}", text(&o));
-        kb
+        init_kb(&self.root, &format!("http://{}", self.hub.addr), robot)
     }
 
     /// The operator puts `objects/{id}` with an `rdfs:comment` of `bytes`.

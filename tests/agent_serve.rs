@@ -7,7 +7,7 @@
 
 mod hub_support;
 
-use hub_support::{HubProcess, fleetkb, request, start_hub, text, write_fleet};
+use hub_support::{HubProcess, fleetkb, init_kb as init, request, start_hub, text, write_fleet};
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -75,26 +75,6 @@ fn serve(kb: &str) -> Served {
         http,
         _kb_api: kb_api,
     }
-}
-
-fn init(root: &Path, hub: &str, robot: &str) -> String {
-    let kb = root.join(format!("kb-{robot}")).display().to_string();
-    let o = fleetkb(&[
-        "agent",
-        "init",
-        "--kb",
-        &kb,
-        "--hub",
-        hub,
-        "--fleet",
-        "lab",
-        "--robot",
-        robot,
-        "--token",
-        &format!("tok-{robot}"),
-    ]);
-    assert!(o.status.success(), "{}", text(&o));
-    kb
 }
 
 fn json(o: &std::process::Output) -> serde_json::Value {

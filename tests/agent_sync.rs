@@ -5,7 +5,7 @@
 mod hub_support;
 
 use fleetkb_agent::kb::{Kb, SystemClock};
-use hub_support::{HubProcess, fleetkb, request, start_hub, text, write_fleet};
+use hub_support::{HubProcess, fleetkb, init_kb, request, start_hub, text, write_fleet};
 use std::io::{Read, Write};
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
@@ -45,29 +45,8 @@ impl Fixture {
         format!("http://{}", self.hub.addr)
     }
 
-    fn kb(&self, robot: &str) -> String {
-        self.root.join(format!("kb-{robot}")).display().to_string()
-    }
-
     fn init(&self, robot: &str) -> String {
-        let kb = self.kb(robot);
-        let token = format!("tok-{robot}");
-        let o = fleetkb(&[
-            "agent",
-            "init",
-            "--kb",
-            &kb,
-            "--hub",
-            &self.url(),
-            "--fleet",
-            "lab",
-            "--robot",
-            robot,
-            "--token",
-            &token,
-        ]);
-        assert!(o.status.success(), "{}", text(&o));
-        kb
+        init_kb(&self.root, &self.url(), robot)
     }
 
     fn restart_hub(&mut self) {

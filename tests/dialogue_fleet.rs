@@ -6,7 +6,7 @@
 
 mod hub_support;
 
-use hub_support::{fleetkb, start_hub, text};
+use hub_support::{fleetkb, init_kb, start_hub, text};
 use std::io::Write;
 use std::process::{Command, Stdio};
 
@@ -65,25 +65,7 @@ fn what_panda_1_is_taught_tiago_1_understands_after_its_next_sync() {
     }
     let hub = Stop(start_hub(&root.join("data"), &fleets));
     let url = format!("http://{}", hub.0.addr);
-    let kb = |robot: &str| -> String {
-        let kb = root.join(format!("kb-{robot}")).display().to_string();
-        let o = fleetkb(&[
-            "agent",
-            "init",
-            "--kb",
-            &kb,
-            "--hub",
-            &url,
-            "--fleet",
-            "lab",
-            "--robot",
-            robot,
-            "--token",
-            &format!("tok-{robot}"),
-        ]);
-        assert!(o.status.success(), "{}", text(&o));
-        kb
-    };
+    let kb = |robot: &str| init_kb(root, &url, robot);
     let (panda, tiago) = (kb("panda-1"), kb("tiago-1"));
 
     // Before: tiago-1 knows neither put nor thermos.

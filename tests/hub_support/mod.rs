@@ -168,3 +168,17 @@ pub fn write_fleet(fleets: &Path, robots: usize) {
         add_member_with_token(fleets, &new, &format!("tok-{id}")).expect("member added");
     }
 }
+
+/// `fleetkb agent init` of `{root}/kb-{robot}` for `robot` of fleet `lab`
+/// at `hub` (a base URL) with its token `tok-{robot}`; panics unless it
+/// succeeds, and returns the KB folder.
+pub fn init_kb(root: &Path, hub: &str, robot: &str) -> String {
+    let kb = root.join(format!("kb-{robot}")).display().to_string();
+    let token = format!("tok-{robot}");
+    let o = fleetkb(&[
+        "agent", "init", "--kb", &kb, "--hub", hub, "--fleet", "lab", "--robot", robot, "--token",
+        &token,
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    kb
+}
