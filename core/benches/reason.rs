@@ -177,20 +177,10 @@ fn main() {
     let mut m = reasoner.materialize(&base);
     let materialize = start.elapsed();
     assert!(m.is_incremental());
-    let ty = iri(RDF_TYPE.to_owned());
     let mut times: Vec<Duration> = Vec::new();
     let mut inferred = 0;
     for i in 0..adds {
-        let x = iri(format!("{EX}new{i}"));
-        let fact = match i % 3 {
-            0 => Triple::new(x, ty.clone(), kb("Mug")),
-            1 => Triple::new(x, kb("isOn"), iri(format!("{EX}table{i}"))),
-            _ => Triple::new(
-                iri(format!("{EX}human{i}")),
-                kb("pointsAt"),
-                iri(format!("{EX}obj{i}")),
-            ),
-        };
+        let fact = nth_fact(i);
         let start = Instant::now();
         let delta = m.add(std::slice::from_ref(&fact));
         times.push(start.elapsed());
@@ -213,16 +203,7 @@ fn main() {
     let mut removed_times: Vec<Duration> = Vec::new();
     let mut lost = 0;
     for i in (0..adds).rev() {
-        let x = iri(format!("{EX}new{i}"));
-        let fact = match i % 3 {
-            0 => Triple::new(x, ty.clone(), kb("Mug")),
-            1 => Triple::new(x, kb("isOn"), iri(format!("{EX}table{i}"))),
-            _ => Triple::new(
-                iri(format!("{EX}human{i}")),
-                kb("pointsAt"),
-                iri(format!("{EX}obj{i}")),
-            ),
-        };
+        let fact = nth_fact(i);
         let start = Instant::now();
         let delta = m.remove(std::slice::from_ref(&fact));
         removed_times.push(start.elapsed());
@@ -273,4 +254,19 @@ fn main() {
         ms(split),
         validate.as_secs_f64() / split.as_secs_f64().max(1e-9)
     );
+}
+
+/// The `i`th fact the incremental run adds (and later removes): a new
+/// mug, something on a table, or a person pointing, in turn.
+fn nth_fact(i: usize) -> Triple {
+    let x = iri(format!("{EX}new{i}"));
+    match i % 3 {
+        0 => Triple::new(x, iri(RDF_TYPE.to_owned()), kb("Mug")),
+        1 => Triple::new(x, kb("isOn"), iri(format!("{EX}table{i}"))),
+        _ => Triple::new(
+            iri(format!("{EX}human{i}")),
+            kb("pointsAt"),
+            iri(format!("{EX}obj{i}")),
+        ),
+    }
 }
