@@ -174,8 +174,12 @@ pub struct RobotStatus {
     pub last_push: Option<String>,
     /// When that commit was made (UTC).
     pub last_push_time: Option<String>,
-    /// Main's commits since the robot's last push reached main: what it
-    /// has not pushed on top of. `None` before its first push.
+    /// Main's head the robot's last pull (`GET /changes`) brought it to.
+    pub last_sync: Option<String>,
+    /// When that pull was (UTC).
+    pub last_sync_time: Option<String>,
+    /// Main's commits the robot has not seen: those since the later of its
+    /// last pull and its last push reaching main. `None` before either.
     pub behind: Option<usize>,
     /// Seconds until its live graph expires; `None` when it has none.
     pub live_for: Option<u64>,
@@ -229,6 +233,8 @@ pub struct Fleet {
     writer: Mutex<Option<std::thread::JoinHandle<()>>>,
     pub(crate) events: tokio::sync::broadcast::Sender<Event>,
     live: Mutex<HashMap<String, Instant>>,
+    /// Each member's last pull (its last sync).
+    pulls: crate::pulls::Pulls,
     /// This fleet's figures (shown only to its members).
     pub metrics: Arc<FleetMetrics>,
     pub(crate) clock: Clock,
@@ -325,6 +331,7 @@ impl Fleet {
         let supervisor = crate::supervisor::Supervisor::new(options.queue);
         let (tx, rx) = supervisor.channel();
         let metrics = metrics.fleet(config.name.as_str());
+        let pulls = crate::pulls::Pulls::load(&path);
         let fleet = Arc::new(Fleet {
             current: RwLock::new(Arc::new(config.clone())),
             config,
@@ -338,6 +345,7 @@ impl Fleet {
             writer: Mutex::new(None),
             events,
             live: Mutex::new(HashMap::new()),
+            pulls,
             metrics,
             clock: options.clock,
             inferencer,
@@ -545,12 +553,21 @@ impl Fleet {
                 .filter(|m| m.role == crate::config::Role::Robot)
                 .map(|m| {
                     let last = ix.robots.get(m.id.as_str()).copied();
+                    let pull = self.pulls.get(m.id.as_str());
+                    let pulled_to = pull.as_ref().and_then(|p| Oid::from_str(&p.head).ok());
+                    let behind = [last, pulled_to]
+                        .into_iter()
+                        .flatten()
+                        .map(|c| ix.behind(c))
+                        .min();
                     let status = RobotStatus {
                         id: m.id.to_string(),
                         platform: m.platform.clone(),
                         last_push: last.map(|c| c.to_string()),
                         last_push_time: None,
-                        behind: last.map(|c| ix.behind(c)),
+                        last_sync_time: pull.as_ref().map(|p| rfc3339(p.time)),
+                        last_sync: pull.map(|p| p.head),
+                        behind,
                         live_for: live
                             .get(m.id.as_str())
                             .filter(|t| **t > now)
@@ -573,10 +590,23 @@ impl Fleet {
         })
     }
 
+    /// A member's pull: [`Fleet::changes_since`], recorded as the member's
+    /// last sync.
+    pub fn pull(&self, member: &str, since: Option<Oid>) -> Result<String, FleetError> {
+        let (head, text) = self.changes_to_head(since)?;
+        self.pulls.record(member, head.to_string(), (self.clock)());
+        Ok(text)
+    }
+
     /// RDF Patch text from `since` (or from empty) to main's head: `D` rows
     /// before `A` rows, each quad naming its item graph. Reads only the items
     /// changed since `since`.
     pub fn changes_since(&self, since: Option<Oid>) -> Result<String, FleetError> {
+        Ok(self.changes_to_head(since)?.1)
+    }
+
+    /// Main's head and the patch from `since` to it.
+    fn changes_to_head(&self, since: Option<Oid>) -> Result<(Oid, String), FleetError> {
         let (head, pairs) = {
             let ix = self.index();
             let head = ix
@@ -622,7 +652,7 @@ impl Fleet {
             headers: Vec::new(),
             changes: fleetkb_core::patch::diff(&old, &new),
         };
-        Ok(patch.to_text())
+        Ok((head, patch.to_text()))
     }
 
     /// Conflict records, optionally filtered by state.
@@ -929,6 +959,7 @@ impl Fleet {
             tracing::error!(fleet = %self.config.name, "writer thread panicked");
         }
         self.inferencer.shutdown();
+        self.pulls.flush((self.clock)());
     }
 }
 

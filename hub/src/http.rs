@@ -1028,10 +1028,10 @@ async fn get_changes(
     Query(q): Query<HashMap<String, String>>,
     headers: HeaderMap,
 ) -> ApiResult {
-    let (f, _) = authorize(&hub, &headers, &fleet, Need::Read)?;
+    let (f, caller) = authorize(&hub, &headers, &fleet, Need::Read)?;
     query_map(&q, &["since"])?;
     let since = q.get("since").map(|c| commit_param(&f, c)).transpose()?;
-    let text = blocking(move || f.changes_since(since)).await?;
+    let text = blocking(move || f.pull(caller.member.as_str(), since)).await?;
     Ok(([(header::CONTENT_TYPE, "application/rdf-patch")], text).into_response())
 }
 

@@ -20,6 +20,7 @@ pub mod infer;
 pub mod layout;
 pub mod metrics;
 pub mod openapi;
+pub mod pulls;
 pub mod reload;
 pub mod repo;
 pub mod server;

@@ -892,7 +892,8 @@ async fn the_console_page_is_for_browsers_and_holds_no_fleet_data() {
 }
 
 #[tokio::test]
-async fn robots_report_their_last_push_how_far_main_moved_since_and_whether_they_are_live() {
+async fn robots_report_their_last_push_and_sync_how_far_main_moved_since_and_whether_they_are_live()
+{
     let t = TestHub::new(2);
     let robots = || t.call("GET", "/fleets/lab/robots", Some("tok-viewer"), &[], "");
     let of = |list: &serde_json::Value, id: &str| {
@@ -932,6 +933,22 @@ async fn robots_report_their_last_push_how_far_main_moved_since_and_whether_they
     assert_eq!(of(&after, "r2")["behind"], json!(0), "{after}");
     assert_eq!(of(&after, "r2")["last_push"], json!(second.commit));
     assert!(of(&after, "r2")["last_push_time"].is_string(), "{after}");
+    assert_eq!(of(&after, "r1")["last_sync"], json!(null), "{after}");
+    // r1 pulls: its last sync is main's head, and it is behind by nothing.
+    let pulled = t
+        .call("GET", "/fleets/lab/changes", Some("tok-r1"), &[], "")
+        .await;
+    assert_eq!(pulled.status, 200, "{}", pulled.text());
+    let synced = robots().await.json();
+    let r1 = of(&synced, "r1");
+    assert_eq!(r1["last_sync"], json!(second.head), "{synced}");
+    assert!(r1["last_sync_time"].is_string(), "{synced}");
+    assert_eq!(r1["behind"], json!(0), "{synced}");
+    assert_eq!(of(&synced, "r2")["last_sync"], json!(null), "{synced}");
+    // An operator's read is not a robot's sync.
+    t.call("GET", "/fleets/lab/changes", Some("tok-viewer"), &[], "")
+        .await;
+    assert_eq!(of(&robots().await.json(), "r2")["last_sync"], json!(null));
     let live = t
         .call(
             "PUT",
@@ -950,4 +967,24 @@ async fn robots_report_their_last_push_how_far_main_moved_since_and_whether_they
         .call("GET", "/fleets/lab/robots?x=1", Some("tok-viewer"), &[], "")
         .await;
     assert_eq!(unknown.status, 400);
+}
+
+#[tokio::test]
+async fn a_robots_last_sync_survives_a_restart() {
+    let t = TestHub::new(1);
+    let c0 = t.fleet().head().expect("head");
+    t.push("r1", "urn:p:1", c0, create("objects/cup", "cup"))
+        .await;
+    let pulled = t
+        .call("GET", "/fleets/lab/changes", Some("tok-r1"), &[], "")
+        .await;
+    assert_eq!(pulled.status, 200, "{}", pulled.text());
+    let head = t.head();
+    let t = t.restart();
+    let robots = t
+        .call("GET", "/fleets/lab/robots", Some("tok-viewer"), &[], "")
+        .await
+        .json();
+    assert_eq!(robots[0]["id"], "r1", "{robots}");
+    assert_eq!(robots[0]["last_sync"], json!(head), "{robots}");
 }

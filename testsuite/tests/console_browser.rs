@@ -5,8 +5,12 @@
 //! values (a functional property) for the same experience from the same
 //! base. The script signs in, looks at every view, resolves the conflict by
 //! clicking while a second operator's tab watches, and this test then asks
-//! the API that main changed to the robot's side. Screenshots of each view
-//! are kept in `target/console-screenshots/` (CI keeps them as artifacts).
+//! the API that main changed to the robot's side. Every view is also
+//! audited with axe-core (no serious or critical violation) and its
+//! pictures are read back: the plan's steps, roles and edges, where the
+//! scene puts each object, and the success rates. Screenshots of each view
+//! and the axe report (`axe.json`) are kept in `target/console-screenshots/`,
+//! the test's output folder, which `.ci/run` names at the end.
 
 #[path = "support/loopback_hub.rs"]
 mod loopback_hub;
@@ -101,11 +105,15 @@ impl Api {
     }
 
     async fn get(&self, path: &str, accept: &str) -> Value {
+        self.get_as(OPERATOR, path, accept).await
+    }
+
+    async fn get_as(&self, token: &str, path: &str, accept: &str) -> Value {
         let req = self
             .client
             .get(format!("{}{path}", self.root))
             .header("accept", accept);
-        self.send(req, OPERATOR, &format!("GET {path}")).await
+        self.send(req, token, &format!("GET {path}")).await
     }
 }
 
@@ -119,7 +127,7 @@ fn screenshots() -> PathBuf {
 #[test]
 fn an_operator_resolves_a_real_conflict_by_clicking_in_chromium_and_main_changes() {
     let test = "an_operator_resolves_a_real_conflict_by_clicking_in_chromium_and_main_changes";
-    if !python_modules(test, &["playwright"]) {
+    if !python_modules(test, &["playwright", "axe_playwright_python"]) {
         return;
     }
     if !std::path::Path::new(CHROMIUM).exists() {
@@ -190,6 +198,9 @@ fn an_operator_resolves_a_real_conflict_by_clicking_in_chromium_and_main_changes
             .as_str()
             .unwrap_or_else(|| panic!("the second push opened a conflict: {clash}"))
             .to_owned();
+        // panda-1 syncs (pulls main), icub-1 never does: the overview
+        // shows one last sync and one "never synced".
+        api.get_as(PANDA, "/changes", "application/rdf-patch").await;
         let head = api.get("", "application/json").await["head"].clone();
         (conflict, head)
     });

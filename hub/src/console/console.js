@@ -299,11 +299,12 @@ async function viewOverview() {
     el("div", { class: "card" }, el("b", { text: String(s.open_conflicts) }), el("a", { href: "#/conflicts" }, "open conflicts")),
     KINDS.map((k) => el("div", { class: "card" }, el("b", { text: String(s.counts[k] || 0) }), el("a", { href: "#/items?kind=" + k }, k))));
   const table = el("table", { "aria-label": "Robots" },
-    el("thead", {}, el("tr", {}, ["Robot", "Platform", "Last push", "Behind main", "Live"].map((h) => el("th", { scope: "col", text: h })))),
+    el("thead", {}, el("tr", {}, ["Robot", "Platform", "Last push", "Last sync", "Behind main", "Live"].map((h) => el("th", { scope: "col", text: h })))),
     el("tbody", {}, robots.map((r) => el("tr", {},
       el("td", {}, el("a", { href: "#/history?author=" + encodeURIComponent(r.id) }, r.id)),
       el("td", { text: r.platform || "\u2014" }),
       el("td", {}, r.last_push ? [when(r.last_push_time), " ", el("code", { title: r.last_push }, short(r.last_push))] : el("span", { class: "muted" }, "never pushed")),
+      el("td", {}, r.last_sync ? [when(r.last_sync_time), " ", el("code", { title: r.last_sync }, short(r.last_sync))] : el("span", { class: "muted" }, "never synced")),
       el("td", { class: "num", text: r.behind === null ? "\u2014" : r.behind === 0 ? "up to date" : r.behind + " commit" + (r.behind === 1 ? "" : "s") }),
       el("td", {}, r.live_for !== null ? [el("span", { class: "tag live" }, "live"), " ", el("a", { href: "#/scene?robot=" + encodeURIComponent(r.id) }, "scene"), el("span", { class: "muted" }, " expires in " + r.live_for + " s")] : el("span", { class: "muted" }, "not live"))))));
   const others = s.members.filter((m) => m.role !== "robot");
@@ -614,10 +615,11 @@ async function viewPlans(_, params) {
 // graph states about each object relative to the robot (no coordinates
 // are shared): in front / behind / left / right give the direction,
 // isNear / isFar the distance; other agents stand along the top, and
-// lines show who sees, looks at, points at or reaches what.
+// lines show who sees, looks at, points at or reaches what. Line colours
+// double as legend text, so each meets WCAG AA contrast on white.
 const REL = { isInFrontOf: [0, -1], isBehind: [0, 1], isLeftOf: [-1, 0], isRightOf: [1, 0] };
-const SCENE_LINES = { sees: ["#0b57d0", "", "sees"], looksAt: ["#0b57d0", "6 4", "looks at"], pointsAt: ["#e8710a", "2 3", "points at"],
-  focusesOn: ["#b00020", "", "focuses on"], canReach: ["#137333", "1 4", "can reach"], isOn: ["#555", "", "on"], isIn: ["#555", "4 2", "in"], isNextTo: ["#999", "3 3", "next to"] };
+const SCENE_LINES = { sees: ["#0b57d0", "", "sees"], looksAt: ["#0b57d0", "6 4", "looks at"], pointsAt: ["#b45309", "2 3", "points at"],
+  focusesOn: ["#b00020", "", "focuses on"], canReach: ["#137333", "1 4", "can reach"], isOn: ["#555", "", "on"], isIn: ["#555", "4 2", "in"], isNextTo: ["#6b6b6b", "3 3", "next to"] };
 async function viewScene(_, params) {
   const robots = await getJson("/robots");
   const live = robots.filter((r) => r.live_for !== null);
