@@ -60,7 +60,11 @@ def shot(page, name):
 
 
 def audit(page, name):
-    """axe-core over the view as it stands: serious and critical findings fail."""
+    """axe-core over the view as it stands: serious and critical findings
+    fail. The view must also fit 1280 px across (wide pictures scroll in
+    their own box, the page does not)."""
+    width = page.evaluate("document.documentElement.scrollWidth")
+    check("the " + name + " view fits 1280 px across", width <= 1280, str(width))
     found = axe.run(page).response["violations"]
     audits[name] = [{"id": v["id"], "impact": v["impact"], "help": v["help"],
                      "nodes": [n["target"] for n in v["nodes"]]} for v in found]
@@ -125,6 +129,18 @@ with sync_playwright() as p:
           and any("icub-1" in r and "never synced" in r for r in robots), repr(robots))
     shot(page, "02-overview")
     audit(page, "02-overview")
+
+    # The views are reached by keyboard: Tab to the history link, Enter.
+    for _ in range(30):
+        page.keyboard.press("Tab")
+        if page.evaluate("document.activeElement.getAttribute('href')") == "#/history":
+            break
+    page.keyboard.press("Enter")
+    try:
+        page.wait_for_selector(".timeline svg")
+        check("Tab and Enter open a view from the navigation", True)
+    except Exception as e:  # noqa: BLE001
+        check("Tab and Enter open a view from the navigation", False, str(e).splitlines()[0])
 
     # The token stays for the tab: a reload does not ask again.
     page.reload()
