@@ -874,6 +874,14 @@ impl Fleet {
         wait.await.map_err(|_| self.supervisor.gone())?
     }
 
+    /// Moves main and the robot refs to commits fetched from the upstream
+    /// (a read replica, [`crate::follow`]); only a fast-forward.
+    pub async fn adopt(&self, refs: BTreeMap<String, Oid>) -> Result<CommitOutcome, FleetError> {
+        let (reply, wait) = tokio::sync::oneshot::channel();
+        self.send(Job::Adopt(writer::AdoptJob { refs, reply }))?;
+        wait.await.map_err(|_| self.supervisor.gone())?
+    }
+
     /// Replaces a robot's live graph; it expires after `ttl`.
     pub fn put_live(
         &self,
@@ -957,7 +965,7 @@ pub fn patch_digest(prev: Oid, changes: Vec<Change>) -> (String, Vec<Change>) {
 
 /// A stored item blob as a canonical graph (stored items are canonical,
 /// so this only checks the lines).
-fn stored_graph(
+pub(crate) fn stored_graph(
     r: &Repository,
     blob: Oid,
     item: &ItemRef,
@@ -982,7 +990,7 @@ pub(crate) fn tree_items(repo: &Repository, tree: Oid) -> Result<Vec<(ItemRef, O
 
 /// The items that differ between two trees, read from git (for commits
 /// whose trailers are not trusted).
-fn tree_delta(
+pub(crate) fn tree_delta(
     repo: &Repository,
     old: Option<Oid>,
     new: Oid,
@@ -1002,7 +1010,7 @@ fn tree_delta(
 /// tree instead (its diff against its first parent). Last, main's tree is
 /// the truth: every item on it must be in the index with its blob and vice
 /// versa; a disagreement is logged and repaired from the tree, never fatal.
-fn build_index(repo: &Repository, refs: &BTreeMap<String, Oid>) -> Result<Index, FleetError> {
+pub(crate) fn build_index(repo: &Repository, refs: &BTreeMap<String, Oid>) -> Result<Index, FleetError> {
     let head = refs
         .get(MAIN_REF)
         .copied()

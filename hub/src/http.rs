@@ -59,6 +59,9 @@ pub struct Hub {
     /// request still in flight may keep the `Hub` alive a moment longer,
     /// but it can write nothing, so the next hub may open at once).
     lock: std::sync::Mutex<Option<crate::repo::DataLock>>,
+    /// Fleets served as read replicas of another hub ([`crate::follow`]):
+    /// their writes are refused with the upstream's address.
+    pub replicas: crate::follow::Replicas,
 }
 
 impl Hub {
@@ -95,6 +98,7 @@ impl Hub {
             options,
             reloading: std::sync::Mutex::new(()),
             lock: std::sync::Mutex::new(Some(lock)),
+            replicas: crate::follow::Replicas::default(),
         })
     }
 
@@ -540,6 +544,10 @@ pub fn app(state: AppState) -> Router {
         .method_not_allowed_fallback(|method: Method| async move {
             ApiError::bad_request(format!("method {method} is not allowed on this path"))
         })
+        .layer(axum::middleware::from_fn_with_state(
+            Arc::clone(&state),
+            crate::follow::refuse_writes,
+        ))
         .layer(axum::middleware::from_fn_with_state(
             Arc::clone(&state),
             observe,

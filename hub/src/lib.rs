@@ -13,6 +13,7 @@ pub mod config;
 pub mod connections;
 pub mod console;
 pub mod fleet;
+pub mod follow;
 pub mod git_http;
 pub mod http;
 pub mod index;

@@ -24,6 +24,7 @@
 //! miss, and a pack it has open stays readable after its unlink.
 
 mod deltas;
+pub mod fetch;
 mod lock;
 mod objects;
 mod pack;

@@ -48,6 +48,8 @@ pub struct ServeExtras {
     pub reload_on_sighup: bool,
     /// Where loading the fleets at start (and opening a new one) reports.
     pub progress: fleetkb_core::progress::Reporter,
+    /// `hub follow`: the fleet kept in step with an upstream hub.
+    pub follow: Option<crate::follow::FollowOptions>,
 }
 
 /// Why the hub could not start or run.
@@ -68,6 +70,9 @@ pub enum ServeError {
     },
     #[error("server: {0}")]
     Serve(std::io::Error),
+    /// `hub follow` cannot start following (named fleet and upstream).
+    #[error(transparent)]
+    Follow(#[from] crate::follow::FollowError),
 }
 
 /// Resolves when SIGTERM or Ctrl-C arrives.
@@ -145,6 +150,12 @@ pub async fn serve_with(
     if configs.is_empty() {
         return Err(ServeError::NoFleets(options.fleets.clone()));
     }
+    if let Some(follow) = extras.follow.clone() {
+        let (data, fleets) = (options.data.clone(), configs.clone());
+        tokio::task::spawn_blocking(move || crate::follow::prepare(&data, &fleets, &follow))
+            .await
+            .map_err(|e| ServeError::Serve(std::io::Error::other(e)))??;
+    }
     let listener = tokio::net::TcpListener::bind(&options.listen)
         .await
         .map_err(|source| ServeError::Listen {
@@ -171,6 +182,12 @@ pub async fn serve_with(
             .map_err(|e| ServeError::Serve(std::io::Error::other(e)))??;
     hub.sparql.limits = options.sparql;
     let hub = Arc::new(hub);
+    let follower = extras.follow.clone().map(|f| {
+        if f.mode == crate::follow::Mode::Replica {
+            hub.replicas.insert(&f.fleet, &f.upstream);
+        }
+        tokio::spawn(crate::follow::run(Arc::clone(&hub), f))
+    });
     let mut sighup = if extras.reload_on_sighup {
         listen_hangup()
     } else {
@@ -256,6 +273,9 @@ pub async fn serve_with(
     .await;
     sweeper.abort();
     watcher.abort();
+    if let Some(f) = follower {
+        f.abort();
+    }
     let closing = Arc::clone(&hub);
     let _ = tokio::task::spawn_blocking(move || closing.shutdown()).await;
     tracing::info!("hub stopped");

@@ -110,12 +110,23 @@ pub struct ResolveJob {
     pub reply: oneshot::Sender<Result<CommitOutcome, FleetError>>,
 }
 
+/// Main and the robot refs moved to commits fetched from the upstream.
+#[derive(Debug)]
+pub struct AdoptJob {
+    /// The refs as the hub keeps them (`refs/heads/main`, `refs/robots/*`).
+    pub refs: BTreeMap<String, Oid>,
+    pub reply: oneshot::Sender<Result<CommitOutcome, FleetError>>,
+}
+
 /// Work for the writer.
 #[derive(Debug)]
 pub enum Job {
     Push(PushJob),
     Edit(EditJob),
     Resolve(ResolveJob),
+    /// A read replica's fast-forward to its upstream's refs, fetched
+    /// already ([`crate::follow`]).
+    Adopt(AdoptJob),
     /// Makes the writer thread panic, so tests can check that it is
     /// restarted and that `/healthz` reports it meanwhile.
     #[doc(hidden)]
@@ -136,6 +147,8 @@ enum Update {
     Patch((String, String), PatchRecord),
     Robot(String, Oid),
     Conflict(Box<ConflictEntry>),
+    /// The whole index, rebuilt by a replica's fast-forward.
+    Replace(Box<Index>),
 }
 
 fn apply(ix: &mut Index, u: &Update) {
@@ -158,6 +171,7 @@ fn apply(ix: &mut Index, u: &Update) {
         Update::Conflict(c) => {
             ix.conflicts.insert(c.record.id.clone(), (**c).clone());
         }
+        Update::Replace(new) => *ix = (**new).clone(),
     }
 }
 
@@ -426,6 +440,29 @@ fn process(fleet: &Fleet, w: &mut RepoWriter<'_>, ix: &mut Index, batch: &mut Ba
             finish(ix, batch, local, res.is_ok());
             batch.replies.push(Reply::Commit(reply, res));
         }
+        Job::Adopt(j) => {
+            let head = j.refs.get(MAIN_REF).copied();
+            let res = crate::follow::adopt::prepare(fleet, ix, &j.refs).map(|adopted| {
+                let changed = adopted.is_some();
+                if let Some(a) = adopted {
+                    let local = Batch {
+                        updates: vec![Update::Replace(Box::new(a.index))],
+                        store: a.store,
+                        events: a.events,
+                        replies: Vec::new(),
+                    };
+                    finish(ix, batch, local, true);
+                }
+                let head = head.map(|h| h.to_string()).unwrap_or_default();
+                CommitOutcome {
+                    commit: head.clone(),
+                    head,
+                    changed,
+                    merged: false,
+                }
+            });
+            batch.replies.push(Reply::Commit(j.reply, res));
+        }
         Job::Crash => panic!("writer fault injected by a test"),
     }
 }
@@ -496,7 +533,7 @@ fn read_graph(
         .map_err(|e| FleetError::Store(format!("stored blob {b} is not canonical N-Triples: {e}")))
 }
 
-fn commit_event(
+pub(crate) fn commit_event(
     fleet: &Fleet,
     commit: Oid,
     parents: &[Oid],

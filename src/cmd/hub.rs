@@ -34,11 +34,71 @@ Exit codes:
   2  bad usage, or the hub cannot start: an invalid fleet file (named), no fleet
      configured, a repository that cannot be opened, the address is taken";
 
+/// `--help` of `fleetkb hub follow`.
+pub const FOLLOW_HELP: &str = "\
+Serves like `hub serve` (every option of it applies), and keeps --fleet in
+step with the same fleet on the upstream hub, over git's smart HTTP protocol
+and the upstream's event stream. On first start the fleet's repository is
+copied from the upstream (the fleet file here needs the same graph base).
+
+  --replica  reads are answered here; writes are refused with 421
+             read_replica naming the upstream. Main follows the upstream's
+             within a fetch of each commit (polled every --poll seconds
+             while the event stream is down).
+  --site     robots push here (the normal merge); the site's commits are
+             pushed to the upstream as the --token's member (robot or
+             operator there), from a durable outbox, so while the link is
+             down the site keeps working and catches up when it returns.
+             The upstream's main is merged back; clashes are conflicts on
+             both hubs. No member here may be named `upstream`.
+
+The token may be given in FLEETKB_UPSTREAM_TOKEN instead of --token (so it
+stays out of the process list).
+
+Example:
+  fleetkb hub follow --replica --upstream https://kb.example.org --fleet lab \\
+    --listen 127.0.0.1:7879 --data ./replica-data --fleets ./fleets
+
+Exit codes:
+  0  stopped by SIGINT or SIGTERM after finishing every queued write
+  2  bad usage, no token, or the hub cannot start (as `hub serve`), or the
+     fleet cannot be copied from the upstream, or its repository is not a
+     copy of that upstream's (a site)";
+
 #[derive(Debug, Subcommand)]
 pub enum HubCommand {
     /// Serve the fleets' repositories, sync, conflicts and SPARQL over HTTP.
     #[command(after_help = SERVE_HELP)]
     Serve(ServeArgs),
+    /// Serve, and keep one fleet in step with another hub: a read replica or a site hub.
+    #[command(after_help = FOLLOW_HELP)]
+    Follow(FollowArgs),
+}
+
+#[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("role").required(true).args(["replica", "site"])))]
+pub struct FollowArgs {
+    /// The upstream hub's base URL (the fleet is at {URL}/fleets/{fleet}).
+    #[arg(long, value_name = "URL")]
+    pub upstream: String,
+    /// The fleet to follow (the same name on both hubs).
+    #[arg(long)]
+    pub fleet: String,
+    /// A member's token on the upstream (else FLEETKB_UPSTREAM_TOKEN).
+    #[arg(long)]
+    pub token: Option<String>,
+    /// Serve the fleet as a read replica of the upstream.
+    #[arg(long)]
+    pub replica: bool,
+    /// Serve the fleet as a site hub whose commits go upstream.
+    #[arg(long)]
+    pub site: bool,
+    /// Seconds between fetches of the upstream while its event stream is
+    /// down (every 30 s while it is up).
+    #[arg(long, default_value_t = 1)]
+    pub poll: u64,
+    #[command(flatten)]
+    pub serve: ServeArgs,
 }
 
 #[derive(Debug, Args)]
@@ -132,47 +192,78 @@ pub(crate) fn init_logging() {
 
 pub fn run(command: HubCommand) -> ExitCode {
     match command {
-        HubCommand::Serve(args) => {
-            init_logging();
-            let runtime = match tokio::runtime::Runtime::new() {
-                Ok(r) => r,
-                Err(e) => return super::fail(2, format!("cannot start the runtime: {e}")),
+        HubCommand::Serve(args) => run_hub(args, None),
+        HubCommand::Follow(args) => {
+            let token = match args
+                .token
+                .or_else(|| std::env::var("FLEETKB_UPSTREAM_TOKEN").ok())
+                .filter(|t| !t.trim().is_empty())
+            {
+                Some(t) => t,
+                None => {
+                    return super::fail(
+                        2,
+                        "hub follow needs the upstream member's token: --token or FLEETKB_UPSTREAM_TOKEN",
+                    );
+                }
             };
-            let options = ServeOptions {
-                listen: args.listen,
-                data: args.data,
-                fleets: args.fleets,
-                max_body: args.max_body,
-                limits: fleetkb_core::limits::InputLimits::with_max_literal_bytes(args.max_literal),
-                sparql: fleetkb_hub::sparql::SparqlLimits {
-                    query_timeout: std::time::Duration::from_secs(args.query_timeout),
-                    max_results: args.max_results,
-                    max_sorted: args.max_sorted,
+            let follow = fleetkb_hub::follow::FollowOptions {
+                upstream: args.upstream,
+                fleet: args.fleet,
+                token,
+                mode: if args.replica {
+                    fleetkb_hub::follow::Mode::Replica
+                } else {
+                    fleetkb_hub::follow::Mode::Site
                 },
-                connections: fleetkb_hub::connections::ConnLimits {
-                    max_connections: args.max_connections,
-                    header_timeout: std::time::Duration::from_secs(args.header_timeout),
-                    idle_timeout: std::time::Duration::from_secs(args.idle_timeout),
-                    body_timeout: std::time::Duration::from_secs(args.body_timeout),
-                    min_body_rate: args.min_body_rate,
-                },
-                write_queue: args.write_queue,
+                poll: std::time::Duration::from_secs(args.poll.max(1)),
             };
-            let ready = |addr| {
-                let mut out = std::io::stdout();
-                let _ = writeln!(out, "listening on http://{addr}");
-                let _ = out.flush();
-            };
-            let extras = ServeExtras {
-                reload_poll: (args.reload_poll > 0)
-                    .then(|| std::time::Duration::from_secs(args.reload_poll)),
-                reload_on_sighup: true,
-                progress: crate::progress::stderr_reporter(),
-            };
-            match runtime.block_on(serve_with(options, extras, ready, shutdown_signal())) {
-                Ok(()) => ExitCode::SUCCESS,
-                Err(e) => super::fail(2, e),
-            }
+            run_hub(args.serve, Some(follow))
         }
+    }
+}
+
+/// `hub serve`, or `hub follow` with `follow`.
+fn run_hub(args: ServeArgs, follow: Option<fleetkb_hub::follow::FollowOptions>) -> ExitCode {
+    init_logging();
+    let runtime = match tokio::runtime::Runtime::new() {
+        Ok(r) => r,
+        Err(e) => return super::fail(2, format!("cannot start the runtime: {e}")),
+    };
+    let options = ServeOptions {
+        listen: args.listen,
+        data: args.data,
+        fleets: args.fleets,
+        max_body: args.max_body,
+        limits: fleetkb_core::limits::InputLimits::with_max_literal_bytes(args.max_literal),
+        sparql: fleetkb_hub::sparql::SparqlLimits {
+            query_timeout: std::time::Duration::from_secs(args.query_timeout),
+            max_results: args.max_results,
+            max_sorted: args.max_sorted,
+        },
+        connections: fleetkb_hub::connections::ConnLimits {
+            max_connections: args.max_connections,
+            header_timeout: std::time::Duration::from_secs(args.header_timeout),
+            idle_timeout: std::time::Duration::from_secs(args.idle_timeout),
+            body_timeout: std::time::Duration::from_secs(args.body_timeout),
+            min_body_rate: args.min_body_rate,
+        },
+        write_queue: args.write_queue,
+    };
+    let ready = |addr| {
+        let mut out = std::io::stdout();
+        let _ = writeln!(out, "listening on http://{addr}");
+        let _ = out.flush();
+    };
+    let extras = ServeExtras {
+        reload_poll: (args.reload_poll > 0)
+            .then(|| std::time::Duration::from_secs(args.reload_poll)),
+        reload_on_sighup: true,
+        progress: crate::progress::stderr_reporter(),
+        follow,
+    };
+    match runtime.block_on(serve_with(options, extras, ready, shutdown_signal())) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => super::fail(2, e),
     }
 }

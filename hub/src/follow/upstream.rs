@@ -1,0 +1,186 @@
+//! The follower's side of the link to the upstream hub: its event stream
+//! (reconnected with backoff), git fetches, and pushes of RDF Patches.
+
+use super::FollowOptions;
+use crate::index::PushOutcome;
+use crate::repo::fetch::UpstreamRefs;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+use tokio::sync::Notify;
+
+/// Why a round with the upstream did not complete.
+#[derive(Debug, thiserror::Error)]
+pub enum LinkError {
+    /// The upstream cannot be reached or failed (network, 5xx): retried.
+    #[error("the upstream {url} is unreachable: {message}")]
+    Unreachable { url: String, message: String },
+    /// The upstream refused the request for what it is (4xx).
+    #[error("the upstream {url} refused the request: {status} {body}")]
+    Refused {
+        url: String,
+        status: u16,
+        body: String,
+    },
+    #[error(transparent)]
+    Fleet(#[from] crate::fleet::FleetError),
+}
+
+/// The longest the event stream may be silent before it is taken for
+/// dead (the hub sends a keep-alive comment every 15 s).
+const SILENT: Duration = Duration::from_secs(45);
+
+/// The connection to the upstream of one followed fleet.
+#[derive(Debug, Clone)]
+pub struct Link {
+    pub options: FollowOptions,
+    client: reqwest::Client,
+    /// Whether the event stream is up (then polling slows down).
+    pub connected: Arc<AtomicBool>,
+    /// Signalled on every upstream event and every (re)connection.
+    pub changed: Arc<Notify>,
+}
+
+impl Link {
+    pub fn new(options: FollowOptions) -> Link {
+        let client = reqwest::Client::builder()
+            .connect_timeout(Duration::from_secs(5))
+            .build()
+            .unwrap_or_default();
+        Link {
+            options,
+            client,
+            connected: Arc::new(AtomicBool::new(false)),
+            changed: Arc::new(Notify::new()),
+        }
+    }
+
+    /// How long to wait for an event before fetching anyway.
+    pub fn poll_interval(&self) -> Duration {
+        if self.connected.load(Ordering::Acquire) {
+            Duration::from_secs(30).max(self.options.poll)
+        } else {
+            self.options.poll
+        }
+    }
+
+    /// The fleet's git URL on the upstream.
+    pub fn git_url(&self) -> String {
+        self.options.url("/git")
+    }
+
+    /// Fetches the upstream's main and robot refs into `repo` (blocking
+    /// libgit2 work, off the executor).
+    pub async fn fetch(&self, repo: PathBuf) -> Result<UpstreamRefs, LinkError> {
+        let (url, token) = (self.git_url(), self.options.token.clone());
+        let u = url.clone();
+        tokio::task::spawn_blocking(move || crate::repo::fetch::fetch(&repo, &u, &token))
+            .await
+            .map_err(|e| LinkError::Unreachable {
+                url: url.clone(),
+                message: e.to_string(),
+            })?
+            .map_err(|e| LinkError::Unreachable {
+                url,
+                message: e.to_string(),
+            })
+    }
+
+    /// Pushes an RDF Patch to the upstream's `POST /changes`.
+    pub async fn push(&self, patch: String) -> Result<PushOutcome, LinkError> {
+        let url = self.options.url("/changes");
+        let unreachable = |e: reqwest::Error| LinkError::Unreachable {
+            url: url.clone(),
+            message: e.to_string(),
+        };
+        let response = self
+            .client
+            .post(&url)
+            .bearer_auth(&self.options.token)
+            .header("content-type", "application/rdf-patch")
+            .timeout(Duration::from_secs(60))
+            .body(patch)
+            .send()
+            .await
+            .map_err(unreachable)?;
+        let status = response.status();
+        let body = response.text().await.map_err(unreachable)?;
+        if status.is_server_error() {
+            return Err(LinkError::Unreachable {
+                url,
+                message: format!("{status} {body}"),
+            });
+        }
+        if !status.is_success() {
+            return Err(LinkError::Refused {
+                url,
+                status: status.as_u16(),
+                body,
+            });
+        }
+        serde_json::from_str(&body).map_err(|e| LinkError::Unreachable {
+            url,
+            message: format!("an answer that is not a push outcome ({e}): {body}"),
+        })
+    }
+
+    /// Listens to the upstream's events for ever, signalling
+    /// [`Link::changed`] on each one and on each (re)connection; reconnects
+    /// with a doubling pause (100 ms up to 5 s) while it cannot.
+    pub async fn listen(self) {
+        let url = self.options.url("/events");
+        let mut pause = Duration::from_millis(100);
+        loop {
+            match self.stream(&url).await {
+                Ok(()) => {
+                    tracing::info!(upstream = %url, "the upstream's event stream ended; reconnecting");
+                    pause = Duration::from_millis(100);
+                }
+                Err(e) => {
+                    tracing::debug!(upstream = %url, error = %e, "no event stream from the upstream");
+                }
+            }
+            self.connected.store(false, Ordering::Release);
+            tokio::time::sleep(pause).await;
+            pause = (pause * 2).min(Duration::from_secs(5));
+        }
+    }
+
+    /// One connection to the event stream, until it ends or falls silent.
+    async fn stream(&self, url: &str) -> Result<(), String> {
+        let mut response = self
+            .client
+            .get(url)
+            .bearer_auth(&self.options.token)
+            .header("accept", "text/event-stream")
+            .send()
+            .await
+            .map_err(|e| e.to_string())?;
+        if !response.status().is_success() {
+            return Err(format!("answered {}", response.status()));
+        }
+        self.connected.store(true, Ordering::Release);
+        // Whatever happened while it was down is fetched now.
+        self.changed.notify_one();
+        let mut line = Vec::new();
+        loop {
+            let chunk = match tokio::time::timeout(SILENT, response.chunk()).await {
+                Err(_) => return Err("silent for 45 s".into()),
+                Ok(Err(e)) => return Err(e.to_string()),
+                Ok(Ok(None)) => return Ok(()),
+                Ok(Ok(Some(c))) => c,
+            };
+            for b in chunk {
+                if b == b'\n' {
+                    if line.starts_with(b"event:") {
+                        self.changed.notify_one();
+                    }
+                    line.clear();
+                } else {
+                    line.push(b);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,302 @@
+//! SPEC section 12, `fleetkb hub follow`: three real hubs on loopback, an
+//! upstream, a read replica and a site hub, with robots pushing on the
+//! upstream and on the site. The upstream is killed (SIGKILL) and restarted
+//! mid-stream, and the link between the site and the upstream (a TCP
+//! proxy this test owns) is cut and restored. Afterwards every
+//! acknowledged push is on the upstream's main, and the replica's main is
+//! the upstream's, commit for commit; the replica refuses writes naming
+//! the upstream.
+
+mod hub_support;
+
+use hub_support::{HubProcess, read_listen_addr, request, text, write_fleet};
+use std::io::{Read, Write};
+use std::net::{Shutdown, TcpListener, TcpStream};
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// A TCP proxy that can be cut (every connection closed, new ones closed
+/// at once) and restored, and pointed at another address.
+struct Proxy {
+    addr: String,
+    target: Arc<Mutex<String>>,
+    up: Arc<AtomicBool>,
+    open: Arc<Mutex<Vec<TcpStream>>>,
+}
+
+impl Proxy {
+    fn start(target: &str) -> Proxy {
+        let listener = TcpListener::bind("127.0.0.1:0").expect("proxy binds");
+        let addr = listener.local_addr().expect("addr").to_string();
+        let proxy = Proxy {
+            addr,
+            target: Arc::new(Mutex::new(target.to_owned())),
+            up: Arc::new(AtomicBool::new(true)),
+            open: Arc::new(Mutex::new(Vec::new())),
+        };
+        let (target, up, open) = (
+            Arc::clone(&proxy.target),
+            Arc::clone(&proxy.up),
+            Arc::clone(&proxy.open),
+        );
+        std::thread::spawn(move || {
+            for client in listener.incoming().flatten() {
+                if !up.load(Ordering::SeqCst) {
+                    let _ = client.shutdown(Shutdown::Both);
+                    continue;
+                }
+                let to = target.lock().expect("target").clone();
+                let Ok(server) = TcpStream::connect(&to) else {
+                    let _ = client.shutdown(Shutdown::Both);
+                    continue;
+                };
+                let mut o = open.lock().expect("open");
+                for s in [&client, &server] {
+                    if let Ok(c) = s.try_clone() {
+                        o.push(c);
+                    }
+                }
+                for (mut from, mut to) in [
+                    (client.try_clone().expect("clone"), server.try_clone().expect("clone")),
+                    (server, client),
+                ] {
+                    std::thread::spawn(move || {
+                        let mut buf = [0u8; 16 * 1024];
+                        while let Ok(n) = from.read(&mut buf) {
+                            if n == 0 || to.write_all(&buf[..n]).is_err() {
+                                break;
+                            }
+                        }
+                        let _ = to.shutdown(Shutdown::Both);
+                        let _ = from.shutdown(Shutdown::Both);
+                    });
+                }
+            }
+        });
+        proxy
+    }
+
+    fn cut(&self) {
+        self.up.store(false, Ordering::SeqCst);
+        for s in self.open.lock().expect("open").drain(..) {
+            let _ = s.shutdown(Shutdown::Both);
+        }
+    }
+
+    fn restore(&self) {
+        self.up.store(true, Ordering::SeqCst);
+    }
+
+    fn point_at(&self, target: &str) {
+        *self.target.lock().expect("target") = target.to_owned();
+        // Connections to the old target are dead anyway.
+        for s in self.open.lock().expect("open").drain(..) {
+            let _ = s.shutdown(Shutdown::Both);
+        }
+    }
+}
+
+fn start(data: &Path, fleets: &Path, follow: &[&str]) -> HubProcess {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_fleetkb"));
+    if follow.is_empty() {
+        cmd.args(["hub", "serve"]);
+    } else {
+        cmd.args(["hub", "follow"]).args(follow);
+    }
+    let mut child = cmd
+        .args(["--listen", "127.0.0.1:0", "--reload-poll", "0", "--data"])
+        .arg(data)
+        .arg("--fleets")
+        .arg(fleets)
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .expect("the fleetkb binary starts");
+    let addr = read_listen_addr(child.stdout.take().expect("piped stdout"));
+    HubProcess { child, addr }
+}
+
+fn json(addr: &str, path: &str) -> Option<serde_json::Value> {
+    let a = request(addr, "GET", path, Some("tok-op"), &[], b"").ok()?;
+    (a.status == 200).then(|| serde_json::from_str(&a.body).ok())?
+}
+
+fn head(addr: &str) -> Option<String> {
+    json(addr, "/fleets/lab")?["head"].as_str().map(str::to_owned)
+}
+
+/// A new experience item `{name}` as an RDF Patch on the hub's head.
+fn patch(graph_base: &str, name: &str, prev: &str) -> String {
+    let g = format!("<{graph_base}experiences/{name}>");
+    let s = format!("<http://example.org/{name}>");
+    let kb = "https://w3id.org/fleetkb#";
+    let lines = [
+        format!("<http://www.w3.org/1999/02/22-rdf-syntax-ns#type> <{kb}Situation>"),
+        format!("<{kb}skill> <{kb}grasp>"),
+        "<{kb}performedBy> <http://example.org/robot>".replace("{kb}", kb),
+        "<{kb}participant> <http://example.org/cup>".replace("{kb}", kb),
+        format!("<{kb}outcome> <{kb}Success>"),
+        "<http://www.w3.org/ns/prov#generatedAtTime> \"2023-11-14T22:13:20Z\"^^<http://www.w3.org/2001/XMLSchema#dateTime>".to_owned(),
+    ];
+    let mut text = format!("H id <urn:test:{name}> .\nH prev <urn:fleetkb:commit:{prev}> .\n");
+    for l in lines {
+        text.push_str(&format!("A {s} {l} {g} .\n"));
+    }
+    text
+}
+
+/// Pushes item `name` as `token` until the hub acknowledges it (a robot
+/// retries the same patch id); false if it never did within the time.
+fn push_until_acknowledged(addr: &dyn Fn() -> String, token: &str, graph_base: &str, name: &str) -> bool {
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while Instant::now() < deadline {
+        let a = addr();
+        if let Some(h) = head(&a) {
+            let body = patch(graph_base, name, &h);
+            let headers = [("Content-Type", "application/rdf-patch")];
+            if let Ok(r) = request(&a, "POST", "/fleets/lab/changes", Some(token), &headers, body.as_bytes())
+                && r.status == 201
+            {
+                return true;
+            }
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    false
+}
+
+/// Polls `cond` until it holds or `secs` pass.
+fn eventually(secs: u64, mut cond: impl FnMut() -> bool) -> bool {
+    let deadline = Instant::now() + Duration::from_secs(secs);
+    while Instant::now() < deadline {
+        if cond() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    cond()
+}
+
+fn has_item(addr: &str, name: &str) -> bool {
+    request(addr, "GET", &format!("/fleets/lab/items/experiences/{name}"), Some("tok-op"), &[], b"")
+        .is_ok_and(|a| a.status == 200)
+}
+
+#[test]
+fn every_acknowledged_push_reaches_the_upstream_through_kills_and_cuts_and_the_replica_equals_it() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let fleets = dir.path().join("fleets");
+    // r1 pushes to the upstream, r2 to the site, r4 is the site on the
+    // upstream; op reads everywhere and is the replica's member there.
+    write_fleet(&fleets, 4);
+    let data_u = dir.path().join("upstream");
+    let mut upstream = start(&data_u, &fleets, &[]);
+    let graph_base = json(&upstream.addr, "/fleets/lab").expect("summary")["graph_base"]
+        .as_str()
+        .expect("graph base")
+        .to_owned();
+    let to_replica = Proxy::start(&upstream.addr);
+    let to_site = Proxy::start(&upstream.addr);
+    let url_r = format!("http://{}", to_replica.addr);
+    let url_s = format!("http://{}", to_site.addr);
+    let mut replica = start(
+        &dir.path().join("replica"),
+        &fleets,
+        &["--replica", "--upstream", &url_r, "--fleet", "lab", "--token", "tok-op"],
+    );
+    let mut site = start(
+        &dir.path().join("site"),
+        &fleets,
+        &["--site", "--upstream", &url_s, "--fleet", "lab", "--token", "tok-r4"],
+    );
+    assert_eq!(head(&replica.addr), head(&upstream.addr), "the replica starts as a copy");
+    assert_eq!(head(&site.addr), head(&upstream.addr), "the site starts as a copy");
+
+    // The replica refuses a write, naming its upstream.
+    let h = head(&replica.addr).expect("head");
+    let r = request(
+        &replica.addr,
+        "POST",
+        "/fleets/lab/changes",
+        Some("tok-r1"),
+        &[("Content-Type", "application/rdf-patch")],
+        patch(&graph_base, "refused", &h).as_bytes(),
+    )
+    .expect("answer");
+    assert_eq!(r.status, 421, "{}", r.body);
+    let v: serde_json::Value = serde_json::from_str(&r.body).expect("json");
+    assert_eq!(v["error"], "read_replica");
+    assert_eq!(v["details"][0]["upstream"], url_r.as_str());
+
+    let upstream_addr = Arc::new(Mutex::new(upstream.addr.clone()));
+    let up = {
+        let a = Arc::clone(&upstream_addr);
+        move || a.lock().expect("addr").clone()
+    };
+    let site_addr = site.addr.clone();
+    let at_site = move || site_addr.clone();
+    let mut acknowledged_up = Vec::new();
+    let mut acknowledged_site = Vec::new();
+    let mut round = |phase: &str, n: usize, up_ok: bool| {
+        for i in 0..n {
+            let s = format!("site-{phase}-{i}");
+            assert!(push_until_acknowledged(&at_site, "tok-r2", &graph_base, &s), "site push {s}");
+            acknowledged_site.push(s);
+            if up_ok {
+                let u = format!("up-{phase}-{i}");
+                assert!(push_until_acknowledged(&up, "tok-r1", &graph_base, &u), "upstream push {u}");
+                acknowledged_up.push(u);
+            }
+        }
+    };
+    round("a", 10, true);
+
+    // The upstream is killed mid-stream; the site keeps taking pushes.
+    upstream.child.kill().expect("kill");
+    upstream.child.wait().expect("reaped");
+    round("b", 5, false);
+    upstream = start(&data_u, &fleets, &[]);
+    *upstream_addr.lock().expect("addr") = upstream.addr.clone();
+    to_replica.point_at(&upstream.addr);
+    to_site.point_at(&upstream.addr);
+    round("c", 5, true);
+
+    // The site's link is cut: both sides go on, the site catches up after.
+    to_site.cut();
+    round("d", 10, true);
+    to_site.restore();
+    round("e", 5, true);
+
+    let u = upstream.addr.clone();
+    let missing = |names: &[String]| -> Vec<String> {
+        names.iter().filter(|n| !has_item(&u, n)).cloned().collect()
+    };
+    assert!(
+        eventually(60, || missing(&acknowledged_site).is_empty() && missing(&acknowledged_up).is_empty()),
+        "acknowledged pushes missing upstream: {:?} {:?}",
+        missing(&acknowledged_site),
+        missing(&acknowledged_up)
+    );
+    let conflicts = json(&u, "/fleets/lab/conflicts?state=all").expect("conflicts");
+    assert_eq!(conflicts.as_array().map(Vec::len), Some(0), "distinct items never clash: {conflicts}");
+    assert!(
+        eventually(30, || head(&replica.addr).is_some() && head(&replica.addr) == head(&u)),
+        "the replica's main {:?} is the upstream's {:?}",
+        head(&replica.addr),
+        head(&u)
+    );
+    // And the site sees the upstream robot's pushes.
+    assert!(
+        eventually(30, || acknowledged_up.iter().all(|n| has_item(&site.addr, n))),
+        "the site has merged the upstream's main back"
+    );
+    for p in [&mut upstream, &mut replica, &mut site] {
+        let _ = p.child.kill();
+        let _ = p.child.wait();
+    }
+    let _ = text;
+}
