@@ -300,3 +300,60 @@ fn every_acknowledged_push_reaches_the_upstream_through_kills_and_cuts_and_the_r
     }
     let _ = text;
 }
+
+/// A patch that moves item `name`'s functional `kb:skill` from `old` to `new`.
+fn skill_change(graph_base: &str, name: &str, id: &str, prev: &str, old: &str, new: &str) -> String {
+    let g = format!("<{graph_base}experiences/{name}>");
+    let s = format!("<http://example.org/{name}>");
+    let kb = "https://w3id.org/fleetkb#";
+    format!(
+        "H id <urn:test:{id}> .\nH prev <urn:fleetkb:commit:{prev}> .\nD {s} <{kb}skill> <{kb}{old}> {g} .\nA {s} <{kb}skill> <{kb}{new}> {g} .\n"
+    )
+}
+
+fn open_conflicts(addr: &str) -> usize {
+    json(addr, "/fleets/lab/conflicts")
+        .and_then(|v| v.as_array().map(Vec::len))
+        .unwrap_or(0)
+}
+
+#[test]
+fn a_clash_made_while_the_site_was_cut_off_is_a_conflict_upstream_and_at_the_site() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let fleets = dir.path().join("fleets");
+    write_fleet(&fleets, 4);
+    let upstream = start(&dir.path().join("upstream"), &fleets, &[]);
+    let graph_base = json(&upstream.addr, "/fleets/lab").expect("summary")["graph_base"]
+        .as_str()
+        .expect("graph base")
+        .to_owned();
+    let link = Proxy::start(&upstream.addr);
+    let url = format!("http://{}", link.addr);
+    let site = start(
+        &dir.path().join("site"),
+        &fleets,
+        &["--site", "--upstream", &url, "--fleet", "lab", "--token", "tok-r4"],
+    );
+    let up = upstream.addr.clone();
+    assert!(push_until_acknowledged(&|| up.clone(), "tok-r1", &graph_base, "shared"));
+    assert!(eventually(30, || has_item(&site.addr, "shared")), "the site merged the new item");
+
+    link.cut();
+    let headers = [("Content-Type", "application/rdf-patch")];
+    for (addr, token, id, new) in [(&upstream.addr, "tok-r1", "up-pour", "pour"), (&site.addr, "tok-r2", "site-wipe", "wipe")] {
+        let body = skill_change(&graph_base, "shared", id, &head(addr).expect("head"), "grasp", new);
+        let r = request(addr, "POST", "/fleets/lab/changes", Some(token), &headers, body.as_bytes()).expect("push");
+        assert_eq!(r.status, 201, "{}", r.body);
+    }
+    link.restore();
+    assert!(
+        eventually(30, || open_conflicts(&upstream.addr) == 1 && open_conflicts(&site.addr) == 1),
+        "one open conflict on each hub: upstream {}, site {}",
+        open_conflicts(&upstream.addr),
+        open_conflicts(&site.addr)
+    );
+    for mut p in [upstream, site] {
+        let _ = p.child.kill();
+        let _ = p.child.wait();
+    }
+}

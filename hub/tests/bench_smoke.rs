@@ -56,3 +56,15 @@ fn benchmark_hostile_mode_runs() {
         &["ratio hostile/quiet", "(0 not acknowledged)"],
     );
 }
+
+#[test]
+fn federation_benchmark_smoke_mode_runs_an_upstream_and_two_replicas() {
+    check(
+        &["--federation", "--smoke"],
+        &[
+            "replica lag at",
+            "replicas' main equals the upstream's: true",
+            "upstream + 2 replicas",
+        ],
+    );
+}

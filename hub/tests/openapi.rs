@@ -357,6 +357,7 @@ fn status_number(name: &str) -> u16 {
         "REQUEST_TIMEOUT" => 408,
         "CONFLICT" => 409,
         "PRECONDITION_FAILED" => 412,
+        "MISDIRECTED_REQUEST" => 421,
         "PAYLOAD_TOO_LARGE" => 413,
         "UNSUPPORTED_MEDIA_TYPE" => 415,
         "UNPROCESSABLE_ENTITY" => 422,

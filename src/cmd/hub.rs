@@ -56,8 +56,7 @@ The token may be given in FLEETKB_UPSTREAM_TOKEN instead of --token (so it
 stays out of the process list).
 
 Example:
-  fleetkb hub follow --replica --upstream https://kb.example.org --fleet lab \\
-    --listen 127.0.0.1:7879 --data ./replica-data --fleets ./fleets
+  fleetkb hub follow --replica --upstream https://kb.example.org --fleet lab --data ./replica-data
 
 Exit codes:
   0  stopped by SIGINT or SIGTERM after finishing every queued write

@@ -10,6 +10,10 @@
 //! over real HTTP (see [`scale_bench`]): latency, throughput at 1 and 64
 //! robots and bytes added to the repository per push, with the ratios.
 //!
+//! `--federation` runs an upstream and two read replicas (`hub follow`)
+//! and measures the replicas' lag at 100 pushes/s and query throughput of
+//! one hub against three (see `federation.rs`).
+//!
 //! `--hostile` instead runs the real hub on loopback and measures push
 //! latency over HTTP alone and then while a long SPARQL update, a runaway
 //! `ORDER BY`, cold `?commit=` queries and idle connections press on it
@@ -29,6 +33,7 @@ use oxigraph::model::{GraphName, Literal, NamedNode, Quad, Term};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+mod federation;
 mod footprint;
 mod http1;
 mod scale;
@@ -911,6 +916,15 @@ fn main() {
                 scale::Plan { small: 10_000, large: large.unwrap_or(1_000_000), sequential: 100, robots: 64, per_robot: 20 }
             };
             scale::bench(plan).await;
+            return;
+        }
+        if std::env::args().any(|a| a == "--federation") {
+            let plan = if smoke {
+                federation::Plan { pushes: 20, rate: 100.0, clients: 2, query_for: Duration::from_millis(300) }
+            } else {
+                federation::Plan { pushes: 1000, rate: 100.0, clients: 8, query_for: Duration::from_secs(5) }
+            };
+            federation::bench(plan).await;
             return;
         }
         if std::env::args().any(|a| a == "--packs") {

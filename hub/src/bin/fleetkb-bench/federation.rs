@@ -1,0 +1,240 @@
+//! `--federation`: `fleetkb hub follow` measured (SPEC section 12). An
+//! upstream and two read replicas run in this process on loopback, over
+//! real HTTP, git fetches and event streams.
+//!
+//! - replica lag: pushes arrive at the upstream at a fixed rate (100/s,
+//!   each on its own schedule, so a slow one does not slow the rate); the
+//!   lag of a push is the time from its acknowledgement to the commit
+//!   event of the same commit on a replica, whose events are sent only
+//!   once main there has moved to it. p50 and p99 over every push.
+//! - query throughput: clients run the same SPARQL query for a fixed
+//!   time against the upstream alone, then spread over the upstream and
+//!   both replicas; the ratio is the second over the first.
+
+use crate::{experience, http, patch_of, percentile, serve_options, setup};
+use std::collections::HashMap;
+use std::net::SocketAddr;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tokio::sync::Mutex;
+
+/// Sizes of a run.
+pub struct Plan {
+    pub pushes: usize,
+    pub rate: f64,
+    pub clients: usize,
+    pub query_for: Duration,
+}
+
+/// A hub running in this process; dropping `stop` ends it.
+struct Running {
+    addr: SocketAddr,
+    stop: tokio::sync::oneshot::Sender<()>,
+    task: tokio::task::JoinHandle<()>,
+}
+
+async fn start(
+    data: std::path::PathBuf,
+    fleets: std::path::PathBuf,
+    follow: Option<fleetkb_hub::follow::FollowOptions>,
+) -> Running {
+    let s = crate::Setup {
+        _dir: tempfile::tempdir().expect("temp dir"),
+        data,
+        fleets,
+    };
+    let options = serve_options(&s, Duration::from_secs(30));
+    let extras = fleetkb_hub::server::ServeExtras {
+        follow,
+        ..Default::default()
+    };
+    let (ready_tx, ready_rx) = tokio::sync::oneshot::channel();
+    let (stop, stop_rx) = tokio::sync::oneshot::channel::<()>();
+    let task = tokio::spawn(async move {
+        let r = fleetkb_hub::server::serve_with(
+            options,
+            extras,
+            move |a| {
+                let _ = ready_tx.send(a);
+            },
+            async move {
+                let _ = stop_rx.await;
+            },
+        )
+        .await;
+        if let Err(e) = r {
+            eprintln!("hub failed: {e}");
+        }
+    });
+    let addr = ready_rx.await.expect("hub ready");
+    Running { addr, stop, task }
+}
+
+/// Records when each commit event arrives on a hub's event stream.
+async fn watch(addr: SocketAddr, seen: Arc<Mutex<HashMap<String, Instant>>>) {
+    let client = reqwest::Client::new();
+    let Ok(mut r) = client
+        .get(format!("http://{addr}/fleets/bench/events"))
+        .bearer_auth("tok-r0")
+        .send()
+        .await
+    else {
+        return;
+    };
+    let mut line = Vec::new();
+    while let Ok(Some(chunk)) = r.chunk().await {
+        for b in chunk {
+            if b != b'\n' {
+                line.push(b);
+                continue;
+            }
+            if let Some(data) = line.strip_prefix(b"data:")
+                && let Ok(v) = serde_json::from_slice::<serde_json::Value>(data)
+                && let Some(c) = v["commit"].as_str()
+            {
+                seen.lock().await.insert(c.to_owned(), Instant::now());
+            }
+            line.clear();
+        }
+    }
+}
+
+async fn head(addr: SocketAddr) -> String {
+    let (_, summary) = http(addr, "GET", "/fleets/bench", "tok-r0", "text/plain", "").await;
+    serde_json::from_str::<serde_json::Value>(&summary).expect("summary")["head"]
+        .as_str()
+        .expect("head")
+        .to_owned()
+}
+
+/// Queries per second of `clients` running the query for `span` against
+/// the hubs in turn.
+async fn query_rate(hubs: &[SocketAddr], clients: usize, span: Duration) -> f64 {
+    let query = "SELECT (COUNT(*) AS ?n) WHERE { GRAPH ?g { ?s ?p ?o } }";
+    let body = query.to_owned();
+    let end = Instant::now() + span;
+    let mut tasks = Vec::new();
+    for c in 0..clients {
+        let addr = hubs[c % hubs.len()];
+        let body = body.clone();
+        tasks.push(tokio::spawn(async move {
+            let mut n = 0u64;
+            while Instant::now() < end {
+                let (status, text) = http(
+                    addr,
+                    "POST",
+                    "/fleets/bench/sparql",
+                    "tok-r0",
+                    "application/sparql-query",
+                    &body,
+                )
+                .await;
+                assert_eq!(status, 200, "query: {text}");
+                n += 1;
+            }
+            n
+        }));
+    }
+    let mut total = 0;
+    for t in tasks {
+        total += t.await.expect("client");
+    }
+    total as f64 / span.as_secs_f64()
+}
+
+pub async fn bench(plan: Plan) {
+    let s = setup(1);
+    let fleets = s.fleets.clone();
+    let upstream = start(s.data.clone(), fleets.clone(), None).await;
+    let url = format!("http://{}", upstream.addr);
+    let mut replicas = Vec::new();
+    for i in 0..2 {
+        let follow = fleetkb_hub::follow::FollowOptions {
+            upstream: url.clone(),
+            fleet: "bench".into(),
+            token: "tok-r0".into(),
+            mode: fleetkb_hub::follow::Mode::Replica,
+            poll: Duration::from_secs(1),
+        };
+        let data = s.data.parent().expect("dir").join(format!("replica-{i}"));
+        replicas.push(start(data, fleets.clone(), Some(follow)).await);
+    }
+    let seen = Arc::new(Mutex::new(HashMap::new()));
+    let watcher = tokio::spawn(watch(replicas[0].addr, Arc::clone(&seen)));
+    // The replicas' event streams are up before the first push.
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let base = head(upstream.addr).await;
+    let started = Instant::now();
+    let interval = Duration::from_secs_f64(1.0 / plan.rate);
+    let mut pushes = Vec::new();
+    for i in 0..plan.pushes {
+        let at = started + interval * i as u32;
+        tokio::time::sleep_until(at.into()).await;
+        let (addr, base) = (upstream.addr, base.clone());
+        pushes.push(tokio::spawn(async move {
+            let body = patch_of(&format!("urn:bench:fed:{i}"), &base, experience("r0", i, 20));
+            let (status, text) = http(addr, "POST", "/fleets/bench/changes", "tok-r0", "application/rdf-patch", &body).await;
+            assert_eq!(status, 201, "push {i}: {text}");
+            let acked = Instant::now();
+            let head = serde_json::from_str::<serde_json::Value>(&text).expect("outcome")["head"]
+                .as_str()
+                .expect("head")
+                .to_owned();
+            (head, acked)
+        }));
+    }
+    let mut acked = Vec::new();
+    for p in pushes {
+        acked.push(p.await.expect("push"));
+    }
+    let offered = plan.pushes as f64 / started.elapsed().as_secs_f64();
+    let last = acked.iter().map(|(h, _)| h.clone()).collect::<Vec<_>>();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        let s = seen.lock().await;
+        if last.iter().all(|h| s.contains_key(h)) || Instant::now() > deadline {
+            break;
+        }
+        drop(s);
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    let s = seen.lock().await;
+    let mut lags: Vec<Duration> = acked
+        .iter()
+        .filter_map(|(h, t)| s.get(h).map(|r| r.saturating_duration_since(*t)))
+        .collect();
+    drop(s);
+    let missing = acked.len() - lags.len();
+    lags.sort();
+    watcher.abort();
+    println!(
+        "replica lag at {offered:.0} pushes/s ({} pushes of 20-triple experiences): p50 {:.1} ms  p99 {:.1} ms  max {:.1} ms{}",
+        plan.pushes,
+        percentile(&lags, 0.5).as_secs_f64() * 1e3,
+        percentile(&lags, 0.99).as_secs_f64() * 1e3,
+        lags.last().copied().unwrap_or_default().as_secs_f64() * 1e3,
+        if missing > 0 { format!("  ({missing} never seen)") } else { String::new() }
+    );
+    let equal = {
+        let h = head(upstream.addr).await;
+        let mut ok = true;
+        for r in &replicas {
+            ok &= head(r.addr).await == h;
+        }
+        ok
+    };
+    println!("replicas' main equals the upstream's: {equal}");
+    let one = query_rate(&[upstream.addr], plan.clients, plan.query_for).await;
+    let mut all = vec![upstream.addr];
+    all.extend(replicas.iter().map(|r| r.addr));
+    let three = query_rate(&all, plan.clients, plan.query_for).await;
+    println!(
+        "SPARQL COUNT over the fleet, {} clients: one hub {one:.0} queries/s; upstream + 2 replicas {three:.0} queries/s ({:.2}x)",
+        plan.clients,
+        three / one
+    );
+    for h in replicas.into_iter().chain([upstream]) {
+        let _ = h.stop.send(());
+        let _ = h.task.await;
+    }
+}
