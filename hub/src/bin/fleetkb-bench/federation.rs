@@ -187,7 +187,7 @@ pub async fn bench(plan: Plan) {
     for p in pushes {
         acked.push(p.await.expect("push"));
     }
-    let offered = plan.pushes as f64 / started.elapsed().as_secs_f64();
+    let acked_in = started.elapsed();
     let last = acked.iter().map(|(h, _)| h.clone()).collect::<Vec<_>>();
     let deadline = Instant::now() + Duration::from_secs(60);
     loop {
@@ -208,20 +208,26 @@ pub async fn bench(plan: Plan) {
     lags.sort();
     watcher.abort();
     println!(
-        "replica lag at {offered:.0} pushes/s ({} pushes of 20-triple experiences): p50 {:.1} ms  p99 {:.1} ms  max {:.1} ms{}",
+        "replica lag at {:.0} pushes/s ({} pushes of 20-triple experiences, all acknowledged in {:.1} s): p50 {:.1} ms  p99 {:.1} ms  max {:.1} ms{}",
+        plan.rate,
         plan.pushes,
+        acked_in.as_secs_f64(),
         percentile(&lags, 0.5).as_secs_f64() * 1e3,
         percentile(&lags, 0.99).as_secs_f64() * 1e3,
         lags.last().copied().unwrap_or_default().as_secs_f64() * 1e3,
         if missing > 0 { format!("  ({missing} never seen)") } else { String::new() }
     );
-    let equal = {
-        let h = head(upstream.addr).await;
+    let target = head(upstream.addr).await;
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let equal = loop {
         let mut ok = true;
         for r in &replicas {
-            ok &= head(r.addr).await == h;
+            ok &= head(r.addr).await == target;
         }
-        ok
+        if ok || Instant::now() > deadline {
+            break ok;
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
     };
     println!("replicas' main equals the upstream's: {equal}");
     let one = query_rate(&[upstream.addr], plan.clients, plan.query_for).await;
