@@ -9,11 +9,10 @@
 
 mod hub_support;
 
-use hub_support::{HubProcess, read_listen_addr, request, text, write_fleet};
+use hub_support::{HubProcess, request, start_hub_command, write_fleet};
 use std::io::{Read, Write};
 use std::net::{Shutdown, TcpListener, TcpStream};
 use std::path::Path;
-use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -60,7 +59,10 @@ impl Proxy {
                     }
                 }
                 for (mut from, mut to) in [
-                    (client.try_clone().expect("clone"), server.try_clone().expect("clone")),
+                    (
+                        client.try_clone().expect("clone"),
+                        server.try_clone().expect("clone"),
+                    ),
                     (server, client),
                 ] {
                     std::thread::spawn(move || {
@@ -99,25 +101,11 @@ impl Proxy {
     }
 }
 
+/// `hub serve`, or `hub follow {follow}` when `follow` is not empty.
 fn start(data: &Path, fleets: &Path, follow: &[&str]) -> HubProcess {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_fleetkb"));
-    if follow.is_empty() {
-        cmd.args(["hub", "serve"]);
-    } else {
-        cmd.args(["hub", "follow"]).args(follow);
-    }
-    let mut child = cmd
-        .args(["--listen", "127.0.0.1:0", "--reload-poll", "0", "--data"])
-        .arg(data)
-        .arg("--fleets")
-        .arg(fleets)
-        .env("RUST_LOG", "warn")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .expect("the fleetkb binary starts");
-    let addr = read_listen_addr(child.stdout.take().expect("piped stdout"));
-    HubProcess { child, addr }
+    let mut command = vec!["hub", if follow.is_empty() { "serve" } else { "follow" }];
+    command.extend_from_slice(follow);
+    start_hub_command(&command, data, fleets, &["--reload-poll", "0"])
 }
 
 fn json(addr: &str, path: &str) -> Option<serde_json::Value> {
@@ -126,7 +114,9 @@ fn json(addr: &str, path: &str) -> Option<serde_json::Value> {
 }
 
 fn head(addr: &str) -> Option<String> {
-    json(addr, "/fleets/lab")?["head"].as_str().map(str::to_owned)
+    json(addr, "/fleets/lab")?["head"]
+        .as_str()
+        .map(str::to_owned)
 }
 
 /// A new experience item `{name}` as an RDF Patch on the hub's head.
@@ -151,15 +141,26 @@ fn patch(graph_base: &str, name: &str, prev: &str) -> String {
 
 /// Pushes item `name` as `token` until the hub acknowledges it (a robot
 /// retries the same patch id); false if it never did within the time.
-fn push_until_acknowledged(addr: &dyn Fn() -> String, token: &str, graph_base: &str, name: &str) -> bool {
+fn push_until_acknowledged(
+    addr: &dyn Fn() -> String,
+    token: &str,
+    graph_base: &str,
+    name: &str,
+) -> bool {
     let deadline = Instant::now() + Duration::from_secs(30);
     while Instant::now() < deadline {
         let a = addr();
         if let Some(h) = head(&a) {
             let body = patch(graph_base, name, &h);
             let headers = [("Content-Type", "application/rdf-patch")];
-            if let Ok(r) = request(&a, "POST", "/fleets/lab/changes", Some(token), &headers, body.as_bytes())
-                && r.status == 201
+            if let Ok(r) = request(
+                &a,
+                "POST",
+                "/fleets/lab/changes",
+                Some(token),
+                &headers,
+                body.as_bytes(),
+            ) && r.status == 201
             {
                 return true;
             }
@@ -182,8 +183,15 @@ fn eventually(secs: u64, mut cond: impl FnMut() -> bool) -> bool {
 }
 
 fn has_item(addr: &str, name: &str) -> bool {
-    request(addr, "GET", &format!("/fleets/lab/items/experiences/{name}"), Some("tok-op"), &[], b"")
-        .is_ok_and(|a| a.status == 200)
+    request(
+        addr,
+        "GET",
+        &format!("/fleets/lab/items/experiences/{name}"),
+        Some("tok-op"),
+        &[],
+        b"",
+    )
+    .is_ok_and(|a| a.status == 200)
 }
 
 #[test]
@@ -206,15 +214,39 @@ fn every_acknowledged_push_reaches_the_upstream_through_kills_and_cuts_and_the_r
     let mut replica = start(
         &dir.path().join("replica"),
         &fleets,
-        &["--replica", "--upstream", &url_r, "--fleet", "lab", "--token", "tok-op"],
+        &[
+            "--replica",
+            "--upstream",
+            &url_r,
+            "--fleet",
+            "lab",
+            "--token",
+            "tok-op",
+        ],
     );
     let mut site = start(
         &dir.path().join("site"),
         &fleets,
-        &["--site", "--upstream", &url_s, "--fleet", "lab", "--token", "tok-r4"],
+        &[
+            "--site",
+            "--upstream",
+            &url_s,
+            "--fleet",
+            "lab",
+            "--token",
+            "tok-r4",
+        ],
     );
-    assert_eq!(head(&replica.addr), head(&upstream.addr), "the replica starts as a copy");
-    assert_eq!(head(&site.addr), head(&upstream.addr), "the site starts as a copy");
+    assert_eq!(
+        head(&replica.addr),
+        head(&upstream.addr),
+        "the replica starts as a copy"
+    );
+    assert_eq!(
+        head(&site.addr),
+        head(&upstream.addr),
+        "the site starts as a copy"
+    );
 
     // The replica refuses a write, naming its upstream.
     let h = head(&replica.addr).expect("head");
@@ -244,11 +276,17 @@ fn every_acknowledged_push_reaches_the_upstream_through_kills_and_cuts_and_the_r
     let mut round = |phase: &str, n: usize, up_ok: bool| {
         for i in 0..n {
             let s = format!("site-{phase}-{i}");
-            assert!(push_until_acknowledged(&at_site, "tok-r2", &graph_base, &s), "site push {s}");
+            assert!(
+                push_until_acknowledged(&at_site, "tok-r2", &graph_base, &s),
+                "site push {s}"
+            );
             acknowledged_site.push(s);
             if up_ok {
                 let u = format!("up-{phase}-{i}");
-                assert!(push_until_acknowledged(&up, "tok-r1", &graph_base, &u), "upstream push {u}");
+                assert!(
+                    push_until_acknowledged(&up, "tok-r1", &graph_base, &u),
+                    "upstream push {u}"
+                );
                 acknowledged_up.push(u);
             }
         }
@@ -276,33 +314,47 @@ fn every_acknowledged_push_reaches_the_upstream_through_kills_and_cuts_and_the_r
         names.iter().filter(|n| !has_item(&u, n)).cloned().collect()
     };
     assert!(
-        eventually(60, || missing(&acknowledged_site).is_empty() && missing(&acknowledged_up).is_empty()),
+        eventually(60, || missing(&acknowledged_site).is_empty()
+            && missing(&acknowledged_up).is_empty()),
         "acknowledged pushes missing upstream: {:?} {:?}",
         missing(&acknowledged_site),
         missing(&acknowledged_up)
     );
     let conflicts = json(&u, "/fleets/lab/conflicts?state=all").expect("conflicts");
-    assert_eq!(conflicts.as_array().map(Vec::len), Some(0), "distinct items never clash: {conflicts}");
+    assert_eq!(
+        conflicts.as_array().map(Vec::len),
+        Some(0),
+        "distinct items never clash: {conflicts}"
+    );
     assert!(
-        eventually(30, || head(&replica.addr).is_some() && head(&replica.addr) == head(&u)),
+        eventually(30, || head(&replica.addr).is_some()
+            && head(&replica.addr) == head(&u)),
         "the replica's main {:?} is the upstream's {:?}",
         head(&replica.addr),
         head(&u)
     );
     // And the site sees the upstream robot's pushes.
     assert!(
-        eventually(30, || acknowledged_up.iter().all(|n| has_item(&site.addr, n))),
+        eventually(30, || acknowledged_up
+            .iter()
+            .all(|n| has_item(&site.addr, n))),
         "the site has merged the upstream's main back"
     );
     for p in [&mut upstream, &mut replica, &mut site] {
         let _ = p.child.kill();
         let _ = p.child.wait();
     }
-    let _ = text;
 }
 
 /// A patch that moves item `name`'s functional `kb:skill` from `old` to `new`.
-fn skill_change(graph_base: &str, name: &str, id: &str, prev: &str, old: &str, new: &str) -> String {
+fn skill_change(
+    graph_base: &str,
+    name: &str,
+    id: &str,
+    prev: &str,
+    old: &str,
+    new: &str,
+) -> String {
     let g = format!("<{graph_base}experiences/{name}>");
     let s = format!("<http://example.org/{name}>");
     let kb = "https://w3id.org/fleetkb#";
@@ -332,22 +384,57 @@ fn a_clash_made_while_the_site_was_cut_off_is_a_conflict_upstream_and_at_the_sit
     let site = start(
         &dir.path().join("site"),
         &fleets,
-        &["--site", "--upstream", &url, "--fleet", "lab", "--token", "tok-r4"],
+        &[
+            "--site",
+            "--upstream",
+            &url,
+            "--fleet",
+            "lab",
+            "--token",
+            "tok-r4",
+        ],
     );
     let up = upstream.addr.clone();
-    assert!(push_until_acknowledged(&|| up.clone(), "tok-r1", &graph_base, "shared"));
-    assert!(eventually(30, || has_item(&site.addr, "shared")), "the site merged the new item");
+    assert!(push_until_acknowledged(
+        &|| up.clone(),
+        "tok-r1",
+        &graph_base,
+        "shared"
+    ));
+    assert!(
+        eventually(30, || has_item(&site.addr, "shared")),
+        "the site merged the new item"
+    );
 
     link.cut();
     let headers = [("Content-Type", "application/rdf-patch")];
-    for (addr, token, id, new) in [(&upstream.addr, "tok-r1", "up-pour", "pour"), (&site.addr, "tok-r2", "site-wipe", "wipe")] {
-        let body = skill_change(&graph_base, "shared", id, &head(addr).expect("head"), "grasp", new);
-        let r = request(addr, "POST", "/fleets/lab/changes", Some(token), &headers, body.as_bytes()).expect("push");
+    for (addr, token, id, new) in [
+        (&upstream.addr, "tok-r1", "up-pour", "pour"),
+        (&site.addr, "tok-r2", "site-wipe", "wipe"),
+    ] {
+        let body = skill_change(
+            &graph_base,
+            "shared",
+            id,
+            &head(addr).expect("head"),
+            "grasp",
+            new,
+        );
+        let r = request(
+            addr,
+            "POST",
+            "/fleets/lab/changes",
+            Some(token),
+            &headers,
+            body.as_bytes(),
+        )
+        .expect("push");
         assert_eq!(r.status, 201, "{}", r.body);
     }
     link.restore();
     assert!(
-        eventually(30, || open_conflicts(&upstream.addr) == 1 && open_conflicts(&site.addr) == 1),
+        eventually(30, || open_conflicts(&upstream.addr) == 1
+            && open_conflicts(&site.addr) == 1),
         "one open conflict on each hub: upstream {}, site {}",
         open_conflicts(&upstream.addr),
         open_conflicts(&site.addr)

@@ -1010,7 +1010,10 @@ pub(crate) fn tree_delta(
 /// tree instead (its diff against its first parent). Last, main's tree is
 /// the truth: every item on it must be in the index with its blob and vice
 /// versa; a disagreement is logged and repaired from the tree, never fatal.
-pub(crate) fn build_index(repo: &Repository, refs: &BTreeMap<String, Oid>) -> Result<Index, FleetError> {
+pub(crate) fn build_index(
+    repo: &Repository,
+    refs: &BTreeMap<String, Oid>,
+) -> Result<Index, FleetError> {
     let head = refs
         .get(MAIN_REF)
         .copied()

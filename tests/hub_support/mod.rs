@@ -22,8 +22,21 @@ pub fn start_hub(data: &Path, fleets: &Path) -> HubProcess {
 
 /// [`start_hub`] with more `hub serve` arguments.
 pub fn start_hub_with(data: &Path, fleets: &Path, args: &[&str]) -> HubProcess {
+    start_hub_command(&["hub", "serve"], data, fleets, args)
+}
+
+/// Starts `fleetkb {command} --listen 127.0.0.1:0 --data .. --fleets ..
+/// {args}` (`hub serve`, or `hub follow` and its options) and waits for
+/// its `listening on` line.
+pub fn start_hub_command(
+    command: &[&str],
+    data: &Path,
+    fleets: &Path,
+    args: &[&str],
+) -> HubProcess {
     let mut child = Command::new(env!("CARGO_BIN_EXE_fleetkb"))
-        .args(["hub", "serve", "--listen", "127.0.0.1:0", "--data"])
+        .args(command)
+        .args(["--listen", "127.0.0.1:0", "--data"])
         .arg(data)
         .arg("--fleets")
         .arg(fleets)

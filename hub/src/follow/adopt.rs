@@ -37,7 +37,12 @@ pub(crate) fn prepare(
         .ok_or_else(|| FleetError::BadRequest("the upstream has no main".into()))?;
     let repo = repo::open(fleet.path())?;
     let old_head = working.head_id();
-    if old_head == Some(new_head) && working.robots.len() == refs.len() - 1 {
+    let same_robots = working.robots.len() + 1 == refs.len()
+        && working
+            .robots
+            .iter()
+            .all(|(r, c)| refs.get(&repo::robot_ref(r)) == Some(c));
+    if old_head == Some(new_head) && same_robots {
         return Ok(None);
     }
     if let Some(old) = old_head

@@ -14,7 +14,7 @@ pub async fn run(hub: Arc<Hub>, options: FollowOptions) {
     };
     let link = Link::new(options);
     let listener = tokio::spawn(link.clone().listen());
-    let mut failing = false;
+    let mut rounds = super::upstream::Rounds::default();
     loop {
         tokio::select! {
             () = link.changed.notified() => {}
@@ -24,22 +24,11 @@ pub async fn run(hub: Arc<Hub>, options: FollowOptions) {
             let refs = link.fetch(fleet.path().to_owned()).await?;
             Ok::<_, super::upstream::LinkError>(fleet.adopt(refs.as_hub_refs()).await?)
         };
-        match round.await {
-            Ok(outcome) => {
-                if failing {
-                    tracing::info!(fleet = %fleet.config.name, "the upstream is reachable again");
-                    failing = false;
-                }
-                if outcome.changed {
-                    tracing::debug!(fleet = %fleet.config.name, head = %outcome.head, "fast-forwarded to the upstream");
-                }
-            }
-            Err(e) => {
-                if !failing {
-                    tracing::warn!(fleet = %fleet.config.name, error = %e, "cannot follow the upstream; retrying");
-                }
-                failing = true;
-            }
+        let name = fleet.config.name.as_str();
+        if let Some(outcome) = rounds.report(name, round.await, "retrying")
+            && outcome.changed
+        {
+            tracing::debug!(fleet = name, head = %outcome.head, "fast-forwarded to the upstream");
         }
         if *hub.stopping.borrow() {
             break;

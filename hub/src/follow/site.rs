@@ -52,21 +52,14 @@ pub async fn run(hub: Arc<Hub>, options: FollowOptions) {
     let link = Link::new(options);
     let listener = tokio::spawn(link.clone().listen());
     let mut local = fleet.subscribe();
-    let mut failing = false;
+    let mut rounds = super::upstream::Rounds::default();
     loop {
-        match round(&fleet, &link, &mut state).await {
-            Ok(()) if failing => {
-                tracing::info!(fleet = %fleet.config.name, "the upstream is reachable again; caught up");
-                failing = false;
-            }
-            Ok(()) => {}
-            Err(e) => {
-                if !failing {
-                    tracing::warn!(fleet = %fleet.config.name, error = %e, "cannot reach the upstream; pushes are kept and sent when it is back");
-                }
-                failing = true;
-            }
-        }
+        let result = round(&fleet, &link, &mut state).await;
+        rounds.report(
+            fleet.config.name.as_str(),
+            result,
+            "pushes are kept here and sent when it answers",
+        );
         if *hub.stopping.borrow() {
             break;
         }
@@ -100,7 +93,10 @@ enum Next {
     Nothing,
     /// Only the site's merges of the upstream: nothing to send up to here.
     Skip(Oid),
-    Send { from: Oid, to: Oid },
+    Send {
+        from: Oid,
+        to: Oid,
+    },
 }
 
 /// Sends every run of local commits after `forwarded`, one patch each.
@@ -166,7 +162,11 @@ fn plan(fleet: &Fleet, state: &SiteState) -> Result<Next, FleetError> {
         .iter()
         .take_while(|e| e.author == UPSTREAM_MEMBER)
         .count();
-    let from = if skip > 0 { after[skip - 1].id } else { forwarded };
+    let from = if skip > 0 {
+        after[skip - 1].id
+    } else {
+        forwarded
+    };
     let run = after[skip..]
         .iter()
         .take_while(|e| e.author != UPSTREAM_MEMBER)
@@ -200,7 +200,12 @@ fn forwarded_patch(fleet: &Fleet, flight: &InFlight) -> Result<Option<String>, F
             .collect();
         items
             .into_iter()
-            .map(|i| ((i.clone(), ix.item_at(from, i)), (i.clone(), ix.item_at(to, i))))
+            .map(|i| {
+                (
+                    (i.clone(), ix.item_at(from, i)),
+                    (i.clone(), ix.item_at(to, i)),
+                )
+            })
             .unzip()
     };
     let changes = fleet.with_repo(|r| diff_items(fleet, r, &old, &new))?;
@@ -256,12 +261,16 @@ async fn merge_upstream(
     if !changes.is_empty() {
         let caller = Caller {
             fleet: fleet.config.name.clone(),
-            member: MemberId::new(UPSTREAM_MEMBER)
-                .map_err(|e| FleetError::Store(e.to_string()))?,
+            member: MemberId::new(UPSTREAM_MEMBER).map_err(|e| FleetError::Store(e.to_string()))?,
             role: crate::config::Role::Robot,
         };
         let outcome = fleet
-            .push(&caller, format!("urn:fleetkb:upstream:{new}"), merged_as, changes)
+            .push(
+                &caller,
+                format!("urn:fleetkb:upstream:{new}"),
+                merged_as,
+                changes,
+            )
             .await?;
         if !outcome.conflicts.is_empty() {
             tracing::info!(fleet = %fleet.config.name, conflicts = ?outcome.conflicts, "the upstream's main clashes with this site's: conflicts recorded here");
@@ -282,7 +291,10 @@ fn upstream_changes(
     merged_as: Oid,
 ) -> Result<Vec<Change>, FleetError> {
     fleet.with_repo(|r| {
-        let (old_tree, new_tree) = (repo::commit_info(r, old)?.tree, repo::commit_info(r, new)?.tree);
+        let (old_tree, new_tree) = (
+            repo::commit_info(r, old)?.tree,
+            repo::commit_info(r, new)?.tree,
+        );
         let after = crate::fleet::tree_delta(r, Some(old_tree), new_tree)?;
         let before: Vec<(ItemRef, Option<Oid>)> = {
             let ix = fleet.index();

@@ -27,6 +27,39 @@ pub enum LinkError {
     Fleet(#[from] crate::fleet::FleetError),
 }
 
+/// A follower's record of its rounds: the first failure after a success
+/// is logged as a warning (not every retry), the first success after it
+/// as info.
+#[derive(Debug, Default)]
+pub struct Rounds {
+    failing: bool,
+}
+
+impl Rounds {
+    /// Logs a round's result as described; the value when it succeeded.
+    pub fn report<T>(
+        &mut self,
+        fleet: &str,
+        result: Result<T, LinkError>,
+        while_down: &str,
+    ) -> Option<T> {
+        match result {
+            Ok(v) => {
+                if std::mem::take(&mut self.failing) {
+                    tracing::info!(fleet, "the upstream answers again; caught up");
+                }
+                Some(v)
+            }
+            Err(e) => {
+                if !std::mem::replace(&mut self.failing, true) {
+                    tracing::warn!(fleet, error = %e, "cannot sync with the upstream; {while_down}");
+                }
+                None
+            }
+        }
+    }
+}
+
 /// The longest the event stream may be silent before it is taken for
 /// dead (the hub sends a keep-alive comment every 15 s).
 const SILENT: Duration = Duration::from_secs(45);

@@ -11,7 +11,7 @@
 //!   time against the upstream alone, then spread over the upstream and
 //!   both replicas; the ratio is the second over the first.
 
-use crate::{experience, http, patch_of, percentile, serve_options, setup};
+use crate::{http, percentile, serve_options, setup};
 use std::collections::HashMap;
 use std::net::SocketAddr;
 use std::sync::Arc;
@@ -172,8 +172,7 @@ pub async fn bench(plan: Plan) {
         tokio::time::sleep_until(at.into()).await;
         let (addr, base) = (upstream.addr, base.clone());
         pushes.push(tokio::spawn(async move {
-            let body = patch_of(&format!("urn:bench:fed:{i}"), &base, experience("r0", i, 20));
-            let (status, text) = http(addr, "POST", "/fleets/bench/changes", "tok-r0", "application/rdf-patch", &body).await;
+            let (status, text) = crate::http_push(addr, &format!("fed:{i}"), &base, i).await;
             assert_eq!(status, 201, "push {i}: {text}");
             let acked = Instant::now();
             let head = serde_json::from_str::<serde_json::Value>(&text).expect("outcome")["head"]
@@ -215,7 +214,11 @@ pub async fn bench(plan: Plan) {
         percentile(&lags, 0.5).as_secs_f64() * 1e3,
         percentile(&lags, 0.99).as_secs_f64() * 1e3,
         lags.last().copied().unwrap_or_default().as_secs_f64() * 1e3,
-        if missing > 0 { format!("  ({missing} never seen)") } else { String::new() }
+        if missing > 0 {
+            format!("  ({missing} never seen)")
+        } else {
+            String::new()
+        }
     );
     let target = head(upstream.addr).await;
     let deadline = Instant::now() + Duration::from_secs(30);

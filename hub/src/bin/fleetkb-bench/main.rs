@@ -698,6 +698,21 @@ fn patch_of(id: &str, prev: &str, changes: Vec<Change>) -> String {
     .to_text()
 }
 
+/// Robot r0's push of its experience `n` as `POST /changes`, with
+/// `H id <urn:bench:{id}>` on `head`: status and body.
+async fn http_push(addr: std::net::SocketAddr, id: &str, head: &str, n: usize) -> (u16, String) {
+    let body = patch_of(&format!("urn:bench:{id}"), head, experience("r0", n, 20));
+    http(
+        addr,
+        "POST",
+        "/fleets/bench/changes",
+        "tok-r0",
+        "application/rdf-patch",
+        &body,
+    )
+    .await
+}
+
 /// `n` pushes of one robot over HTTP, one after the other: p50 and p99.
 async fn http_pushes(
     addr: std::net::SocketAddr,
@@ -708,21 +723,9 @@ async fn http_pushes(
     let mut lat = Vec::with_capacity(n);
     let mut failed = 0;
     for i in 0..n {
-        let body = patch_of(
-            &format!("urn:bench:{tag}:{i}"),
-            head,
-            experience("r0", i + 1_000_000 * tag.len(), 20),
-        );
         let t = Instant::now();
-        let (status, _) = http(
-            addr,
-            "POST",
-            "/fleets/bench/changes",
-            "tok-r0",
-            "application/rdf-patch",
-            &body,
-        )
-        .await;
+        let (status, _) =
+            http_push(addr, &format!("{tag}:{i}"), head, i + 1_000_000 * tag.len()).await;
         lat.push(t.elapsed());
         if status != 201 {
             failed += 1;
