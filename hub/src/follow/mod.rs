@@ -139,7 +139,7 @@ pub enum FollowError {
     Copy {
         fleet: String,
         url: String,
-        source: crate::repo::RepoError,
+        source: Box<crate::repo::RepoError>,
     },
     #[error(
         "hub follow: fleet {fleet}'s repository {} is not a site copy of {upstream} (it has its own history, or follows another upstream); move it away to start the site afresh from the upstream", path.display()
@@ -179,7 +179,7 @@ pub fn prepare(
     let copy_err = |source| FollowError::Copy {
         fleet: options.fleet.clone(),
         url: url.clone(),
-        source,
+        source: Box::new(source),
     };
     std::fs::create_dir_all(data).map_err(|source| {
         copy_err(crate::repo::RepoError::Io {
