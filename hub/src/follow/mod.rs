@@ -100,7 +100,8 @@ fn writes(method: &Method, rest: &str) -> bool {
     !(*method == Method::POST && (rest == "sparql" || rest.starts_with("git/")))
 }
 
-/// Refuses a write to a read-replica fleet: 421 `read_replica`, with the
+/// Refuses a write to a read-replica fleet, once the token is checked (401,
+/// 403 as anywhere): 421 `read_replica`, with the
 /// upstream's base URL in `details[0].upstream` and the URL to send the
 /// request to in the message. Nothing is changed.
 pub async fn refuse_writes(State(hub): State<AppState>, req: Request, next: Next) -> Response {
@@ -110,6 +111,11 @@ pub async fn refuse_writes(State(hub): State<AppState>, req: Request, next: Next
         && writes(req.method(), rest)
         && let Some(upstream) = hub.replicas.upstream_of(fleet)
     {
+        // The token and the fleet are checked first, as on every endpoint.
+        if let Err(e) = crate::http::authorize(&hub, req.headers(), fleet, crate::http::Need::Read)
+        {
+            return e.into_response();
+        }
         let mut e = ApiError::new(
             StatusCode::MISDIRECTED_REQUEST,
             "read_replica",
