@@ -10,6 +10,10 @@
 //! over real HTTP (see [`scale_bench`]): latency, throughput at 1 and 64
 //! robots and bytes added to the repository per push, with the ratios.
 //!
+//! `--federation` runs an upstream and two read replicas (`hub follow`)
+//! and measures the replicas' lag at 100 pushes/s and query throughput of
+//! one hub against three (see `federation.rs`).
+//!
 //! `--hostile` instead runs the real hub on loopback and measures push
 //! latency over HTTP alone and then while a long SPARQL update, a runaway
 //! `ORDER BY`, cold `?commit=` queries and idle connections press on it
@@ -29,6 +33,7 @@ use oxigraph::model::{GraphName, Literal, NamedNode, Quad, Term};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+mod federation;
 mod footprint;
 mod http1;
 mod scale;
@@ -693,6 +698,21 @@ fn patch_of(id: &str, prev: &str, changes: Vec<Change>) -> String {
     .to_text()
 }
 
+/// Robot r0's push of its experience `n` as `POST /changes`, with
+/// `H id <urn:bench:{id}>` on `head`: status and body.
+async fn http_push(addr: std::net::SocketAddr, id: &str, head: &str, n: usize) -> (u16, String) {
+    let body = patch_of(&format!("urn:bench:{id}"), head, experience("r0", n, 20));
+    http(
+        addr,
+        "POST",
+        "/fleets/bench/changes",
+        "tok-r0",
+        "application/rdf-patch",
+        &body,
+    )
+    .await
+}
+
 /// `n` pushes of one robot over HTTP, one after the other: p50 and p99.
 async fn http_pushes(
     addr: std::net::SocketAddr,
@@ -703,21 +723,9 @@ async fn http_pushes(
     let mut lat = Vec::with_capacity(n);
     let mut failed = 0;
     for i in 0..n {
-        let body = patch_of(
-            &format!("urn:bench:{tag}:{i}"),
-            head,
-            experience("r0", i + 1_000_000 * tag.len(), 20),
-        );
         let t = Instant::now();
-        let (status, _) = http(
-            addr,
-            "POST",
-            "/fleets/bench/changes",
-            "tok-r0",
-            "application/rdf-patch",
-            &body,
-        )
-        .await;
+        let (status, _) =
+            http_push(addr, &format!("{tag}:{i}"), head, i + 1_000_000 * tag.len()).await;
         lat.push(t.elapsed());
         if status != 201 {
             failed += 1;
@@ -911,6 +919,15 @@ fn main() {
                 scale::Plan { small: 10_000, large: large.unwrap_or(1_000_000), sequential: 100, robots: 64, per_robot: 20 }
             };
             scale::bench(plan).await;
+            return;
+        }
+        if std::env::args().any(|a| a == "--federation") {
+            let plan = if smoke {
+                federation::Plan { pushes: 20, rate: 100.0, clients: 2, query_for: Duration::from_millis(300) }
+            } else {
+                federation::Plan { pushes: 1000, rate: 100.0, clients: 8, query_for: Duration::from_secs(5) }
+            };
+            federation::bench(plan).await;
             return;
         }
         if std::env::args().any(|a| a == "--packs") {
