@@ -16,6 +16,7 @@ use crate::index::{
 use crate::infer::Inferencer;
 use crate::metrics::{FleetMetrics, Metrics};
 use crate::repo::{self, MAIN_REF, RepoError};
+use crate::snapshot;
 use crate::writer::{self, EditJob, Expect, Job, PushJob, PushedItem, ResolveJob, Take};
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::{ItemKind, ItemRef, MemberId, commit_iri};
@@ -235,6 +236,26 @@ pub struct Fleet {
     pub(crate) inferencer: Inferencer,
     /// What an item may hold (the hub's `--max-literal`).
     pub limits: InputLimits,
+    /// How the store was filled at open.
+    pub restored: Restored,
+    /// The commit of the store snapshot on disk, once known to be there.
+    snapshot_at: Mutex<Option<Oid>>,
+}
+
+/// How a fleet's store was filled at open, and how long it took.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Restored {
+    /// The snapshot's commit, or `None`: rebuilt from git.
+    pub snapshot: Option<Oid>,
+    /// Items of main read from git (all of them on a rebuild; those
+    /// changed since the snapshot's commit otherwise).
+    pub from_git: usize,
+    /// Quads inserted in all.
+    pub quads: u64,
+    /// Time to fill the store.
+    pub ms: u64,
+    /// Time to rebuild the index from git before it (always done).
+    pub index_ms: u64,
 }
 
 impl std::fmt::Debug for Fleet {
@@ -312,9 +333,12 @@ impl Fleet {
         crate::layout::move_to_sharded(&repo, &mut refs, (options.clock)(), config.name.as_str())?;
         drop(repo);
         let repo = repo::open(&path)?;
+        let started = Instant::now();
         let index = build_index(&repo, &refs)?;
-        let store = Store::new().map_err(|e| FleetError::Store(e.to_string()))?;
-        load_store(&path, &store, &config, &index, &options.progress)?;
+        let index_ms = started.elapsed().as_millis() as u64;
+        let (store, mut restored) = open_store(&path, &config, &index, &options.progress)?;
+        restored.index_ms = index_ms;
+        let index_head = index.head_id();
         let inferencer = Inferencer::start(
             config.name.as_str(),
             store.clone(),
@@ -342,6 +366,8 @@ impl Fleet {
             clock: options.clock,
             inferencer,
             limits: options.limits,
+            snapshot_at: Mutex::new(restored.snapshot.filter(|c| index_head == Some(*c))),
+            restored,
         });
         let for_thread = Arc::clone(&fleet);
         let max_batch = options.max_batch.max(1);
@@ -929,6 +955,38 @@ impl Fleet {
             tracing::error!(fleet = %self.config.name, "writer thread panicked");
         }
         self.inferencer.shutdown();
+        self.save_snapshot();
+    }
+
+    /// Saves a store snapshot at main's head unless one is there already:
+    /// at shutdown, once the writer has stopped, so that the store is
+    /// exactly main (see [`crate::snapshot`]). Failing only costs the next
+    /// start a rebuild from git, so it is logged, never fatal.
+    fn save_snapshot(&self) {
+        let mut at = lock(&self.snapshot_at);
+        let index = self.index.read().unwrap_or_else(|e| e.into_inner());
+        let Some(head) = index.head_id() else {
+            return;
+        };
+        if *at == Some(head) {
+            return;
+        }
+        let started = Instant::now();
+        match snapshot::write(
+            &self.path,
+            self.store.iter(),
+            &self.config.graph_base,
+            head,
+            &index.head_items,
+        ) {
+            Ok(file) => {
+                *at = Some(head);
+                tracing::info!(fleet = %self.config.name, file = %file.display(), ms = started.elapsed().as_millis() as u64, "store snapshot saved");
+            }
+            Err(e) => {
+                tracing::warn!(fleet = %self.config.name, error = %e, "store snapshot not saved; the next start rebuilds the store from git")
+            }
+        }
     }
 }
 
@@ -1155,6 +1213,111 @@ fn cross_check(repo: &Repository, tree: Oid, ix: &mut Index) -> Result<(), Fleet
     Ok(())
 }
 
+/// A store holding main's items: loaded from the newest snapshot that is
+/// on main and agrees with the index (then the items main changed since
+/// are read from git), else rebuilt from git; see [`crate::snapshot`].
+fn open_store(
+    path: &Path,
+    config: &FleetConfig,
+    index: &Index,
+    progress: &fleetkb_core::progress::Reporter,
+) -> Result<(Store, Restored), FleetError> {
+    let started = Instant::now();
+    let new_store = || Store::new().map_err(|e| FleetError::Store(e.to_string()));
+    match restore(path, config, index, progress) {
+        Ok(Some((store, snapshot, from_git, quads))) => {
+            let ms = started.elapsed().as_millis() as u64;
+            tracing::info!(fleet = %config.name, %snapshot, items_from_git = from_git, quads, ms, "store loaded from its snapshot");
+            return Ok((
+                store,
+                Restored {
+                    snapshot: Some(snapshot),
+                    from_git,
+                    quads,
+                    ms,
+                    index_ms: 0,
+                },
+            ));
+        }
+        Ok(None) => {
+            tracing::info!(fleet = %config.name, "no store snapshot on main; rebuilding the store from git")
+        }
+        Err(e) => {
+            tracing::warn!(fleet = %config.name, error = %e, "store snapshot not used; rebuilding the store from git")
+        }
+    }
+    let store = new_store()?;
+    let items: Vec<(&ItemRef, Oid)> = index.head_items.iter().map(|(i, b)| (i, *b)).collect();
+    let from_git = items.len();
+    let quads = load_store(path, &store, config, items, progress)?;
+    Ok((
+        store,
+        Restored {
+            snapshot: None,
+            from_git,
+            quads,
+            ms: started.elapsed().as_millis() as u64,
+            index_ms: 0,
+        },
+    ))
+}
+
+/// The store from the newest usable snapshot, with what main changed
+/// since read from git; `None` when no snapshot is on main; an error
+/// when the chosen one is corrupt or disagrees with the index.
+fn restore(
+    path: &Path,
+    config: &FleetConfig,
+    index: &Index,
+    progress: &fleetkb_core::progress::Reporter,
+) -> Result<Option<(Store, Oid, usize, u64)>, FleetError> {
+    let mut on_main: Vec<(usize, Oid, PathBuf)> = Vec::new();
+    for (commit, file) in snapshot::present(path) {
+        match index.place(commit) {
+            Some(crate::index::Place::Main(p)) => on_main.push((p, commit, file)),
+            _ => {
+                tracing::warn!(fleet = %config.name, %commit, "a store snapshot of a commit not on main; ignored")
+            }
+        }
+    }
+    let Some((_, commit, file)) = on_main.into_iter().max_by_key(|(p, _, _)| *p) else {
+        return Ok(None);
+    };
+    let bad = |e: snapshot::SnapshotError| FleetError::Store(e.to_string());
+    let loaded = snapshot::read(&file).map_err(bad)?;
+    let items = snapshot::items_at(index, commit)
+        .ok_or_else(|| FleetError::Store(format!("commit {commit} left the index")))?;
+    if loaded.commit != commit
+        || loaded.digest != snapshot::items_digest(items.iter().map(|(i, b)| (i, *b)))
+    {
+        return Err(FleetError::Store(format!(
+            "snapshot {} does not hold main's items at {commit}",
+            file.display()
+        )));
+    }
+    let store = Store::new().map_err(|e| FleetError::Store(e.to_string()))?;
+    let mut quads = snapshot::load(&loaded, &store).map_err(bad)?;
+    drop(loaded);
+    let changed = index.changed_since(commit).unwrap_or_default();
+    if !changed.is_empty() {
+        let mut t = store
+            .start_transaction()
+            .map_err(|e| FleetError::Store(e.to_string()))?;
+        for item in &changed {
+            let graph = NamedNode::new_unchecked(config.graph_base.item_graph(item));
+            t.clear_graph(graph.as_ref())
+                .map_err(|e| FleetError::Store(e.to_string()))?;
+        }
+        t.commit().map_err(|e| FleetError::Store(e.to_string()))?;
+        let now: Vec<(&ItemRef, Oid)> = changed
+            .iter()
+            .filter_map(|i| Some((i, index.item_at_head(i)?)))
+            .collect();
+        quads += load_store(path, &store, config, now, progress)?;
+    }
+    Ok(Some((store, commit, changed.len(), quads)))
+}
+
 /// Loads main's items into the store, one named graph each.
 ///
 /// Reading and parsing the blobs runs on its own thread, feeding batches to
@@ -1166,11 +1329,10 @@ fn load_store(
     path: &Path,
     store: &Store,
     config: &FleetConfig,
-    index: &Index,
+    items: Vec<(&ItemRef, Oid)>,
     progress: &fleetkb_core::progress::Reporter,
-) -> Result<(), FleetError> {
+) -> Result<u64, FleetError> {
     const BATCH: usize = 64 * 1024;
-    let items: Vec<(&ItemRef, Oid)> = index.head_items.iter().map(|(i, b)| (i, *b)).collect();
     let task = format!("fleet {}: loading items", config.name);
     let task = task.as_str();
     let total = items.len() as u64;
@@ -1223,7 +1385,7 @@ fn load_store(
             ),
         );
         tracing::info!(fleet = %config.name, items = total, triples, ms = started.elapsed().as_millis() as u64, "fleet loaded");
-        Ok(())
+        Ok(triples)
     })
 }
 

@@ -23,6 +23,7 @@ pub mod openapi;
 pub mod reload;
 pub mod repo;
 pub mod server;
+pub mod snapshot;
 pub mod sparql;
 pub mod supervisor;
 pub mod writer;

@@ -5,11 +5,13 @@
 //! - `--bare-store FILE`: bare Oxigraph, an in-memory `Store` bulk-loaded
 //!   from the N-Quads dump of the hub's store (the same quads: items and
 //!   the inferred graph); prints its load time and RSS.
-//! - `--reopen DATA FLEETS PUSHES`: the hub reopened on the grown fleet's
-//!   data folder as `hub serve` opens it; prints the time until a first
-//!   SPARQL query is answered, the RSS once the inferred graph has caught
-//!   up, and the RSS after `PUSHES` more 20-triple pushes (flat under
-//!   pushes, or what grows).
+//! - `--reopen DATA FLEETS PUSHES FROM`: the hub reopened on the grown
+//!   fleet's data folder as `hub serve` opens it, its store rebuilt from
+//!   git (`FROM` = `git`) or loaded from the snapshot the last shutdown
+//!   saved (`snapshot`); prints the time until a first SPARQL query is
+//!   answered and how it splits (index, store), the RSS once the inferred
+//!   graph has caught up, and the RSS after `PUSHES` more 20-triple
+//!   pushes (flat under pushes, or what grows).
 //!
 //! Each child prints one line of `key=value` words that the parent reads.
 
@@ -77,14 +79,25 @@ fn count(store: &Store) -> usize {
         .expect("a count")
 }
 
-/// The child mode `--reopen DATA FLEETS PUSHES`.
-pub async fn reopen(data: &Path, fleets: &Path, pushes: usize) {
+/// The child mode `--reopen DATA FLEETS PUSHES FROM`: `FROM` is `git`
+/// (the store snapshots are removed first: the store is rebuilt from the
+/// repository) or `snapshot` (the one the last shutdown saved).
+pub async fn reopen(data: &Path, fleets: &Path, pushes: usize, from: &str) {
+    if from == "git" {
+        let _ = std::fs::remove_dir_all(fleetkb_hub::snapshot::folder(&data.join("bench.git")));
+    }
     let started = Instant::now();
     let configs = load_fleets(fleets).expect("configs");
     let hub = Arc::new(Hub::open(configs, data, 1 << 20, FleetOptions::default()).expect("hub"));
     let fleet = hub.fleets.get("bench").expect("fleet");
     count(fleet.store());
     let first_query = started.elapsed();
+    let restored = fleet.restored.clone();
+    assert_eq!(
+        restored.snapshot.is_some(),
+        from == "snapshot",
+        "{restored:?}"
+    );
     fleet.wait_inferred(Duration::from_secs(1800));
     let settled = started.elapsed();
     let quads = fleet.store().len().expect("len");
@@ -107,9 +120,13 @@ pub async fn reopen(data: &Path, fleets: &Path, pushes: usize) {
     let rss_after = rss_kib();
     hub.shutdown();
     println!(
-        "quads={quads} first_query_ms={} settled_ms={} rss_settled_kib={rss_settled} rss_after_kib={rss_after}",
+        "quads={quads} first_query_ms={} settled_ms={} rss_settled_kib={rss_settled} rss_after_kib={rss_after} index_ms={} store_ms={} store_quads={} from_git={}",
         first_query.as_millis(),
-        settled.as_millis()
+        settled.as_millis(),
+        restored.index_ms,
+        restored.ms,
+        restored.quads,
+        restored.from_git,
     );
 }
 

@@ -891,9 +891,9 @@ fn main() {
         // The children `--scale` runs (see `footprint.rs`).
         match args.get(1..).unwrap_or_default() {
             [mode, file] if mode == "--bare-store" => return footprint::bare_store(file.as_ref()),
-            [mode, data, fleets, pushes] if mode == "--reopen" => {
+            [mode, data, fleets, pushes, from] if mode == "--reopen" => {
                 let pushes = pushes.parse().expect("--reopen takes a number of pushes");
-                return footprint::reopen(data.as_ref(), fleets.as_ref(), pushes).await;
+                return footprint::reopen(data.as_ref(), fleets.as_ref(), pushes, from).await;
             }
             _ => {}
         }

@@ -53,8 +53,18 @@ struct Footprint {
     quads: u64,
     bare_load: Duration,
     bare_rss_kib: u64,
+    /// Restart with the store rebuilt from git.
     first_query: Duration,
     settled: Duration,
+    /// Of the restart from git: the index rebuild, then the store fill.
+    index_ms: u64,
+    store_ms: u64,
+    /// Restart from the snapshot the previous shutdown saved: first
+    /// query, index rebuild, store fill, RSS once inferred.
+    snap_first_query: Duration,
+    snap_index_ms: u64,
+    snap_store_ms: u64,
+    snap_rss_kib: u64,
     hub_rss_kib: u64,
     hub_rss_after_kib: u64,
     pushes_after: usize,
@@ -219,10 +229,21 @@ fn measure_footprint(s: &crate::Setup, dump: &Path, pushes: usize) -> Footprint 
     let path = |p: &Path| p.to_str().expect("UTF-8 temporary path").to_owned();
     let bare = crate::footprint::child(&["--bare-store", &path(dump)]);
     let pushes_arg = pushes.to_string();
-    let hub = crate::footprint::child(&["--reopen", &path(&s.data), &path(&s.fleets), &pushes_arg]);
+    let reopen = |pushes: &str, from: &str| {
+        crate::footprint::child(&["--reopen", &path(&s.data), &path(&s.fleets), pushes, from])
+    };
+    let hub = reopen(&pushes_arg, "git");
+    // The first child's shutdown saved a snapshot at its head.
+    let snap = reopen("0", "snapshot");
     let ms = |m: &std::collections::HashMap<String, u64>, k: &str| Duration::from_millis(m[k]);
     assert_eq!(bare["quads"], hub["quads"], "the same quads");
     Footprint {
+        index_ms: hub["index_ms"],
+        store_ms: hub["store_ms"],
+        snap_first_query: ms(&snap, "first_query_ms"),
+        snap_index_ms: snap["index_ms"],
+        snap_store_ms: snap["store_ms"],
+        snap_rss_kib: snap["rss_settled_kib"],
         quads: bare["quads"],
         bare_load: ms(&bare, "load_ms"),
         bare_rss_kib: bare["rss_kib"],
@@ -308,9 +329,19 @@ fn footprint_lines(f: &Footprint, large: &Figures) {
         f.hub_rss_kib as f64 / f.bare_rss_kib.max(1) as f64,
     );
     println!(
-        "  restart: first query answered {:.3} s after open (target <= 1 s), inferred graph complete at {:.3} s",
+        "  restart, store rebuilt from git: first query answered {:.3} s after open (index {:.3} s, store {:.3} s), inferred graph complete at {:.3} s",
         f.first_query.as_secs_f64(),
+        f.index_ms as f64 / 1e3,
+        f.store_ms as f64 / 1e3,
         f.settled.as_secs_f64(),
+    );
+    println!(
+        "  restart, store from its snapshot: first query answered {:.3} s after open (index {:.3} s, store {:.3} s; target <= 1 s): {:.2}x the rebuild; {:.0} MiB RSS once inferred",
+        f.snap_first_query.as_secs_f64(),
+        f.snap_index_ms as f64 / 1e3,
+        f.snap_store_ms as f64 / 1e3,
+        f.snap_first_query.as_secs_f64() / f.first_query.as_secs_f64().max(1e-9),
+        mib(f.snap_rss_kib),
     );
     let hub_rate = large.triples as f64 / large.fill.as_secs_f64().max(1e-9);
     let with_pass = large.triples as f64 / (large.fill + large.first_pass).as_secs_f64().max(1e-9);
