@@ -25,6 +25,7 @@ pub mod pulls;
 pub mod reload;
 pub mod repo;
 pub mod server;
+pub mod snapshot;
 pub mod sparql;
 pub mod supervisor;
 pub mod writer;
