@@ -905,10 +905,12 @@ fn main() {
                 .position(|a| a == "--large")
                 .and_then(|i| args.get(i + 1))
                 .map(|v| v.parse().expect("--large takes a number of triples"));
+            // `--no-footprint`: the push figures and the repository only.
+            let footprint = !args.iter().any(|a| a == "--no-footprint");
             let plan = if smoke {
-                scale::Plan { small: 2_000, large: large.unwrap_or(10_000), sequential: 5, robots: 4, per_robot: 3 }
+                scale::Plan { small: 2_000, large: large.unwrap_or(10_000), sequential: 5, robots: 4, per_robot: 3, footprint }
             } else {
-                scale::Plan { small: 10_000, large: large.unwrap_or(1_000_000), sequential: 100, robots: 64, per_robot: 20 }
+                scale::Plan { small: 10_000, large: large.unwrap_or(1_000_000), sequential: 100, robots: 64, per_robot: 20, footprint }
             };
             scale::bench(plan).await;
             return;

@@ -67,6 +67,9 @@ pub struct Plan {
     pub sequential: usize,
     pub robots: usize,
     pub per_robot: usize,
+    /// Whether to measure memory, restart and bulk ingest (`--no-footprint`
+    /// skips them, for the push figures and the repository alone).
+    pub footprint: bool,
 }
 
 /// Total bytes of the files under `dir`.
@@ -188,7 +191,7 @@ async fn one_size(triples: usize, plan: &Plan, footprint: bool) -> Figures {
     server.abort();
     let _ = server.await;
     let dump = s.data.with_file_name("store.nq");
-    if footprint {
+    if footprint && plan.footprint {
         fleet.wait_inferred(Duration::from_secs(1800));
         let file = std::io::BufWriter::new(std::fs::File::create(&dump).expect("dump file"));
         fleet
@@ -199,6 +202,14 @@ async fn one_size(triples: usize, plan: &Plan, footprint: bool) -> Figures {
     let gc = footprint
         .then(|| crate::gc_copy_bytes(fleet.path()).map(|(g, _)| (dir_bytes(&objects), g)))
         .flatten();
+    if footprint && let Some(keep) = std::env::var_os("FLEETKB_SCALE_KEEP") {
+        // For a look at the repository afterwards (`git verify-pack -v`).
+        let _ = std::process::Command::new("cp")
+            .arg("-a")
+            .arg(fleet.path())
+            .arg(&keep)
+            .status();
+    }
     drop(fleet);
     hub.shutdown();
     drop(hub);
@@ -210,7 +221,7 @@ async fn one_size(triples: usize, plan: &Plan, footprint: bool) -> Figures {
         growth,
         many,
         first_pass,
-        footprint: footprint.then(|| measure_footprint(&s, &dump, plan.sequential)),
+        footprint: (footprint && plan.footprint).then(|| measure_footprint(&s, &dump, plan.sequential)),
     }
 }
 
