@@ -29,11 +29,13 @@ mod objects;
 mod pack;
 mod refs;
 mod repack;
+mod storage;
 mod writer;
 
 pub use lock::DataLock;
 pub use refs::read_refs;
 pub use repack::{REPACK_THRESHOLD, RepackStats};
+pub use storage::{MemStorage, Storage};
 pub use writer::RepoWriter;
 
 use git2::{ObjectType, Oid, Repository};

@@ -85,8 +85,10 @@ async fn two_hundred_pushes_keep_packs_bounded_and_reads_never_fail() {
     for r in readers {
         assert!(r.join().expect("a reader never fails") > 0);
     }
+    // The fold runs beside the writer, which keeps adding packs meanwhile
+    // and waits for it only above twice the threshold.
     assert!(
-        max_packs <= REPACK_THRESHOLD + 1,
+        max_packs <= 2 * REPACK_THRESHOLD + 1,
         "{max_packs} packs after {PUSHES} single-push batches"
     );
     assert_git(&path, &["fsck", "--full", "--strict"]);

@@ -20,6 +20,7 @@ use super::{RepoError, io_err};
 use git2::{ObjectType, Oid, Repository};
 use std::collections::{HashMap, HashSet};
 use std::fs::File;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -79,16 +80,101 @@ impl RepoWriter<'_> {
     /// some). `Ok(None)`: nothing was due, or it waits for its back-off.
     /// An error left the repository as it was, and starts a back-off.
     pub fn repack_if_needed(&mut self, threshold: usize) -> Result<Option<RepackStats>, RepoError> {
+        if self.background.is_some()
+            || !self.pending.is_empty()
+            || !due(&self.pack_sizes, threshold)
+            || !self.repack_backoff.ready()
+        {
+            return Ok(None);
+        }
+        let result = self.repack(RepackStop::Done);
+        self.note_outcome(result).map(Some)
+    }
+
+    /// Folds the small packs (all of them but a geometric run of large ones)
+    /// into one new pack, durably, then removes them (see [`Folder::fold`]),
+    /// on the writer's thread. `stop` ends it early, as a crash would (for
+    /// tests).
+    pub(super) fn repack(&mut self, stop: RepackStop) -> Result<RepackStats, RepoError> {
+        let fold = self.packs_due_for_folding()?;
+        let stats = Folder::open(&self.path)?.fold(fold, stop)?;
+        if stop != RepackStop::Done {
+            return Ok(stats);
+        }
+        self.folded(stats)
+    }
+
+    /// Starts folding packs on a thread of its own when a repack is due
+    /// (as [`RepoWriter::repack_if_needed`] decides), so that pushes do not
+    /// wait for it, and collects the one that has finished: `Ok(Some)` once
+    /// it is done, an error if it failed (a back-off starts). Only one runs
+    /// at a time; it folds the packs chosen when it started, so the packs
+    /// the writer adds meanwhile are left for the next one. Above twice
+    /// `threshold` packs, the writer waits for the running one, so the
+    /// count stays bounded however fast pushes come.
+    pub fn repack_in_background(
+        &mut self,
+        threshold: usize,
+    ) -> Result<Option<RepackStats>, RepoError> {
+        if let Some(running) = &self.background {
+            if !running.is_finished() && self.pack_sizes.len() <= 2 * threshold.max(1) {
+                return Ok(None);
+            }
+            let joined = self
+                .background
+                .take()
+                .map(|t| t.join())
+                .unwrap_or_else(|| Ok(Err(self.damaged("no repack was running".into()))));
+            let result = joined
+                .unwrap_or_else(|_| Err(self.damaged("the repack thread panicked".into())))
+                .and_then(|stats| self.folded(stats));
+            return self.note_outcome(result).map(Some);
+        }
         if !self.pending.is_empty()
             || !due(&self.pack_sizes, threshold)
             || !self.repack_backoff.ready()
         {
             return Ok(None);
         }
-        match self.repack(RepackStop::Done) {
+        let started = self.packs_due_for_folding().and_then(|fold| {
+            let folder = Folder::open(&self.path)?;
+            std::thread::Builder::new()
+                .name("repack".into())
+                .spawn(move || folder.fold(fold, RepackStop::Done))
+                .map_err(io_err(&self.path))
+        });
+        match started {
+            Ok(thread) => {
+                self.background = Some(thread);
+                Ok(None)
+            }
+            Err(e) => self.note_outcome(Err(e)).map(Some),
+        }
+    }
+
+    /// Whether a repack runs on its own thread (see
+    /// [`RepoWriter::repack_in_background`]).
+    pub fn repacking(&self) -> bool {
+        self.background.is_some()
+    }
+
+    /// Waits for the repack running on its own thread, if any (the writer
+    /// stops; its packs must not change under a new writer's start).
+    pub(super) fn wait_for_repack(&mut self) {
+        if let Some(t) = self.background.take() {
+            let _ = t.join();
+        }
+    }
+
+    /// Starts or resets the back-off after a repack's outcome.
+    fn note_outcome(
+        &mut self,
+        result: Result<RepackStats, RepoError>,
+    ) -> Result<RepackStats, RepoError> {
+        match result {
             Ok(stats) => {
                 self.repack_backoff.succeeded();
-                Ok(Some(stats))
+                Ok(stats)
             }
             Err(e) => {
                 let wait = self.repack_backoff.failed();
@@ -98,21 +184,67 @@ impl RepoWriter<'_> {
         }
     }
 
-    /// Folds the small packs (all of them but a geometric run of large ones)
-    /// into one new pack, durably, then removes them. Versions of a path
-    /// become deltas of earlier ones ([`super::deltas`]); other entries are
-    /// copied as they are stored (deltas keep their base, at its new
-    /// place; stored, uncompressed ones of older hubs are compressed).
-    /// `stop` ends it early, as a crash would (for tests).
-    pub(super) fn repack(&mut self, stop: RepackStop) -> Result<RepackStats, RepoError> {
-        let started = Instant::now();
+    /// The packs a repack would fold now, after removing what interrupted
+    /// writes and repacks left. Only ever called on the writer's thread with
+    /// no repack running: nothing else makes those files, so none is in use.
+    fn packs_due_for_folding(&mut self) -> Result<Vec<PackFiles>, RepoError> {
         let dir = self.path.join("objects").join("pack");
         let mut packs = list_packs(&dir)?;
-        // Leftovers of an interrupted write or repack: unindexed, unread.
         for orphan in orphan_files(&dir)? {
             std::fs::remove_file(&orphan).map_err(io_err(&orphan))?;
         }
-        let fold = packs_to_fold(&mut packs);
+        Ok(packs_to_fold(&mut packs))
+    }
+
+    /// After a fold: the packs as they are now (the folded ones gone, the
+    /// writer's new ones there), and a fresh read handle (the old one keeps
+    /// the removed packs open, holding their space).
+    fn folded(&mut self, mut stats: RepackStats) -> Result<RepackStats, RepoError> {
+        let dir = self.path.join("objects").join("pack");
+        self.pack_sizes = list_packs(&dir)?.iter().map(|p| p.size).collect();
+        self.handle = Repository::open_bare(&self.path)?;
+        stats.packs_after = self.pack_sizes.len();
+        Ok(stats)
+    }
+}
+
+/// The part of a repack that needs nothing of the writer: it reads through
+/// a handle of its own and touches only the packs it is given and its own
+/// temporary files (`tmp_repack_*`), so it may run on its own thread while
+/// the writer adds packs.
+pub(super) struct Folder {
+    handle: Repository,
+    path: PathBuf,
+}
+
+impl Folder {
+    fn open(path: &Path) -> Result<Folder, RepoError> {
+        Ok(Folder {
+            handle: Repository::open_bare(path)?,
+            path: path.to_owned(),
+        })
+    }
+
+    fn repo(&self) -> &Repository {
+        &self.handle
+    }
+
+    fn damaged(&self, message: String) -> RepoError {
+        RepoError::Damaged {
+            path: self.path.clone(),
+            message,
+        }
+    }
+
+    /// Folds `fold` into one new pack, durably, then removes them. Versions
+    /// of a path become deltas of earlier ones ([`super::deltas`]); other
+    /// entries are copied as they are stored (deltas keep their base, at
+    /// its new place; stored, uncompressed ones of older hubs are
+    /// compressed). `stop` ends it early, as a crash would (for tests).
+    /// `packs_after` is left for the writer to count.
+    fn fold(&self, fold: Vec<PackFiles>, stop: RepackStop) -> Result<RepackStats, RepoError> {
+        let started = Instant::now();
+        let dir = self.path.join("objects").join("pack");
         let folded_bytes: u64 = fold.iter().map(|p| p.size).sum();
         let needed = room_needed(folded_bytes);
         if let Some(free) = free_space(&dir)
@@ -200,16 +332,13 @@ impl RepoWriter<'_> {
             removed += 1;
         }
         sync_dir(&dir)?;
-        self.pack_sizes = list_packs(&dir)?.iter().map(|p| p.size).collect();
-        // The old handle keeps the removed packs open, holding their space.
-        self.handle = Repository::open_bare(&self.path)?;
         Ok(RepackStats {
             folded: fold.len(),
             folded_bytes,
             objects: count as usize,
             deltified: w.deltified,
             bytes,
-            packs_after: self.pack_sizes.len(),
+            packs_after: 0,
             elapsed: started.elapsed(),
         })
     }

@@ -1,14 +1,15 @@
 //! The writer's handle: objects made in memory, made durable as one pack
 //! per batch.
 
-use super::objects::{BLOB_MODE, Kind, TREE_MODE, TreeObj, git_order, object_id};
+use super::objects::{Kind, TreeObj, Trees, commit_bytes, object_id, update_tree};
 use super::pack::{
     PUSH_LEVEL, crc32, list_packs, ofs_delta_offset, orphan_files, pack_index, pack_object_header,
     sync_dir, tree_delta, write_temp, zlib,
 };
 use super::refs::write_packed_refs;
+use super::repack::RepackStats;
 use super::{Author, RepoError, io_err, read_blob};
-use git2::{ObjectType, Oid, Repository, Signature, Time};
+use git2::{ObjectType, Oid, Repository};
 use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -88,6 +89,19 @@ pub struct RepoWriter<'r> {
     pub(super) repack_backoff: super::repack::Backoff,
     /// Since when writes have failed for a full disk (logged once).
     pub(super) disk_full_since: Option<std::time::Instant>,
+    /// The repack running on its own thread, if any
+    /// ([`RepoWriter::repack_in_background`]).
+    pub(super) background: Option<std::thread::JoinHandle<Result<RepackStats, RepoError>>>,
+}
+
+impl Drop for RepoWriter<'_> {
+    /// A writer that goes (the hub stops, or its thread panicked and is
+    /// restarted) waits for its repack first: the next writer's start
+    /// removes unindexed packs and temporary files, which a running repack
+    /// may be about to rename.
+    fn drop(&mut self) {
+        self.wait_for_repack();
+    }
 }
 
 impl std::fmt::Debug for RepoWriter<'_> {
@@ -97,14 +111,6 @@ impl std::fmt::Debug for RepoWriter<'_> {
             .field("pending", &self.pending.len())
             .finish()
     }
-}
-
-/// One change of [`RepoWriter::update_tree`] at one folder level.
-enum Edit<'a> {
-    Set(Oid),
-    Remove,
-    /// Changes below a sub-folder: paths relative to it.
-    Sub(Vec<(&'a str, Option<Oid>)>),
 }
 
 impl<'r> RepoWriter<'r> {
@@ -132,6 +138,7 @@ impl<'r> RepoWriter<'r> {
             trees: TreeCache::default(),
             repack_backoff: super::repack::Backoff::default(),
             disk_full_since: None,
+            background: None,
         })
     }
 
@@ -169,10 +176,10 @@ impl<'r> RepoWriter<'r> {
 
     /// The empty tree.
     pub fn empty_tree(&mut self) -> Result<Oid, RepoError> {
-        Ok(self.put_tree(Vec::new(), ""))
+        Ok(self.put_tree_bytes(Vec::new(), ""))
     }
 
-    fn put_tree(&mut self, bytes: Vec<u8>, folder: &str) -> Oid {
+    fn put_tree_bytes(&mut self, bytes: Vec<u8>, folder: &str) -> Oid {
         let bytes: Arc<[u8]> = bytes.into();
         let id = self.add(Kind::Tree, Arc::clone(&bytes), Some(folder.to_owned()));
         if let Some(tree) = TreeObj::parse(bytes) {
@@ -181,7 +188,7 @@ impl<'r> RepoWriter<'r> {
         id
     }
 
-    fn tree(&mut self, id: Oid) -> Result<TreeObj, RepoError> {
+    fn read_tree(&mut self, id: Oid) -> Result<TreeObj, RepoError> {
         if let Some(t) = self.trees.get(&id) {
             return Ok(t);
         }
@@ -216,114 +223,7 @@ impl<'r> RepoWriter<'r> {
         base: Oid,
         changes: &[(String, Option<Oid>)],
     ) -> Result<Oid, RepoError> {
-        if changes.is_empty() {
-            return Ok(base);
-        }
-        let changes: Vec<(&str, Option<Oid>)> =
-            changes.iter().map(|(p, b)| (p.as_str(), *b)).collect();
-        Ok(self
-            .update_folder(Some(base), &changes, "")?
-            .unwrap_or_else(|| self.put_tree(Vec::new(), "")))
-    }
-
-    /// The new tree of `folder` (`None`: it became empty).
-    fn update_folder(
-        &mut self,
-        base: Option<Oid>,
-        changes: &[(&str, Option<Oid>)],
-        folder: &str,
-    ) -> Result<Option<Oid>, RepoError> {
-        let empty = TreeObj {
-            bytes: Arc::from(Vec::new()),
-            entries: Arc::from(Vec::new()),
-        };
-        let old = match base {
-            Some(b) => self.tree(b)?,
-            None => empty,
-        };
-        // The edits of this level, last change of a name winning.
-        let mut edits: BTreeMap<&str, Edit<'_>> = BTreeMap::new();
-        for (path, blob) in changes {
-            match path.split_once('/') {
-                Some((dir, rest)) => {
-                    match edits.entry(dir).or_insert_with(|| Edit::Sub(Vec::new())) {
-                        Edit::Sub(v) => v.push((rest, *blob)),
-                        e => *e = Edit::Sub(vec![(rest, *blob)]),
-                    }
-                }
-                None => {
-                    edits.insert(path, blob.map_or(Edit::Remove, Edit::Set));
-                }
-            }
-        }
-        // New entries, in git order, and the old entries they replace.
-        let mut replaced: Vec<usize> = Vec::new();
-        let mut added: Vec<(Vec<u8>, bool, Oid)> = Vec::new();
-        for (name, edit) in edits {
-            let existing = old.find(name.as_bytes());
-            if let Some(i) = existing {
-                replaced.push(i);
-            }
-            match edit {
-                Edit::Set(id) => added.push((name.as_bytes().to_vec(), false, id)),
-                Edit::Remove => {}
-                Edit::Sub(sub) => {
-                    let sub_base = existing.filter(|i| old.is_tree(*i)).map(|i| old.id(i));
-                    let path = if folder.is_empty() {
-                        name.to_owned()
-                    } else {
-                        format!("{folder}/{name}")
-                    };
-                    if let Some(id) = self.update_folder(sub_base, &sub, &path)? {
-                        added.push((name.as_bytes().to_vec(), true, id));
-                    }
-                }
-            }
-        }
-        replaced.sort_unstable();
-        added.sort_by(|a, b| git_order(&a.0, a.1, &b.0, b.1));
-        let mut out = Vec::with_capacity(old.bytes.len() + added.len() * 64);
-        let mut next = 0; // next old entry to copy
-        let mut skip = replaced.iter().peekable();
-        let mut copy_until = |out: &mut Vec<u8>, end: usize, next: &mut usize| {
-            while *next < end {
-                // Copy the run of kept entries up to the next replaced one.
-                let stop = match skip.peek() {
-                    Some(&&r) if r < end => r,
-                    _ => end,
-                };
-                if *next < stop {
-                    let from = old.entries[*next].0 as usize;
-                    let to = old.entries[stop - 1].1 as usize + 21;
-                    out.extend_from_slice(&old.bytes[from..to]);
-                }
-                *next = stop;
-                if let Some(&&r) = skip.peek()
-                    && r == stop
-                    && r < end
-                {
-                    skip.next();
-                    *next = r + 1;
-                }
-            }
-        };
-        for (name, is_tree, id) in &added {
-            let at = old.partition(name, *is_tree);
-            copy_until(&mut out, at, &mut next);
-            out.extend_from_slice(if *is_tree { TREE_MODE } else { BLOB_MODE });
-            out.push(b' ');
-            out.extend_from_slice(name);
-            out.push(0);
-            out.extend_from_slice(id.as_bytes());
-        }
-        copy_until(&mut out, old.len(), &mut next);
-        if out.is_empty() && !folder.is_empty() {
-            return Ok(None);
-        }
-        if base.is_some() && out.as_slice() == &*old.bytes {
-            return Ok(base);
-        }
-        Ok(Some(self.put_tree(out, folder)))
+        update_tree(self, base, changes)
     }
 
     /// Creates a commit without moving any ref.
@@ -334,17 +234,8 @@ impl<'r> RepoWriter<'r> {
         author: &Author,
         message: &str,
     ) -> Result<Oid, RepoError> {
-        // Signature checks the name and email as libgit2 would.
-        Signature::new(&author.name, &author.email, &Time::new(author.time, 0))?;
-        let mut text = format!("tree {tree}\n");
-        for p in parents {
-            text.push_str(&format!("parent {p}\n"));
-        }
-        text.push_str(&format!(
-            "author {} <{}> {} +0000\ncommitter fleetkb-hub <hub@fleetkb.invalid> {} +0000\n\n{message}",
-            author.name, author.email, author.time, author.time
-        ));
-        Ok(self.add(Kind::Commit, text.into_bytes().into(), None))
+        let text = commit_bytes(tree, parents, author, message)?;
+        Ok(self.add(Kind::Commit, text.into(), None))
     }
 
     /// Makes every object created since the last flush durable as one pack,
@@ -467,6 +358,16 @@ impl<'r> RepoWriter<'r> {
     /// Packs in the repository, as this writer counts them.
     pub fn pack_count(&self) -> usize {
         self.pack_sizes.len()
+    }
+}
+
+impl Trees for RepoWriter<'_> {
+    fn tree(&mut self, id: Oid) -> Result<TreeObj, RepoError> {
+        self.read_tree(id)
+    }
+
+    fn put_tree(&mut self, bytes: Vec<u8>, folder: &str) -> Oid {
+        self.put_tree_bytes(bytes, folder)
     }
 }
 

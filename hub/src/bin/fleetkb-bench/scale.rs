@@ -221,7 +221,8 @@ async fn one_size(triples: usize, plan: &Plan, footprint: bool) -> Figures {
         growth,
         many,
         first_pass,
-        footprint: (footprint && plan.footprint).then(|| measure_footprint(&s, &dump, plan.sequential)),
+        footprint: (footprint && plan.footprint)
+            .then(|| measure_footprint(&s, &dump, plan.sequential)),
     }
 }
 
