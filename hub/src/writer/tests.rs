@@ -139,7 +139,7 @@ fn scenario<S: Storage>(mut storage: S, refs_after: impl Fn(&S) -> BTreeMap<Stri
         seed_id,
         vec![pushed("e2", None, &[&t("c", "1")])],
     );
-    let (reply, re) = oneshot::channel();
+    let (reply, mut re) = oneshot::channel();
     let edit = Job::Edit(EditJob {
         caller: caller("op", Role::Operator),
         items: vec![(item("e3"), Some(graph(&[&t("d", "1")])))],
@@ -213,6 +213,8 @@ fn a_batch_that_cannot_be_made_durable_answers_every_job_with_the_failure_and_ch
     let mut storage = MemStorage::default();
     let (ix, seed_id, seed_blob) = seed(&mut storage);
     let published = ix.clone();
+    let seeded = BTreeMap::from([(MAIN_REF.to_owned(), seed_id)]);
+    storage.flush(&seeded).expect("the seed is durable");
     storage.fail_flush = true;
     let mut w = Writer::new(storage, ix);
     let (j1, mut r1) = push_job(
@@ -234,7 +236,8 @@ fn a_batch_that_cannot_be_made_durable_answers_every_job_with_the_failure_and_ch
         assert!(matches!(rx.try_recv(), Ok(Err(FleetError::DiskFull))));
     }
     assert_eq!(w.working.head_id(), Some(seed_id));
-    assert_eq!(w.storage.flushes(), 0);
+    assert_eq!(w.storage.flushes(), 1);
+    assert_eq!(w.storage.refs(), &seeded);
     // The same push once the disk has room is applied, not answered as done.
     w.storage.fail_flush = false;
     let (j1, mut r1) = push_job(
