@@ -11,7 +11,9 @@
 //! old refs or the new ones, each pointing at objects that are on disk.
 //!
 //! Every batch adds a pack, so the writer folds packs together
-//! ([`RepoWriter::repack_if_needed`], above [`REPACK_THRESHOLD`] packs).
+//! ([`RepoWriter::repack_in_background`], above [`REPACK_THRESHOLD`] packs),
+//! on a thread of its own that touches only the packs it folds and its own
+//! temporary files, so pushes go on meanwhile.
 //! Its invariants: every object stays reachable at every instant (the new
 //! pack and its index are fsynced, renamed and the folder fsynced before any
 //! old pack is removed, index first); a crash at any point leaves a valid

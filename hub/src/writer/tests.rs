@@ -102,6 +102,16 @@ fn pushed(id: &str, base: Option<Oid>, lines: &[&str]) -> PushedItem {
     }
 }
 
+/// Applies the jobs as one batch, makes it durable and answers them (the
+/// answers are published without a store or index here).
+fn commit_batch<S: Storage>(w: &mut Writer<S>, cx: &Ctx<'_>, jobs: Vec<Job>) {
+    let batch = w.apply(cx, jobs);
+    w.make_durable(&batch).expect("durable");
+    for r in batch.replies {
+        r.send(None);
+    }
+}
+
 /// What one storage answered: the outcomes of every push in order, the
 /// edit's commit, and the refs after the last flush.
 #[derive(Debug, PartialEq)]
@@ -147,11 +157,7 @@ fn scenario<S: Storage>(mut storage: S, refs_after: impl Fn(&S) -> BTreeMap<Stri
         message: "operator edit".into(),
         reply,
     });
-    let batch = w.apply(&cx, vec![j1, j2, j3, edit]);
-    w.make_durable(&batch).expect("durable");
-    for r in batch.replies {
-        r.send(None);
-    }
+    commit_batch(&mut w, &cx, vec![j1, j2, j3, edit]);
     for mut rx in [r1, r2, r3] {
         answers.push(rx.try_recv().expect("answered").map_err(|e| e.to_string()));
     }
@@ -167,11 +173,7 @@ fn scenario<S: Storage>(mut storage: S, refs_after: impl Fn(&S) -> BTreeMap<Stri
         seed_id,
         vec![pushed("e1", Some(seed_blob), &[&t("a", "3")])],
     );
-    let batch = w.apply(&cx, vec![j4]);
-    w.make_durable(&batch).expect("durable");
-    for r in batch.replies {
-        r.send(None);
-    }
+    commit_batch(&mut w, &cx, vec![j4]);
     let mut r4 = r4;
     answers.push(r4.try_recv().expect("answered").map_err(|e| e.to_string()));
     Run {
@@ -246,11 +248,7 @@ fn a_batch_that_cannot_be_made_durable_answers_every_job_with_the_failure_and_ch
         seed_id,
         vec![pushed("e1", Some(seed_blob), &[&t("a", "9")])],
     );
-    let batch = w.apply(&cx, vec![j1]);
-    w.make_durable(&batch).expect("durable");
-    for r in batch.replies {
-        r.send(None);
-    }
+    commit_batch(&mut w, &cx, vec![j1]);
     let done = r1.try_recv().expect("answered").expect("applied");
     assert_ne!(done.head, seed_id.to_string());
     assert_eq!(
