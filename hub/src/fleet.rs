@@ -934,7 +934,11 @@ impl Fleet {
     /// (a read replica, [`crate::follow`]); only a fast-forward.
     pub async fn adopt(&self, refs: BTreeMap<String, Oid>) -> Result<CommitOutcome, FleetError> {
         let (reply, wait) = tokio::sync::oneshot::channel();
-        self.send(Job::Adopt(writer::AdoptJob { refs, reply }))?;
+        self.send(Job::Adopt(writer::AdoptJob {
+            refs,
+            repo: self.path.clone(),
+            reply,
+        }))?;
         wait.await.map_err(|_| self.supervisor.gone())?
     }
 

@@ -10,7 +10,7 @@
 //! writer's usual publish (store, index, events, inference), so the cost
 //! in the store is the change, not the fleet.
 
-use crate::fleet::{Event, Fleet, FleetError};
+use crate::fleet::{Event, FleetError};
 use crate::index::Index;
 use crate::repo::{self, MAIN_REF};
 use git2::Oid;
@@ -28,14 +28,15 @@ pub(crate) struct Adopted {
 /// fast-forward (a replica never drops history it served). `None`: main
 /// is already there.
 pub(crate) fn prepare(
-    fleet: &Fleet,
+    cx: &crate::writer::Ctx<'_>,
+    path: &std::path::Path,
     working: &Index,
     refs: &BTreeMap<String, Oid>,
 ) -> Result<Option<Adopted>, FleetError> {
     let new_head = *refs
         .get(MAIN_REF)
         .ok_or_else(|| FleetError::BadRequest("the upstream has no main".into()))?;
-    let repo = repo::open(fleet.path())?;
+    let repo = repo::open(path)?;
     let old_head = working.head_id();
     let same_robots = working.robots.len() + 1 == refs.len()
         && working
@@ -54,7 +55,7 @@ pub(crate) fn prepare(
     }
     let index = crate::fleet::build_index(&repo, refs)?;
     let mut store = Vec::new();
-    let base = &fleet.config.graph_base;
+    let base = cx.graph_base;
     let old_items = &working.head_items;
     for (item, blob) in &index.head_items {
         if old_items.get(item) != Some(blob) {
@@ -75,8 +76,7 @@ pub(crate) fn prepare(
         let c = repo::commit_info(&repo, entry.id)?;
         let summary = crate::index::message_text(&c.message);
         let summary = summary.lines().next().unwrap_or_default();
-        events.push(crate::writer::commit_event(
-            fleet,
+        events.push(cx.commit_event(
             c.id,
             &c.parents,
             &c.author,
