@@ -164,11 +164,14 @@ struct Column {
     ik: usize,
     /// Per successful task: wall time of every attempt up to the success, ms.
     to_success: Vec<f64>,
+    /// The checks by phase, summed.
+    phases: Effort,
+    /// Tasks whose successful grasp adapted the stored motion.
+    adapted: usize,
 }
 
 fn dividend(smoke: bool) {
     let lib = PlatformLibrary::new(Path::new(env!("CARGO_MANIFEST_DIR")).join("../robots"));
-    let options = DoOptions::default();
     let tmp = tempfile::tempdir().expect("temp dir");
     // tiago-1 learns alone.
     let mut tiago = kb(&tmp.path().join("tiago"), "tiago-1");
@@ -179,7 +182,7 @@ fn dividend(smoke: bool) {
         &mut sim,
         &lib,
         &Order::words("pick", Some("can-7"), None),
-        &options,
+        &DoOptions::default(),
     )
     .expect("tiago acts");
     println!(
@@ -192,16 +195,22 @@ fn dividend(smoke: bool) {
         learned.experiences.len()
     );
     let tasks = if smoke { 2 } else { 20 };
-    let mut with = Column::default();
-    let mut without = Column::default();
+    // The three columns of SkillMaN's Table 1: (use the experience, adapt
+    // its stored motion).
+    let names = [
+        "adapt from the fleet's experience",
+        "plan with the fleet's experience",
+        "plan without it",
+    ];
+    let modes = [(true, true), (true, false), (false, false)];
+    let mut cols: [Column; 3] = Default::default();
     for t in 0..tasks {
-        // Alternate which condition runs first, so warm caches favour neither.
-        let mut conditions = [(true, &mut with), (false, &mut without)];
-        if t % 2 == 1 {
-            conditions.reverse();
-        }
-        for (use_fleet, col) in conditions {
-            let dir = tmp.path().join(format!("panda-{t}-{use_fleet}"));
+        // Rotate which condition runs first, so warm caches favour none.
+        for c in 0..3 {
+            let k = (c + t) % 3;
+            let (use_fleet, adapt) = modes[k];
+            let col = &mut cols[k];
+            let dir = tmp.path().join(format!("panda-{t}-{k}"));
             let mut panda = kb(&dir, "panda-1");
             if use_fleet {
                 // What a pull brings: tiago-1's experience items, unchanged.
@@ -213,6 +222,11 @@ fn dividend(smoke: bool) {
                 }
             }
             let mut sim = SimExecutor::new(kitchen(100 + t as u64), &lib, "panda-1").expect("sim");
+            let options = DoOptions {
+                use_experience: use_fleet,
+                adapt,
+                ..DoOptions::default()
+            };
             let r = exec::perform(
                 &mut panda,
                 &mut sim,
@@ -225,38 +239,22 @@ fn dividend(smoke: bool) {
             let mut effort = Effort::default();
             for s in &r.steps {
                 effort.add(&s.effort);
+                if s.adapted {
+                    col.adapted += 1;
+                }
                 if s.ok {
                     break;
                 }
             }
             col.checks += effort.collision_checks;
             col.ik += effort.ik_solves;
+            col.phases.add(&effort);
             if r.success {
                 col.successes += 1;
                 col.to_success.push(effort.micros as f64 / 1000.0);
             }
         }
     }
-    let row = |name: &str, c: &Column| {
-        println!(
-            "  {name:<38} success {}/{}  collision checks {:>6.1}/task  IK solves {:>5.1}/task  time to first success {:>7.3} ms (median)",
-            c.successes,
-            c.tasks,
-            c.checks as f64 / c.tasks as f64,
-            c.ik as f64 / c.tasks as f64,
-            if c.to_success.is_empty() {
-                0.0
-            } else {
-                median(c.to_success.clone())
-            }
-        );
-    };
-    println!("  panda-1 (never did the task), {tasks} kitchens:");
-    row("plan with the fleet's experience", &with);
-    row("plan without it", &without);
-    println!(
-        "  adapt from the fleet's stored motion: not measured (tiago-1's motion is in tiago's joint space; panda-1 has none of its own)"
-    );
     let time = |c: &Column| {
         if c.to_success.is_empty() {
             0.0
@@ -264,12 +262,34 @@ fn dividend(smoke: bool) {
             median(c.to_success.clone())
         }
     };
-    println!(
-        "  effort ratio without/with: {:.1}x collision checks, {:.1}x IK solves, {:.1}x time to first success (goal >= 3x)",
-        without.checks as f64 / with.checks.max(1) as f64,
-        without.ik as f64 / with.ik.max(1) as f64,
-        time(&without) / time(&with).max(1e-9)
-    );
+    println!("  panda-1 (never did the task), {tasks} kitchens:");
+    for (name, c) in names.iter().zip(&cols) {
+        let per = |n: usize| n as f64 / c.tasks as f64;
+        let p = &c.phases.phases;
+        println!(
+            "  {name:<34} success {}/{}  collision checks {:>6.1}/task (IK {:.1}, path {:.1}, hand {:.1}, adapted path {:.1})  IK solves {:>5.1}/task  time to first success {:>7.3} ms (median)  motion adapted in {}/{}",
+            c.successes,
+            c.tasks,
+            per(c.checks),
+            per(p.ik),
+            per(p.path),
+            per(p.hand),
+            per(p.adapted),
+            per(c.ik),
+            time(c),
+            c.adapted,
+            c.tasks
+        );
+    }
+    let without = &cols[2];
+    for (name, c) in names.iter().zip(&cols).take(2) {
+        println!(
+            "  plan without / {name}: {:.1}x collision checks, {:.1}x IK solves, {:.1}x time to first success (goal >= 3x)",
+            without.checks as f64 / c.checks.max(1) as f64,
+            without.ik as f64 / c.ik.max(1) as f64,
+            time(without) / time(c).max(1e-9)
+        );
+    }
 }
 
 fn main() {

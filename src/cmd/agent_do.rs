@@ -17,14 +17,24 @@ robot is the KB's own (its id must be a robot of the world). The JSON on
 stdout has `success`, `said` (the robot's words), the steps with their
 effort, the experiences staged and the world after execution.
 
-Example:
+A shared plan runs with its roles bound (`--role larry=larry --role
+robot=panda-1`) or balanced with a person (`--balanced-with larry`); at a
+person's step the robot says what they are to do and waits: on a terminal
+it asks, and Enter (or `done`) closes the step; `--done 1,3` answers for
+steps 1 and 3 in advance (for scripts). Without a terminal and without
+that answer it stops, prints `waiting` and exits 3.
+
+Examples:
   fleetkb agent do --kb ./kb --world world.json pick can-1
+  fleetkb agent do --kb ./kb --world world.json --role larry=larry \
+      --role robot=panda-1 --done 1,3 uncover toy
 
 Exit codes:
   0  every step ran
   1  a step could not run (the reason is in `said`, also on stderr)
   2  bad usage, an unusable KB or world, an unknown verb, or a shared plan
-     with people's steps (use --autonomous)";
+     whose roles are bound to nobody
+  3  a shared plan waits for a person's step nobody answered for";
 
 #[derive(Debug, Args)]
 pub struct DoArgs {
@@ -53,6 +63,18 @@ pub struct DoArgs {
     /// Stage no experiences.
     #[arg(long)]
     pub no_record: bool,
+    /// Bind a shared plan's role to an agent (NAME=AGENT; the KB's own id
+    /// is the robot, any other id a person); repeatable.
+    #[arg(long = "role", value_name = "NAME=AGENT")]
+    pub roles: Vec<String>,
+    /// Share a plan's steps balanced with this person (seed 000
+    /// Algorithm 2) instead of by its roles.
+    #[arg(long, value_name = "PERSON")]
+    pub balanced_with: Option<String>,
+    /// Steps (kb:order) the people are done with when the plan reaches
+    /// them, comma-separated (non-interactive answers).
+    #[arg(long, value_delimiter = ',', value_name = "STEPS")]
+    pub done: Vec<i64>,
     /// The verb (pick, put, serve, ...).
     pub verb: Option<String>,
     /// What it acts on (a world id or a class word).
@@ -69,6 +91,15 @@ pub fn run(args: &DoArgs) -> ExitCode {
             );
         }
     };
+    let mut roles = std::collections::BTreeMap::new();
+    for r in &args.roles {
+        match r.split_once('=') {
+            Some((name, agent)) if !name.is_empty() && !agent.is_empty() => {
+                roles.insert(name.to_owned(), agent.to_owned());
+            }
+            _ => return super::fail(2, format!("agent do: --role {r}: expected NAME=AGENT")),
+        }
+    }
     let request = fleetkb_agent::exec::ActRequest {
         verb: args.verb.clone(),
         action: args.action.clone(),
@@ -76,6 +107,9 @@ pub fn run(args: &DoArgs) -> ExitCode {
         location: args.on.clone(),
         autonomous: args.autonomous,
         no_record: args.no_record,
+        roles,
+        balanced_with: args.balanced_with.clone(),
+        done: args.done.clone(),
     };
     let _lock = match super::serve::client::route(&args.kb) {
         Ok(super::serve::client::Route::Direct(lock)) => lock,
@@ -109,14 +143,63 @@ pub fn run(args: &DoArgs) -> ExitCode {
     let now = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs() as i64);
-    let acted = match fleetkb_agent::exec::act(&mut kb, world, &platforms, &request, now) {
+    let mut started = match fleetkb_agent::exec::start(&mut kb, world, &platforms, &request, now)
+    {
         Ok(a) => a,
         Err(e) => return super::fail(2, format!("agent do: {e}")),
     };
+    let mut reports = Vec::new();
+    // A person's step: ask on the terminal, go on when they are done.
+    while let Some(pending) = started.pending.take() {
+        let Some(waiting) = started.acted.waiting.clone() else {
+            break;
+        };
+        if !ask(&waiting.said) {
+            break;
+        }
+        reports.append(&mut started.acted.reports);
+        let world = match fleetkb_agent::assess::World::from_json(&started.acted.world.to_string())
+        {
+            Ok(w) => w,
+            Err(e) => return super::fail(2, format!("agent do: {e}")),
+        };
+        started = match fleetkb_agent::exec::resume(
+            &mut kb,
+            world,
+            &platforms,
+            pending,
+            &waiting.person,
+            &request.done,
+            now,
+        ) {
+            Ok(a) => a,
+            Err(e) => return super::fail(2, format!("agent do: {e}")),
+        };
+    }
+    reports.append(&mut started.acted.reports);
+    let mut acted = started.acted;
+    acted.experiences = reports.iter().flat_map(|r| r.experiences.clone()).collect();
+    acted.reports = reports;
     if let Err(e) = kb.sync_to_disk() {
         return super::fail(2, format!("agent do: {e}"));
     }
     finish(serde_json::json!(acted), args)
+}
+
+/// Says a person's turn on stderr and, on a terminal, waits for their
+/// answer: true when they are done (Enter or "done"), false otherwise
+/// (no terminal, end of input, anything else).
+fn ask(said: &str) -> bool {
+    use std::io::IsTerminal;
+    if !std::io::stdin().is_terminal() {
+        return false;
+    }
+    eprint!("{said} [done] ");
+    let mut line = String::new();
+    match std::io::stdin().read_line(&mut line) {
+        Ok(0) | Err(_) => false,
+        Ok(_) => matches!(line.trim(), "" | "done" | "Done" | "yes" | "ok"),
+    }
 }
 
 /// Through the running service: `POST /do` with the world and the request.
@@ -138,6 +221,9 @@ fn via(
         "location": request.location,
         "autonomous": request.autonomous,
         "no_record": request.no_record,
+        "roles": request.roles,
+        "balanced_with": request.balanced_with,
+        "done": request.done,
     });
     let answer = super::serve::client::call(
         addr,
@@ -149,14 +235,48 @@ fn via(
     match answer {
         Err(e) => super::fail(2, format!("agent do: {e}")),
         Ok(a) if a.status == 200 => match serde_json::from_str(&a.body) {
-            Ok(v) => finish(v, args),
+            Ok(v) => answered(addr, v, args),
             Err(e) => super::fail(2, format!("agent do: the service's answer: {e}")),
         },
         Ok(a) => super::fail(2, format!("agent do: {}", a.message())),
     }
 }
 
-/// Prints the outcome, writes the world after it; exit 0 or 1.
+/// The service's answer: while its plan waits for a person who answers
+/// on the terminal, `POST /do/{run}/done` goes on with it.
+fn answered(addr: &str, mut acted: serde_json::Value, args: &DoArgs) -> ExitCode {
+    loop {
+        let (Some(run), Some(person), Some(said)) = (
+            acted["run"].as_str().map(str::to_owned),
+            acted["waiting"]["person"].as_str().map(str::to_owned),
+            acted["waiting"]["said"].as_str().map(str::to_owned),
+        ) else {
+            return finish(acted, args);
+        };
+        if !ask(&said) {
+            return finish(acted, args);
+        }
+        let body = serde_json::json!({ "person": person, "done": args.done });
+        let answer = super::serve::client::call(
+            addr,
+            "POST",
+            &format!("/do/{run}/done"),
+            Some("application/json"),
+            Some(body.to_string().into_bytes()),
+        );
+        acted = match answer {
+            Ok(a) if a.status == 200 => match serde_json::from_str(&a.body) {
+                Ok(v) => v,
+                Err(e) => return super::fail(2, format!("agent do: the service's answer: {e}")),
+            },
+            Ok(a) => return super::fail(2, format!("agent do: {}", a.message())),
+            Err(e) => return super::fail(2, format!("agent do: {e}")),
+        };
+    }
+}
+
+/// Prints the outcome, writes the world after it; exit 0, 1, or 3 while
+/// a plan waits for a person.
 fn finish(acted: serde_json::Value, args: &DoArgs) -> ExitCode {
     if let Some(out) = &args.world_out {
         let text = serde_json::to_string_pretty(&acted["world"]).unwrap_or_default();
@@ -170,6 +290,15 @@ fn finish(acted: serde_json::Value, args: &DoArgs) -> ExitCode {
     );
     if acted["success"] == serde_json::json!(true) {
         ExitCode::SUCCESS
+    } else if acted["waiting"].is_object() {
+        super::fail(
+            3,
+            format!(
+                "agent do: {} (answer with --done {})",
+                acted["said"].as_str().unwrap_or(""),
+                acted["waiting"]["step"]
+            ),
+        )
     } else {
         super::fail(
             1,

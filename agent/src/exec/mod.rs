@@ -15,12 +15,14 @@
 pub mod experience;
 pub mod motion;
 pub mod plan;
+pub mod request;
 pub mod sim;
 pub mod skills;
 
 pub use experience::{Library, Record, Stored, Taxonomy};
-pub use motion::{Dmp, Effort};
+pub use motion::{Dmp, Effort, Phases};
 pub use plan::{Attribution, Performer, PlanRun, PlanStatus};
+pub use request::{ActRequest, Acted, PendingPlan, Started, Waiting, act, resume, start};
 pub use sim::{Executor, GraspType, SimExecutor, StepRequest, StepResult};
 pub use skills::{Selected, SkillBook};
 
@@ -132,6 +134,9 @@ pub struct DoOptions {
     /// Whether experiences are used to order the grasps (off: the
     /// no-experience baseline of the benchmark).
     pub use_experience: bool,
+    /// Whether a stored motion of a similar success is adapted before
+    /// planning (off: plan with the experience's grasp only).
+    pub adapt: bool,
 }
 
 impl Default for DoOptions {
@@ -140,6 +145,7 @@ impl Default for DoOptions {
             now_secs: 0,
             record: true,
             use_experience: true,
+            adapt: true,
         }
     }
 }
@@ -155,6 +161,8 @@ pub struct StepReport {
     pub location: Option<String>,
     /// The grasp used, for grasps.
     pub grasp: Option<GraspType>,
+    /// Whether the motion was adapted from a stored one (not planned).
+    pub adapted: bool,
     /// Whether it ran.
     pub ok: bool,
     /// What the robot says about it.
@@ -229,7 +237,7 @@ pub fn resolve(world: &World, word: &str) -> Result<String, String> {
 /// The words an object is known by for trigger matching: its id, its
 /// class and the class's superclasses (local names and English labels),
 /// lower case.
-fn target_words(world: &World, object: Option<&str>) -> Vec<String> {
+pub(crate) fn target_words(world: &World, object: Option<&str>) -> Vec<String> {
     let Some(word) = object else {
         return Vec::new();
     };
@@ -260,17 +268,29 @@ pub fn perform(
     options: &DoOptions,
 ) -> Result<DoReport, ExecError> {
     let book = SkillBook::from_kb(kb);
+    let resolved = order
+        .object
+        .as_deref()
+        .and_then(|w| resolve(exec.world(), w).ok());
+    let words = target_words(
+        exec.world(),
+        resolved.as_deref().or(order.object.as_deref()),
+    );
     let action = match (&order.action, &order.verb) {
-        (Some(a), _) => a.clone(),
+        (Some(a), _) => {
+            // A grounded order can name the ontology's action nobody
+            // taught steps for (dialogue grounds "put" to kb:put): the
+            // taught action its label selects runs instead.
+            let platform = platforms.get(exec.platform())?;
+            match book.expand(a, &platform) {
+                Ok(_) => a.clone(),
+                Err(_) => match book.select(&book.name_of(a), &words) {
+                    Ok(Selected::Action(b)) if book.expand(&b, &platform).is_ok() => b,
+                    _ => a.clone(),
+                },
+            }
+        }
         (None, Some(verb)) => {
-            let resolved = order
-                .object
-                .as_deref()
-                .and_then(|w| resolve(exec.world(), w).ok());
-            let words = target_words(
-                exec.world(),
-                resolved.as_deref().or(order.object.as_deref()),
-            );
             match book.select(verb, &words)? {
                 Selected::Action(a) => a,
                 Selected::Plan(p) => {
@@ -369,6 +389,7 @@ impl Run<'_> {
             object: Some(what.to_owned()),
             location: None,
             grasp: None,
+            adapted: false,
             ok: false,
             said: self.report.said.clone(),
             effort: Effort::default(),
@@ -419,7 +440,7 @@ pub(crate) fn run_action(
         },
     };
     let mut used_grasp = None;
-    let mut trajectory: Vec<Vec<f64>> = Vec::new();
+    let mut hand: Vec<Vec<f64>> = Vec::new();
     let ids = |held: Option<&str>| -> Vec<Option<String>> {
         vec![
             object.as_ref().and_then(Arg::id).map(str::to_owned),
@@ -486,6 +507,7 @@ pub(crate) fn run_action(
             let what = target.clone().unwrap_or_else(|| "it".into());
             return run.fail(&call.name, &what, &why, used_grasp, &parts);
         }
+        let mut motions: Vec<(GraspType, Dmp)> = Vec::new();
         let grasps: Vec<GraspType> = if call.name == "grasp" {
             let classes = participant_classes(run.exec.world(), run.kb, &me, target.as_deref());
             let ranked = library.retrieve(action.as_str(), &classes);
@@ -495,6 +517,16 @@ pub(crate) fn run_action(
                     .take(5)
                     .map(|(s, x)| (x.iri.clone(), *s))
                     .collect();
+            }
+            if options.use_experience && options.adapt {
+                // The motion of the most similar success per grasp type.
+                for (_, x) in &ranked {
+                    if let (Outcome::Success, Some(g), Some(m)) = (x.outcome, x.grasp, &x.motion)
+                        && !motions.iter().any(|(h, _)| *h == g)
+                    {
+                        motions.push((g, m.clone()));
+                    }
+                }
             }
             if options.use_experience {
                 Library::grasp_order(&ranked, &GraspType::ALL)
@@ -512,6 +544,10 @@ pub(crate) fn run_action(
                 object: if releasing { None } else { target.clone() },
                 location: if releasing { target.clone() } else { None },
                 grasp: g,
+                motion: motions
+                    .iter()
+                    .find(|(h, _)| *h == g)
+                    .map(|(_, m)| m.clone()),
             };
             let held = run.exec.holding().map(str::to_owned);
             let result = run.exec.perform(&step);
@@ -528,6 +564,7 @@ pub(crate) fn run_action(
                 object: step.object.clone(),
                 location: step.location.clone(),
                 grasp: (call.name == "grasp").then_some(g),
+                adapted: result.adapted,
                 ok,
                 said: said.clone(),
                 effort: result.effort,
@@ -535,7 +572,7 @@ pub(crate) fn run_action(
             if ok {
                 if call.name == "grasp" {
                     used_grasp = Some(g);
-                    trajectory = result.trajectory.clone();
+                    hand = result.hand_path.clone();
                 }
                 assert_effects(
                     run.kb,
@@ -590,9 +627,9 @@ pub(crate) fn run_action(
     perceive(run.kb, run.exec.world(), platforms)?;
     run.report.success = true;
     run.report.said = format!("I did {skill_name}.");
-    let motion = (trajectory.len() >= 2)
-        .then(|| Dmp::learn(&motion::sample_path(&trajectory, 50), 1.0, 20).ok())
-        .flatten();
+    // The grasp's motion, body-independent: the hand's path to the
+    // approach pose relative to the object.
+    let motion = Dmp::learn(&hand, 1.0, 20).ok();
     run.record(Attempt {
         outcome: Outcome::Success,
         grasp: used_grasp,
@@ -842,131 +879,4 @@ pub fn staged_refs(report: &DoReport) -> Vec<ItemRef> {
             ItemRef::parse(kind, id).ok()
         })
         .collect()
-}
-
-/// A request as `fleetkb agent do` and `POST /do` take it.
-#[derive(Debug, Clone, PartialEq, Default, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ActRequest {
-    /// The verb (words), or
-    #[serde(default)]
-    pub verb: Option<String>,
-    /// the action or plan IRI (a grounded order).
-    #[serde(default)]
-    pub action: Option<String>,
-    /// What it acts on: a world id, an IRI or a class word.
-    #[serde(default)]
-    pub object: Option<String>,
-    /// Where: a world id, an IRI or a class word.
-    #[serde(default)]
-    pub location: Option<String>,
-    /// Run a selected shared plan with the robot doing every step.
-    #[serde(default)]
-    pub autonomous: bool,
-    /// Stage no experiences.
-    #[serde(default)]
-    pub no_record: bool,
-}
-
-/// What [`act`] did.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Acted {
-    /// Whether everything asked ran.
-    pub success: bool,
-    /// The robot's last words.
-    pub said: String,
-    /// One report per action run (one, or a plan's robot steps).
-    pub reports: Vec<DoReport>,
-    /// The experiences staged, every report's.
-    pub experiences: Vec<String>,
-    /// The world after execution (world JSON).
-    pub world: serde_json::Value,
-}
-
-/// Runs a request for the robot of `kb` in `world` with the simulated
-/// executor: the one function behind `fleetkb agent do` and `POST /do`.
-pub fn act(
-    kb: &mut Kb,
-    world: World,
-    platforms: &PlatformLibrary,
-    request: &ActRequest,
-    now_secs: i64,
-) -> Result<Acted, ExecError> {
-    let robot = kb.me().to_string();
-    let mut sim =
-        SimExecutor::new(world, platforms, &robot).map_err(|e| ExecError::World(e.to_string()))?;
-    let options = DoOptions {
-        now_secs,
-        record: !request.no_record,
-        use_experience: true,
-    };
-    let action = match &request.action {
-        Some(a) => {
-            Some(NamedNode::new(a).map_err(|e| ExecError::Request(format!("action `{a}`: {e}")))?)
-        }
-        None => None,
-    };
-    if action.is_none() && request.verb.is_none() {
-        return Err(ExecError::Request(
-            "a request needs a verb or an action".into(),
-        ));
-    }
-    let order = Order {
-        verb: request.verb.clone(),
-        action: action.clone(),
-        object: request.object.clone(),
-        location: request.location.clone(),
-    };
-    let book = SkillBook::from_kb(kb);
-    let plan = match (&action, &request.verb) {
-        (Some(a), _) => book.plans.get(a.as_str()).cloned(),
-        (None, Some(verb)) => {
-            let resolved = order
-                .object
-                .as_deref()
-                .and_then(|w| resolve(sim.world(), w).ok());
-            let words = target_words(sim.world(), resolved.as_deref().or(order.object.as_deref()));
-            match book.select(verb, &words)? {
-                Selected::Plan(p) => book.plans.get(p.as_str()).cloned(),
-                Selected::Action(_) => None,
-            }
-        }
-        (None, None) => None,
-    };
-    let (success, said, reports) = match plan {
-        Some(plan) => {
-            if !request.autonomous {
-                return Err(ExecError::Request(format!(
-                    "{} is a shared plan with people's steps: ask for it with autonomous (the robot does every step), or run it through the library's PlanRun",
-                    plan.iri.as_str()
-                )));
-            }
-            let mut run = PlanRun::new(
-                plan,
-                &Default::default(),
-                &robot,
-                "",
-                Attribution::Autonomous,
-            )?;
-            let status = run.advance(kb, &mut sim, platforms, &options)?;
-            let (ok, said) = match status {
-                PlanStatus::Finished => (true, "I did the plan.".to_owned()),
-                PlanStatus::Failed { said, .. } => (false, said),
-                PlanStatus::WaitingFor { said, .. } => (false, said),
-            };
-            (ok, said, run.reports)
-        }
-        None => {
-            let report = perform(kb, &mut sim, platforms, &order, &options)?;
-            (report.success, report.said.clone(), vec![report])
-        }
-    };
-    let experiences = reports.iter().flat_map(|r| r.experiences.clone()).collect();
-    Ok(Acted {
-        success,
-        said,
-        reports,
-        experiences,
-        world: sim.into_world().to_json(),
-    })
 }

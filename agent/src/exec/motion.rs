@@ -24,6 +24,32 @@ pub struct Effort {
     pub collision_checks: usize,
     /// Wall time, microseconds (reported, never asserted).
     pub micros: u64,
+    /// Where the collision checks went (they sum to `collision_checks`).
+    #[serde(default)]
+    pub phases: Phases,
+}
+
+/// Collision checks by phase of a motion: what SkillMaN's Table 1 counts,
+/// split so a benchmark can say where the effort is.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Phases {
+    /// Arm postures checked while choosing an IK solution.
+    pub ik: usize,
+    /// Samples of a planned joint-space path.
+    pub path: usize,
+    /// The hand (and a held object) along the approach or at its place.
+    pub hand: usize,
+    /// Samples of a motion adapted from a stored one.
+    pub adapted: usize,
+}
+
+impl Phases {
+    fn add(&mut self, o: &Phases) {
+        self.ik += o.ik;
+        self.path += o.path;
+        self.hand += o.hand;
+        self.adapted += o.adapted;
+    }
 }
 
 impl Effort {
@@ -32,6 +58,7 @@ impl Effort {
         self.ik_solves += other.ik_solves;
         self.collision_checks += other.collision_checks;
         self.micros += other.micros;
+        self.phases.add(&other.phases);
     }
 }
 
@@ -53,23 +80,10 @@ pub fn plan_path(
     effort: &mut Effort,
     mut free: impl FnMut(&[f64]) -> bool,
 ) -> Option<Vec<Vec<f64>>> {
-    let mut segment_free = |a: &[f64], b: &[f64], effort: &mut Effort| -> bool {
-        let span = joints
-            .iter()
-            .map(|&j| (b[j] - a[j]).abs())
-            .fold(0.0, f64::max);
-        let n = (span / PATH_RESOLUTION).ceil().max(1.0) as usize;
-        (1..=n).all(|k| {
-            let s = k as f64 / n as f64;
-            let mut q = a.to_vec();
-            for &j in joints {
-                q[j] = a[j] + (b[j] - a[j]) * s;
-            }
-            effort.collision_checks += 1;
-            free(&q)
-        })
+    let mut segment = |a: &[f64], b: &[f64], effort: &mut Effort| {
+        segment_free(a, b, joints, effort, Phase::Path, &mut free)
     };
-    if segment_free(start, goal, effort) {
+    if segment(start, goal, effort) {
         return Some(vec![start.to_vec(), goal.to_vec()]);
     }
     let mut rng = crate::assess::reach::Lcg(0x9e37_79b9_7f4a_7c15);
@@ -79,11 +93,62 @@ pub fn plan_path(
             let (lo, hi) = limits[k];
             via[j] = lo + (hi - lo) * rng.next();
         }
-        if segment_free(start, &via, effort) && segment_free(&via, goal, effort) {
+        if segment(start, &via, effort) && segment(&via, goal, effort) {
             return Some(vec![start.to_vec(), via, goal.to_vec()]);
         }
     }
     None
+}
+
+/// Whether a given waypoint path (an adapted motion) is free, checked at
+/// the planner's resolution ([`PATH_RESOLUTION`]) along every segment:
+/// the same checks a planned path of that shape gets, and no search.
+pub fn path_free(
+    waypoints: &[Vec<f64>],
+    joints: &[usize],
+    effort: &mut Effort,
+    mut free: impl FnMut(&[f64]) -> bool,
+) -> bool {
+    waypoints
+        .windows(2)
+        .all(|w| segment_free(&w[0], &w[1], joints, effort, Phase::Adapted, &mut free))
+}
+
+/// Which phase a check is counted in.
+#[derive(Clone, Copy)]
+enum Phase {
+    Path,
+    Adapted,
+}
+
+/// Whether the straight joint-space segment `a`-`b` is free, sampled
+/// every [`PATH_RESOLUTION`] on the largest joint move.
+fn segment_free(
+    a: &[f64],
+    b: &[f64],
+    joints: &[usize],
+    effort: &mut Effort,
+    phase: Phase,
+    free: &mut impl FnMut(&[f64]) -> bool,
+) -> bool {
+    let span = joints
+        .iter()
+        .map(|&j| (b[j] - a[j]).abs())
+        .fold(0.0, f64::max);
+    let n = (span / PATH_RESOLUTION).ceil().max(1.0) as usize;
+    (1..=n).all(|k| {
+        let s = k as f64 / n as f64;
+        let mut q = a.to_vec();
+        for &j in joints {
+            q[j] = a[j] + (b[j] - a[j]) * s;
+        }
+        effort.collision_checks += 1;
+        match phase {
+            Phase::Path => effort.phases.path += 1,
+            Phase::Adapted => effort.phases.adapted += 1,
+        }
+        free(&q)
+    })
 }
 
 /// Samples a waypoint path at `n` evenly spaced points (by segment).
@@ -213,18 +278,23 @@ impl Dmp {
         let mut s = 1.0;
         let mut out = vec![y.clone()];
         // Spatial scaling: the forcing term grows with the new movement's
-        // amplitude over the demonstration's (1 where the demonstration
-        // returned to its start, so its shape is kept as it was).
-        let scale: Vec<f64> = (0..dims)
-            .map(|d| {
-                let demo = self.goal[d] - self.start[d];
-                if demo.abs() > 1e-6 {
-                    (goal[d] - start[d]) / demo
-                } else {
-                    1.0
-                }
-            })
-            .collect();
+        // length over the demonstration's, the same factor in every
+        // dimension (a per-dimension ratio blows the shape up where the
+        // demonstration barely moved, as in a hand path's height).
+        let norm = |a: &[f64], b: &[f64]| {
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| (x - y) * (x - y))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let demo = norm(&self.goal, &self.start);
+        let factor = if demo > 1e-6 {
+            norm(goal, start) / demo
+        } else {
+            1.0
+        };
+        let scale = vec![factor; dims];
         for k in 1..=total {
             let psi: Vec<f64> = self
                 .centres

@@ -16,7 +16,7 @@
 //! an open container, into) the location. `point` and `orient` only check
 //! the object is there.
 
-use super::motion::{Effort, plan_path};
+use super::motion::{Dmp, Effort, path_free, plan_path, sample_path};
 use crate::assess::reach::{arm_free, mounts, solve_ik, solve_position};
 use crate::assess::{ReachStats, Scene, Thresholds, World};
 use crate::platform::{JointKind, Platform, PlatformLibrary};
@@ -75,10 +75,15 @@ pub struct StepRequest {
     pub location: Option<String>,
     /// The grasp to use for `grasp`.
     pub grasp: GraspType,
+    /// A stored hand motion to adapt for a grasp (3-D, the hand's path
+    /// relative to the object, as [`StepResult::hand_path`] gives it):
+    /// re-targeted from the hand's place to the approach pose and checked
+    /// along its path; when it does not fit, the motion is planned.
+    pub motion: Option<Dmp>,
 }
 
 /// What an executor did with a step.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct StepResult {
     /// `None` when the step ran; else why not, as the end of "I cannot
     /// ... because ..." ("my fingers would hit drawer-1").
@@ -87,6 +92,12 @@ pub struct StepResult {
     pub effort: Effort,
     /// The arm's joint path (movable arm joints, in chain order), if it moved.
     pub trajectory: Vec<Vec<f64>>,
+    /// After a grasp: the hand's path to the approach pose relative to the
+    /// object (metres, world axes), what a body-independent motion is
+    /// learned from.
+    pub hand_path: Vec<Vec<f64>>,
+    /// Whether the motion was adapted from the stored one (not planned).
+    pub adapted: bool,
 }
 
 /// The interface between the agent and a body: real drivers and the
@@ -108,8 +119,10 @@ pub trait Executor {
 
 /// Distance from the object's surface at which an approach starts, metres.
 pub const APPROACH: f64 = 0.15;
-/// Spacing of the hand samples along an approach, metres.
-pub const SWEEP_STEP: f64 = 0.01;
+/// Waypoints a stored motion is rolled out to when it is adapted.
+pub const ADAPT_WAYPOINTS: usize = 10;
+/// Samples of the hand's path a grasp's motion is learned from.
+pub const HAND_SAMPLES: usize = 20;
 const FINGER: [f64; 3] = [0.025, 0.008, 0.008]; // half extents: along approach, closing, third
 const PALM_HALF: [f64; 2] = [0.02, 0.012]; // along approach, third axis
 
@@ -149,6 +162,7 @@ struct Approached {
     lifted: Vector3<f64>,
     path: Vec<Vec<f64>>,
     posture: Vec<f64>,
+    adapted: bool,
 }
 
 /// The simulated executor, over the platforms of a library it borrows.
@@ -197,6 +211,12 @@ impl<'p> SimExecutor<'p> {
         })
     }
 
+    /// The hand holds `held` (a plan resumed on a new snapshot); an
+    /// object the world does not have is not held.
+    pub fn set_holding(&mut self, held: Option<String>) {
+        self.held = held.filter(|h| self.object_index(h).is_some());
+    }
+
     /// Consumes the simulator, giving back its world.
     pub fn into_world(self) -> World {
         self.world
@@ -228,11 +248,18 @@ impl<'p> SimExecutor<'p> {
         }
     }
 
-    fn grasp(&mut self, object: &str, grasp: GraspType, effort: &mut Effort) -> StepResult {
+    fn grasp(
+        &mut self,
+        object: &str,
+        grasp: GraspType,
+        motion: Option<&Dmp>,
+        effort: &mut Effort,
+    ) -> StepResult {
         let fail = |failure: String, effort: &Effort| StepResult {
             failure: Some(failure),
             effort: *effort,
             trajectory: Vec::new(),
+        ..Default::default()
         };
         if let Some(h) = &self.held {
             return fail(format!("I am already holding the {h}"), effort);
@@ -277,8 +304,9 @@ impl<'p> SimExecutor<'p> {
         };
         let mut first_failure = None;
         for d in approaches {
-            match self.approach(&scene, r, &target, d, grasp, effort) {
+            match self.approach(&scene, r, &target, (d, grasp), motion, effort) {
                 Ok(done) => {
+                    let hand_path = hand_path(&scene.robots[r], &done.path, &centre);
                     drop(scene);
                     // Hold it and lift it back out along the approach.
                     self.held = Some(object.to_owned());
@@ -288,6 +316,8 @@ impl<'p> SimExecutor<'p> {
                         failure: None,
                         effort: *effort,
                         trajectory: arm_columns(self.platforms, &self.platform, &done.path),
+                        hand_path,
+                        adapted: done.adapted,
                     };
                 }
                 Err(why) => {
@@ -306,8 +336,8 @@ impl<'p> SimExecutor<'p> {
         scene: &Scene,
         r: usize,
         t: &Target,
-        d: Vector3<f64>,
-        grasp: GraspType,
+        (d, grasp): (Vector3<f64>, GraspType),
+        motion: Option<&Dmp>,
         effort: &mut Effort,
     ) -> Result<Approached, String> {
         let w = if d.z.abs() > 0.5 {
@@ -339,7 +369,12 @@ impl<'p> SimExecutor<'p> {
         };
         let travel = along + APPROACH - (grip - centre).norm();
         let start = grip - d * travel;
-        let Some((path, posture)) = self.reach_pose(scene, r, &start, &grip, Some(t.index), effort)
+        // The motion to the approach pose: the stored one adapted, else
+        // (or when it does not fit this body and scene) planned.
+        let adapted = motion.and_then(|m| self.follow(scene, r, m, t, (&start, &grip), effort));
+        let was_adapted = adapted.is_some();
+        let Some((path, posture)) = adapted
+            .or_else(|| self.reach_pose(scene, r, &start, &grip, Some(t.index), effort))
         else {
             return Err(format!(
                 "I cannot reach it with a {} from where I stand",
@@ -356,32 +391,90 @@ impl<'p> SimExecutor<'p> {
             Vector3::new(PALM_HALF[0], width / 2.0 + 2.0 * FINGER[1], PALM_HALF[1]).cast::<f32>(),
         );
         let spread = width / 2.0 + FINGER[1] + 0.005;
-        let steps = (travel / SWEEP_STEP).ceil() as usize;
         let held = self.held.as_deref().and_then(|h| self.object_index(h));
-        for k in 0..=steps {
-            let tcp = start + d * (travel * k as f64 / steps as f64);
-            let parts = [
-                (&finger, tcp + w * spread),
-                (&finger, tcp - w * spread),
-                (&palm, tcp - d * (FINGER[0] + PALM_HALF[0])),
-            ];
-            for (shape, at) in parts {
-                effort.collision_checks += 1;
-                let pose = Isometry3::from_parts(Translation3::from(at), frame).cast::<f32>();
-                if let Some(hit) = first_hit(scene, shape, &pose, &[Some(t.index), held]) {
-                    return Err(format!(
-                        "my fingers would hit the {} on the way in ({})",
-                        self.world.objects[hit].id,
-                        grasp.words()
-                    ));
-                }
+        // Each box translates along its own first axis, so the volume it
+        // sweeps from `start` to the grip is that box lengthened by the
+        // travel: one exact check per part for the whole approach.
+        let mid = start + d * (travel / 2.0);
+        let long = |c: &Cuboid| {
+            let mut h = c.half_extents;
+            h.x += (travel / 2.0) as f32;
+            Cuboid::new(h)
+        };
+        let parts = [
+            (long(&finger), mid + w * spread),
+            (long(&finger), mid - w * spread),
+            (long(&palm), mid - d * (FINGER[0] + PALM_HALF[0])),
+        ];
+        for (shape, at) in &parts {
+            effort.collision_checks += 1;
+            effort.phases.hand += 1;
+            let pose = Isometry3::from_parts(Translation3::from(*at), frame).cast::<f32>();
+            if let Some(hit) = first_hit(scene, shape, &pose, &[Some(t.index), held]) {
+                return Err(format!(
+                    "my fingers would hit the {} on the way in ({})",
+                    self.world.objects[hit].id,
+                    grasp.words()
+                ));
             }
         }
         Ok(Approached {
             lifted: start + (centre - grip),
             path,
             posture,
+            adapted: was_adapted,
         })
+    }
+
+    /// A stored hand motion re-targeted from where the hand is to
+    /// `approach` (relative to the object), followed by IK from waypoint to
+    /// waypoint (each solve starts at the last posture), the joint path
+    /// checked at the planner's resolution, then IK on to `goal`. `None`
+    /// when it does not fit (a waypoint out of reach, a collision): the
+    /// caller plans instead. The effort spent is counted either way.
+    fn follow(
+        &self,
+        scene: &Scene,
+        r: usize,
+        motion: &Dmp,
+        t: &Target,
+        (approach, goal): (&Vector3<f64>, &Vector3<f64>),
+        effort: &mut Effort,
+    ) -> Option<(Vec<Vec<f64>>, Vec<f64>)> {
+        if motion.start.len() != 3 || motion.goal.len() != 3 {
+            return None;
+        }
+        let th = &self.thresholds;
+        let robot = &scene.robots[r];
+        let p = &robot.platform;
+        let root_world = robot.link_poses[p.arm.root];
+        let in_root = |at: &Vector3<f64>| {
+            root_world.inverse_transform_vector(&(at - root_world.translation.vector))
+        };
+        let hand = robot.link_poses[p.arm.tip].translation.vector - t.centre;
+        let to = approach - t.centre;
+        let way = motion.rollout(hand.as_slice(), to.as_slice(), ADAPT_WAYPOINTS);
+        let mut q = robot.q.clone();
+        let mut path = vec![q.clone()];
+        for y in way.iter().skip(1) {
+            let at = t.centre + Vector3::new(y[0], y[1], y[2]);
+            effort.ik_solves += 1;
+            if !solve_position(robot, &in_root(&at), &mut q, th) {
+                return None;
+            }
+            path.push(q.clone());
+        }
+        let mount = mounts(scene, r, th);
+        let none = BTreeSet::new();
+        let free = path_free(&path, &p.arm.movable, effort, |q| {
+            arm_free(scene, r, q, Some(t.index), &none, &mount, false)
+        });
+        if !free {
+            return None;
+        }
+        let mut q_g = q;
+        effort.ik_solves += 1;
+        solve_position(robot, &in_root(goal), &mut q_g, th).then_some((path, q_g))
     }
 
     /// IK to `approach` (arm checked) and a planned path to it from the
@@ -408,6 +501,7 @@ impl<'p> SimExecutor<'p> {
         });
         effort.ik_solves += stats.ik_solves;
         effort.collision_checks += stats.collision_checks;
+        effort.phases.ik += stats.collision_checks;
         let q_a = q_a?;
         let robot = &scene.robots[r];
         let p = &robot.platform;
@@ -442,6 +536,7 @@ impl<'p> SimExecutor<'p> {
             failure: Some(failure),
             effort: *effort,
             trajectory: Vec::new(),
+        ..Default::default()
         };
         let Some(held) = self.held.clone() else {
             return fail("I am not holding anything".into(), effort);
@@ -471,6 +566,7 @@ impl<'p> SimExecutor<'p> {
         let rotation = self.world.objects[h].pose.rotation;
         let pose = Isometry3::from_parts(Translation3::from(place), rotation).cast::<f32>();
         effort.collision_checks += 1;
+        effort.phases.hand += 1;
         if let Some(hit) = first_hit(&scene, &*shape, &pose, &[Some(h)]) {
             return fail(
                 format!(
@@ -495,6 +591,7 @@ impl<'p> SimExecutor<'p> {
             failure: None,
             effort: *effort,
             trajectory: arm_columns(self.platforms, &self.platform, &trajectory),
+        ..Default::default()
         }
     }
 
@@ -504,6 +601,7 @@ impl<'p> SimExecutor<'p> {
                 failure: Some("I do not know where it is".into()),
                 effort: *effort,
                 trajectory: Vec::new(),
+        ..Default::default()
             };
         };
         let Ok(scene) = Scene::build(&self.world, self.platforms) else {
@@ -511,6 +609,7 @@ impl<'p> SimExecutor<'p> {
                 failure: Some("my world model does not build".into()),
                 effort: *effort,
                 trajectory: Vec::new(),
+        ..Default::default()
             };
         };
         let r = self.robot_index();
@@ -525,12 +624,14 @@ impl<'p> SimExecutor<'p> {
                     failure: None,
                     effort: *effort,
                     trajectory: arm_columns(self.platforms, &self.platform, &trajectory),
+        ..Default::default()
                 }
             }
             None => StepResult {
                 failure: Some("it is out of my reach".into()),
                 effort: *effort,
                 trajectory: Vec::new(),
+        ..Default::default()
             },
         }
     }
@@ -564,10 +665,11 @@ impl Executor for SimExecutor<'_> {
             failure: Some(format!("nobody told me {what}")),
             effort: Effort::default(),
             trajectory: Vec::new(),
+        ..Default::default()
         };
         let mut result = match step.action.as_str() {
             "grasp" => match &step.object {
-                Some(o) => self.grasp(o, step.grasp, &mut effort),
+                Some(o) => self.grasp(o, step.grasp, step.motion.as_ref(), &mut effort),
                 None => missing("what to grasp"),
             },
             "release" => match (&step.location, &self.held) {
@@ -584,11 +686,13 @@ impl Executor for SimExecutor<'_> {
                     failure: Some("I do not know where it is".into()),
                     effort,
                     trajectory: Vec::new(),
+        ..Default::default()
                 },
                 _ => StepResult {
                     failure: None,
                     effort,
                     trajectory: Vec::new(),
+        ..Default::default()
                 },
             },
         };
@@ -652,5 +756,18 @@ fn arm_columns(platforms: &PlatformLibrary, platform: &str, path: &[Vec<f64>]) -
     };
     path.iter()
         .map(|q| p.arm.movable.iter().map(|&j| q[j]).collect())
+        .collect()
+}
+
+/// The hand's (the arm tip's) positions along a joint path, relative to
+/// `centre`: [`HAND_SAMPLES`] samples, each `[x, y, z]` in metres.
+fn hand_path(robot: &crate::assess::scene::PosedRobot, path: &[Vec<f64>], centre: &Vector3<f64>) -> Vec<Vec<f64>> {
+    let p = &robot.platform;
+    sample_path(path, HAND_SAMPLES)
+        .iter()
+        .map(|q| {
+            let tip = (robot.root_pose * p.model.link_poses(q)[p.arm.tip]).translation.vector - centre;
+            vec![tip.x, tip.y, tip.z]
+        })
         .collect()
 }

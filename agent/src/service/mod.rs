@@ -195,6 +195,9 @@ pub struct Service {
     platforms: PlatformLibrary,
     /// The conversations `POST /say` continues.
     dialogue: Mutex<crate::dialogue::Dialogue>,
+    /// Execution's state: the last world snapshot, plans waiting for a
+    /// person (`act.rs`).
+    acting: Mutex<act::Acting>,
 }
 
 impl std::fmt::Debug for Service {
@@ -279,6 +282,7 @@ impl Service {
             kb_api,
             platforms,
             dialogue: Mutex::new(crate::dialogue::Dialogue::new()),
+            acting: Mutex::new(act::Acting::default()),
         })
     }
 
@@ -418,6 +422,7 @@ impl Service {
             names.world_bases.push(world.base.clone());
         }
         let live = perceive_models(&mut *self.kb()?, &assessment, &by_model, &mut report)?;
+        self.keep_world(text);
         if let Some(text) = live {
             self.shared.sync.publish_live(text);
         }

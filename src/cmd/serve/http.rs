@@ -32,6 +32,7 @@ pub fn app(service: Arc<Service>) -> Router {
         .route("/items/{kind}/{id}", put(put_item).delete(delete_item))
         .route("/say", post(say))
         .route("/do", post(act))
+        .route("/do/{run}/done", post(done))
         .with_state(service)
 }
 
@@ -261,9 +262,11 @@ async fn events(State(s): State<Arc<Service>>) -> impl IntoResponse {
     Sse::new(stream).keep_alive(KeepAlive::default())
 }
 
-/// `POST /say`: `{"speaker", "text", "lang"?}` (SPEC section 10) → the
-/// robot's answer and what it did: `{answer, lines[], asks, stated[],
-/// orders[], staged[]}`.
+/// `POST /say`: `{"speaker", "text", "lang"?, "do"?, "world"?}` (SPEC
+/// section 10) → the robot's answer and what it did: `{answer, lines[],
+/// asks, stated[], orders[], staged[], do[]}`; `do` holds each order for
+/// the robot as a `POST /do` body; with `"do": true` they are executed
+/// (in `world`, else the last snapshot) and `acted[]` holds the answers.
 async fn say(State(s): State<Arc<Service>>, body: Bytes) -> Result<axum::Json<Value>, ApiError> {
     let bad = |m: String| ApiError::new(StatusCode::BAD_REQUEST, "bad_request", m);
     let v: Value = serde_json::from_slice(&body).map_err(|e| {
@@ -276,24 +279,75 @@ async fn say(State(s): State<Arc<Service>>, body: Bytes) -> Result<axum::Json<Va
         field("speaker").ok_or_else(|| bad("the body has no \"speaker\" string".into()))?;
     let text = field("text").ok_or_else(|| bad("the body has no \"text\" string".into()))?;
     let lang = field("lang").unwrap_or_else(|| "en".to_owned());
+    let execute = v.get("do").and_then(Value::as_bool).unwrap_or(false);
+    let world = v.get("world").map(Value::to_string);
     Ok(axum::Json(
-        blocking(move || s.say(&speaker, &text, &lang)).await?,
+        blocking(move || {
+            let mut reply = s.say(&speaker, &text, &lang)?;
+            // Each order for the robot, as the body `POST /do` takes.
+            let requests = s.order_requests(&reply);
+            reply["do"] = json!(
+                requests
+                    .iter()
+                    .map(|r| json!({"action": r.action, "object": r.object, "location": r.location}))
+                    .collect::<Vec<_>>()
+            );
+            if execute {
+                let mut acted = Vec::new();
+                for r in &requests {
+                    acted.push(json!(s.act(world.as_deref(), r)?));
+                }
+                reply["acted"] = json!(acted);
+            }
+            Ok(reply)
+        })
+        .await?,
     ))
 }
 
-/// `POST /do`: `{"world": {...}, "verb": "pick", "object": "can-1", ...}`
-/// (the request fields of `fleetkb_agent::exec::ActRequest`); answers what
-/// was done, the experiences staged and the world after it.
+/// `POST /do`: `{"world"?: {...}, "verb": "pick", "object": "can-1", ...}`
+/// (the request fields of `fleetkb_agent::exec::ActRequest`; without a
+/// world, the last snapshot the service received); answers what was done,
+/// the experiences staged and the world after it, and for a plan that
+/// waits for a person `waiting` and the `run` to answer.
 async fn act(State(s): State<Arc<Service>>, body: Bytes) -> Result<axum::Json<Value>, ApiError> {
     let bad = |m: String| ApiError::new(StatusCode::BAD_REQUEST, "bad_request", m);
     let mut v: Value =
         serde_json::from_slice(&body).map_err(|e| bad(format!("the body is not JSON: {e}")))?;
-    let world = v
-        .as_object_mut()
-        .and_then(|o| o.remove("world"))
-        .ok_or_else(|| bad("the JSON body needs a \"world\" snapshot".into()))?;
+    let world = take_world(&mut v);
     let request: fleetkb_agent::exec::ActRequest =
         serde_json::from_value(v).map_err(|e| bad(format!("the request: {e}")))?;
-    let acted = blocking(move || s.act(&world.to_string(), &request)).await?;
+    let acted = blocking(move || s.act(world.as_deref(), &request)).await?;
+    Ok(axum::Json(json!(acted)))
+}
+
+/// The `"world"` member of a JSON body, as text.
+fn take_world(v: &mut Value) -> Option<String> {
+    v.as_object_mut()
+        .and_then(|o| o.remove("world"))
+        .map(|w| w.to_string())
+}
+
+/// `POST /do/{run}/done`: `{"person", "world"?, "done"?: [steps]}`: the
+/// person is done with the step the run waits for; the plan goes on.
+async fn done(
+    State(s): State<Arc<Service>>,
+    Path(run): Path<String>,
+    body: Bytes,
+) -> Result<axum::Json<Value>, ApiError> {
+    let bad = |m: String| ApiError::new(StatusCode::BAD_REQUEST, "bad_request", m);
+    let mut v: Value =
+        serde_json::from_slice(&body).map_err(|e| bad(format!("the body is not JSON: {e}")))?;
+    let world = take_world(&mut v);
+    let person = v["person"]
+        .as_str()
+        .ok_or_else(|| bad("the body has no \"person\" string".into()))?
+        .to_owned();
+    let steps: Vec<i64> = match v.get("done") {
+        None | Some(Value::Null) => Vec::new(),
+        Some(d) => serde_json::from_value(d.clone())
+            .map_err(|e| bad(format!("\"done\" is a list of step numbers: {e}")))?,
+    };
+    let acted = blocking(move || s.done(&run, &person, world.as_deref(), &steps)).await?;
     Ok(axum::Json(json!(acted)))
 }
