@@ -437,3 +437,115 @@ fn a_served_robot_acts_through_post_do_and_its_experiences_reach_the_hub() {
         a.contains("topGrasp") && a.contains("sideGrasp") && a.contains("Failure")
     });
 }
+
+fn post_json(http: &str, path: &str, body: &serde_json::Value) -> serde_json::Value {
+    let a = request(http, "POST", path, None, &[], body.to_string().as_bytes()).expect(path);
+    assert_eq!(a.status, 200, "{path}: {}", a.body);
+    serde_json::from_str(&a.body).expect("a JSON answer")
+}
+
+fn exec_fixture(name: &str) -> String {
+    format!(
+        "{}/agent/tests/fixtures/exec/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    )
+}
+
+#[test]
+fn a_served_robot_acts_in_its_last_snapshot_on_orders_from_say_and_waits_for_a_persons_done() {
+    let f = fleet();
+    let hub = format!("http://{}", f.hub.addr);
+    let r1 = init(&f.root, &hub, "r1");
+    let served = serve(&r1);
+    for (kind, id, file) in [
+        ("actions", "put", "put.ttl"),
+        ("plans", "uncover-the-toy", "uncover-the-toy.ttl"),
+    ] {
+        let o = fleetkb(&["agent", "put", "--kb", &r1, kind, id, &exec_fixture(file)]);
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    // Tom stands across the bench and sees what the robot sees.
+    let kitchen = std::fs::read_to_string(exec_fixture("can_in_drawer_panda.json"))
+        .expect("fixture")
+        .replace("panda-1", "r1")
+        .replace(
+            "\"humans\": []",
+            r#""humans": [{ "id": "tom", "head": { "xyz": [0.6, 0, 1.6], "rpy": [0, 0.5, 3.14159] },
+                "hand": { "xyz": [0.4, 0.2, 1.0], "rpy": [0, 0, 3.14159] } }]"#,
+        );
+
+    // Before any snapshot, a request without a world says what is missing.
+    let a = request(&served.http, "POST", "/do", None, &[], b"{\"verb\": \"pick\", \"object\": \"can-1\"}")
+        .expect("POST /do");
+    assert_eq!(a.status, 400, "{}", a.body);
+    assert!(a.body.contains("POST /world"), "{}", a.body);
+
+    // The service keeps the snapshot it is sent; dialogue's order runs in it.
+    let w = request(&served.http, "POST", "/world", None, &[], kitchen.as_bytes()).expect("world");
+    assert_eq!(w.status, 200, "{}", w.body);
+    let said = post_json(
+        &served.http,
+        "/say",
+        &serde_json::json!({"speaker": "tom", "text": "Put the can on the tray.", "do": true}),
+    );
+    assert_eq!(said["do"][0]["object"], "http://example.org/kitchen/can-1", "{said}");
+    assert_eq!(said["do"][0]["location"], "http://example.org/kitchen/tray-1", "{said}");
+    let acted = &said["acted"][0];
+    assert_eq!(acted["success"], true, "{said}");
+    let can = acted["world"]["objects"]
+        .as_array()
+        .and_then(|o| o.iter().find(|o| o["id"] == "can-1"))
+        .expect("can-1")
+        .clone();
+    assert!(
+        (can["pose"]["xyz"][1].as_f64().unwrap_or(0.0) - 0.35).abs() < 0.01,
+        "the can is on the tray: {can}"
+    );
+
+    // A plan with a person's step over HTTP: the robot does step 1, waits
+    // for larry's step 2, and goes on when larry is done.
+    let playroom = std::fs::read_to_string(exec_fixture("uncover_toy_panda.json"))
+        .expect("fixture")
+        .replace("panda-1", "r1");
+    let world: serde_json::Value = serde_json::from_str(&playroom).expect("JSON");
+    let waiting = post_json(
+        &served.http,
+        "/do",
+        &serde_json::json!({"world": world, "verb": "uncover", "object": "toy",
+            "roles": {"robert": "r1", "larry": "larry"}}),
+    );
+    assert_eq!(waiting["success"], false, "{waiting}");
+    assert_eq!(waiting["waiting"]["person"], "larry", "{waiting}");
+    assert_eq!(waiting["waiting"]["step"], 2, "{waiting}");
+    let run = waiting["run"].as_str().expect("a run id").to_owned();
+    // Someone else's "done" closes nothing.
+    let wrong = request(
+        &served.http,
+        "POST",
+        &format!("/do/{run}/done"),
+        None,
+        &[],
+        b"{\"person\": \"tom\"}",
+    )
+    .expect("done");
+    assert_eq!(wrong.status, 400, "{}", wrong.body);
+    assert!(wrong.body.contains("not tom's turn"), "{}", wrong.body);
+    let finished = post_json(
+        &served.http,
+        &format!("/do/{run}/done"),
+        &serde_json::json!({"person": "larry"}),
+    );
+    assert_eq!(finished["success"], true, "{finished}");
+    assert_eq!(finished["said"], "I did the plan.", "{finished}");
+    // The run is over.
+    let again = request(
+        &served.http,
+        "POST",
+        &format!("/do/{run}/done"),
+        None,
+        &[],
+        b"{\"person\": \"larry\"}",
+    )
+    .expect("done");
+    assert_eq!(again.status, 400, "{}", again.body);
+}
