@@ -242,6 +242,17 @@ fn a_robot_of_another_body_reuses_the_grasp_that_worked_for_the_fleet() {
     assert_eq!(reused.retrieved.len(), 2);
     let tries: Vec<_> = reused.steps.iter().map(|s| (s.grasp, s.ok)).collect();
     assert_eq!(tries, [(Some(GraspType::Top), true)]);
+    // tiago-1's motion (its hand's path relative to the can, not its
+    // joints) is re-targeted to panda-1's hand and checked along its path
+    // instead of being planned; the approach is checked as it always is.
+    let first = &reused.steps[0];
+    assert!(first.adapted, "the stored motion is adapted: {first:?}");
+    assert!(first.effort.phases.adapted > 0, "{:?}", first.effort);
+    assert_eq!(
+        (first.effort.phases.ik, first.effort.phases.path, first.effort.phases.hand),
+        (0, 0, 3),
+        "no IK sampling, no planned path; three swept hand boxes"
+    );
 
     // Without the fleet's experience the same robot fails first.
     let (_c, mut alone) = kb("panda-1");
@@ -395,4 +406,52 @@ fn an_icub_puts_a_mug_into_a_storage_box_it_reaches_with_its_right_arm() {
         )
         .expect("as set up")
     );
+}
+
+#[test]
+fn a_cup_in_a_box_on_a_shelf_in_no_seed_is_taken_with_what_the_fleet_learned_from_a_can_in_a_drawer() {
+    // tiago-1's experience is of a can in a drawer; panda-1 meets a cup in
+    // an open box standing on a shelf, classes and placements no seed and
+    // no other fixture has.
+    let lib = platforms();
+    let (_a, mut tiago) = kb("tiago-1");
+    let mut sim = sim_in(&lib, "can_in_drawer_tiago.json", "tiago-1");
+    let learned = run(&mut tiago, &mut sim, &lib, Order::words("pick", Some("can-7"), None))
+        .expect("as set up");
+    assert!(learned.success);
+
+    // Alone, panda-1 tries the side grasp first and the box's wall stops it.
+    let (_b, mut alone) = kb("panda-1");
+    let mut sim = sim_in(&lib, "cup_in_box_on_shelf_panda.json", "panda-1");
+    let fresh = run(&mut alone, &mut sim, &lib, Order::words("pick", Some("cup"), None))
+        .expect("as set up");
+    assert!(fresh.success, "{}", fresh.said);
+    let tries: Vec<_> = fresh.steps.iter().map(|s| (s.grasp, s.ok)).collect();
+    assert_eq!(tries, [(Some(GraspType::Side), false), (Some(GraspType::Top), true)]);
+    assert!(fresh.steps[0].said.contains("box-3"), "{}", fresh.steps[0].said);
+
+    // With the fleet's experience: retrieval ranks the can-in-drawer
+    // situations for a cup in a box (similar, not the same classes), and
+    // the top grasp comes first.
+    let (_c, mut panda) = kb("panda-1");
+    for item in refs(&learned) {
+        let graph = tiago.item(&item).expect("as set up").clone();
+        panda.stage_put(item.kind, &item.id, graph).expect("as set up");
+    }
+    let mut sim = sim_in(&lib, "cup_in_box_on_shelf_panda.json", "panda-1");
+    let reused = run(&mut panda, &mut sim, &lib, Order::words("pick", Some("cup"), None))
+        .expect("as set up");
+    assert!(reused.success, "{}", reused.said);
+    assert_eq!(reused.retrieved.len(), 2);
+    assert!(reused.retrieved.iter().all(|(_, score)| *score < 0.0 && *score > -3.0), "{:?}", reused.retrieved);
+    let tries: Vec<_> = reused.steps.iter().map(|s| (s.grasp, s.ok)).collect();
+    assert_eq!(tries, [(Some(GraspType::Top), true)]);
+    assert!(reused.steps[0].adapted, "tiago-1's motion fits here too");
+    assert!(
+        reused.effort.collision_checks < fresh.effort.collision_checks,
+        "{:?} vs {:?}",
+        reused.effort,
+        fresh.effort
+    );
+    assert_eq!(sim.holding(), Some("cup-4"));
 }
