@@ -549,3 +549,52 @@ fn a_served_robot_acts_in_its_last_snapshot_on_orders_from_say_and_waits_for_a_p
     .expect("done");
     assert_eq!(again.status, 400, "{}", again.body);
 }
+
+#[test]
+fn agent_do_closes_a_persons_step_given_with_done_and_otherwise_stops_with_exit_3() {
+    // The CLI on its own (no service holds the folder).
+    let f = fleet();
+    let hub = format!("http://{}", f.hub.addr);
+    let r1 = init(&f.root, &hub, "r1");
+    for (kind, id, file) in [
+        ("actions", "put", "put.ttl"),
+        ("plans", "uncover-the-toy", "uncover-the-toy.ttl"),
+    ] {
+        let o = fleetkb(&["agent", "put", "--kb", &r1, kind, id, &exec_fixture(file)]);
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    let world_file = f.root.join("playroom.json");
+    std::fs::write(
+        &world_file,
+        std::fs::read_to_string(exec_fixture("uncover_toy_panda.json"))
+            .expect("fixture")
+            .replace("panda-1", "r1"),
+    )
+    .expect("write world");
+    let world = world_file.display().to_string();
+    let args = |extra: &[&str]| {
+        let mut a = vec![
+            "agent", "do", "--kb", &r1, "--world", &world, "--role", "robert=r1", "--role",
+            "larry=larry",
+        ];
+        a.extend_from_slice(extra);
+        a.extend_from_slice(&["uncover", "toy"]);
+        a.into_iter().map(str::to_owned).collect::<Vec<_>>()
+    };
+    // No terminal and no answer for step 2: the robot does step 1, says
+    // larry's turn and stops.
+    let waiting = fleetkb(&args(&[]).iter().map(String::as_str).collect::<Vec<_>>());
+    assert_eq!(waiting.status.code(), Some(3), "{}", text(&waiting));
+    let v: serde_json::Value = serde_json::from_slice(&waiting.stdout).expect("JSON on stdout");
+    assert_eq!(v["waiting"]["step"], 2, "{v}");
+    assert!(text(&waiting).contains("--done 2"), "{}", text(&waiting));
+    // Answered in advance, the plan runs to its end.
+    let done = fleetkb(&args(&["--done", "2"]).iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(done.status.success(), "{}", text(&done));
+    let v = json(&done);
+    assert_eq!(v["said"], "I did the plan.", "{v}");
+    // A role bound badly is refused.
+    let bad = fleetkb(&["agent", "do", "--kb", &r1, "--world", &world, "--role", "robert", "uncover", "toy"]);
+    assert_eq!(bad.status.code(), Some(2), "{}", text(&bad));
+    assert!(text(&bad).contains("NAME=AGENT"), "{}", text(&bad));
+}
