@@ -551,7 +551,7 @@ fn a_served_robot_acts_in_its_last_snapshot_on_orders_from_say_and_waits_for_a_p
 }
 
 #[test]
-fn agent_do_closes_a_persons_step_given_with_done_and_otherwise_stops_with_exit_3() {
+fn agent_do_closes_a_persons_step_given_with_done_and_otherwise_stops_waiting() {
     // The CLI on its own (no service holds the folder).
     let f = fleet();
     let hub = format!("http://{}", f.hub.addr);
@@ -584,7 +584,7 @@ fn agent_do_closes_a_persons_step_given_with_done_and_otherwise_stops_with_exit_
     // No terminal and no answer for step 2: the robot does step 1, says
     // larry's turn and stops.
     let waiting = fleetkb(&args(&[]).iter().map(String::as_str).collect::<Vec<_>>());
-    assert_eq!(waiting.status.code(), Some(3), "{}", text(&waiting));
+    assert_eq!(waiting.status.code(), Some(1), "{}", text(&waiting));
     let v: serde_json::Value = serde_json::from_slice(&waiting.stdout).expect("JSON on stdout");
     assert_eq!(v["waiting"]["step"], 2, "{v}");
     assert!(text(&waiting).contains("--done 2"), "{}", text(&waiting));

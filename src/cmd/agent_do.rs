@@ -22,19 +22,19 @@ robot=panda-1`) or balanced with a person (`--balanced-with larry`); at a
 person's step the robot says what they are to do and waits: on a terminal
 it asks, and Enter (or `done`) closes the step; `--done 1,3` answers for
 steps 1 and 3 in advance (for scripts). Without a terminal and without
-that answer it stops, prints `waiting` and exits 3.
+that answer it stops, prints `waiting` and exits 1:
+`fleetkb agent do --kb ./kb --world w.json --role robert=panda-1 --role
+larry=larry --done 2 uncover toy` answers larry's step 2 in advance.
 
-Examples:
+Example:
   fleetkb agent do --kb ./kb --world world.json pick can-1
-  fleetkb agent do --kb ./kb --world world.json --role larry=larry \
-      --role robot=panda-1 --done 1,3 uncover toy
 
 Exit codes:
   0  every step ran
-  1  a step could not run (the reason is in `said`, also on stderr)
+  1  a step could not run (the reason is in `said`, also on stderr), or a
+     shared plan waits for a person's step nobody answered for (`waiting`)
   2  bad usage, an unusable KB or world, an unknown verb, or a shared plan
-     whose roles are bound to nobody
-  3  a shared plan waits for a person's step nobody answered for";
+     whose roles are bound to nobody";
 
 #[derive(Debug, Args)]
 pub struct DoArgs {
@@ -275,8 +275,8 @@ fn answered(addr: &str, mut acted: serde_json::Value, args: &DoArgs) -> ExitCode
     }
 }
 
-/// Prints the outcome, writes the world after it; exit 0, 1, or 3 while
-/// a plan waits for a person.
+/// Prints the outcome, writes the world after it; exit 0, or 1 (also
+/// while a plan waits for a person).
 fn finish(acted: serde_json::Value, args: &DoArgs) -> ExitCode {
     if let Some(out) = &args.world_out {
         let text = serde_json::to_string_pretty(&acted["world"]).unwrap_or_default();
@@ -292,7 +292,7 @@ fn finish(acted: serde_json::Value, args: &DoArgs) -> ExitCode {
         ExitCode::SUCCESS
     } else if acted["waiting"].is_object() {
         super::fail(
-            3,
+            1,
             format!(
                 "agent do: {} (answer with --done {})",
                 acted["said"].as_str().unwrap_or(""),
