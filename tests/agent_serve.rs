@@ -424,11 +424,11 @@ fn a_served_robot_acts_through_post_do_and_its_experiences_reach_the_hub() {
         "/do",
         None,
         &[],
-        b"{\"verb\": \"pick\"}",
+        b"{\"verb\": \"pick\", \"colour\": \"red\"}",
     )
     .expect("POST /do");
     assert_eq!(bad.status, 400, "{}", bad.body);
-    assert!(bad.body.contains("world"), "{}", bad.body);
+    assert!(bad.body.contains("colour"), "{}", bad.body);
 
     // The background sync shares both situations with the fleet.
     eventually("r1's experiences reach the hub", || {
