@@ -475,21 +475,42 @@ fn a_served_robot_acts_in_its_last_snapshot_on_orders_from_say_and_waits_for_a_p
         );
 
     // Before any snapshot, a request without a world says what is missing.
-    let a = request(&served.http, "POST", "/do", None, &[], b"{\"verb\": \"pick\", \"object\": \"can-1\"}")
-        .expect("POST /do");
+    let a = request(
+        &served.http,
+        "POST",
+        "/do",
+        None,
+        &[],
+        b"{\"verb\": \"pick\", \"object\": \"can-1\"}",
+    )
+    .expect("POST /do");
     assert_eq!(a.status, 400, "{}", a.body);
     assert!(a.body.contains("POST /world"), "{}", a.body);
 
     // The service keeps the snapshot it is sent; dialogue's order runs in it.
-    let w = request(&served.http, "POST", "/world", None, &[], kitchen.as_bytes()).expect("world");
+    let w = request(
+        &served.http,
+        "POST",
+        "/world",
+        None,
+        &[],
+        kitchen.as_bytes(),
+    )
+    .expect("world");
     assert_eq!(w.status, 200, "{}", w.body);
     let said = post_json(
         &served.http,
         "/say",
         &serde_json::json!({"speaker": "tom", "text": "Put the can on the tray.", "do": true}),
     );
-    assert_eq!(said["do"][0]["object"], "http://example.org/kitchen/can-1", "{said}");
-    assert_eq!(said["do"][0]["location"], "http://example.org/kitchen/tray-1", "{said}");
+    assert_eq!(
+        said["do"][0]["object"], "http://example.org/kitchen/can-1",
+        "{said}"
+    );
+    assert_eq!(
+        said["do"][0]["location"], "http://example.org/kitchen/tray-1",
+        "{said}"
+    );
     let acted = &said["acted"][0];
     assert_eq!(acted["success"], true, "{said}");
     let can = acted["world"]["objects"]
@@ -574,7 +595,15 @@ fn agent_do_closes_a_persons_step_given_with_done_and_otherwise_stops_waiting() 
     let world = world_file.display().to_string();
     let args = |extra: &[&str]| {
         let mut a = vec![
-            "agent", "do", "--kb", &r1, "--world", &world, "--role", "robert=r1", "--role",
+            "agent",
+            "do",
+            "--kb",
+            &r1,
+            "--world",
+            &world,
+            "--role",
+            "robert=r1",
+            "--role",
             "larry=larry",
         ];
         a.extend_from_slice(extra);
@@ -589,12 +618,19 @@ fn agent_do_closes_a_persons_step_given_with_done_and_otherwise_stops_waiting() 
     assert_eq!(v["waiting"]["step"], 2, "{v}");
     assert!(text(&waiting).contains("--done 2"), "{}", text(&waiting));
     // Answered in advance, the plan runs to its end.
-    let done = fleetkb(&args(&["--done", "2"]).iter().map(String::as_str).collect::<Vec<_>>());
+    let done = fleetkb(
+        &args(&["--done", "2"])
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+    );
     assert!(done.status.success(), "{}", text(&done));
     let v = json(&done);
     assert_eq!(v["said"], "I did the plan.", "{v}");
     // A role bound badly is refused.
-    let bad = fleetkb(&["agent", "do", "--kb", &r1, "--world", &world, "--role", "robert", "uncover", "toy"]);
+    let bad = fleetkb(&[
+        "agent", "do", "--kb", &r1, "--world", &world, "--role", "robert", "uncover", "toy",
+    ]);
     assert_eq!(bad.status.code(), Some(2), "{}", text(&bad));
     assert!(text(&bad).contains("NAME=AGENT"), "{}", text(&bad));
 }

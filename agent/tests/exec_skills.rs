@@ -49,6 +49,37 @@ fn a_side_grasp_into_a_drawer_fails_on_its_wall_and_a_top_grasp_takes_the_can() 
         Order::words("pick", Some("can-1"), None),
     )
     .expect("as set up");
+    side_stopped_by_then_top(&report, "drawer-1");
+    assert_eq!(sim.holding(), Some("can-1"));
+}
+
+/// tiago-1 takes can-7 from a drawer alone; its KB and what it did.
+fn tiago_learns(
+    lib: &fleetkb_agent::platform::PlatformLibrary,
+) -> (tempfile::TempDir, Kb, exec::DoReport) {
+    let (dir, mut tiago) = kb("tiago-1");
+    let mut sim = sim_in(lib, "can_in_drawer_tiago.json", "tiago-1");
+    let learned = run(
+        &mut tiago,
+        &mut sim,
+        lib,
+        Order::words("pick", Some("can-7"), None),
+    )
+    .expect("as set up");
+    assert!(learned.success);
+    (dir, tiago, learned)
+}
+
+/// What a sync would bring: `from`'s experiences of `report`, unchanged.
+fn pull(from: &Kb, report: &exec::DoReport, to: &mut Kb) {
+    for item in refs(report) {
+        let graph = from.item(&item).expect("as set up").clone();
+        to.stage_put(item.kind, &item.id, graph).expect("as set up");
+    }
+}
+
+/// The side grasp failed on `wall`'s wall, then the top grasp took it.
+fn side_stopped_by_then_top(report: &exec::DoReport, wall: &str) {
     assert!(report.success, "{}", report.said);
     let grasps: Vec<(Option<GraspType>, bool)> =
         report.steps.iter().map(|s| (s.grasp, s.ok)).collect();
@@ -57,11 +88,10 @@ fn a_side_grasp_into_a_drawer_fails_on_its_wall_and_a_top_grasp_takes_the_can() 
         [(Some(GraspType::Side), false), (Some(GraspType::Top), true)]
     );
     assert!(
-        report.steps[0].said.contains("drawer-1"),
+        report.steps[0].said.contains(wall),
         "{}",
         report.steps[0].said
     );
-    assert_eq!(sim.holding(), Some("can-1"));
 }
 
 #[test]
@@ -189,17 +219,8 @@ fn a_step_that_cannot_run_is_explained_in_words() {
 #[test]
 fn a_robot_of_another_body_reuses_the_grasp_that_worked_for_the_fleet() {
     // tiago-1 learns alone: the side grasp fails, the top grasp works.
-    let (_a, mut tiago) = kb("tiago-1");
     let lib = platforms();
-    let mut sim = sim_in(&lib, "can_in_drawer_tiago.json", "tiago-1");
-    let learned = run(
-        &mut tiago,
-        &mut sim,
-        &lib,
-        Order::words("pick", Some("can-7"), None),
-    )
-    .expect("as set up");
-    assert!(learned.success);
+    let (_a, tiago, learned) = tiago_learns(&lib);
     assert_eq!(learned.experiences.len(), 2, "{:?}", learned.experiences);
     let stored: Vec<exec::Stored> = refs(&learned)
         .iter()
@@ -224,12 +245,7 @@ fn a_robot_of_another_body_reuses_the_grasp_that_worked_for_the_fleet() {
     // panda-1 gets them (as a sync would bring them) and takes another can
     // from another drawer in another room: the top grasp comes first.
     let (_b, mut panda) = kb("panda-1");
-    for item in refs(&learned) {
-        let graph = tiago.item(&item).expect("as set up").clone();
-        panda
-            .stage_put(item.kind, &item.id, graph)
-            .expect("as set up");
-    }
+    pull(&tiago, &learned, &mut panda);
     let mut sim = sim_in(&lib, "can_in_drawer_panda.json", "panda-1");
     let reused = run(
         &mut panda,
@@ -249,7 +265,11 @@ fn a_robot_of_another_body_reuses_the_grasp_that_worked_for_the_fleet() {
     assert!(first.adapted, "the stored motion is adapted: {first:?}");
     assert!(first.effort.phases.adapted > 0, "{:?}", first.effort);
     assert_eq!(
-        (first.effort.phases.ik, first.effort.phases.path, first.effort.phases.hand),
+        (
+            first.effort.phases.ik,
+            first.effort.phases.path,
+            first.effort.phases.hand
+        ),
         (0, 0, 3),
         "no IK sampling, no planned path; three swept hand boxes"
     );
@@ -409,41 +429,49 @@ fn an_icub_puts_a_mug_into_a_storage_box_it_reaches_with_its_right_arm() {
 }
 
 #[test]
-fn a_cup_in_a_box_on_a_shelf_in_no_seed_is_taken_with_what_the_fleet_learned_from_a_can_in_a_drawer() {
+fn a_cup_in_a_box_on_a_shelf_in_no_seed_is_taken_with_what_the_fleet_learned_from_a_can_in_a_drawer()
+ {
     // tiago-1's experience is of a can in a drawer; panda-1 meets a cup in
     // an open box standing on a shelf, classes and placements no seed and
     // no other fixture has.
     let lib = platforms();
-    let (_a, mut tiago) = kb("tiago-1");
-    let mut sim = sim_in(&lib, "can_in_drawer_tiago.json", "tiago-1");
-    let learned = run(&mut tiago, &mut sim, &lib, Order::words("pick", Some("can-7"), None))
-        .expect("as set up");
-    assert!(learned.success);
+    let (_a, tiago, learned) = tiago_learns(&lib);
 
     // Alone, panda-1 tries the side grasp first and the box's wall stops it.
     let (_b, mut alone) = kb("panda-1");
     let mut sim = sim_in(&lib, "cup_in_box_on_shelf_panda.json", "panda-1");
-    let fresh = run(&mut alone, &mut sim, &lib, Order::words("pick", Some("cup"), None))
-        .expect("as set up");
-    assert!(fresh.success, "{}", fresh.said);
-    let tries: Vec<_> = fresh.steps.iter().map(|s| (s.grasp, s.ok)).collect();
-    assert_eq!(tries, [(Some(GraspType::Side), false), (Some(GraspType::Top), true)]);
-    assert!(fresh.steps[0].said.contains("box-3"), "{}", fresh.steps[0].said);
+    let fresh = run(
+        &mut alone,
+        &mut sim,
+        &lib,
+        Order::words("pick", Some("cup"), None),
+    )
+    .expect("as set up");
+    side_stopped_by_then_top(&fresh, "box-3");
 
     // With the fleet's experience: retrieval ranks the can-in-drawer
     // situations for a cup in a box (similar, not the same classes), and
     // the top grasp comes first.
     let (_c, mut panda) = kb("panda-1");
-    for item in refs(&learned) {
-        let graph = tiago.item(&item).expect("as set up").clone();
-        panda.stage_put(item.kind, &item.id, graph).expect("as set up");
-    }
+    pull(&tiago, &learned, &mut panda);
     let mut sim = sim_in(&lib, "cup_in_box_on_shelf_panda.json", "panda-1");
-    let reused = run(&mut panda, &mut sim, &lib, Order::words("pick", Some("cup"), None))
-        .expect("as set up");
+    let reused = run(
+        &mut panda,
+        &mut sim,
+        &lib,
+        Order::words("pick", Some("cup"), None),
+    )
+    .expect("as set up");
     assert!(reused.success, "{}", reused.said);
     assert_eq!(reused.retrieved.len(), 2);
-    assert!(reused.retrieved.iter().all(|(_, score)| *score < 0.0 && *score > -3.0), "{:?}", reused.retrieved);
+    assert!(
+        reused
+            .retrieved
+            .iter()
+            .all(|(_, score)| *score < 0.0 && *score > -3.0),
+        "{:?}",
+        reused.retrieved
+    );
     let tries: Vec<_> = reused.steps.iter().map(|s| (s.grasp, s.ok)).collect();
     assert_eq!(tries, [(Some(GraspType::Top), true)]);
     assert!(reused.steps[0].adapted, "tiago-1's motion fits here too");

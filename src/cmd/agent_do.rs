@@ -143,8 +143,7 @@ pub fn run(args: &DoArgs) -> ExitCode {
     let now = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs() as i64);
-    let mut started = match fleetkb_agent::exec::start(&mut kb, world, &platforms, &request, now)
-    {
+    let mut started = match fleetkb_agent::exec::start(&mut kb, world, &platforms, &request, now) {
         Ok(a) => a,
         Err(e) => return super::fail(2, format!("agent do: {e}")),
     };

@@ -290,17 +290,15 @@ pub fn perform(
                 },
             }
         }
-        (None, Some(verb)) => {
-            match book.select(verb, &words)? {
-                Selected::Action(a) => a,
-                Selected::Plan(p) => {
-                    return Err(ExecError::Request(format!(
-                        "{} is a shared plan: run it with PlanRun and its roles, or with the robot doing every step (fleetkb agent do --autonomous)",
-                        p.as_str()
-                    )));
-                }
+        (None, Some(verb)) => match book.select(verb, &words)? {
+            Selected::Action(a) => a,
+            Selected::Plan(p) => {
+                return Err(ExecError::Request(format!(
+                    "{} is a shared plan: run it with PlanRun and its roles, or with the robot doing every step (fleetkb agent do --autonomous)",
+                    p.as_str()
+                )));
             }
-        }
+        },
         (None, None) => {
             return Err(ExecError::Request(
                 "a request needs a verb or an action".into(),

@@ -260,11 +260,9 @@ fn drive(
     let (success, said, waiting) = match status {
         PlanStatus::Finished => (true, "I did the plan.".to_owned(), None),
         PlanStatus::Failed { said, .. } => (false, said, None),
-        PlanStatus::WaitingFor { person, step, said } => (
-            false,
-            said.clone(),
-            Some(Waiting { person, step, said }),
-        ),
+        PlanStatus::WaitingFor { person, step, said } => {
+            (false, said.clone(), Some(Waiting { person, step, said }))
+        }
     };
     pending.holding = sim.holding().map(str::to_owned);
     let acted = Acted {

@@ -259,7 +259,7 @@ impl<'p> SimExecutor<'p> {
             failure: Some(failure),
             effort: *effort,
             trajectory: Vec::new(),
-        ..Default::default()
+            ..Default::default()
         };
         if let Some(h) = &self.held {
             return fail(format!("I am already holding the {h}"), effort);
@@ -373,8 +373,8 @@ impl<'p> SimExecutor<'p> {
         // (or when it does not fit this body and scene) planned.
         let adapted = motion.and_then(|m| self.follow(scene, r, m, t, (&start, &grip), effort));
         let was_adapted = adapted.is_some();
-        let Some((path, posture)) = adapted
-            .or_else(|| self.reach_pose(scene, r, &start, &grip, Some(t.index), effort))
+        let Some((path, posture)) =
+            adapted.or_else(|| self.reach_pose(scene, r, &start, &grip, Some(t.index), effort))
         else {
             return Err(format!(
                 "I cannot reach it with a {} from where I stand",
@@ -536,7 +536,7 @@ impl<'p> SimExecutor<'p> {
             failure: Some(failure),
             effort: *effort,
             trajectory: Vec::new(),
-        ..Default::default()
+            ..Default::default()
         };
         let Some(held) = self.held.clone() else {
             return fail("I am not holding anything".into(), effort);
@@ -591,7 +591,7 @@ impl<'p> SimExecutor<'p> {
             failure: None,
             effort: *effort,
             trajectory: arm_columns(self.platforms, &self.platform, &trajectory),
-        ..Default::default()
+            ..Default::default()
         }
     }
 
@@ -601,7 +601,7 @@ impl<'p> SimExecutor<'p> {
                 failure: Some("I do not know where it is".into()),
                 effort: *effort,
                 trajectory: Vec::new(),
-        ..Default::default()
+                ..Default::default()
             };
         };
         let Ok(scene) = Scene::build(&self.world, self.platforms) else {
@@ -609,7 +609,7 @@ impl<'p> SimExecutor<'p> {
                 failure: Some("my world model does not build".into()),
                 effort: *effort,
                 trajectory: Vec::new(),
-        ..Default::default()
+                ..Default::default()
             };
         };
         let r = self.robot_index();
@@ -624,14 +624,14 @@ impl<'p> SimExecutor<'p> {
                     failure: None,
                     effort: *effort,
                     trajectory: arm_columns(self.platforms, &self.platform, &trajectory),
-        ..Default::default()
+                    ..Default::default()
                 }
             }
             None => StepResult {
                 failure: Some("it is out of my reach".into()),
                 effort: *effort,
                 trajectory: Vec::new(),
-        ..Default::default()
+                ..Default::default()
             },
         }
     }
@@ -665,7 +665,7 @@ impl Executor for SimExecutor<'_> {
             failure: Some(format!("nobody told me {what}")),
             effort: Effort::default(),
             trajectory: Vec::new(),
-        ..Default::default()
+            ..Default::default()
         };
         let mut result = match step.action.as_str() {
             "grasp" => match &step.object {
@@ -686,13 +686,13 @@ impl Executor for SimExecutor<'_> {
                     failure: Some("I do not know where it is".into()),
                     effort,
                     trajectory: Vec::new(),
-        ..Default::default()
+                    ..Default::default()
                 },
                 _ => StepResult {
                     failure: None,
                     effort,
                     trajectory: Vec::new(),
-        ..Default::default()
+                    ..Default::default()
                 },
             },
         };
@@ -761,12 +761,19 @@ fn arm_columns(platforms: &PlatformLibrary, platform: &str, path: &[Vec<f64>]) -
 
 /// The hand's (the arm tip's) positions along a joint path, relative to
 /// `centre`: [`HAND_SAMPLES`] samples, each `[x, y, z]` in metres.
-fn hand_path(robot: &crate::assess::scene::PosedRobot, path: &[Vec<f64>], centre: &Vector3<f64>) -> Vec<Vec<f64>> {
+fn hand_path(
+    robot: &crate::assess::scene::PosedRobot,
+    path: &[Vec<f64>],
+    centre: &Vector3<f64>,
+) -> Vec<Vec<f64>> {
     let p = &robot.platform;
     sample_path(path, HAND_SAMPLES)
         .iter()
         .map(|q| {
-            let tip = (robot.root_pose * p.model.link_poses(q)[p.arm.tip]).translation.vector - centre;
+            let tip = (robot.root_pose * p.model.link_poses(q)[p.arm.tip])
+                .translation
+                .vector
+                - centre;
             vec![tip.x, tip.y, tip.z]
         })
         .collect()

@@ -73,10 +73,7 @@ impl Service {
 
     /// Takes in the world after execution and keeps a waiting plan.
     fn settle(&self, started: Started) -> Result<Acted, ServiceError> {
-        let Started {
-            mut acted,
-            pending,
-        } = started;
+        let Started { mut acted, pending } = started;
         self.assess_world(&acted.world.to_string())?;
         if let Some(p) = pending {
             let mut a = self.acting.lock().map_err(|_| ServiceError::Stopping)?;
@@ -136,8 +133,16 @@ impl Service {
         };
         let started = {
             let mut kb = self.kb()?;
-            crate::exec::resume(&mut kb, world, &self.platforms, pending, person, done, now())
-                .map_err(exec_error)?
+            crate::exec::resume(
+                &mut kb,
+                world,
+                &self.platforms,
+                pending,
+                person,
+                done,
+                now(),
+            )
+            .map_err(exec_error)?
         };
         if let Ok(mut a) = self.acting.lock() {
             a.runs.remove(&id);
@@ -148,10 +153,7 @@ impl Service {
     /// The requests `POST /do` takes for the orders of a dialogue reply
     /// (its JSON) that the robot is to perform.
     pub fn order_requests(&self, reply: &serde_json::Value) -> Vec<ActRequest> {
-        let me = self
-            .kb()
-            .map(|kb| kb.me().to_string())
-            .unwrap_or_default();
+        let me = self.kb().map(|kb| kb.me().to_string()).unwrap_or_default();
         let orders = reply["orders"].as_array().cloned().unwrap_or_default();
         orders
             .iter()

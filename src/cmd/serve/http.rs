@@ -289,7 +289,9 @@ async fn say(State(s): State<Arc<Service>>, body: Bytes) -> Result<axum::Json<Va
             reply["do"] = json!(
                 requests
                     .iter()
-                    .map(|r| json!({"action": r.action, "object": r.object, "location": r.location}))
+                    .map(
+                        |r| json!({"action": r.action, "object": r.object, "location": r.location})
+                    )
                     .collect::<Vec<_>>()
             );
             if execute {
