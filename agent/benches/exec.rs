@@ -2,7 +2,9 @@
 //! situations over 10,000 stored ones (target <= 10 ms p50; SkillMaN took
 //! 2.5 s over 34), and the fleet learning dividend: tiago-1 learns to take
 //! a can from a drawer alone, then panda-1, another body, takes cans from
-//! drawers of its own kitchens with and without tiago-1's experiences.
+//! drawers of its own kitchens in SkillMaN's three columns: adapting
+//! tiago-1's stored motion, planning with its experience, planning
+//! without it; collision checks are printed by phase.
 //!
 //! Run with `cargo bench -p fleetkb-agent --bench exec` (add `-- --smoke`
 //! for a quick pass). Worlds and situations come from fixed seeds.
