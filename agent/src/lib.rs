@@ -20,3 +20,4 @@ pub mod kb;
 pub mod platform;
 pub mod service;
 pub mod sync;
+pub mod watch;

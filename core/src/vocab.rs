@@ -118,6 +118,30 @@ pub mod kb {
         LOCATION = "location";
     }
 
+    // Actions learned by watching (seed 002 III-A, V-B): an action's
+    // perceptual definitions, primitive sequences over role variables.
+    terms! {
+        PERCEPTUAL_DEFINITION = "PerceptualDefinition";
+        PRIMITIVE_EVENT = "PrimitiveEvent";
+        STATE_FACT = "StateFact";
+        ROLE_VARIABLE = "RoleVariable";
+        PRIMITIVE = "Primitive";
+        MOVING = "moving";
+        CONTACT = "contact";
+        VISIBLE = "visible";
+        PERCEIVED_AS = "perceivedAs";
+        ROLE_VARIABLE_PROP = "roleVariable";
+        VARIABLE_TYPE = "variableType";
+        PRIMITIVE_EVENT_PROP = "primitiveEvent";
+        EVENT_INDEX = "eventIndex";
+        PRIMITIVE_PROP = "primitive";
+        FIRST_ROLE = "firstRole";
+        SECOND_ROLE = "secondRole";
+        HOLDS = "holds";
+        ENABLING_STATE = "enablingState";
+        RESULTING_STATE = "resultingState";
+    }
+
     /// A `kb:` term from its local name.
     pub fn iri(local: &str) -> String {
         format!("{NS}{local}")

@@ -142,6 +142,9 @@ pub enum AgentCommand {
     /// Talk to the robot: one utterance a line on stdin, one answer a line.
     #[command(after_help = super::chat::HELP)]
     Chat(super::chat::ChatArgs),
+    /// Recognize (or learn) the actions people do in a sequence of snapshots.
+    #[command(after_help = super::watch::HELP)]
+    Watch(super::watch::WatchArgs),
 }
 
 #[derive(Debug, Args)]
@@ -230,6 +233,7 @@ pub fn run(command: AgentCommand) -> ExitCode {
         AgentCommand::Serve(args) => super::serve::run(&args),
         AgentCommand::Do(args) => super::agent_do::run(&args),
         AgentCommand::Chat(args) => super::chat::run(&args),
+        AgentCommand::Watch(args) => super::watch::run(&args),
     }
 }
 

@@ -12,6 +12,7 @@ pub mod merge;
 pub mod robot;
 pub mod serve;
 pub mod token;
+pub mod watch;
 
 use std::process::ExitCode;
 

@@ -123,6 +123,23 @@ struct FrameState {
     visible: BTreeSet<String>,
 }
 
+/// The distance between two shapes when it is at most `within` (0 when
+/// they overlap), else something larger. parry3d 0.25's `distance` is
+/// wrong for two separated cuboids (a box 2 mm above a table comes out
+/// 0.5 m away), its `contact` is right, so the gap is read from that.
+fn gap(
+    p1: &Isometry3<f32>,
+    s1: &dyn parry3d::shape::Shape,
+    p2: &Isometry3<f32>,
+    s2: &dyn parry3d::shape::Shape,
+    within: f64,
+) -> f64 {
+    match parry3d::query::contact(p1, s1, p2, s2, within as f32 * 2.0) {
+        Ok(Some(c)) => f64::from(c.dist.max(0.0)),
+        _ => f64::INFINITY,
+    }
+}
+
 fn frame_state(scene: &Scene, t: f64, p: &PrimitiveParams, th: &Thresholds) -> FrameState {
     let world = scene.world;
     let n = scene.object_count();
@@ -151,8 +168,7 @@ fn frame_state(scene: &Scene, t: f64, p: &PrimitiveParams, th: &Thresholds) -> F
                 continue;
             }
             let (ba, bb) = (&scene.bodies[a], &scene.bodies[b]);
-            let d = parry3d::query::distance(&ba.pose, &*ba.shape, &bb.pose, &*bb.shape)
-                .unwrap_or(f32::INFINITY) as f64;
+            let d = gap(&ba.pose, &*ba.shape, &bb.pose, &*bb.shape, p.contact_off);
             record(&world.objects[a].id, &world.objects[b].id, d);
         }
     }
@@ -174,8 +190,7 @@ fn frame_state(scene: &Scene, t: f64, p: &PrimitiveParams, th: &Thresholds) -> F
                 continue;
             };
             let body = &scene.bodies[b];
-            let d = parry3d::query::distance(&pose, &ball, &body.pose, &*body.shape)
-                .unwrap_or(f32::INFINITY) as f64;
+            let d = gap(&pose, &ball, &body.pose, &*body.shape, p.contact_off);
             record(&name, &world.objects[i].id, d);
         }
     }

@@ -11,6 +11,7 @@
 //! - `teach`: teaching forms → validated items staged for sync, credited
 //!   to the robot with `prov:wasAttributedTo`;
 //! - `game`: the Spy game (seed 001, section 5.2);
+//! - `watching`: "watch my actions" (seed 002 V-B), over `crate::watch`;
 //! - `speak`: terms → words in the speaker's language.
 //!
 //! The one thing to know: a [`Dialogue`] keeps, per speaker, only the
@@ -26,6 +27,7 @@ pub mod parse;
 mod resolve;
 pub mod speak;
 mod teach;
+mod watching;
 
 use crate::kb::{Kb, KbError, ModelId};
 use fleetkb_core::ids::ItemRef;
@@ -34,6 +36,7 @@ use serde_json::{Value, json};
 use std::collections::BTreeMap;
 
 pub use parse::ParseError;
+pub(crate) use teach::slug;
 
 /// Why an utterance could not be handled at all (not understanding a
 /// word is an answer, not an error).
@@ -245,6 +248,8 @@ impl Session {
 #[derive(Debug, Default)]
 pub struct Dialogue {
     sessions: BTreeMap<String, Session>,
+    /// Speakers who said "watch my actions" (`watching`).
+    watching: BTreeMap<String, watching::Watching>,
 }
 
 impl Dialogue {
@@ -263,6 +268,9 @@ impl Dialogue {
         text: &str,
         lang: &str,
     ) -> Result<Reply, DialogueError> {
+        if let Some(reply) = self.watch_say(kb, speaker, text, lang)? {
+            return Ok(reply);
+        }
         let robot = kb.config().robot.to_string();
         let vocatives = [robot.as_str(), "robot", "jido", "rosie"];
         let clauses = parse::parse(text, &vocatives)?;

@@ -30,7 +30,7 @@ use oxigraph::model::{Literal, NamedNode, NamedOrBlankNode, Term, Triple};
 const ATTRIBUTED: &str = "http://www.w3.org/ns/prov#wasAttributedTo";
 
 /// A name as an item id and IRI segment: lower-case words joined by '-'.
-fn slug(words: &str) -> String {
+pub(crate) fn slug(words: &str) -> String {
     let mut out = String::new();
     for c in words.chars() {
         if c.is_ascii_alphanumeric() {
@@ -81,7 +81,7 @@ fn nn(iri: String) -> Result<NamedNode, DialogueError> {
 impl Session {
     /// `prov:wasAttributedTo` the robot as a fleet member,
     /// `{graph_base}members/{robot}` (the fleet's convention, docs/demo.md).
-    fn attribution(&self, subject: &NamedNode) -> Option<Triple> {
+    pub(crate) fn attribution(&self, subject: &NamedNode) -> Option<Triple> {
         let robot = NamedNode::new(format!("{}members/{}", self.graph_base, self.me)).ok()?;
         Some(Triple::new(
             subject.clone(),
@@ -90,7 +90,7 @@ impl Session {
         ))
     }
 
-    fn stage(
+    pub(crate) fn stage(
         &mut self,
         kb: &mut Kb,
         kind: ItemKind,

@@ -1,0 +1,264 @@
+//! What the robot sees of a sequence of snapshots: perceptual primitives
+//! (detected by `assess::primitives`, with its thresholds and debounce)
+//! cut into segments, each with what held before it and after it (the
+//! enabling and resulting states of seed 002).
+//!
+//! Segments follow seed 002's rule (events less than `segment_gap`, 1 s,
+//! apart belong to one action), except that a segment stays open while
+//! something is moving: carrying a box across the table for more than a
+//! second changes no primitive, yet it is one action
+//! (`split_while_moving: true` restores the plain rule).
+//!
+//! Dropped detections: a person's hand or an object missing from a
+//! snapshot keeps its last pose for `hold_frames` frames, as the EgoSphere
+//! of seed 002 keeps what it saw; after that it is gone.
+//!
+//! Snapshots come as JSON lines, one world (docs/reference/world-json.md)
+//! a line with its `time` in seconds, strictly increasing; an error names
+//! the file, the line and the JSON path.
+
+use super::{WatchError, WatchParams};
+use crate::assess::Thresholds;
+use crate::assess::primitives::{Event, Primitive, detect};
+use crate::assess::world::{Sequence, World};
+use crate::platform::PlatformLibrary;
+use std::collections::{BTreeMap, BTreeSet};
+
+/// One candidate action: its events and the states around it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Segment {
+    /// Time of the first event, seconds.
+    pub start: f64,
+    /// Time of the last event.
+    pub end: f64,
+    /// The events, in time order.
+    pub events: Vec<Event>,
+    /// The primitives that held just before the first event.
+    pub before: BTreeSet<Primitive>,
+    /// The primitives that held just after the last event.
+    pub after: BTreeSet<Primitive>,
+}
+
+/// A watched sequence: its segments, and who and what was in it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Observation {
+    /// The segments, in time order (noise-sized ones dropped).
+    pub segments: Vec<Segment>,
+    /// People seen (their hands are `{id}.hand`).
+    pub humans: BTreeSet<String>,
+    /// Objects seen.
+    pub objects: BTreeSet<String>,
+}
+
+impl Observation {
+    /// The person whose hand the primitive entity `name` is, if it is one.
+    pub fn hand_owner<'a>(&self, name: &'a str) -> Option<&'a str> {
+        name.strip_suffix(".hand")
+            .filter(|h| self.humans.contains(*h))
+    }
+}
+
+/// Holds dropped detections: an entity missing from a frame keeps its last
+/// pose for up to `hold` frames.
+fn hold_missing(seq: &Sequence, hold: usize) -> Sequence {
+    let mut objects: BTreeMap<String, (usize, crate::assess::Object)> = BTreeMap::new();
+    let mut hands: BTreeMap<String, (usize, nalgebra::Isometry3<f64>)> = BTreeMap::new();
+    let mut humans: BTreeMap<String, (usize, crate::assess::Human)> = BTreeMap::new();
+    let mut frames = Vec::with_capacity(seq.frames.len());
+    for (k, (t, world)) in seq.frames.iter().enumerate() {
+        let mut w = world.clone();
+        for o in &w.objects {
+            objects.insert(o.id.clone(), (k, o.clone()));
+        }
+        for h in &mut w.humans {
+            match h.hand {
+                Some(p) => {
+                    hands.insert(h.id.clone(), (k, p));
+                }
+                None => {
+                    if let Some((seen, p)) = hands.get(&h.id)
+                        && k - seen <= hold
+                    {
+                        h.hand = Some(*p);
+                    }
+                }
+            }
+            humans.insert(h.id.clone(), (k, h.clone()));
+        }
+        for (id, (seen, o)) in &objects {
+            if *seen != k && k - seen <= hold && !w.objects.iter().any(|x| &x.id == id) {
+                w.objects.push(o.clone());
+            }
+        }
+        for (id, (seen, h)) in &humans {
+            if *seen != k && k - seen <= hold && !w.humans.iter().any(|x| &x.id == id) {
+                w.humans.push(h.clone());
+            }
+        }
+        frames.push((*t, w));
+    }
+    Sequence {
+        base: seq.base.clone(),
+        frames,
+    }
+}
+
+/// Watches a sequence: primitives, segments and their states.
+pub fn observe(
+    seq: &Sequence,
+    platforms: &PlatformLibrary,
+    params: &WatchParams,
+) -> Result<Observation, WatchError> {
+    let held = hold_missing(seq, params.hold_frames);
+    let prims = detect(&held, platforms, &params.primitives, &Thresholds::default())?;
+    let mut humans = BTreeSet::new();
+    let mut objects = BTreeSet::new();
+    for (_, w) in &held.frames {
+        humans.extend(w.humans.iter().map(|h| h.id.clone()));
+        objects.extend(w.objects.iter().map(|o| o.id.clone()));
+    }
+    // Segments: events less than `segment_gap` apart, and (unless
+    // `split_while_moving`) every event while something still moves, so a
+    // long carry with no change in between stays one action.
+    let gap = params.primitives.segment_gap;
+    let mut runs: Vec<Vec<Event>> = Vec::new();
+    let mut moving: BTreeSet<String> = prims
+        .initial
+        .iter()
+        .filter_map(|p| match p {
+            Primitive::Moving(x) => Some(x.clone()),
+            _ => None,
+        })
+        .collect();
+    let mut last_t = f64::NEG_INFINITY;
+    for e in &prims.events {
+        let joins = e.t - last_t < gap || (!params.split_while_moving && !moving.is_empty());
+        match runs.last_mut() {
+            Some(run) if joins => run.push(e.clone()),
+            _ => runs.push(vec![e.clone()]),
+        }
+        if let Primitive::Moving(x) = &e.primitive {
+            if e.holds {
+                moving.insert(x.clone());
+            } else {
+                moving.remove(x);
+            }
+        }
+        last_t = e.t;
+    }
+    let mut state = prims.initial.clone();
+    let mut segments = Vec::new();
+    for events in runs {
+        let before = state.clone();
+        for e in &events {
+            if e.holds {
+                state.insert(e.primitive.clone());
+            } else {
+                state.remove(&e.primitive);
+            }
+        }
+        if events.len() < params.min_events {
+            continue;
+        }
+        segments.push(Segment {
+            start: events[0].t,
+            end: events[events.len() - 1].t,
+            events,
+            before,
+            after: state.clone(),
+        });
+    }
+    Ok(Observation {
+        segments,
+        humans,
+        objects,
+    })
+}
+
+/// Reads snapshots as JSON lines (one world with its `time` a line; blank
+/// lines skipped) into a sequence. `file` names the source in errors.
+pub fn read_jsonl(text: &str, file: &str) -> Result<Sequence, WatchError> {
+    let bad = |line: usize, problem: String| WatchError::Snapshot {
+        file: file.to_owned(),
+        line,
+        problem,
+    };
+    let mut frames: Vec<(f64, World)> = Vec::new();
+    let mut base: Option<String> = None;
+    for (n, raw) in text.lines().enumerate() {
+        let line = n + 1;
+        if raw.trim().is_empty() {
+            continue;
+        }
+        let value: serde_json::Value =
+            serde_json::from_str(raw).map_err(|e| bad(line, format!("not JSON: {e}")))?;
+        let time = match value.get("time") {
+            None => {
+                return Err(bad(
+                    line,
+                    "time: missing: every snapshot needs its `time` in seconds".into(),
+                ));
+            }
+            Some(t) => t
+                .as_f64()
+                .filter(|t| t.is_finite())
+                .ok_or_else(|| bad(line, format!("time: must be a finite number, found {t}")))?,
+        };
+        if let Some((last, _)) = frames.last()
+            && time <= *last
+        {
+            return Err(bad(
+                line,
+                format!("time: {time} is not after the previous snapshot's {last}"),
+            ));
+        }
+        let world = World::from_json(raw).map_err(|e| bad(line, e.to_string()))?;
+        match &base {
+            None => base = Some(world.base.clone()),
+            Some(b) if *b != world.base => {
+                return Err(bad(
+                    line,
+                    format!(
+                        "base: `{}` differs from the first snapshot's `{b}`",
+                        world.base
+                    ),
+                ));
+            }
+            Some(_) => {}
+        }
+        frames.push((time, world));
+    }
+    let Some(base) = base else {
+        return Err(bad(0, "no snapshot: the file is empty".into()));
+    };
+    Ok(Sequence { base, frames })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SNAP: &str =
+        r#"{"base": "http://x/", "time": 0.0, "objects": [], "humans": [], "robots": []}"#;
+
+    #[test]
+    fn a_bad_snapshot_line_is_named_with_file_and_line() {
+        let text = format!("{SNAP}\n\n{{\"base\": \"http://x/\", \"time\": 0.0}}\n");
+        let e = read_jsonl(&text, "s.jsonl").expect_err("time goes back");
+        assert!(e.to_string().starts_with("s.jsonl:3: time:"), "{e}");
+        let e = read_jsonl("{\"base\": \"http://x/\"}", "s.jsonl").expect_err("no time");
+        assert!(e.to_string().contains("s.jsonl:1: time: missing"), "{e}");
+        let e = read_jsonl("nope", "s.jsonl").expect_err("not json");
+        assert!(e.to_string().starts_with("s.jsonl:1: not JSON"), "{e}");
+        let e = read_jsonl("", "s.jsonl").expect_err("empty");
+        assert!(e.to_string().contains("empty"), "{e}");
+    }
+
+    #[test]
+    fn snapshots_with_increasing_time_make_a_sequence() {
+        let second = SNAP.replace("0.0", "0.5");
+        let seq = read_jsonl(&format!("{SNAP}\n{second}\n"), "s.jsonl").expect("reads");
+        assert_eq!(seq.frames.len(), 2);
+        assert_eq!(seq.frames[1].0, 0.5);
+    }
+}

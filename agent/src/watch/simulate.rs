@@ -1,0 +1,696 @@
+//! Simulated watching: scripted people doing cover, uncover, take, put,
+//! touch and give at a table, seen by a robot of some platform through a
+//! perception noise model, for the recognition benchmark and tests.
+//!
+//! Everything random comes from the seed: the people (names, where they
+//! stand, how tall), the objects (names, shapes, sizes, where they lie,
+//! distractors), the trajectories (speeds, easing, arc heights, pauses,
+//! where things are carried) and the noise. A noise model adds a constant
+//! per-entity calibration bias and Gaussian jitter to every position, and
+//! drops detections (an object or a hand missing from a snapshot) in
+//! bursts; it also sets the frame rate. The table is known (a fixed plane
+//! the robot is calibrated to) and is not perturbed. Nothing here reads a learned
+//! definition: the scripts are what people do, not what a matcher wants.
+
+use crate::assess::world::{Human, Object, Robot, Sequence, ShapeSpec, World};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use std::collections::BTreeMap;
+use std::f64::consts::PI;
+
+/// The actions the simulator scripts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Act {
+    /// Cover a small object with an upturned box or bowl.
+    Cover,
+    /// Lift the cover off it and set it aside.
+    Uncover,
+    /// Pick an object up from the table and keep it.
+    Take,
+    /// Set a held object down on the table and let go.
+    Put,
+    /// Touch an object and withdraw.
+    Touch,
+    /// Hand a held object to another person.
+    Give,
+}
+
+impl Act {
+    /// Every action, in a fixed order.
+    pub const ALL: [Act; 6] = [
+        Act::Cover,
+        Act::Uncover,
+        Act::Take,
+        Act::Put,
+        Act::Touch,
+        Act::Give,
+    ];
+
+    /// The verb.
+    pub fn verb(self) -> &'static str {
+        match self {
+            Act::Cover => "cover",
+            Act::Uncover => "uncover",
+            Act::Take => "take",
+            Act::Put => "put",
+            Act::Touch => "touch",
+            Act::Give => "give",
+        }
+    }
+}
+
+/// A perception noise model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoiseModel {
+    /// A name for reports.
+    pub name: String,
+    /// Snapshots a second.
+    pub rate_hz: f64,
+    /// Standard deviation of the per-snapshot position jitter, metres.
+    pub jitter: f64,
+    /// Largest constant per-entity offset (calibration), metres.
+    pub bias: f64,
+    /// Chance an entity's detection starts dropping in a snapshot.
+    pub drop_rate: f64,
+    /// Snapshots a drop lasts.
+    pub drop_burst: usize,
+}
+
+/// An observing robot: its platform and how it stands.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Observer {
+    /// The robot's id.
+    pub id: String,
+    /// Platform folder name (panda, tiago, icub).
+    pub platform: String,
+    /// Base position (the table is ahead along +x).
+    pub base: [f64; 3],
+    /// Joint positions.
+    pub joints: Vec<(String, f64)>,
+}
+
+impl Observer {
+    /// A TIAGo with its torso up, looking down at the table.
+    pub fn tiago(id: &str) -> Observer {
+        Observer {
+            id: id.into(),
+            platform: "tiago".into(),
+            base: [-0.45, 0.0, 0.0],
+            joints: vec![
+                ("torso_lift_joint".into(), 0.35),
+                ("head_2_joint".into(), 0.8),
+            ],
+        }
+    }
+
+    /// An iCub on a stand at the table's near edge, head bent down.
+    pub fn icub(id: &str) -> Observer {
+        Observer {
+            id: id.into(),
+            platform: "icub".into(),
+            base: [-0.05, 0.0, 0.65],
+            joints: vec![("neck_pitch".into(), -0.45)],
+        }
+    }
+}
+
+/// One scripted trial: the truth and what the robot saw.
+#[derive(Debug, Clone)]
+pub struct Trial {
+    /// The action done.
+    pub act: Act,
+    /// Who did it.
+    pub agent: String,
+    /// The objects (or recipient) in the order a description names them.
+    pub arguments: Vec<String>,
+    /// "Larry takes the ball".
+    pub description: String,
+    /// The noisy snapshots.
+    pub sequence: Sequence,
+}
+
+const TABLE_TOP: f64 = 0.75;
+const HAND_GAP: f64 = 0.043;
+const PEOPLE: [&str; 14] = [
+    "larry", "robert", "john", "mary", "ann", "tom", "lucy", "paul", "eve", "sam", "nina", "omar",
+    "ines", "kofi",
+];
+
+#[derive(Clone, Copy)]
+struct Thing {
+    name: &'static str,
+    small: bool,
+    shape: fn(&mut StdRng) -> ShapeSpec,
+}
+
+fn half_height(s: &ShapeSpec) -> f64 {
+    s.half_extents()[2]
+}
+
+const THINGS: [Thing; 10] = [
+    Thing {
+        name: "ball",
+        small: true,
+        shape: |r| ShapeSpec::Sphere {
+            radius: r.random_range(0.025..0.035),
+        },
+    },
+    Thing {
+        name: "apple",
+        small: true,
+        shape: |r| ShapeSpec::Sphere {
+            radius: r.random_range(0.03..0.036),
+        },
+    },
+    Thing {
+        name: "toy",
+        small: true,
+        shape: |r| {
+            let a = r.random_range(0.04..0.06);
+            ShapeSpec::Box([a, a, a])
+        },
+    },
+    Thing {
+        name: "cube",
+        small: true,
+        shape: |r| {
+            let a = r.random_range(0.035..0.055);
+            ShapeSpec::Box([a, a, a])
+        },
+    },
+    Thing {
+        name: "cup",
+        small: false,
+        shape: |r| ShapeSpec::Cylinder {
+            radius: r.random_range(0.03..0.04),
+            height: r.random_range(0.07..0.1),
+        },
+    },
+    Thing {
+        name: "can",
+        small: false,
+        shape: |r| ShapeSpec::Cylinder {
+            radius: r.random_range(0.028..0.034),
+            height: r.random_range(0.1..0.12),
+        },
+    },
+    Thing {
+        name: "book",
+        small: false,
+        shape: |r| {
+            ShapeSpec::Box([
+                r.random_range(0.12..0.16),
+                r.random_range(0.16..0.2),
+                r.random_range(0.02..0.035),
+            ])
+        },
+    },
+    Thing {
+        name: "mug",
+        small: false,
+        shape: |r| ShapeSpec::Cylinder {
+            radius: r.random_range(0.035..0.045),
+            height: r.random_range(0.08..0.1),
+        },
+    },
+    Thing {
+        name: "banana",
+        small: true,
+        shape: |r| ShapeSpec::Box([r.random_range(0.06..0.07), 0.03, 0.03]),
+    },
+    Thing {
+        name: "bottle",
+        small: false,
+        shape: |r| ShapeSpec::Cylinder {
+            radius: r.random_range(0.03..0.035),
+            height: r.random_range(0.14..0.18),
+        },
+    },
+];
+
+const COVERS: [&str; 3] = ["box", "bowl", "bucket"];
+
+/// Where every entity is at one instant (objects and hands).
+type Poses = BTreeMap<String, [f64; 3]>;
+
+/// A stretch of time in which some entities move to targets.
+struct Phase {
+    dur: f64,
+    /// (entity, target, arc height)
+    moves: Vec<(String, [f64; 3], f64)>,
+    /// (object, hand it follows)
+    carry: Vec<(String, String)>,
+}
+
+fn phase(dur: f64) -> Phase {
+    Phase {
+        dur,
+        moves: Vec::new(),
+        carry: Vec::new(),
+    }
+}
+
+impl Phase {
+    fn mv(mut self, who: &str, to: [f64; 3], lift: f64) -> Phase {
+        self.moves.push((who.to_owned(), to, lift));
+        self
+    }
+    fn carry(mut self, obj: &str, hand: &str) -> Phase {
+        self.carry.push((obj.to_owned(), hand.to_owned()));
+        self
+    }
+}
+
+struct Script {
+    start: Poses,
+    phases: Vec<Phase>,
+    smooth: bool,
+}
+
+impl Script {
+    fn duration(&self) -> f64 {
+        self.phases.iter().map(|p| p.dur).sum()
+    }
+
+    /// Poses at time `t` from the script's start.
+    fn at(&self, t: f64) -> Poses {
+        let mut poses = self.start.clone();
+        let mut t0 = 0.0;
+        for ph in &self.phases {
+            let s = ((t - t0) / ph.dur).clamp(0.0, 1.0);
+            let e = if self.smooth {
+                s * s * (3.0 - 2.0 * s)
+            } else {
+                s
+            };
+            let before = poses.clone();
+            for (who, to, lift) in &ph.moves {
+                let from = before[who];
+                let mut p = [0.0; 3];
+                for k in 0..3 {
+                    p[k] = from[k] + (to[k] - from[k]) * e;
+                }
+                p[2] += lift * (PI * e).sin();
+                poses.insert(who.clone(), p);
+            }
+            for (obj, hand) in &ph.carry {
+                let (o, h) = (before[obj], before[hand]);
+                let now = poses[hand];
+                poses.insert(
+                    obj.clone(),
+                    [
+                        now[0] + o[0] - h[0],
+                        now[1] + o[1] - h[1],
+                        now[2] + o[2] - h[2],
+                    ],
+                );
+            }
+            if t < t0 + ph.dur {
+                break;
+            }
+            t0 += ph.dur;
+        }
+        poses
+    }
+}
+
+struct Person {
+    id: String,
+    head: [f64; 3],
+    rest: [f64; 3],
+}
+
+fn gauss(rng: &mut StdRng) -> f64 {
+    let u: f64 = rng.random_range(1e-12..1.0);
+    let v: f64 = rng.random();
+    (-2.0 * u.ln()).sqrt() * (2.0 * PI * v).cos()
+}
+
+fn pose(p: [f64; 3], yaw: f64, pitch: f64, roll: f64) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(p[0], p[1], p[2]),
+        UnitQuaternion::from_euler_angles(roll, pitch, yaw),
+    )
+}
+
+/// Generates one trial of `act` from `seed`, seen by `observer` through `noise`.
+pub fn trial(act: Act, seed: u64, observer: &Observer, noise: &NoiseModel) -> Trial {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let table_c = [
+        0.45 + rng.random_range(-0.03..0.03),
+        rng.random_range(-0.05..0.05),
+        0.725,
+    ];
+    // People on the far side, facing the robot.
+    let mut names: Vec<&str> = PEOPLE.to_vec();
+    let mut pick_name = |rng: &mut StdRng| names.remove(rng.random_range(0..names.len()));
+    let n_people = if act == Act::Give {
+        2
+    } else {
+        rng.random_range(1..3)
+    };
+    let mut people = Vec::new();
+    let base_y = rng.random_range(-0.25..0.25);
+    for i in 0..n_people {
+        let y = base_y
+            + if i == 0 {
+                0.0
+            } else if base_y > 0.0 {
+                -0.5
+            } else {
+                0.5
+            };
+        let x = 1.05 + rng.random_range(0.0..0.15);
+        let head = [x, y, 1.55 + rng.random_range(-0.1..0.12)];
+        let rest = [
+            x - 0.3 + rng.random_range(-0.05..0.05),
+            y + rng.random_range(-0.12..0.12),
+            0.95 + rng.random_range(-0.05..0.08),
+        ];
+        people.push(Person {
+            id: pick_name(&mut rng).to_owned(),
+            head,
+            rest,
+        });
+    }
+    // Spots on the table, kept apart.
+    let mut spots: Vec<[f64; 2]> = Vec::new();
+    let mut spot = |rng: &mut StdRng, min: f64| -> [f64; 2] {
+        for _ in 0..200 {
+            let s = [
+                table_c[0] + rng.random_range(-0.15..0.17),
+                table_c[1] + rng.random_range(-0.35..0.35),
+            ];
+            if spots
+                .iter()
+                .all(|o| ((o[0] - s[0]).powi(2) + (o[1] - s[1]).powi(2)).sqrt() >= min)
+            {
+                spots.push(s);
+                return s;
+            }
+        }
+        let s = [table_c[0], table_c[1]];
+        spots.push(s);
+        s
+    };
+    let mut pool: Vec<Thing> = THINGS.to_vec();
+    let mut take_thing = |rng: &mut StdRng, small: bool| -> (Thing, ShapeSpec) {
+        let idx: Vec<usize> = (0..pool.len())
+            .filter(|&i| !small || pool[i].small)
+            .collect();
+        let t = pool.remove(idx[rng.random_range(0..idx.len())]);
+        let s = (t.shape)(rng);
+        (t, s)
+    };
+    let mut objects: Vec<Object> = vec![Object {
+        id: "table".into(),
+        class: None,
+        shape: ShapeSpec::Box([0.6, 1.0, 0.05]),
+        pose: pose(table_c, 0.0, 0.0, 0.0),
+        open_top: false,
+        wall: 0.01,
+    }];
+    let on_table = |s: &ShapeSpec, xy: [f64; 2]| [xy[0], xy[1], TABLE_TOP + half_height(s) + 0.001];
+    let smooth = rng.random_bool(0.5);
+    let speed = rng.random_range(0.8..1.3);
+    let d = |rng: &mut StdRng, base: f64| base * speed * rng.random_range(0.85..1.2);
+    let agent = &people[0];
+    let hand = format!("{}.hand", agent.id);
+    let mut start: Poses = BTreeMap::new();
+    for p in &people {
+        start.insert(format!("{}.hand", p.id), p.rest);
+    }
+    let mut shapes: BTreeMap<String, (ShapeSpec, bool)> = BTreeMap::new();
+    let grip = |c: [f64; 3], s: &ShapeSpec| [c[0], c[1], c[2] + half_height(s) + HAND_GAP];
+    let mut phases = Vec::new();
+    let hold = |rng: &mut StdRng| phase(rng.random_range(0.15..0.45));
+    let lift = |rng: &mut StdRng| rng.random_range(0.04..0.14);
+    let arguments: Vec<String>;
+    let description: String;
+    match act {
+        Act::Take | Act::Touch => {
+            let (t, s) = take_thing(&mut rng, false);
+            let c = on_table(&s, spot(&mut rng, 0.2));
+            start.insert(t.name.into(), c);
+            shapes.insert(t.name.into(), (s, false));
+            let g = grip(c, &s);
+            phases.push(phase(d(&mut rng, 0.7)).mv(&hand, g, lift(&mut rng)));
+            phases.push(hold(&mut rng));
+            if act == Act::Take {
+                let away = [
+                    agent.rest[0] + rng.random_range(-0.05..0.05),
+                    agent.rest[1] + rng.random_range(-0.1..0.1),
+                    agent.rest[2] + rng.random_range(0.0..0.12),
+                ];
+                phases.push(
+                    phase(d(&mut rng, 0.8))
+                        .mv(&hand, away, lift(&mut rng))
+                        .carry(t.name, &hand),
+                );
+            } else {
+                phases.push(phase(d(&mut rng, 0.6)).mv(&hand, agent.rest, lift(&mut rng) * 0.5));
+            }
+            arguments = vec![t.name.into()];
+            description = format!(
+                "{} {}s the {}",
+                agent.id,
+                if act == Act::Take { "take" } else { "touche" },
+                t.name
+            );
+        }
+        Act::Put => {
+            let (t, s) = take_thing(&mut rng, false);
+            let target = on_table(&s, spot(&mut rng, 0.2));
+            let held = [
+                agent.rest[0] - 0.05,
+                agent.rest[1],
+                agent.rest[2] + rng.random_range(0.02..0.1),
+            ];
+            let c = [held[0], held[1], held[2] - half_height(&s) - HAND_GAP];
+            start.insert(hand.clone(), held);
+            start.insert(t.name.into(), c);
+            shapes.insert(t.name.into(), (s, false));
+            phases.push(
+                phase(d(&mut rng, 0.8))
+                    .mv(&hand, grip(target, &s), lift(&mut rng))
+                    .carry(t.name, &hand),
+            );
+            phases.push(hold(&mut rng));
+            phases.push(phase(d(&mut rng, 0.6)).mv(&hand, agent.rest, lift(&mut rng)));
+            arguments = vec![t.name.into()];
+            description = format!("{} puts the {}", agent.id, t.name);
+        }
+        Act::Give => {
+            let other = &people[1];
+            let other_hand = format!("{}.hand", other.id);
+            let (t, s) = take_thing(&mut rng, false);
+            let held = [
+                agent.rest[0] - 0.05,
+                agent.rest[1],
+                agent.rest[2] + rng.random_range(0.05..0.12),
+            ];
+            let c = [held[0], held[1], held[2] - half_height(&s) - HAND_GAP];
+            start.insert(hand.clone(), held);
+            start.insert(t.name.into(), c);
+            shapes.insert(t.name.into(), (s, false));
+            let meet = [
+                (agent.rest[0] + other.rest[0]) / 2.0 - 0.05,
+                (agent.rest[1] + other.rest[1]) / 2.0,
+                1.1 + rng.random_range(0.0..0.1),
+            ];
+            let obj_at = [meet[0], meet[1], meet[2] - half_height(&s) - HAND_GAP];
+            // The recipient takes it by the side that faces them.
+            let side = if other.rest[1] > agent.rest[1] {
+                1.0
+            } else {
+                -1.0
+            };
+            let beside = [
+                obj_at[0],
+                obj_at[1] + side * (s.half_extents()[1] + HAND_GAP),
+                obj_at[2],
+            ];
+            phases.push(
+                phase(d(&mut rng, 0.8))
+                    .mv(&hand, meet, lift(&mut rng) * 0.5)
+                    .carry(t.name, &hand)
+                    .mv(
+                        &other_hand,
+                        [beside[0], beside[1] + side * 0.08, beside[2]],
+                        0.03,
+                    ),
+            );
+            phases.push(phase(d(&mut rng, 0.3)).mv(&other_hand, beside, 0.0));
+            phases.push(hold(&mut rng));
+            let keep = [other.rest[0], other.rest[1], other.rest[2] + 0.05];
+            phases.push(
+                phase(d(&mut rng, 0.7))
+                    .mv(&hand, agent.rest, lift(&mut rng) * 0.5)
+                    .mv(&other_hand, keep, 0.03)
+                    .carry(t.name, &other_hand),
+            );
+            arguments = vec![t.name.into(), other.id.clone()];
+            description = format!("{} gives the {} to {}", agent.id, t.name, other.id);
+        }
+        Act::Cover | Act::Uncover => {
+            let (t, s) = take_thing(&mut rng, true);
+            let cover = COVERS[rng.random_range(0..COVERS.len())];
+            let (w, h) = (rng.random_range(0.13..0.16), rng.random_range(0.11..0.13));
+            let cs = if cover == "box" {
+                ShapeSpec::Box([w, w, h])
+            } else {
+                ShapeSpec::Cylinder {
+                    radius: w / 2.0,
+                    height: h,
+                }
+            };
+            let under = on_table(&s, spot(&mut rng, 0.28));
+            let aside = on_table(&cs, spot(&mut rng, 0.28));
+            let over = [under[0], under[1], TABLE_TOP + h / 2.0 + 0.001];
+            start.insert(t.name.into(), under);
+            shapes.insert(t.name.into(), (s, false));
+            shapes.insert(cover.into(), (cs, true));
+            let (from, to) = if act == Act::Cover {
+                (aside, over)
+            } else {
+                (over, aside)
+            };
+            start.insert(cover.into(), from);
+            phases.push(phase(d(&mut rng, 0.7)).mv(&hand, grip(from, &cs), lift(&mut rng)));
+            phases.push(hold(&mut rng));
+            phases.push(
+                phase(d(&mut rng, 0.9))
+                    .mv(&hand, grip(to, &cs), 0.12 + lift(&mut rng))
+                    .carry(cover, &hand),
+            );
+            phases.push(hold(&mut rng));
+            phases.push(phase(d(&mut rng, 0.6)).mv(&hand, agent.rest, lift(&mut rng)));
+            arguments = vec![t.name.into(), cover.into()];
+            description = format!(
+                "{} {}s the {} with the {}",
+                agent.id,
+                act.verb(),
+                t.name,
+                cover
+            );
+        }
+    }
+    // Distractors, never touched.
+    for _ in 0..rng.random_range(0..3) {
+        let (t, s) = take_thing(&mut rng, false);
+        let c = on_table(&s, spot(&mut rng, 0.16));
+        start.insert(t.name.into(), c);
+        shapes.insert(t.name.into(), (s, false));
+    }
+    let pre = rng.random_range(0.5..1.0);
+    let script = Script {
+        start,
+        phases,
+        smooth,
+    };
+    let total = pre + script.duration() + 1.5;
+    let sequence = render(
+        &script,
+        pre,
+        total,
+        &shapes,
+        &objects.remove(0),
+        &people,
+        observer,
+        noise,
+        &mut rng,
+    );
+    Trial {
+        act,
+        agent: agent.id.clone(),
+        arguments,
+        description,
+        sequence,
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn render(
+    script: &Script,
+    pre: f64,
+    total: f64,
+    shapes: &BTreeMap<String, (ShapeSpec, bool)>,
+    table: &Object,
+    people: &[Person],
+    observer: &Observer,
+    noise: &NoiseModel,
+    rng: &mut StdRng,
+) -> Sequence {
+    let base = "http://example.org/watch/".to_owned();
+    let mut bias: BTreeMap<String, [f64; 3]> = BTreeMap::new();
+    let mut dropped: BTreeMap<String, usize> = BTreeMap::new();
+    let mut frames = Vec::new();
+    let n = (total * noise.rate_hz).ceil() as usize;
+    for k in 0..=n {
+        let t = k as f64 / noise.rate_hz;
+        let poses = script.at(t - pre);
+        let mut seen = |name: &str, p: [f64; 3], rng: &mut StdRng| -> Option<[f64; 3]> {
+            let left = dropped.entry(name.to_owned()).or_insert(0);
+            if *left > 0 {
+                *left -= 1;
+                return None;
+            }
+            if rng.random_bool(noise.drop_rate.clamp(0.0, 1.0)) {
+                *left = noise.drop_burst.saturating_sub(1);
+                return None;
+            }
+            let b = *bias.entry(name.to_owned()).or_insert_with(|| {
+                // Calibration errors are mostly in the image plane.
+                [1.0, 1.0, 0.25].map(|w| w * rng.random_range(-1.0..1.0) * noise.bias)
+            });
+            Some([0, 1, 2].map(|i| p[i] + b[i] + noise.jitter * gauss(rng)))
+        };
+        let mut objects = vec![table.clone()];
+        for (name, (shape, cover)) in shapes {
+            let Some(p) = seen(name, poses[name], rng) else {
+                continue;
+            };
+            objects.push(Object {
+                id: name.clone(),
+                class: None,
+                shape: *shape,
+                pose: pose(p, 0.0, 0.0, if *cover { PI } else { 0.0 }),
+                open_top: *cover,
+                wall: 0.01,
+            });
+        }
+        let humans = people
+            .iter()
+            .map(|p| {
+                let key = format!("{}.hand", p.id);
+                Human {
+                    id: p.id.clone(),
+                    class: "Human".into(),
+                    head: pose(p.head, PI, 0.5, 0.0),
+                    hand: seen(&key, poses[&key], rng).map(|h| pose(h, PI, 0.0, 0.0)),
+                    pointing: false,
+                    fov_deg: None,
+                    foa_deg: None,
+                    reach: None,
+                }
+            })
+            .collect();
+        let robots = vec![Robot {
+            id: observer.id.clone(),
+            platform: observer.platform.clone(),
+            base: pose(observer.base, 0.0, 0.0, 0.0),
+            joints: observer.joints.iter().cloned().collect(),
+        }];
+        frames.push((
+            t,
+            World {
+                base: base.clone(),
+                objects,
+                humans,
+                robots,
+            },
+        ));
+    }
+    Sequence { base, frames }
+}
