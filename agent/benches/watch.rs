@@ -1,7 +1,7 @@
 //! Benchmark: actions learned by watching on one body, recognized on
 //! another (seed 002 V-B: learned on BERT2, recognized on iCub, 85% over 20
 //! trials). Cover, uncover, take, put, touch and give are each learned from
-//! two labelled examples seen by a TIAGo through noise model A (30 Hz,
+//! three labelled examples seen by a TIAGo through noise model A (30 Hz,
 //! 3 mm jitter, 4 mm bias, 2% single-frame drops); the definitions go
 //! through their RDF (written and read back, as a sync would carry them);
 //! then 120 trials with other seeds (other people, objects, placements,
@@ -12,7 +12,8 @@
 //! sequences only (what a matcher without noise tolerance does).
 //!
 //! Run: `cargo bench -p fleetkb-agent --bench watch` (`-- --smoke` for 12
-//! trials; `-- --show ACT SEED` prints one trial's segments).
+//! trials; `-- --show ACT SEED` prints one trial's segments; `-- --write
+//! ACT SEED tiago|icub FILE` writes one trial as JSON lines).
 
 use fleetkb_agent::platform::PlatformLibrary;
 use fleetkb_agent::watch::definition::{example_triples, learn, read};
@@ -55,7 +56,45 @@ fn main_segment(obs: &Observation) -> Option<usize> {
     (0..obs.segments.len()).max_by_key(|&i| obs.segments[i].events.len())
 }
 
+/// Every action learned from three examples seen by a TIAGo through `a`,
+/// each through its RDF.
+fn learn_all(
+    lib: &PlatformLibrary,
+    params: &WatchParams,
+    a: &NoiseModel,
+    say: bool,
+) -> Vec<Definition> {
+    let bert = Observer::tiago("bert2");
+    let mut defs = Vec::new();
+    for act in Act::ALL {
+        let root =
+            NamedNode::new_unchecked(format!("https://example.org/fleet/actions/{}", act.verb()));
+        let mut examples = Vec::new();
+        for k in 0..3u64 {
+            let t = trial(act, 1_000 + 10 * k + act as u64, &bert, a);
+            let obs = observe(&t.sequence, lib, params).expect("observe");
+            let seg = main_segment(&obs).expect("a training example has a segment");
+            let label = Label::parse(&t.description).expect("description");
+            let ex = learn(&obs.segments[seg], &obs, &label).expect("learn");
+            if say {
+                println!("  {}: {} events", t.description, ex.events.len());
+            }
+            examples.push(ex);
+        }
+        // Through RDF, as the fleet carries it.
+        let mut triples = example_triples(&root, &examples);
+        triples.push(oxigraph::model::Triple::new(
+            root.clone(),
+            NamedNode::new_unchecked("http://www.w3.org/2000/01/rdf-schema#label"),
+            oxigraph::model::Literal::new_language_tagged_literal_unchecked(act.verb(), "en"),
+        ));
+        defs.push(read(&root, &triples).expect("reads").expect("defined"));
+    }
+    defs
+}
+
 fn show(act: Act, seed: u64, lib: &PlatformLibrary, params: &WatchParams) {
+    let defs = learn_all(lib, params, &noise_a(), false);
     for (obs_name, observer, noise) in [
         ("tiago", Observer::tiago("bert"), noise_a()),
         ("icub", Observer::icub("icub"), noise_b()),
@@ -84,6 +123,18 @@ fn show(act: Act, seed: u64, lib: &PlatformLibrary, params: &WatchParams) {
                 println!("    {:.2} {} {}", e.t, e.primitive, e.holds);
             }
             println!("    after: {:?}", s.after);
+            let open = MatchParams {
+                reject_above: f64::INFINITY,
+                ..MatchParams::default()
+            };
+            for d in &defs {
+                if let Verdict::Recognized(r) = recognize(s, &obs, std::slice::from_ref(d), &open) {
+                    println!(
+                        "    {} {:.3} {} {:?}",
+                        r.name, r.score, r.agent, r.arguments
+                    );
+                }
+            }
         }
     }
 }
@@ -101,40 +152,33 @@ fn main() {
         show(act, seed, &lib, &params);
         return;
     }
+    if let Some(i) = args.iter().position(|a| a == "--write") {
+        // --write ACT SEED tiago|icub FILE: one trial as JSON lines, at
+        // 10 Hz and light noise (the dialogue fixtures are made so).
+        let act = Act::ALL
+            .into_iter()
+            .find(|a| args.get(i + 1).is_some_and(|s| s == a.verb()))
+            .expect("--write ACT SEED OBSERVER FILE");
+        let seed = args.get(i + 2).and_then(|s| s.parse().ok()).expect("SEED");
+        let observer = match args.get(i + 3).map(String::as_str) {
+            Some("icub") => Observer::icub("icub-1"),
+            _ => Observer::tiago("jido"),
+        };
+        let noise = NoiseModel {
+            rate_hz: 10.0,
+            ..noise_a()
+        };
+        let t = trial(act, seed, &observer, &noise);
+        let file = args.get(i + 4).expect("FILE");
+        std::fs::write(file, fleetkb_agent::watch::to_jsonl(&t.sequence)).expect("write");
+        println!("{}", t.description);
+        return;
+    }
     let smoke = args.iter().any(|a| a == "--smoke");
     let trials = if smoke { 12 } else { 120 };
     let (a, b) = (noise_a(), noise_b());
     println!("learning on tiago through noise {}", a.name);
-    let bert = Observer::tiago("bert2");
-    let mut defs = Vec::new();
-    for act in Act::ALL {
-        let root =
-            NamedNode::new_unchecked(format!("https://example.org/fleet/actions/{}", act.verb()));
-        let mut examples = Vec::new();
-        for k in 0..2u64 {
-            let t = trial(act, 1_000 + 10 * k + act as u64, &bert, &a);
-            let obs = observe(&t.sequence, &lib, &params).expect("observe");
-            let seg = main_segment(&obs).expect("a training example has a segment");
-            let label = Label::parse(&t.description).expect("description");
-            let ex = learn(&obs.segments[seg], &obs, &label).expect("learn");
-            println!(
-                "  {}: {} events ({})",
-                t.description,
-                ex.events.len(),
-                act.verb()
-            );
-            examples.push(ex);
-        }
-        // Through RDF, as the fleet carries it.
-        let mut triples = example_triples(&root, &examples);
-        triples.push(oxigraph::model::Triple::new(
-            root.clone(),
-            NamedNode::new_unchecked("http://www.w3.org/2000/01/rdf-schema#label"),
-            oxigraph::model::Literal::new_language_tagged_literal_unchecked(act.verb(), "en"),
-        ));
-        let def: Definition = read(&root, &triples).expect("reads").expect("defined");
-        defs.push(def);
-    }
+    let defs = learn_all(&lib, &params, &a, true);
     println!(
         "recognizing {trials} trials on icub through noise {}",
         b.name

@@ -8,6 +8,8 @@
 
 use fleetkb_agent::dialogue::{Dialogue, Reply};
 use fleetkb_agent::kb::{Kb, KbConfig, ManualClock, ModelId, Profile};
+use fleetkb_agent::platform::PlatformLibrary;
+use fleetkb_agent::watch;
 use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::{FleetId, ItemId, ItemKind, ItemRef, MemberId};
 use fleetkb_core::rdf_input::{RdfSyntax, parse_triples};
@@ -117,6 +119,23 @@ fn play(path: &Path) {
                 .say(&mut kb, speaker, said, lang)
                 .unwrap_or_else(|e| panic!("{at}: {e}"));
             reply = Some(r);
+            next_line = 0;
+        } else if let Some(rest) = line.strip_prefix("watch ") {
+            check_done(&reply, next_line, &at);
+            let (speaker, file) = rest.split_once(": ").expect("watch SPEAKER: FILE");
+            let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+            let path = dir.join("tests/fixtures/watch").join(file);
+            let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{at}: {e}"));
+            let seq = watch::read_jsonl(&text, file).unwrap_or_else(|e| panic!("{at}: {e}"));
+            let platforms = PlatformLibrary::new(dir.join("../robots"));
+            let params = watch::WatchParams::default();
+            let obs =
+                watch::observe(&seq, &platforms, &params).unwrap_or_else(|e| panic!("{at}: {e}"));
+            reply = Some(
+                dialogue
+                    .watched(&mut kb, speaker, &obs, &params.matcher)
+                    .unwrap_or_else(|e| panic!("{at}: {e}")),
+            );
             next_line = 0;
         } else if let Some(rest) = line.strip_prefix("ask-name ") {
             check_done(&reply, next_line, &at);

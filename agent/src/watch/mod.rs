@@ -28,7 +28,7 @@ pub mod simulate;
 pub use definition::{Definition, Example, RoleAtom, definitions_in};
 pub use label::Label;
 pub use matcher::{MatchParams, Recognition, Verdict, recognize};
-pub use observe::{Observation, Segment, observe, read_jsonl};
+pub use observe::{Observation, Segment, observe, read_jsonl, to_jsonl};
 
 use crate::assess::primitives::PrimitiveParams;
 use crate::kb::Kb;

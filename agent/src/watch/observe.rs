@@ -234,6 +234,20 @@ pub fn read_jsonl(text: &str, file: &str) -> Result<Sequence, WatchError> {
     Ok(Sequence { base, frames })
 }
 
+/// Writes a sequence as JSON lines, the format [`read_jsonl`] reads.
+pub fn to_jsonl(seq: &Sequence) -> String {
+    let mut out = String::new();
+    for (t, world) in &seq.frames {
+        let mut v = world.to_json();
+        if let Some(o) = v.as_object_mut() {
+            o.insert("time".into(), serde_json::json!(t));
+        }
+        out.push_str(&v.to_string());
+        out.push('\n');
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -334,6 +334,26 @@ fn pose(p: [f64; 3], yaw: f64, pitch: f64, roll: f64) -> Isometry3<f64> {
     )
 }
 
+/// A free spot on the table at least `min` from the others, noted in `spots`.
+fn free_spot(spots: &mut Vec<[f64; 2]>, rng: &mut StdRng, table_c: [f64; 3], min: f64) -> [f64; 2] {
+    for _ in 0..200 {
+        let s = [
+            table_c[0] + rng.random_range(-0.15..0.17),
+            table_c[1] + rng.random_range(-0.35..0.35),
+        ];
+        if spots
+            .iter()
+            .all(|o| ((o[0] - s[0]).powi(2) + (o[1] - s[1]).powi(2)).sqrt() >= min)
+        {
+            spots.push(s);
+            return s;
+        }
+    }
+    let s = [table_c[0], table_c[1]];
+    spots.push(s);
+    s
+}
+
 /// Generates one trial of `act` from `seed`, seen by `observer` through `noise`.
 pub fn trial(act: Act, seed: u64, observer: &Observer, noise: &NoiseModel) -> Trial {
     let mut rng = StdRng::seed_from_u64(seed);
@@ -376,24 +396,6 @@ pub fn trial(act: Act, seed: u64, observer: &Observer, noise: &NoiseModel) -> Tr
     }
     // Spots on the table, kept apart.
     let mut spots: Vec<[f64; 2]> = Vec::new();
-    let mut spot = |rng: &mut StdRng, min: f64| -> [f64; 2] {
-        for _ in 0..200 {
-            let s = [
-                table_c[0] + rng.random_range(-0.15..0.17),
-                table_c[1] + rng.random_range(-0.35..0.35),
-            ];
-            if spots
-                .iter()
-                .all(|o| ((o[0] - s[0]).powi(2) + (o[1] - s[1]).powi(2)).sqrt() >= min)
-            {
-                spots.push(s);
-                return s;
-            }
-        }
-        let s = [table_c[0], table_c[1]];
-        spots.push(s);
-        s
-    };
     let mut pool: Vec<Thing> = THINGS.to_vec();
     let mut take_thing = |rng: &mut StdRng, small: bool| -> (Thing, ShapeSpec) {
         let idx: Vec<usize> = (0..pool.len())
@@ -431,7 +433,7 @@ pub fn trial(act: Act, seed: u64, observer: &Observer, noise: &NoiseModel) -> Tr
     match act {
         Act::Take | Act::Touch => {
             let (t, s) = take_thing(&mut rng, false);
-            let c = on_table(&s, spot(&mut rng, 0.2));
+            let c = on_table(&s, free_spot(&mut spots, &mut rng, table_c, 0.2));
             start.insert(t.name.into(), c);
             shapes.insert(t.name.into(), (s, false));
             let g = grip(c, &s);
@@ -461,7 +463,7 @@ pub fn trial(act: Act, seed: u64, observer: &Observer, noise: &NoiseModel) -> Tr
         }
         Act::Put => {
             let (t, s) = take_thing(&mut rng, false);
-            let target = on_table(&s, spot(&mut rng, 0.2));
+            let target = on_table(&s, free_spot(&mut spots, &mut rng, table_c, 0.2));
             let held = [
                 agent.rest[0] - 0.05,
                 agent.rest[1],
@@ -545,8 +547,17 @@ pub fn trial(act: Act, seed: u64, observer: &Observer, noise: &NoiseModel) -> Tr
                     height: h,
                 }
             };
-            let under = on_table(&s, spot(&mut rng, 0.28));
-            let aside = on_table(&cs, spot(&mut rng, 0.28));
+            let under_xy = free_spot(&mut spots, &mut rng, table_c, 0.28);
+            let under = on_table(&s, under_xy);
+            // The cover stands beside the object as the robot sees it, not
+            // in front of it (a person shows the robot what they do).
+            let side = if under_xy[1] > table_c[1] { -1.0 } else { 1.0 };
+            let aside_xy = [
+                table_c[0] + rng.random_range(-0.1..0.1),
+                under_xy[1] + side * rng.random_range(0.24..0.32),
+            ];
+            spots.push(aside_xy);
+            let aside = on_table(&cs, aside_xy);
             let over = [under[0], under[1], TABLE_TOP + h / 2.0 + 0.001];
             start.insert(t.name.into(), under);
             shapes.insert(t.name.into(), (s, false));
@@ -579,7 +590,7 @@ pub fn trial(act: Act, seed: u64, observer: &Observer, noise: &NoiseModel) -> Tr
     // Distractors, never touched.
     for _ in 0..rng.random_range(0..3) {
         let (t, s) = take_thing(&mut rng, false);
-        let c = on_table(&s, spot(&mut rng, 0.16));
+        let c = on_table(&s, free_spot(&mut spots, &mut rng, table_c, 0.16));
         start.insert(t.name.into(), c);
         shapes.insert(t.name.into(), (s, false));
     }
