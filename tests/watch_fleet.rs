@@ -96,7 +96,7 @@ fn actions_taught_on_a_tiago_are_recognized_on_an_icub_after_sync() {
             let out = String::from_utf8_lossy(&o.stdout).to_string();
             assert!(
                 out.contains(&format!(
-                    "taught {} (staged actions/{})",
+                    "taught {} (staged actions/{};",
                     act.verb(),
                     act.verb()
                 )),
