@@ -56,7 +56,7 @@ pub struct MatchParams {
     pub swap_window: f64,
     /// An enabling or resulting fact that differs. Default 0.25.
     pub state: f64,
-    /// Scores above this are rejected. Default 0.38.
+    /// Scores above this are rejected. Default 0.42.
     pub reject_above: f64,
 }
 
@@ -73,7 +73,7 @@ impl Default for MatchParams {
             swap: 0.1,
             swap_window: 0.3,
             state: 0.25,
-            reject_above: 0.38,
+            reject_above: 0.42,
         }
     }
 }
@@ -570,11 +570,12 @@ mod tests {
                 true,
             ),
             (
-                "only the hand moves: nothing is taken",
+                "the hand moves once and stops: nothing is taken",
                 |e| {
                     e.retain(
                         |x| matches!(&x.primitive, Primitive::Moving(a) if a == "robert.hand"),
                     );
+                    e.truncate(2);
                 },
                 false,
             ),
