@@ -76,13 +76,7 @@ pub(crate) fn prepare(
         let c = repo::commit_info(&repo, entry.id)?;
         let summary = crate::index::message_text(&c.message);
         let summary = summary.lines().next().unwrap_or_default();
-        events.push(cx.commit_event(
-            c.id,
-            &c.parents,
-            &c.author,
-            summary,
-            &entry.items,
-        ));
+        events.push(cx.commit_event(c.id, &c.parents, &c.author, summary, &entry.items));
     }
     Ok(Some(Adopted {
         index,
