@@ -647,29 +647,24 @@ fn step_words(
     held: Option<&str>,
     failure: Option<&str>,
 ) -> String {
-    let what = target.unwrap_or("it");
+    // "the can-1", or "it" when the step names no object (never "the it").
+    let what = target.map_or_else(|| "it".to_owned(), |t| format!("the {t}"));
     let (done, todo) = match (action, held) {
         ("release", Some(h)) => (
-            format!("put the {h} on the {what}"),
-            format!("put the {h} on the {what}"),
+            format!("put the {h} on {what}"),
+            format!("put the {h} on {what}"),
         ),
         ("release", None) => (
-            format!("released it on the {what}"),
-            format!("put anything on the {what}"),
+            format!("released it on {what}"),
+            format!("put anything on {what}"),
         ),
-        ("grasp", _) => (format!("grasped the {what}"), format!("grasp the {what}")),
-        ("reach", _) => (format!("reached the {what}"), format!("reach the {what}")),
-        ("point", _) => (
-            format!("pointed at the {what}"),
-            format!("point at the {what}"),
-        ),
-        ("orient", _) => (
-            format!("turned to the {what}"),
-            format!("turn to the {what}"),
-        ),
+        ("grasp", _) => (format!("grasped {what}"), format!("grasp {what}")),
+        ("reach", _) => (format!("reached {what}"), format!("reach {what}")),
+        ("point", _) => (format!("pointed at {what}"), format!("point at {what}")),
+        ("orient", _) => (format!("turned to {what}"), format!("turn to {what}")),
         (other, _) => (
-            format!("did {other} with the {what}"),
-            format!("{other} the {what}"),
+            format!("did {other} with {what}"),
+            format!("{other} {what}"),
         ),
     };
     match failure {
@@ -877,4 +872,40 @@ pub fn staged_refs(report: &DoReport) -> Vec<ItemRef> {
             ItemRef::parse(kind, id).ok()
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::step_words;
+
+    #[test]
+    fn a_step_is_said_with_its_object_or_with_it_never_the_it() {
+        for (action, target, held, failure, said) in [
+            ("grasp", Some("can-1"), None, None, "I grasped the can-1."),
+            (
+                "grasp",
+                None,
+                None,
+                Some("nothing is there"),
+                "I cannot grasp it because nothing is there.",
+            ),
+            (
+                "release",
+                Some("tray-1"),
+                Some("can-1"),
+                None,
+                "I put the can-1 on the tray-1.",
+            ),
+            ("release", None, None, None, "I released it on it."),
+            (
+                "wave",
+                None,
+                None,
+                Some("I have no hand"),
+                "I cannot wave it because I have no hand.",
+            ),
+        ] {
+            assert_eq!(step_words(action, target, held, failure), said);
+        }
+    }
 }
