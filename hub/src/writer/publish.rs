@@ -114,7 +114,10 @@ fn update_store(
         };
         let mut new = HashSet::new();
         if let Some(text) = content {
-            for quad in RdfParser::from_format(RdfFormat::NTriples).for_slice(text.as_bytes()) {
+            // The writer's own canonical N-Triples, checked when it was
+            // pushed: parsed leniently, as a start parses stored blobs.
+            let parser = RdfParser::from_format(RdfFormat::NTriples).lenient();
+            for quad in parser.for_slice(text.as_bytes()) {
                 new.insert(Triple::from(quad.map_err(|e| e.to_string())?));
             }
         }
