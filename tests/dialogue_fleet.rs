@@ -6,7 +6,7 @@
 
 mod hub_support;
 
-use hub_support::{fleetkb, init_kb, start_hub, text};
+use hub_support::{fleetkb, hub_with_robots, init_kb, text};
 use std::io::Write;
 use std::process::{Command, Stdio};
 
@@ -32,16 +32,6 @@ fn chat(kb: &str, lines: &str) -> Vec<String> {
         .collect()
 }
 
-/// Stops the hub when the test ends, passed or failed.
-struct Stop(hub_support::HubProcess);
-
-impl Drop for Stop {
-    fn drop(&mut self) {
-        let _ = self.0.child.kill();
-        let _ = self.0.child.wait();
-    }
-}
-
 fn sync(kb: &str) {
     let o = fleetkb(&["agent", "sync", "--kb", kb]);
     assert!(o.status.success(), "{}", text(&o));
@@ -49,22 +39,9 @@ fn sync(kb: &str) {
 
 #[test]
 fn what_panda_1_is_taught_tiago_1_understands_after_its_next_sync() {
-    use fleetkb_hub::config::{NewMember, add_member_with_token};
     let tmp = tempfile::tempdir().expect("temp dir");
     let root = tmp.path();
-    let fleets = root.join("fleets");
-    std::fs::create_dir_all(&fleets).expect("fleets");
-    for (id, platform) in [("panda-1", "panda"), ("tiago-1", "tiago")] {
-        let new = NewMember {
-            fleet: "lab",
-            id,
-            role: "robot",
-            platform: Some(platform),
-        };
-        add_member_with_token(&fleets, &new, &format!("tok-{id}")).expect("member");
-    }
-    let hub = Stop(start_hub(&root.join("data"), &fleets));
-    let url = format!("http://{}", hub.0.addr);
+    let (_hub, url) = hub_with_robots(root, &[("panda-1", "panda"), ("tiago-1", "tiago")]);
     let kb = |robot: &str| init_kb(root, &url, robot);
     let (panda, tiago) = (kb("panda-1"), kb("tiago-1"));
 

@@ -9,17 +9,7 @@ mod hub_support;
 
 use fleetkb_agent::watch::simulate::{Act, NoiseModel, Observer, trial};
 use fleetkb_agent::watch::to_jsonl;
-use hub_support::{fleetkb, init_kb, start_hub, text};
-
-/// Stops the hub when the test ends, passed or failed.
-struct Stop(hub_support::HubProcess);
-
-impl Drop for Stop {
-    fn drop(&mut self) {
-        let _ = self.0.child.kill();
-        let _ = self.0.child.wait();
-    }
-}
+use hub_support::{fleetkb, hub_with_robots, init_kb, text};
 
 fn noise(rate_hz: f64, jitter: f64, drop_rate: f64, drop_burst: usize) -> NoiseModel {
     NoiseModel {
@@ -34,22 +24,9 @@ fn noise(rate_hz: f64, jitter: f64, drop_rate: f64, drop_burst: usize) -> NoiseM
 
 #[test]
 fn actions_taught_on_a_tiago_are_recognized_on_an_icub_after_sync() {
-    use fleetkb_hub::config::{NewMember, add_member_with_token};
     let tmp = tempfile::tempdir().expect("temp dir");
     let root = tmp.path();
-    let fleets = root.join("fleets");
-    std::fs::create_dir_all(&fleets).expect("fleets");
-    for (id, platform) in [("bert-1", "tiago"), ("icub-1", "icub")] {
-        let new = NewMember {
-            fleet: "lab",
-            id,
-            role: "robot",
-            platform: Some(platform),
-        };
-        add_member_with_token(&fleets, &new, &format!("tok-{id}")).expect("member");
-    }
-    let hub = Stop(start_hub(&root.join("data"), &fleets));
-    let url = format!("http://{}", hub.0.addr);
+    let (_hub, url) = hub_with_robots(root, &[("bert-1", "tiago"), ("icub-1", "icub")]);
     let (bert, icub) = (init_kb(root, &url, "bert-1"), init_kb(root, &url, "icub-1"));
     let write = |name: &str, t: &fleetkb_agent::watch::simulate::Trial| {
         let path = root.join(name);

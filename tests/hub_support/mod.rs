@@ -195,3 +195,34 @@ pub fn init_kb(root: &Path, hub: &str, robot: &str) -> String {
     assert!(o.status.success(), "{}", text(&o));
     kb
 }
+
+/// A hub process killed when dropped (a failing test leaves no hub behind).
+pub struct KilledOnDrop(pub HubProcess);
+
+impl Drop for KilledOnDrop {
+    fn drop(&mut self) {
+        let _ = self.0.child.kill();
+        let _ = self.0.child.wait();
+    }
+}
+
+/// A fleet `lab` under `root/fleets` whose robots are `(id, platform)` with
+/// tokens `tok-{id}`, served by a hub on `root/data`; returns the hub and
+/// its base URL.
+pub fn hub_with_robots(root: &Path, robots: &[(&str, &str)]) -> (KilledOnDrop, String) {
+    use fleetkb_hub::config::{NewMember, add_member_with_token};
+    let fleets = root.join("fleets");
+    std::fs::create_dir_all(&fleets).expect("fleets folder");
+    for (id, platform) in robots {
+        let new = NewMember {
+            fleet: "lab",
+            id,
+            role: "robot",
+            platform: Some(platform),
+        };
+        add_member_with_token(&fleets, &new, &format!("tok-{id}")).expect("member added");
+    }
+    let hub = KilledOnDrop(start_hub(&root.join("data"), &fleets));
+    let url = format!("http://{}", hub.0.addr);
+    (hub, url)
+}
