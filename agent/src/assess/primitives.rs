@@ -12,7 +12,7 @@
 //! (`initial`), not an event. People's hands take part as entities
 //! `{human}.hand`, a ball of `hand_radius`.
 
-use super::scene::{Owner, Scene};
+use super::scene::{Owner, Scene, gap};
 use super::visibility;
 use super::{AssessError, Thresholds, eyes};
 use crate::platform::PlatformLibrary;
@@ -121,23 +121,6 @@ struct FrameState {
     contacts: BTreeSet<(String, String)>,
     near: BTreeSet<(String, String)>,
     visible: BTreeSet<String>,
-}
-
-/// The distance between two shapes when it is at most `within` (0 when
-/// they overlap), else something larger. parry3d 0.25's `distance` is
-/// wrong for two separated cuboids (a box 2 mm above a table comes out
-/// 0.5 m away), its `contact` is right, so the gap is read from that.
-fn gap(
-    p1: &Isometry3<f32>,
-    s1: &dyn parry3d::shape::Shape,
-    p2: &Isometry3<f32>,
-    s2: &dyn parry3d::shape::Shape,
-    within: f64,
-) -> f64 {
-    match parry3d::query::contact(p1, s1, p2, s2, within as f32 * 2.0) {
-        Ok(Some(c)) => f64::from(c.dist.max(0.0)),
-        _ => f64::INFINITY,
-    }
 }
 
 fn frame_state(scene: &Scene, t: f64, p: &PrimitiveParams, th: &Thresholds) -> FrameState {

@@ -158,9 +158,14 @@ pub fn symbolic(scene: &Scene, t: &Thresholds) -> Symbolic {
             }
             let threshold = ratio * (size_a + size(scene, b)) / 2.0;
             let (ba, bb) = (&scene.bodies[a], &scene.bodies[b]);
-            let d = parry3d::query::distance(&ba.pose, &*ba.shape, &bb.pose, &*bb.shape)
-                .unwrap_or(f32::INFINITY);
-            if d <= threshold {
+            let d = super::scene::gap(
+                &ba.pose,
+                &*ba.shape,
+                &bb.pose,
+                &*bb.shape,
+                f64::from(threshold),
+            );
+            if d <= f64::from(threshold) {
                 out.next_to.insert((a, b));
             }
         }

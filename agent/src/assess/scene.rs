@@ -351,3 +351,73 @@ impl<'w> Scene<'w> {
         self.bodies[i].aabb.loosened(margin)
     }
 }
+
+/// The distance between two shapes when it is at most `within` (0 when
+/// they overlap), else something larger: what contact and isNextTo
+/// compare with their thresholds. parry3d 0.25's `distance` is
+/// wrong for two separated cuboids (a box 2 mm above a table comes out
+/// 0.5 m away), its `contact` is right, so the gap is read from that.
+pub fn gap(
+    p1: &Isometry3<f32>,
+    s1: &dyn parry3d::shape::Shape,
+    p2: &Isometry3<f32>,
+    s2: &dyn parry3d::shape::Shape,
+    within: f64,
+) -> f64 {
+    match parry3d::query::contact(p1, s1, p2, s2, within as f32 * 2.0) {
+        Ok(Some(c)) => f64::from(c.dist.max(0.0)),
+        _ => f64::INFINITY,
+    }
+}
+
+#[cfg(test)]
+mod gap_tests {
+    use super::gap;
+    use nalgebra::{Isometry3, Vector3};
+    use parry3d::shape::Cuboid;
+
+    /// parry3d 0.25's `distance` gives 0.515 m for the box 2 mm above the
+    /// table; the gap must be what the geometry says.
+    #[test]
+    fn the_gap_between_boxes_is_the_geometric_one() {
+        let cube = Cuboid::new(Vector3::new(0.05, 0.05, 0.05));
+        let table = Cuboid::new(Vector3::new(0.6, 0.4, 0.025));
+        for (what, at, other, other_shape, want) in [
+            (
+                "side by side",
+                Isometry3::translation(0.15, 0.0, 0.0),
+                Isometry3::identity(),
+                &cube,
+                0.05,
+            ),
+            (
+                "2 mm above a table",
+                Isometry3::translation(0.1, 0.1, 0.077),
+                Isometry3::identity(),
+                &table,
+                0.002,
+            ),
+            (
+                "resting on a table",
+                Isometry3::translation(0.1, 0.1, 0.075),
+                Isometry3::identity(),
+                &table,
+                0.0,
+            ),
+        ] {
+            let d = gap(&at, &cube, &other, other_shape, 0.1);
+            assert!((d - want).abs() < 1e-4, "{what}: {d} (want {want})");
+        }
+        let far = gap(
+            &Isometry3::translation(1.0, 0.0, 0.0),
+            &cube,
+            &Isometry3::identity(),
+            &cube,
+            0.1,
+        );
+        assert!(
+            far > 0.1,
+            "beyond twice `within` the gap is only said to be larger: {far}"
+        );
+    }
+}
