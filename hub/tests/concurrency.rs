@@ -91,6 +91,9 @@ async fn thirty_two_robots_fifty_pushes_each_lose_nothing() {
             );
         }
     }
+    // Folds run on a thread of their own; fsck looks at a quiet
+    // repository (the writers stopped, each after waiting for its fold).
+    t.hub.shutdown();
     let out = git(fleet.path(), &["fsck", "--strict"]);
     assert!(
         out.status.success(),

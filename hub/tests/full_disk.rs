@@ -204,6 +204,9 @@ async fn a_full_disk_answers_507_leaves_nothing_and_recovers_without_a_restart()
         acked.push((path, prev));
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
+    // A fold may still run on its own thread (with its temporary files):
+    // stop the writers, each waits for its fold, then look.
+    t.hub.shutdown();
     assert_eq!(leftovers(&repo), Vec::<String>::new());
     let out = git(&repo, &["fsck", "--full", "--strict"]);
     assert!(

@@ -91,6 +91,10 @@ async fn two_hundred_pushes_keep_packs_bounded_and_reads_never_fail() {
         max_packs <= 2 * REPACK_THRESHOLD + 1,
         "{max_packs} packs after {PUSHES} single-push batches"
     );
+    // The fold runs on a thread of its own and removes the packs it folded;
+    // fsck lists the packs, then opens each index, so it looks at a quiet
+    // repository: the writers stopped, each after waiting for its fold.
+    t.hub.shutdown();
     assert_git(&path, &["fsck", "--full", "--strict"]);
     let clone = t.dir.path().join("clone.git");
     assert_git(
