@@ -893,26 +893,14 @@ async fn a_long_depends_on_chain_is_not_closed_into_a_quadratic_inferred_graph()
 /// full pass over main gives, which a restart computes.
 #[tokio::test]
 async fn incrementally_inferred_triples_are_what_a_full_pass_gives() {
-    use oxigraph::model::{GraphNameRef, NamedNode, Quad};
+    use oxigraph::model::{NamedNode, Quad};
     let t = TestHub::new(2);
     let fleet = t.fleet();
-    let inferred = NamedNode::new(format!("{GRAPH_BASE}inferred")).expect("iri");
     let kb = |l: &str| NamedNode::new(format!("https://w3id.org/fleetkb#{l}")).expect("iri");
     let a = NamedNode::new(fleetkb_core::vocab::rdf::TYPE).expect("iri");
     let snapshot = |fleet: &fleetkb_hub::fleet::Fleet| {
         assert!(fleet.wait_inferred(std::time::Duration::from_secs(30)));
-        let mut lines: Vec<String> = fleet
-            .store()
-            .quads_for_pattern(
-                None,
-                None,
-                None,
-                Some(GraphNameRef::NamedNode(inferred.as_ref())),
-            )
-            .map(|q| q.expect("store").to_string())
-            .collect();
-        lines.sort();
-        lines
+        inferred_lines(fleet)
     };
     let mut prev = fleet.head().expect("root");
     for (n, (robot, class)) in [("r1", "Mug"), ("r2", "Plate"), ("r1", "Cup"), ("r2", "Mug")]
