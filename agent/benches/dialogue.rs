@@ -11,10 +11,12 @@
 //! runs a quick smoke version.
 
 use fleetkb_agent::dialogue::Dialogue;
-use fleetkb_agent::kb::{Kb, KbConfig, ManualClock, ModelId, Profile};
-use fleetkb_core::ids::{FleetId, MemberId};
+mod support;
+
+use fleetkb_agent::kb::{ManualClock, ModelId, Profile};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use support::{Percentiles, fresh_kb, ms, size_from_env};
 
 const CLASSES: [&str; 8] = [
     "Mug",
@@ -28,18 +30,8 @@ const CLASSES: [&str; 8] = [
 ];
 const COLOURS: [&str; 4] = ["red", "blue", "white", "black"];
 
-fn percentiles(mut samples: Vec<Duration>) -> (Duration, Duration, Duration) {
-    samples.sort();
-    let at = |q: f64| samples[((samples.len() as f64 - 1.0) * q).round() as usize];
-    (at(0.5), at(0.9), at(0.99))
-}
-
-fn ms(d: Duration) -> f64 {
-    d.as_secs_f64() * 1000.0
-}
-
 fn report(name: &str, samples: Vec<Duration>, baseline: Duration) -> Duration {
-    let (p50, p90, p99) = percentiles(samples);
+    let Percentiles { p50, p90, p99 } = Percentiles::of(samples);
     let verdict = if ms(p50) <= 10.0 { "ok" } else { "OVER" };
     println!(
         "{name:<44} p50 {:>7.2} ms  p90 {:>7.2} ms  p99 {:>7.2} ms  x{:>5.1} baseline  (budget p50 <= 10 ms: {verdict})",
@@ -52,19 +44,9 @@ fn report(name: &str, samples: Vec<Duration>, baseline: Duration) -> Duration {
 }
 
 fn main() {
-    let objects: usize = std::env::var("DIALOGUE_BENCH_OBJECTS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(1000);
+    let objects = size_from_env("DIALOGUE_BENCH_OBJECTS", 1000);
     let rounds = if objects < 1000 { 20 } else { 200 };
-    let dir = tempfile::tempdir().expect("temp dir");
-    let config = KbConfig::new(
-        "http://127.0.0.1:7878",
-        FleetId::new("demo").expect("fleet"),
-        MemberId::new("jido").expect("robot"),
-    );
-    Kb::create(dir.path(), &config).expect("create");
-    let mut kb = Kb::open(dir.path(), Arc::new(ManualClock::new(0))).expect("open");
+    let (_dir, mut kb) = fresh_kb(Arc::new(ManualClock::new(0)));
     let tom = ModelId::new("tom").expect("model");
     let mut facts = vec!["<tom> a kb:Human".to_owned()];
     for t in 0..10 {
@@ -120,7 +102,7 @@ fn main() {
         base.push(t.elapsed());
         assert_eq!(found.len(), 1);
     }
-    let (baseline, ..) = percentiles(base.clone());
+    let baseline = Percentiles::of(base.clone()).p50;
     report(
         "baseline: find ?x a Banana ; hasColor green",
         base,

@@ -8,14 +8,16 @@
 //! `KB_BENCH_FACTS=2000 cargo bench -p fleetkb-agent --bench kb` runs a
 //! quick smoke version.
 
-use fleetkb_agent::kb::{EventKind, Kb, KbConfig, ManualClock, Profile, Trigger};
-use fleetkb_core::ids::{FleetId, MemberId};
+mod support;
+
+use fleetkb_agent::kb::{EventKind, Kb, ManualClock, Profile, Trigger};
 use oxigraph::model::{GraphName, NamedNode, Quad};
 use oxigraph::sparql::{QueryResults, SparqlEvaluator};
 use oxigraph::store::Store;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
+use support::{Percentiles, add_in_batches, fresh_kb, size_from_env, us};
 
 const KB: &str = "https://w3id.org/fleetkb#";
 const BASE: &str = "https://kb.example.org/demo/";
@@ -68,18 +70,8 @@ fn statements(objects: usize, tables: usize) -> Vec<String> {
     out
 }
 
-fn percentiles(mut samples: Vec<Duration>) -> (Duration, Duration, Duration) {
-    samples.sort();
-    let at = |q: f64| samples[((samples.len() as f64 - 1.0) * q).round() as usize];
-    (at(0.5), at(0.9), at(0.99))
-}
-
-fn us(d: Duration) -> f64 {
-    d.as_secs_f64() * 1e6
-}
-
 fn report(name: &str, samples: Vec<Duration>, budget_ms: f64) -> Duration {
-    let (p50, p90, p99) = percentiles(samples);
+    let Percentiles { p50, p90, p99 } = Percentiles::of(samples);
     let verdict = if us(p50) < budget_ms * 1000.0 {
         "ok"
     } else {
@@ -95,32 +87,19 @@ fn report(name: &str, samples: Vec<Duration>, budget_ms: f64) -> Duration {
 }
 
 fn main() {
-    let facts_wanted: usize = std::env::var("KB_BENCH_FACTS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(100_000);
+    let facts_wanted = size_from_env("KB_BENCH_FACTS", 100_000);
     let objects = (facts_wanted * 10 / 51).max(10);
     let tables = (objects / 20).max(1);
     let iterations = 1000;
 
-    let dir = tempfile::tempdir().expect("temp dir");
-    let config = KbConfig::new(
-        "http://127.0.0.1:7878",
-        FleetId::new("demo").expect("valid fleet"),
-        MemberId::new("jido").expect("valid robot"),
-    );
-    Kb::create(dir.path(), &config).expect("create");
     let clock = ManualClock::new(1_700_000_000_000);
-    let mut kb = Kb::open(dir.path(), Arc::new(clock.clone())).expect("open");
+    let (dir, mut kb) = fresh_kb(Arc::new(clock.clone()));
     kb.extend_ontology(&tbox()).expect("tbox");
     let me = kb.me();
 
     let all = statements(objects, tables);
     let start = Instant::now();
-    for chunk in all.chunks(5_000) {
-        let refs: Vec<&str> = chunk.iter().map(String::as_str).collect();
-        kb.add(&me, &refs, Profile::LongTerm).expect("load");
-    }
+    add_in_batches(&mut kb, &me, &all);
     let load = start.elapsed();
     let (asserted, inferred) = kb.model_size(&me);
     println!(

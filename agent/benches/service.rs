@@ -14,12 +14,14 @@
 //! `SERVICE_BENCH_FACTS=5000 cargo bench -p
 //! fleetkb-agent --bench service` runs a quick smoke version.
 
-use fleetkb_agent::kb::{Kb, KbConfig, Profile, SystemClock};
+mod support;
+
+use fleetkb_agent::kb::SystemClock;
 use fleetkb_agent::service::{Holder, KbApiClient, KbLock, Service, ServiceOptions};
-use fleetkb_core::ids::{FleetId, MemberId};
 use serde_json::json;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use support::{Percentiles, add_in_batches, fresh_kb, size_from_env, us};
 
 const CLASSES: [&str; 6] = ["Mug", "Cup", "Plate", "Banana", "Apple", "Box"];
 
@@ -40,18 +42,8 @@ fn statements(objects: usize, tables: usize) -> Vec<String> {
     out
 }
 
-fn percentiles(mut samples: Vec<Duration>) -> [Duration; 3] {
-    samples.sort();
-    let at = |q: f64| samples[((samples.len() as f64 - 1.0) * q).round() as usize];
-    [at(0.5), at(0.9), at(0.99)]
-}
-
-fn us(d: Duration) -> f64 {
-    d.as_secs_f64() * 1e6
-}
-
 fn report(name: &str, samples: Vec<Duration>, budget_ms: Option<f64>) -> Duration {
-    let [p50, p90, p99] = percentiles(samples);
+    let Percentiles { p50, p90, p99 } = Percentiles::of(samples);
     let verdict = match budget_ms {
         Some(b) if us(p50) <= b * 1000.0 => format!("  (budget p50 <= {b} ms: ok)"),
         Some(b) => format!("  (budget p50 <= {b} ms: OVER BUDGET)"),
@@ -67,29 +59,16 @@ fn report(name: &str, samples: Vec<Duration>, budget_ms: Option<f64>) -> Duratio
 }
 
 fn main() {
-    let facts: usize = std::env::var("SERVICE_BENCH_FACTS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(100_000);
+    let facts = size_from_env("SERVICE_BENCH_FACTS", 100_000);
     let objects = (facts / 4).max(10);
     let tables = (objects / 20).max(1);
     let iterations = 1000;
 
-    let dir = tempfile::tempdir().expect("temp dir");
-    let config = KbConfig::new(
-        "http://127.0.0.1:1",
-        FleetId::new("demo").expect("valid fleet"),
-        MemberId::new("jido").expect("valid robot"),
-    );
-    Kb::create(dir.path(), &config).expect("create");
-    let mut kb = Kb::open(dir.path(), Arc::new(SystemClock)).expect("open");
+    let (dir, mut kb) = fresh_kb(Arc::new(SystemClock));
     let me = kb.me();
     let all = statements(objects, tables);
     let start = Instant::now();
-    for chunk in all.chunks(5_000) {
-        let refs: Vec<&str> = chunk.iter().map(String::as_str).collect();
-        kb.add(&me, &refs, Profile::LongTerm).expect("load");
-    }
+    add_in_batches(&mut kb, &me, &all);
     let (asserted, inferred) = kb.model_size(&me);
     println!(
         "model: {asserted} asserted facts, {inferred} inferred (bundled ontology), loaded in {:.2} s",
