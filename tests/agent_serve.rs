@@ -634,3 +634,106 @@ fn agent_do_closes_a_persons_step_given_with_done_and_otherwise_stops_waiting() 
     assert_eq!(bad.status.code(), Some(2), "{}", text(&bad));
     assert!(text(&bad).contains("NAME=AGENT"), "{}", text(&bad));
 }
+
+/// "Watch my actions." end to end over the service (SPEC sections 9 and
+/// 10, seed 002 V-B): `POST /say` starts watching, `POST /watch` shows
+/// the robot snapshots of an action it does not know and it asks, the
+/// description said over `POST /say` teaches it (staged, then pushed by
+/// the background sync), the same action by someone else with something
+/// else is then recognized, both through `POST /watch` and through
+/// `agent chat --watch` (which goes through the running service); bad
+/// snapshots are a 400 naming the line, and change nothing.
+#[test]
+fn watch_my_actions_works_over_post_say_post_watch_and_agent_chat() {
+    use fleetkb_agent::watch::simulate::{Act, NoiseModel, Observer, trial};
+    use fleetkb_agent::watch::to_jsonl;
+    let f = fleet();
+    let hub = format!("http://{}", f.hub.addr);
+    let r1 = init(&f.root, &hub, "r1");
+    let served = serve(&r1);
+    let tiago = Observer::tiago("jido");
+    let shown = trial(Act::Take, 400, &tiago, &NoiseModel::a());
+    let again = trial(Act::Take, 411, &tiago, &NoiseModel::a());
+    let say = |text: &str| post_json(&served.http, "/say", &serde_json::json!({"speaker": "tom", "text": text}));
+    let show = |t: &fleetkb_agent::watch::simulate::Trial| {
+        let worlds: Vec<serde_json::Value> = to_jsonl(&t.sequence)
+            .lines()
+            .map(|l| serde_json::from_str(l).expect("a snapshot"))
+            .collect();
+        post_json(
+            &served.http,
+            "/watch",
+            &serde_json::json!({"speaker": "tom", "snapshots": worlds}),
+        )
+    };
+
+    let a = say("Watch my actions.");
+    assert_eq!(a["answer"], "Ok. Show me something.", "{a}");
+    assert_eq!(a["watching"], true, "{a}");
+    let a = show(&shown);
+    assert_eq!(a["answer"], "Need to learn this one.", "{a}");
+    assert_eq!(a["asks"], true, "{a}");
+
+    // Bad snapshots: the line and what is wrong, nothing changes.
+    let bad = request(
+        &served.http,
+        "POST",
+        "/watch",
+        None,
+        &[],
+        br#"{"speaker": "tom", "snapshots": "{\"base\": \"http://x/\", \"time\": 1}\n{\"base\": \"http://x/\"}\n"}"#,
+    )
+    .expect("POST /watch");
+    assert_eq!(bad.status, 400, "{}", bad.body);
+    assert!(bad.body.contains("snapshots:2: time: missing"), "{}", bad.body);
+
+    let a = say(&shown.description);
+    assert_eq!(a["answer"], "Ok. Show me something.", "{a}");
+    assert_eq!(a["staged"], serde_json::json!(["actions/take"]), "{a}");
+    let a = show(&again);
+    let want = format!(
+        "I saw {} take the {}.",
+        capital(&again.agent),
+        again.arguments[0]
+    );
+    assert_eq!(a["answer"], want.as_str(), "{a}");
+
+    // agent chat goes through the running service, --watch shown when asked.
+    let file = f.root.join("again.jsonl");
+    std::fs::write(&file, to_jsonl(&again.sequence)).expect("write");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_fleetkb"))
+        .args(["agent", "chat", "--kb", &r1, "--speaker", "ann", "--watch"])
+        .arg(&file)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("agent chat starts");
+    {
+        use std::io::Write;
+        let mut stdin = child.stdin.take().expect("stdin");
+        stdin
+            .write_all(b"Watch my actions.\nStop watching.\n")
+            .expect("write stdin");
+    }
+    let o = child.wait_with_output().expect("agent chat ends");
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout),
+        format!("Ok. Show me something.\n{want}\nOk.\n")
+    );
+
+    // The background sync pushed what tom taught.
+    let addr = hub.trim_start_matches("http://").to_owned();
+    eventually("actions/take reaches the hub", || {
+        request(&addr, "GET", "/fleets/lab/items/actions/take", Some("tok-r2"), &[], b"")
+            .is_ok_and(|a| a.status == 200)
+    });
+}
+
+fn capital(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map(|f| f.to_uppercase().chain(c).collect())
+        .unwrap_or_default()
+}

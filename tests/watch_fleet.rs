@@ -19,6 +19,7 @@ fn noise(rate_hz: f64, jitter: f64, drop_rate: f64, drop_burst: usize) -> NoiseM
         bias: jitter,
         drop_rate,
         drop_burst,
+        occlusion: 0.0,
     }
 }
 
@@ -121,5 +122,118 @@ fn actions_taught_on_a_tiago_are_recognized_on_an_icub_after_sync() {
         text(&o).contains("bad.jsonl:2: time: missing"),
         "{}",
         text(&o)
+    );
+}
+
+/// Seed 002 IV-D: watching two people, one takes a thing and then the
+/// other touches another; `agent watch --plan` stages the recognized
+/// actions as a shared plan (a step per action, performed by a role named
+/// after its person, each depending on the one before), `agent sync`
+/// pushes it to a real hub, and the other robot reads it back from the
+/// hub's API.
+#[test]
+fn two_peoples_watched_actions_become_a_shared_plan_on_the_hub() {
+    use fleetkb_agent::watch::simulate::{Cast, one_after_another, trial_of};
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let root = tmp.path();
+    let (_hub, url) = hub_with_robots(root, &[("bert-1", "tiago"), ("icub-1", "icub")]);
+    let bert = init_kb(root, &url, "bert-1");
+    let a = noise(30.0, 0.003, 0.02, 1);
+    let tiago = Observer::tiago("bert-1");
+    for act in [Act::Take, Act::Touch] {
+        for k in 0..2u64 {
+            let t = trial(act, 300 + 10 * k + act as u64, &tiago, &a);
+            let path = root.join(format!("train-{}-{k}.jsonl", act.verb()));
+            std::fs::write(&path, to_jsonl(&t.sequence)).expect("write");
+            let o = fleetkb(&[
+                "agent",
+                "watch",
+                "--kb",
+                &bert,
+                &path.display().to_string(),
+                "--teach",
+                &t.description,
+            ]);
+            assert!(o.status.success(), "{}: {}", t.description, text(&o));
+        }
+    }
+    // One person takes, 1.5 s later another (of the held-out cast, so
+    // another name and other things) touches.
+    let (first, second, seq) = (0..40u64)
+        .find_map(|k| {
+            let x = trial(Act::Take, 8_000 + 2 * k, &tiago, &a);
+            let y = trial_of(Cast::HeldOut, Act::Touch, 8_001 + 2 * k, &tiago, &a);
+            one_after_another(&x, &y, 1.5).map(|s| (x, y, s))
+        })
+        .expect("two scenes fit one table");
+    let path = root.join("two-people.jsonl");
+    std::fs::write(&path, fleetkb_agent::watch::to_jsonl(&seq)).expect("write");
+    let o = fleetkb(&[
+        "agent",
+        "watch",
+        "--kb",
+        &bert,
+        &path.display().to_string(),
+        "--plan",
+        "Tidy up",
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(out.contains("staged plans/tidy-up"), "{out}");
+    let o = fleetkb(&["agent", "sync", "--kb", &bert]);
+    assert!(o.status.success(), "{}", text(&o));
+
+    // icub-1 reads it from the hub.
+    let addr = url.trim_start_matches("http://");
+    let got = hub_support::request(
+        addr,
+        "GET",
+        "/fleets/lab/items/plans/tidy-up",
+        Some("tok-icub-1"),
+        &[("Accept", "application/n-triples")],
+        b"",
+    )
+    .expect("GET the plan");
+    assert_eq!(got.status, 200, "{}", got.body);
+    let lines: Vec<&str> = got.body.lines().collect();
+    let plan = lines
+        .iter()
+        .find_map(|l| {
+            let s = l.split_whitespace().next()?.strip_prefix('<')?;
+            let (plan, _) = s.split_once("#step-1>")?;
+            plan.ends_with("/plans/tidy-up").then(|| plan.to_owned())
+        })
+        .unwrap_or_else(|| panic!("no step 1 in {}", got.body));
+    let triple = |s: &str, p: &str, o: &str| format!("<{s}> <{p}> {o} .");
+    let kb = |t: &str| format!("https://w3id.org/fleetkb#{t}");
+    let has = |want: &str| lines.iter().any(|l| l.trim() == want);
+    for (order, t) in [(1, &first), (2, &second)] {
+        let step = format!("{plan}#step-{order}");
+        let role = format!("<{plan}#role-{}>", t.agent);
+        assert!(
+            has(&triple(&step, &kb("performedBy"), &role)),
+            "step {order} performed by {}: {}",
+            t.agent,
+            got.body
+        );
+        let action = format!(
+            "<{}>",
+            plan.replace("/plans/tidy-up", &format!("/actions/{}", t.act.verb()))
+        );
+        assert!(
+            has(&triple(&step, &kb("invokes"), &action)),
+            "step {order} invokes {}: {}",
+            t.act.verb(),
+            got.body
+        );
+    }
+    assert!(
+        has(&triple(
+            &format!("{plan}#step-2"),
+            &kb("dependsOn"),
+            &format!("<{plan}#step-1>")
+        )),
+        "{}",
+        got.body
     );
 }

@@ -129,6 +129,7 @@ pub mod kb {
         MOVING = "moving";
         CONTACT = "contact";
         VISIBLE = "visible";
+        DISPLACED = "displaced";
         PERCEIVED_AS = "perceivedAs";
         ROLE_VARIABLE_PROP = "roleVariable";
         VARIABLE_TYPE = "variableType";

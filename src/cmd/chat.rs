@@ -2,7 +2,9 @@
 //! utterance a line on stdin, the robot's answer to each on one line of
 //! stdout (`--json`: the whole reply, what was stated, ordered and
 //! staged). Through a running `agent serve` when one holds the KB (its
-//! `POST /world` and `POST /say`), else on the folder directly.
+//! `POST /world`, `POST /say` and `POST /watch`), else on the folder
+//! directly. `--watch FILE` shows the robot a sequence of snapshots each
+//! time it waits to be shown something ("Watch my actions.").
 //!
 //! Exit codes: 0 when stdin ends; 2 bad usage, an unusable knowledge base
 //! or world, or an utterance that could not be read (named by its line on
@@ -22,9 +24,17 @@ taught is staged for the next sync, credited to the robot. Query what was
 stated with `agent query --model SPEAKER`. With --world, the snapshot is
 assessed into the models first (as `agent assess` computes it).
 
+Watching: after \"Watch my actions.\" the robot waits to be shown something;
+each --watch FILE (JSON lines of snapshots, as `agent watch` reads) is shown
+in turn whenever it waits, and its answer (what it recognized, or \"Need to
+learn this one.\") is one more line of stdout; the next utterance describes
+an action it did not know (\"Tom takes the cup.\").
+
 Example:
   printf 'The yellow banana is big!\\nGive me the banana.\\n' |
     fleetkb agent chat --kb ./kb --speaker tom --world scene.json
+  printf 'Watch my actions.\\nTom takes the cup.\\nStop watching.\\n' |
+    fleetkb agent chat --kb ./kb --speaker tom --watch take.jsonl
 
 Exit codes:
   0  stdin ended
@@ -48,6 +58,10 @@ pub struct ChatArgs {
     /// Print each reply as one line of JSON instead of the answer alone.
     #[arg(long)]
     pub json: bool,
+    /// Snapshots (JSON lines) to show the robot, in turn, each time it
+    /// waits to be shown something after "Watch my actions.".
+    #[arg(long)]
+    pub watch: Vec<PathBuf>,
 }
 
 pub fn run(args: &ChatArgs) -> ExitCode {
@@ -59,9 +73,16 @@ pub fn run(args: &ChatArgs) -> ExitCode {
         },
         None => None,
     };
+    let mut shows = std::collections::VecDeque::new();
+    for p in &args.watch {
+        match std::fs::read_to_string(p) {
+            Ok(t) => shows.push_back((p.display().to_string(), t)),
+            Err(e) => return super::fail(2, format!("agent chat: --watch {}: {e}", p.display())),
+        }
+    }
     match route(&args.kb) {
-        Ok(Route::Service(addr)) => via_service(&addr, args, world.as_deref()),
-        Ok(Route::Direct(_lock)) => direct(args, world.as_deref()),
+        Ok(Route::Service(addr)) => via_service(&addr, args, world.as_deref(), shows),
+        Ok(Route::Direct(_lock)) => direct(args, world.as_deref(), shows),
         Err(e) => super::fail(2, format!("agent chat: {e}")),
     }
 }
@@ -96,28 +117,44 @@ fn lines(mut each: impl FnMut(usize, &str) -> Result<(), String>) -> ExitCode {
     }
 }
 
-fn direct(args: &ChatArgs, world: Option<&str>) -> ExitCode {
+/// The files still to show the robot: (name, JSON lines).
+type Shows = std::collections::VecDeque<(String, String)>;
+
+fn direct(args: &ChatArgs, world: Option<&str>, mut shows: Shows) -> ExitCode {
     use fleetkb_agent::kb::{Kb, SystemClock};
+    use fleetkb_agent::watch;
     let mut kb = match Kb::open(&args.kb, std::sync::Arc::new(SystemClock)) {
         Ok(k) => k,
         Err(e) => return super::fail(2, format!("agent chat: {e}")),
     };
-    if let Some(text) = world {
-        let (_held, robots) = match super::agent::platforms_dir(None) {
-            Ok(r) => r,
-            Err(e) => return super::fail(2, format!("agent chat: {e:#}")),
-        };
-        let platforms = fleetkb_agent::platform::PlatformLibrary::new(&robots);
-        if let Err(e) = fleetkb_agent::service::assess_into(&mut kb, text, &platforms) {
-            return super::fail(2, format!("agent chat: --world: {e}"));
-        }
+    let (_held, robots) = match super::agent::platforms_dir(None) {
+        Ok(r) => r,
+        Err(e) => return super::fail(2, format!("agent chat: {e:#}")),
+    };
+    let platforms = fleetkb_agent::platform::PlatformLibrary::new(&robots);
+    if let Some(text) = world
+        && let Err(e) = fleetkb_agent::service::assess_into(&mut kb, text, &platforms)
+    {
+        return super::fail(2, format!("agent chat: --world: {e}"));
     }
+    let params = watch::WatchParams::default();
     let mut dialogue = fleetkb_agent::dialogue::Dialogue::new();
     let code = lines(|_, line| {
-        let reply = dialogue
+        let mut reply = dialogue
             .say(&mut kb, &args.speaker, line, &args.lang)
             .map_err(|e| e.to_string())?;
         print(args, &reply.to_json());
+        while reply.watching
+            && let Some((file, text)) = shows.pop_front()
+        {
+            let obs = watch::read_jsonl(&text, &file)
+                .and_then(|seq| watch::observe(&seq, &platforms, &params))
+                .map_err(|e| format!("--watch: {e}"))?;
+            reply = dialogue
+                .watched(&mut kb, &args.speaker, &obs, &params.matcher)
+                .map_err(|e| e.to_string())?;
+            print(args, &reply.to_json());
+        }
         Ok(())
     });
     if let Err(e) = kb.sync_to_disk() {
@@ -126,7 +163,7 @@ fn direct(args: &ChatArgs, world: Option<&str>) -> ExitCode {
     code
 }
 
-fn via_service(addr: &str, args: &ChatArgs, world: Option<&str>) -> ExitCode {
+fn via_service(addr: &str, args: &ChatArgs, world: Option<&str>, mut shows: Shows) -> ExitCode {
     use super::serve::client::call;
     if let Some(text) = world {
         match call(
@@ -153,8 +190,26 @@ fn via_service(addr: &str, args: &ChatArgs, world: Option<&str>) -> ExitCode {
         if a.status != 200 {
             return Err(a.message());
         }
-        let v: serde_json::Value = serde_json::from_str(&a.body).map_err(|e| e.to_string())?;
+        let mut v: serde_json::Value =
+            serde_json::from_str(&a.body).map_err(|e| e.to_string())?;
         print(args, &v);
+        while v["watching"] == serde_json::Value::Bool(true)
+            && let Some((file, text)) = shows.pop_front()
+        {
+            let body = serde_json::json!({"speaker": args.speaker, "snapshots": text});
+            let a = call(
+                addr,
+                "POST",
+                "/watch",
+                Some("application/json"),
+                Some(body.to_string().into_bytes()),
+            )?;
+            if a.status != 200 {
+                return Err(format!("--watch {file}: {}", a.message()));
+            }
+            v = serde_json::from_str(&a.body).map_err(|e| e.to_string())?;
+            print(args, &v);
+        }
         Ok(())
     })
 }

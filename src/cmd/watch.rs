@@ -130,8 +130,14 @@ pub fn run(args: &WatchArgs) -> ExitCode {
     }
     let mut unknown = false;
     let mut seen = Vec::new();
-    for segment in &obs.segments {
-        match watch::recognize(segment, &obs, &defs, &params.matcher) {
+    // A segment may hold two actions done less than the gap apart.
+    let verdicts = obs.segments.iter().flat_map(|segment| {
+        watch::recognize_all(segment, &obs, &defs, &params.matcher)
+            .into_iter()
+            .map(move |v| (segment, v))
+    });
+    for (segment, verdict) in verdicts {
+        match verdict {
             Verdict::Recognized(r) => {
                 let args: Vec<String> = r
                     .arguments

@@ -97,6 +97,9 @@ pub struct Reply {
     pub staged: Vec<ItemRef>,
     /// The robot asked a question and waits for its answer.
     pub asks: bool,
+    /// The robot watches the speaker and waits to be shown what they do
+    /// (`Dialogue::watched`; `POST /watch` over the service).
+    pub watching: bool,
 }
 
 impl Reply {
@@ -111,6 +114,7 @@ impl Reply {
             "answer": self.text(),
             "lines": self.lines,
             "asks": self.asks,
+            "watching": self.watching,
             "stated": self.stated.iter().map(|s| json!({
                 "model": s.model.to_string(),
                 "subject": s.triple.subject.to_string(),

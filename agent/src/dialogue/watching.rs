@@ -62,6 +62,7 @@ impl Dialogue {
             self.watching
                 .insert(speaker.to_owned(), Watching::default());
             reply.say("Ok. Show me something.");
+            reply.watching = true;
             return Ok(Some(reply));
         }
         let Some(w) = self.watching.get_mut(speaker) else {
@@ -82,7 +83,10 @@ impl Dialogue {
         let taught = Label::parse(text)
             .and_then(|label| session.teach_watched(kb, &segment, &obs, &label, &mut reply));
         match taught {
-            Ok(()) => reply.say("Ok. Show me something."),
+            Ok(()) => {
+                reply.say("Ok. Show me something.");
+                reply.watching = true;
+            }
             Err(crate::watch::WatchError::Kb(e)) => return Err(e.into()),
             Err(e) => {
                 reply.say(format!("{}.", capitalized(&e.to_string())));
@@ -115,8 +119,9 @@ impl Dialogue {
         if obs.segments.is_empty() {
             reply.say("I saw nothing happen.");
         }
-        for segment in &obs.segments {
-            match watch::recognize(segment, obs, &defs, params) {
+        'segments: for segment in &obs.segments {
+            for verdict in watch::recognize_all(segment, obs, &defs, params) {
+                match verdict {
                 Verdict::Recognized(r) => reply.say(sentence(&r, obs)),
                 Verdict::Unknown { .. } => {
                     reply.say("Need to learn this one.");
@@ -124,10 +129,13 @@ impl Dialogue {
                     if let Some(w) = self.watching.get_mut(speaker) {
                         w.unknown = Some((segment.clone(), obs.clone()));
                     }
-                    break;
+                    break 'segments;
+                }
                 }
             }
         }
+        // Nothing waits for a description: show me more.
+        reply.watching = !reply.asks;
         Ok(reply)
     }
 }

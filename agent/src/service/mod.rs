@@ -444,13 +444,29 @@ impl Service {
         let mut dialogue = self.dialogue.lock().map_err(|_| ServiceError::Stopping)?;
         let reply = dialogue
             .say(&mut kb, speaker, text, lang)
-            .map_err(|e| match e {
-                crate::dialogue::DialogueError::Kb(k) => ServiceError::Kb(k),
-                other => ServiceError::Bad(other.to_string()),
-            })?;
+            .map_err(dialogue_error)?;
         if !reply.staged.is_empty() {
             self.shared.sync.changed();
         }
+        Ok(reply.to_json())
+    }
+
+    /// Shows the robot what `speaker` did while it watches them ("Watch
+    /// my actions.", `POST /watch`): `snapshots` are JSON lines, one world
+    /// with its `time` a line (`watch::read_jsonl`); each action recognized
+    /// is announced and the first it does not know is asked about (the
+    /// next `say` of the speaker describes it). The reply as `say` answers.
+    pub fn watch(&self, speaker: &str, snapshots: &str) -> Result<serde_json::Value, ServiceError> {
+        let params = crate::watch::WatchParams::default();
+        let seq = crate::watch::read_jsonl(snapshots, "snapshots")
+            .map_err(|e| ServiceError::Bad(e.to_string()))?;
+        let obs = crate::watch::observe(&seq, &self.platforms, &params)
+            .map_err(|e| ServiceError::Bad(format!("snapshots: {e}")))?;
+        let mut kb = self.kb()?;
+        let mut dialogue = self.dialogue.lock().map_err(|_| ServiceError::Stopping)?;
+        let reply = dialogue
+            .watched(&mut kb, speaker, &obs, &params.matcher)
+            .map_err(dialogue_error)?;
         Ok(reply.to_json())
     }
 
@@ -716,5 +732,13 @@ pub fn results_json(results: QueryResults<'_>) -> Result<Vec<u8>, String> {
         QueryResults::Graph(_) => {
             Err("CONSTRUCT and DESCRIBE are not supported here; use SELECT or ASK".to_owned())
         }
+    }
+}
+
+/// A dialogue's error as the service's: the KB's as is, the rest bad input.
+fn dialogue_error(e: crate::dialogue::DialogueError) -> ServiceError {
+    match e {
+        crate::dialogue::DialogueError::Kb(k) => ServiceError::Kb(k),
+        other => ServiceError::Bad(other.to_string()),
     }
 }

@@ -42,6 +42,9 @@ pub enum Kind {
     Contact,
     /// visible(x)
     Visible,
+    /// displaced(x): a state fact only (x's place after the action differs
+    /// from its place before; `Segment::displaced`).
+    Displaced,
 }
 
 impl Kind {
@@ -50,11 +53,12 @@ impl Kind {
             Kind::Moving => kb::MOVING,
             Kind::Contact => kb::CONTACT,
             Kind::Visible => kb::VISIBLE,
+            Kind::Displaced => kb::DISPLACED,
         }
     }
 
     fn from_iri(iri: &str) -> Option<Kind> {
-        [Kind::Moving, Kind::Contact, Kind::Visible]
+        [Kind::Moving, Kind::Contact, Kind::Visible, Kind::Displaced]
             .into_iter()
             .find(|k| k.iri() == iri)
     }
@@ -214,6 +218,19 @@ pub fn state_atoms(roles: &[(String, String, bool)], state: &BTreeSet<Primitive>
     out
 }
 
+/// The `displaced` facts of the object roles in `roles` (role name,
+/// entity name, human): true for those in `displaced`.
+pub fn displaced_atoms(
+    roles: &[(String, String, bool)],
+    displaced: &BTreeSet<String>,
+) -> Vec<RoleAtom> {
+    roles
+        .iter()
+        .filter(|(_, _, human)| !human)
+        .map(|(r, e, _)| RoleAtom::new(Kind::Displaced, r, None, displaced.contains(e)))
+        .collect()
+}
+
 /// Learns an example from a segment and its description.
 pub fn learn(segment: &Segment, obs: &Observation, label: &Label) -> Result<Example, WatchError> {
     let agent = obs
@@ -282,7 +299,12 @@ pub fn learn(segment: &Segment, obs: &Observation, label: &Label) -> Result<Exam
             .collect(),
         events,
         enabling: state_atoms(&roles, &segment.before),
-        resulting: state_atoms(&roles, &segment.after),
+        resulting: {
+            let mut after = state_atoms(&roles, &segment.after);
+            after.extend(displaced_atoms(&roles, &segment.displaced));
+            after.sort();
+            after
+        },
     })
 }
 
@@ -484,7 +506,7 @@ pub fn read(root: &NamedNode, triples: &[Triple]) -> Result<Option<Definition>, 
         }
         .ok_or_else(|| {
             bad(format!(
-                "<{node}> has no kb:primitive moving, contact or visible"
+                "<{node}> has no kb:primitive moving, contact, visible or displaced"
             ))
         })?;
         let first = text(node, kb::FIRST_ROLE)

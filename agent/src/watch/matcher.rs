@@ -28,7 +28,9 @@
 //! win); the lowest wins, and above `reject_above` the segment is not
 //! recognized (the robot asks).
 
-use super::definition::{Definition, Example, Kind, RoleAtom, atoms, state_atoms};
+use super::definition::{
+    Definition, Example, Kind, RoleAtom, atoms, displaced_atoms, state_atoms,
+};
 use super::observe::{Observation, Segment};
 use oxigraph::model::NamedNode;
 use std::collections::BTreeMap;
@@ -56,8 +58,18 @@ pub struct MatchParams {
     pub swap_window: f64,
     /// An enabling or resulting fact that differs. Default 0.25.
     pub state: f64,
+    /// A resulting `displaced` fact that differs (an object the example
+    /// left in place was moved away, or the other way). Default 0.6.
+    pub displaced: f64,
     /// Scores above this are rejected. Default 0.42.
     pub reject_above: f64,
+    /// A segment is cut in two actions only between events at least this
+    /// far apart, seconds (`watch::split`). Default 0.15.
+    pub split_min_gap: f64,
+    /// ... with at least this many events each side. Default 3.
+    pub split_min_events: usize,
+    /// Added to the score of two actions against one. Default 0.1.
+    pub split_penalty: f64,
 }
 
 impl Default for MatchParams {
@@ -73,7 +85,11 @@ impl Default for MatchParams {
             swap: 0.1,
             swap_window: 0.3,
             state: 0.25,
+            displaced: 0.6,
             reject_above: 0.42,
+            split_min_gap: 0.15,
+            split_min_events: 3,
+            split_penalty: 0.1,
         }
     }
 }
@@ -120,7 +136,7 @@ fn miss(p: &MatchParams, a: &RoleAtom) -> f64 {
     match a.kind {
         Kind::Moving => p.miss_moving,
         Kind::Contact => p.miss_contact,
-        Kind::Visible => p.miss_visible,
+        Kind::Visible | Kind::Displaced => p.miss_visible,
     }
 }
 
@@ -159,7 +175,7 @@ fn extra(p: &MatchParams, a: &RoleAtom) -> f64 {
     match a.kind {
         Kind::Moving => p.extra_moving,
         Kind::Contact => p.extra_contact,
-        Kind::Visible => p.extra_visible,
+        Kind::Visible | Kind::Displaced => p.extra_visible,
     }
 }
 
@@ -341,11 +357,12 @@ fn cost_of(
         .zip(binding)
         .filter_map(|(r, b)| b.clone().map(|e| (r.name.clone(), e, r.human)))
         .collect();
-    for (want, state) in [
-        (&ex.enabling, &segment.before),
-        (&ex.resulting, &segment.after),
+    let mut after = state_atoms(&bound, &segment.after);
+    after.extend(displaced_atoms(&bound, &segment.displaced));
+    for (want, seen) in [
+        (&ex.enabling, state_atoms(&bound, &segment.before)),
+        (&ex.resulting, after),
     ] {
-        let seen = state_atoms(&bound, state);
         for fact in want {
             let differs = seen.iter().any(|s| {
                 s.kind == fact.kind
@@ -354,7 +371,11 @@ fn cost_of(
                     && s.holds != fact.holds
             });
             if differs {
-                cost += p.state;
+                cost += if fact.kind == Kind::Displaced {
+                    p.displaced
+                } else {
+                    p.state
+                };
             }
         }
     }
@@ -501,6 +522,7 @@ mod tests {
             events,
             before: [ct("cup", "shelf")].into_iter().collect(),
             after,
+            displaced: BTreeSet::new(),
         };
         let obs = Observation {
             segments: vec![seg.clone()],

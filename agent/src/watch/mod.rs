@@ -11,24 +11,32 @@
 //!   search, alignment by a weighted edit distance that tolerates false
 //!   motion, missed contacts and near-simultaneous events out of order;
 //!   a rejection when nothing matches well;
+//! - `split`: a segment explained as two actions one after the other,
+//!   when two were done less than the segment gap apart;
 //! - `plan`: recognized actions of two people → a shared plan item;
 //! - `simulate`: scripted cover, uncover, take, put, touch and give scenes
-//!   with random people, objects and trajectories, and perception noise
-//!   models, for the benchmark and the tests.
+//!   with random people, objects and trajectories (a tuning cast and a
+//!   held-out one), and perception noise models A, B and C, for the
+//!   benchmark and the tests;
+//! - `evaluate`: the benchmark's protocol (learn, then recognize a tuning
+//!   set and held-out sets), shared by the benchmark and its smoke test.
 //!
 //! Every threshold is a field of [`WatchParams`] with a documented default.
 
 pub mod definition;
+pub mod evaluate;
 pub mod label;
 pub mod matcher;
 pub mod observe;
 pub mod plan;
 pub mod simulate;
+pub mod split;
 
 pub use definition::{Definition, Example, RoleAtom, definitions_in};
 pub use label::Label;
 pub use matcher::{MatchParams, Recognition, Verdict, recognize};
 pub use observe::{Observation, Segment, observe, read_jsonl, to_jsonl};
+pub use split::recognize_all;
 
 use crate::assess::primitives::PrimitiveParams;
 use crate::kb::Kb;
@@ -47,6 +55,12 @@ pub struct WatchParams {
     pub hold_frames: usize,
     /// Segments with fewer events than this are noise, not actions. Default 3.
     pub min_events: usize,
+    /// An object is displaced by a segment when its place after differs
+    /// from its place before by more than this, metres. Default 0.05.
+    pub displace_threshold: f64,
+    /// Places before and after a segment are means over this long,
+    /// seconds. Default 0.25.
+    pub displace_window: f64,
     /// Cut segments at every gap of `primitives.segment_gap` even while
     /// something moves (seed 002's plain rule). Default false: a segment
     /// stays open while anything moves.
@@ -61,6 +75,8 @@ impl Default for WatchParams {
             primitives: PrimitiveParams::default(),
             hold_frames: 10,
             min_events: 3,
+            displace_threshold: 0.05,
+            displace_window: 0.25,
             split_while_moving: false,
             matcher: MatchParams::default(),
         }

@@ -37,6 +37,12 @@ pub struct Segment {
     pub before: BTreeSet<Primitive>,
     /// The primitives that held just after the last event.
     pub after: BTreeSet<Primitive>,
+    /// The objects whose place after the segment differs from their place
+    /// before it by more than `WatchParams::displace_threshold` (each place
+    /// the mean over `displace_window` seconds, so jitter and a false
+    /// motion displace nothing): a resulting state that tells an object
+    /// moved away (take, cover) from one only touched.
+    pub displaced: BTreeSet<String>,
 }
 
 /// A watched sequence: its segments, and who and what was in it.
@@ -103,6 +109,38 @@ fn hold_missing(seq: &Sequence, hold: usize) -> Sequence {
     }
 }
 
+/// The mean position of every object over the snapshots in `[from, to]`
+/// (the nearest snapshot when none falls in it).
+fn mean_places(seq: &Sequence, from: f64, to: f64) -> BTreeMap<String, nalgebra::Vector3<f64>> {
+    let mut frames: Vec<&World> = seq
+        .frames
+        .iter()
+        .filter(|(t, _)| *t >= from && *t <= to)
+        .map(|(_, w)| w)
+        .collect();
+    if frames.is_empty() {
+        let mid = (from + to) / 2.0;
+        if let Some((_, w)) = seq
+            .frames
+            .iter()
+            .min_by(|a, b| (a.0 - mid).abs().total_cmp(&(b.0 - mid).abs()))
+        {
+            frames.push(w);
+        }
+    }
+    let mut sums: BTreeMap<String, (nalgebra::Vector3<f64>, f64)> = BTreeMap::new();
+    for w in frames {
+        for o in &w.objects {
+            let e = sums
+                .entry(o.id.clone())
+                .or_insert((nalgebra::Vector3::zeros(), 0.0));
+            e.0 += o.pose.translation.vector;
+            e.1 += 1.0;
+        }
+    }
+    sums.into_iter().map(|(id, (s, n))| (id, s / n)).collect()
+}
+
 /// Watches a sequence: primitives, segments and their states.
 pub fn observe(
     seq: &Sequence,
@@ -148,6 +186,7 @@ pub fn observe(
     }
     let mut state = prims.initial.clone();
     let mut segments = Vec::new();
+    let places = |from: f64, to: f64| mean_places(&held, from, to);
     for events in runs {
         let before = state.clone();
         for e in &events {
@@ -160,12 +199,24 @@ pub fn observe(
         if events.len() < params.min_events {
             continue;
         }
+        let (start, end) = (events[0].t, events[events.len() - 1].t);
+        let w = params.displace_window;
+        let (was, is) = (places(start - w, start), places(end, end + w));
+        let displaced = was
+            .iter()
+            .filter(|(id, p)| {
+                is.get(*id)
+                    .is_some_and(|q| (q - *p).norm() > params.displace_threshold)
+            })
+            .map(|(id, _)| id.clone())
+            .collect();
         segments.push(Segment {
-            start: events[0].t,
-            end: events[events.len() - 1].t,
+            start,
+            end,
             events,
             before,
             after: state.clone(),
+            displaced,
         });
     }
     Ok(Observation {

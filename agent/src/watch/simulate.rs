@@ -75,6 +75,70 @@ pub struct NoiseModel {
     pub drop_rate: f64,
     /// Snapshots a drop lasts.
     pub drop_burst: usize,
+    /// Chance, per snapshot, that an object within [`OCCLUSION_RANGE`] of a
+    /// person's hand is hidden by it (a drop of `drop_burst` snapshots):
+    /// the occlusions of a camera that looks past the hands. 0 for none.
+    pub occlusion: f64,
+}
+
+/// How near a hand an object must be to be hidden by it, metres.
+pub const OCCLUSION_RANGE: f64 = 0.12;
+
+impl NoiseModel {
+    /// Noise model A, the learning robot's: 30 Hz, 3 mm jitter, 4 mm bias,
+    /// 2% single-snapshot drops.
+    pub fn a() -> NoiseModel {
+        NoiseModel {
+            name: "A (30 Hz, jitter 3 mm, bias 4 mm, 2% drops)".into(),
+            rate_hz: 30.0,
+            jitter: 0.003,
+            bias: 0.004,
+            drop_rate: 0.02,
+            drop_burst: 1,
+            occlusion: 0.0,
+        }
+    }
+
+    /// Noise model B: 20 Hz, 6 mm jitter, 8 mm bias, 4% drops in bursts of 3.
+    pub fn b() -> NoiseModel {
+        NoiseModel {
+            name: "B (20 Hz, jitter 6 mm, bias 8 mm, 4% drops of 3 frames)".into(),
+            rate_hz: 20.0,
+            jitter: 0.006,
+            bias: 0.008,
+            drop_rate: 0.04,
+            drop_burst: 3,
+            occlusion: 0.0,
+        }
+    }
+
+    /// Noise model C, for evaluation only (nothing is learned or tuned on
+    /// it): 15 Hz, 4 mm jitter, 12 mm bias, 1% drops, and hands hiding
+    /// what they come near (25% a snapshot), each drop 4 snapshots long.
+    pub fn c() -> NoiseModel {
+        NoiseModel {
+            name: "C (15 Hz, jitter 4 mm, bias 12 mm, 1% drops, hands occlude 25%, 4 frames each)"
+                .into(),
+            rate_hz: 15.0,
+            jitter: 0.004,
+            bias: 0.012,
+            drop_rate: 0.01,
+            drop_burst: 4,
+            occlusion: 0.25,
+        }
+    }
+}
+
+/// Whose people and things a trial draws: the names, sizes, placements
+/// and trajectory ranges of the set that examples are learned from and
+/// parameters tuned on, or of a held-out set that shares none of its
+/// people or objects and uses wider ranges.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cast {
+    /// Learning and tuning.
+    Tuning,
+    /// Evaluation only.
+    HeldOut,
 }
 
 /// An observing robot: its platform and how it stands.
@@ -128,6 +192,10 @@ pub struct Trial {
     pub description: String,
     /// The noisy snapshots.
     pub sequence: Sequence,
+    /// When the person starts moving, seconds.
+    pub start: f64,
+    /// When the scripted motion ends.
+    pub end: f64,
 }
 
 const TABLE_TOP: f64 = 0.75;
@@ -135,6 +203,10 @@ const HAND_GAP: f64 = 0.043;
 const PEOPLE: [&str; 14] = [
     "larry", "robert", "john", "mary", "ann", "tom", "lucy", "paul", "eve", "sam", "nina", "omar",
     "ines", "kofi",
+];
+const HELD_OUT_PEOPLE: [&str; 14] = [
+    "amara", "bjorn", "chen", "dara", "elif", "farid", "gita", "hugo", "ivy", "jonas", "keiko",
+    "lars", "mina", "noor",
 ];
 
 #[derive(Clone, Copy)]
@@ -229,7 +301,137 @@ const THINGS: [Thing; 10] = [
     },
 ];
 
+const HELD_OUT_THINGS: [Thing; 10] = [
+    Thing {
+        name: "orange",
+        small: true,
+        shape: |r| ShapeSpec::Sphere {
+            radius: r.random_range(0.032..0.04),
+        },
+    },
+    Thing {
+        name: "lemon",
+        small: true,
+        shape: |r| ShapeSpec::Sphere {
+            radius: r.random_range(0.024..0.03),
+        },
+    },
+    Thing {
+        name: "dice",
+        small: true,
+        shape: |r| {
+            let a = r.random_range(0.03..0.045);
+            ShapeSpec::Box([a, a, a])
+        },
+    },
+    Thing {
+        name: "block",
+        small: true,
+        shape: |r| ShapeSpec::Box([r.random_range(0.05..0.07), 0.04, r.random_range(0.03..0.05)]),
+    },
+    Thing {
+        name: "glass",
+        small: false,
+        shape: |r| ShapeSpec::Cylinder {
+            radius: r.random_range(0.028..0.036),
+            height: r.random_range(0.09..0.13),
+        },
+    },
+    Thing {
+        name: "jar",
+        small: false,
+        shape: |r| ShapeSpec::Cylinder {
+            radius: r.random_range(0.04..0.05),
+            height: r.random_range(0.1..0.14),
+        },
+    },
+    Thing {
+        name: "carton",
+        small: false,
+        shape: |r| {
+            ShapeSpec::Box([
+                r.random_range(0.06..0.08),
+                r.random_range(0.06..0.08),
+                r.random_range(0.15..0.2),
+            ])
+        },
+    },
+    Thing {
+        name: "tin",
+        small: false,
+        shape: |r| ShapeSpec::Cylinder {
+            radius: r.random_range(0.035..0.042),
+            height: r.random_range(0.05..0.08),
+        },
+    },
+    Thing {
+        name: "sponge",
+        small: true,
+        shape: |r| ShapeSpec::Box([r.random_range(0.07..0.09), 0.05, 0.025]),
+    },
+    Thing {
+        name: "vase",
+        small: false,
+        shape: |r| ShapeSpec::Cylinder {
+            radius: r.random_range(0.03..0.04),
+            height: r.random_range(0.16..0.2),
+        },
+    },
+];
+
 const COVERS: [&str; 3] = ["box", "bowl", "bucket"];
+const HELD_OUT_COVERS: [&str; 3] = ["crate", "pot", "basket"];
+
+/// The ranges a cast draws from.
+struct Ranges {
+    people: &'static [&'static str],
+    things: &'static [Thing],
+    covers: &'static [&'static str],
+    /// Table centre offset, metres, each way.
+    table: f64,
+    /// How far behind the table's far edge people stand, metres.
+    stand: std::ops::Range<f64>,
+    /// Speed factor of every motion.
+    speed: std::ops::Range<f64>,
+    /// Arc heights, metres.
+    lift: std::ops::Range<f64>,
+    /// Pauses, seconds.
+    pause: std::ops::Range<f64>,
+    /// Cover sizes (width, height), metres.
+    cover_w: std::ops::Range<f64>,
+    cover_h: std::ops::Range<f64>,
+}
+
+impl Cast {
+    fn ranges(self) -> Ranges {
+        match self {
+            Cast::Tuning => Ranges {
+                people: &PEOPLE,
+                things: &THINGS,
+                covers: &COVERS,
+                table: 0.03,
+                stand: 0.0..0.15,
+                speed: 0.8..1.3,
+                lift: 0.04..0.14,
+                pause: 0.15..0.45,
+                cover_w: 0.13..0.16,
+                cover_h: 0.11..0.13,
+            },
+            Cast::HeldOut => Ranges {
+                people: &HELD_OUT_PEOPLE,
+                things: &HELD_OUT_THINGS,
+                covers: &HELD_OUT_COVERS,
+                table: 0.05,
+                stand: -0.05..0.2,
+                speed: 0.7..1.5,
+                lift: 0.03..0.17,
+                pause: 0.1..0.6,
+                cover_w: 0.12..0.18,
+                cover_h: 0.1..0.15,
+            },
+        }
+    }
+}
 
 /// Where every entity is at one instant (objects and hands).
 type Poses = BTreeMap<String, [f64; 3]>;
@@ -354,16 +556,24 @@ fn free_spot(spots: &mut Vec<[f64; 2]>, rng: &mut StdRng, table_c: [f64; 3], min
     s
 }
 
-/// Generates one trial of `act` from `seed`, seen by `observer` through `noise`.
+/// Generates one trial of `act` from `seed` with the tuning cast, seen by
+/// `observer` through `noise`.
 pub fn trial(act: Act, seed: u64, observer: &Observer, noise: &NoiseModel) -> Trial {
+    trial_of(Cast::Tuning, act, seed, observer, noise)
+}
+
+/// Generates one trial of `act` from `seed` with `cast`'s people, things
+/// and ranges, seen by `observer` through `noise`.
+pub fn trial_of(cast: Cast, act: Act, seed: u64, observer: &Observer, noise: &NoiseModel) -> Trial {
+    let r = cast.ranges();
     let mut rng = StdRng::seed_from_u64(seed);
     let table_c = [
-        0.45 + rng.random_range(-0.03..0.03),
+        0.45 + rng.random_range(-r.table..r.table),
         rng.random_range(-0.05..0.05),
         0.725,
     ];
     // People on the far side, facing the robot.
-    let mut names: Vec<&str> = PEOPLE.to_vec();
+    let mut names: Vec<&str> = r.people.to_vec();
     let mut pick_name = |rng: &mut StdRng| names.remove(rng.random_range(0..names.len()));
     let n_people = if act == Act::Give {
         2
@@ -381,7 +591,7 @@ pub fn trial(act: Act, seed: u64, observer: &Observer, noise: &NoiseModel) -> Tr
             } else {
                 0.5
             };
-        let x = 1.05 + rng.random_range(0.0..0.15);
+        let x = 1.05 + rng.random_range(r.stand.clone());
         let head = [x, y, 1.55 + rng.random_range(-0.1..0.12)];
         let rest = [
             x - 0.3 + rng.random_range(-0.05..0.05),
@@ -396,7 +606,7 @@ pub fn trial(act: Act, seed: u64, observer: &Observer, noise: &NoiseModel) -> Tr
     }
     // Spots on the table, kept apart.
     let mut spots: Vec<[f64; 2]> = Vec::new();
-    let mut pool: Vec<Thing> = THINGS.to_vec();
+    let mut pool: Vec<Thing> = r.things.to_vec();
     let mut take_thing = |rng: &mut StdRng, small: bool| -> (Thing, ShapeSpec) {
         let idx: Vec<usize> = (0..pool.len())
             .filter(|&i| !small || pool[i].small)
@@ -415,7 +625,7 @@ pub fn trial(act: Act, seed: u64, observer: &Observer, noise: &NoiseModel) -> Tr
     }];
     let on_table = |s: &ShapeSpec, xy: [f64; 2]| [xy[0], xy[1], TABLE_TOP + half_height(s) + 0.001];
     let smooth = rng.random_bool(0.5);
-    let speed = rng.random_range(0.8..1.3);
+    let speed = rng.random_range(r.speed.clone());
     let d = |rng: &mut StdRng, base: f64| base * speed * rng.random_range(0.85..1.2);
     let agent = &people[0];
     let hand = format!("{}.hand", agent.id);
@@ -426,8 +636,8 @@ pub fn trial(act: Act, seed: u64, observer: &Observer, noise: &NoiseModel) -> Tr
     let mut shapes: BTreeMap<String, (ShapeSpec, bool)> = BTreeMap::new();
     let grip = |c: [f64; 3], s: &ShapeSpec| [c[0], c[1], c[2] + half_height(s) + HAND_GAP];
     let mut phases = Vec::new();
-    let hold = |rng: &mut StdRng| phase(rng.random_range(0.15..0.45));
-    let lift = |rng: &mut StdRng| rng.random_range(0.04..0.14);
+    let hold = |rng: &mut StdRng| phase(rng.random_range(r.pause.clone()));
+    let lift = |rng: &mut StdRng| rng.random_range(r.lift.clone());
     let arguments: Vec<String>;
     let description: String;
     match act {
@@ -537,8 +747,11 @@ pub fn trial(act: Act, seed: u64, observer: &Observer, noise: &NoiseModel) -> Tr
         }
         Act::Cover | Act::Uncover => {
             let (t, s) = take_thing(&mut rng, true);
-            let cover = COVERS[rng.random_range(0..COVERS.len())];
-            let (w, h) = (rng.random_range(0.13..0.16), rng.random_range(0.11..0.13));
+            let cover = r.covers[rng.random_range(0..r.covers.len())];
+            let (w, h) = (
+                rng.random_range(r.cover_w.clone()),
+                rng.random_range(r.cover_h.clone()),
+            );
             let cs = if cover == "box" {
                 ShapeSpec::Box([w, w, h])
             } else {
@@ -618,7 +831,55 @@ pub fn trial(act: Act, seed: u64, observer: &Observer, noise: &NoiseModel) -> Tr
         arguments,
         description,
         sequence,
+        start: pre,
+        end: pre + script.duration(),
     }
+}
+
+/// Two trials in one scene, the second's motion starting `pause` seconds
+/// after the first's ends (less than the segment gap makes one segment of
+/// two actions): every snapshot holds the entities of both (each trial's
+/// first or last snapshot before or after it), the first's table and
+/// robot. `None` when their people or objects share a name, or an object
+/// of one stands within 0.15 m of an object of the other (the scenes would
+/// run into each other). Both must be seen at the same rate.
+pub fn one_after_another(first: &Trial, second: &Trial, pause: f64) -> Option<Sequence> {
+    let (a, b) = (&first.sequence.frames, &second.sequence.frames);
+    let (Some((_, a0)), Some((_, b0))) = (a.first(), b.first()) else {
+        return None;
+    };
+    let rate = if a.len() > 1 { 1.0 / (a[1].0 - a[0].0) } else { 1.0 };
+    let clash = b0.objects.iter().filter(|o| o.id != "table").any(|o| {
+        a0.objects.iter().any(|p| {
+            p.id == o.id
+                || (p.id != "table"
+                    && (p.pose.translation.vector - o.pose.translation.vector).norm() < 0.15)
+        })
+    }) || b0
+        .humans
+        .iter()
+        .any(|h| a0.humans.iter().any(|g| g.id == h.id));
+    if clash {
+        return None;
+    }
+    let shift = ((first.end + pause - second.start) * rate).round() as i64;
+    let total = (a.len() as i64).max(shift + b.len() as i64).max(1) as usize;
+    let frames = (0..total)
+        .map(|k| {
+            let (_, wa) = &a[k.min(a.len() - 1)];
+            let kb = (k as i64 - shift).clamp(0, b.len() as i64 - 1) as usize;
+            let (_, wb) = &b[kb];
+            let mut w = wa.clone();
+            w.objects
+                .extend(wb.objects.iter().filter(|o| o.id != "table").cloned());
+            w.humans.extend(wb.humans.iter().cloned());
+            (k as f64 / rate, w)
+        })
+        .collect();
+    Some(Sequence {
+        base: first.sequence.base.clone(),
+        frames,
+    })
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -641,13 +902,27 @@ fn render(
     for k in 0..=n {
         let t = k as f64 / noise.rate_hz;
         let poses = script.at(t - pre);
-        let mut seen = |name: &str, p: [f64; 3], rng: &mut StdRng| -> Option<[f64; 3]> {
+        let hands: Vec<[f64; 3]> = people
+            .iter()
+            .map(|p| poses[&format!("{}.hand", p.id)])
+            .collect();
+        // An object near a hand may be hidden by it (noise models with
+        // occlusion); hands themselves are not.
+        let hidden = |p: [f64; 3], rng: &mut StdRng| {
+            noise.occlusion > 0.0
+                && hands.iter().any(|h| {
+                    let d = (0..3).map(|i| (h[i] - p[i]).powi(2)).sum::<f64>();
+                    d.sqrt() <= OCCLUSION_RANGE
+                })
+                && rng.random_bool(noise.occlusion.clamp(0.0, 1.0))
+        };
+        let mut seen = |name: &str, p: [f64; 3], occluded: bool, rng: &mut StdRng| {
             let left = dropped.entry(name.to_owned()).or_insert(0);
             if *left > 0 {
                 *left -= 1;
                 return None;
             }
-            if rng.random_bool(noise.drop_rate.clamp(0.0, 1.0)) {
+            if occluded || rng.random_bool(noise.drop_rate.clamp(0.0, 1.0)) {
                 *left = noise.drop_burst.saturating_sub(1);
                 return None;
             }
@@ -659,7 +934,8 @@ fn render(
         };
         let mut objects = vec![table.clone()];
         for (name, (shape, cover)) in shapes {
-            let Some(p) = seen(name, poses[name], rng) else {
+            let occluded = hidden(poses[name], rng);
+            let Some(p) = seen(name, poses[name], occluded, rng) else {
                 continue;
             };
             objects.push(Object {
@@ -679,7 +955,7 @@ fn render(
                     id: p.id.clone(),
                     class: "Human".into(),
                     head: pose(p.head, PI, 0.5, 0.0),
-                    hand: seen(&key, poses[&key], rng).map(|h| pose(h, PI, 0.0, 0.0)),
+                    hand: seen(&key, poses[&key], false, rng).map(|h| pose(h, PI, 0.0, 0.0)),
                     pointing: false,
                     fov_deg: None,
                     foa_deg: None,

@@ -1,6 +1,7 @@
 //! The service's local HTTP API (SPEC section 9), on `--listen`: status,
 //! world snapshots in, SPARQL, the event stream, sync, item staging for
-//! CLI commands, `POST /say` (dialogue) and `POST /do` (execution).
+//! CLI commands, `POST /say` (dialogue), `POST /watch` (what a watched
+//! speaker did, as snapshots) and `POST /do` (execution).
 //!
 //! The one thing to know: this is glue. Every handler calls one method of
 //! `fleetkb_agent::service::Service` on a blocking thread (the KB is
@@ -31,6 +32,7 @@ pub fn app(service: Arc<Service>) -> Router {
         .route("/sync", post(sync))
         .route("/items/{kind}/{id}", put(put_item).delete(delete_item))
         .route("/say", post(say))
+        .route("/watch", post(watch))
         .route("/do", post(act))
         .route("/do/{run}/done", post(done))
         .with_state(service)
@@ -304,6 +306,41 @@ async fn say(State(s): State<Arc<Service>>, body: Bytes) -> Result<axum::Json<Va
             Ok(reply)
         })
         .await?,
+    ))
+}
+
+/// `POST /watch`: `{"speaker", "snapshots"}`: what `speaker`, whom the
+/// robot watches since they said "Watch my actions." over `POST /say`, did,
+/// as an array of world snapshots each with its `time` (or one string of
+/// JSON lines); answers as `POST /say` does (each action recognized, or
+/// "Need to learn this one." with `asks`, the description then said over
+/// `POST /say`).
+async fn watch(State(s): State<Arc<Service>>, body: Bytes) -> Result<axum::Json<Value>, ApiError> {
+    let bad = |m: String| ApiError::new(StatusCode::BAD_REQUEST, "bad_request", m);
+    let v: Value = serde_json::from_slice(&body).map_err(|e| {
+        bad(format!(
+            "the body is not JSON {{\"speaker\", \"snapshots\"}}: {e}"
+        ))
+    })?;
+    let speaker = v
+        .get("speaker")
+        .and_then(Value::as_str)
+        .ok_or_else(|| bad("the body has no \"speaker\" string".into()))?
+        .to_owned();
+    let snapshots = match v.get("snapshots") {
+        Some(Value::String(lines)) => lines.clone(),
+        Some(Value::Array(worlds)) => worlds
+            .iter()
+            .map(|w| format!("{w}\n"))
+            .collect::<String>(),
+        _ => {
+            return Err(bad(
+                "the body has no \"snapshots\": an array of world snapshots, each with its \"time\", or a string of JSON lines".into(),
+            ));
+        }
+    };
+    Ok(axum::Json(
+        blocking(move || s.watch(&speaker, &snapshots)).await?,
     ))
 }
 
