@@ -21,7 +21,8 @@
 //! recognition time of the held-out trials.
 //!
 //! Run: `cargo bench -p fleetkb-agent --bench watch` (`-- --smoke` for 12
-//! trials a set; `-- --show ACT SEED [held-out]` prints one trial's
+//! trials a set, `-- --only tuning` for the tuning set alone; `-- --show
+//! ACT SEED [held-out]` prints one trial's
 //! segments; `-- --write ACT SEED tiago|icub FILE` writes one trial as JSON
 //! lines).
 
@@ -157,7 +158,15 @@ fn main() {
             },
         ),
     ];
+    // `--only tuning` runs the tuning set alone (what tuning looks at).
+    let only = args
+        .iter()
+        .position(|a| a == "--only")
+        .and_then(|i| args.get(i + 1));
     for (name, set) in &sets {
+        if only.is_some_and(|o| !name.starts_with(o.as_str())) {
+            continue;
+        }
         println!(
             "\n== {name}: {} trials on icub through noise {}",
             set.trials, set.noise.name

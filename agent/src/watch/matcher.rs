@@ -32,6 +32,7 @@ use super::definition::{
     Definition, Example, Kind, RoleAtom, atoms, displaced_atoms, state_atoms,
 };
 use super::observe::{Observation, Segment};
+use crate::assess::primitives::Primitive;
 use oxigraph::model::NamedNode;
 use std::collections::BTreeMap;
 
@@ -227,7 +228,6 @@ pub fn align_weighted(
 /// after name (an object the robot never saw change, the ball a cover
 /// hid from the start, can still take a role).
 fn entities(segment: &Segment, obs: &Observation) -> (Vec<String>, Vec<String>) {
-    use crate::assess::primitives::Primitive;
     let mut hands = Vec::new();
     let mut things = Vec::new();
     let states = segment.before.iter().chain(segment.after.iter());
@@ -338,7 +338,7 @@ fn cost_of(
             .chain(segment.before.iter())
             .chain(segment.after.iter())
             .any(|x| match x {
-                crate::assess::primitives::Primitive::Contact(a, b) => {
+                Primitive::Contact(a, b) => {
                     (a == e && hands.contains(&b.as_str()))
                         || (b == e && hands.contains(&a.as_str()))
                 }
@@ -350,7 +350,33 @@ fn cost_of(
         None if touched(e) => format!("{INVOLVED}{e}"),
         None => format!("{UNBOUND}{e}"),
     });
-    let mut cost = align_weighted(p, &ex.events, weight, &observed);
+    // What this observer never sees (not before, during or after the
+    // segment; another body's view) cannot be seen to change: the
+    // example's visibility of that role is not expected.
+    let unseen: Vec<&str> = ex
+        .roles
+        .iter()
+        .zip(binding)
+        .filter(|(r, _)| !r.human)
+        .filter_map(|(r, b)| {
+            let e = b.as_deref()?;
+            let seen = segment.before.contains(&Primitive::Visible(e.to_owned()))
+                || segment.after.contains(&Primitive::Visible(e.to_owned()))
+                || segment
+                    .events
+                    .iter()
+                    .any(|x| x.primitive == Primitive::Visible(e.to_owned()));
+            (!seen).then_some(r.name.as_str())
+        })
+        .collect();
+    let expected = |a: &RoleAtom| !(a.kind == Kind::Visible && unseen.contains(&a.first.as_str()));
+    let weight: Vec<f64> = ex
+        .events
+        .iter()
+        .zip(weight)
+        .map(|(a, w)| if expected(a) { *w } else { 0.0 })
+        .collect();
+    let mut cost = align_weighted(p, &ex.events, &weight, &observed);
     let bound: Vec<(String, String, bool)> = ex
         .roles
         .iter()
@@ -363,7 +389,7 @@ fn cost_of(
         (&ex.enabling, state_atoms(&bound, &segment.before)),
         (&ex.resulting, after),
     ] {
-        for fact in want {
+        for fact in want.iter().filter(|f| expected(f)) {
             let differs = seen.iter().any(|s| {
                 s.kind == fact.kind
                     && s.first == fact.first

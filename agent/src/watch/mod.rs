@@ -55,6 +55,9 @@ pub struct WatchParams {
     pub hold_frames: usize,
     /// Segments with fewer events than this are noise, not actions. Default 3.
     pub min_events: usize,
+    /// A change of `visible`, or of `contact` between two objects, undone
+    /// within this many seconds is flicker, not an event. Default 0.5.
+    pub flicker: f64,
     /// An object is displaced by a segment when its place after differs
     /// from its place before by more than this, metres. Default 0.05.
     pub displace_threshold: f64,
@@ -75,6 +78,7 @@ impl Default for WatchParams {
             primitives: PrimitiveParams::default(),
             hold_frames: 10,
             min_events: 3,
+            flicker: 0.5,
             displace_threshold: 0.05,
             displace_window: 0.25,
             split_while_moving: false,

@@ -109,6 +109,40 @@ fn hold_missing(seq: &Sequence, hold: usize) -> Sequence {
     }
 }
 
+/// Drops each change of visibility, or of contact between two objects,
+/// that is undone within `window` seconds (both events): a hand passing
+/// between the observer and a thing makes visibility flicker, and jitter
+/// makes a thing resting in or by another touch it on and off; what a
+/// cover hides stays hidden, and objects that come to rest together stay
+/// so. Contacts of a hand are kept: a touch is short.
+fn without_flicker(events: Vec<Event>, window: f64) -> Vec<Event> {
+    let flickers = |p: &Primitive| match p {
+        Primitive::Visible(_) => true,
+        Primitive::Contact(a, b) => !a.ends_with(".hand") && !b.ends_with(".hand"),
+        Primitive::Moving(_) => false,
+    };
+    let mut keep = vec![true; events.len()];
+    for i in 0..events.len() {
+        if !keep[i] || !flickers(&events[i].primitive) {
+            continue;
+        }
+        let undone = (i + 1..events.len())
+            .take_while(|&j| events[j].t - events[i].t <= window)
+            .find(|&j| keep[j] && events[j].primitive == events[i].primitive);
+        if let Some(j) = undone
+            && events[j].holds != events[i].holds
+        {
+            keep[i] = false;
+            keep[j] = false;
+        }
+    }
+    events
+        .into_iter()
+        .zip(keep)
+        .filter_map(|(e, k)| k.then_some(e))
+        .collect()
+}
+
 /// The mean position of every object over the snapshots in `[from, to]`
 /// (the nearest snapshot when none falls in it).
 fn mean_places(seq: &Sequence, from: f64, to: f64) -> BTreeMap<String, nalgebra::Vector3<f64>> {
@@ -148,7 +182,8 @@ pub fn observe(
     params: &WatchParams,
 ) -> Result<Observation, WatchError> {
     let held = hold_missing(seq, params.hold_frames);
-    let prims = detect(&held, platforms, &params.primitives, &Thresholds::default())?;
+    let mut prims = detect(&held, platforms, &params.primitives, &Thresholds::default())?;
+    prims.events = without_flicker(prims.events, params.flicker);
     let mut humans = BTreeSet::new();
     let mut objects = BTreeSet::new();
     for (_, w) in &held.frames {
