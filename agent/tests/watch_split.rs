@@ -71,6 +71,7 @@ fn two_actions_less_than_the_gap_apart_are_recognized_as_two() {
         (Act::Touch, Act::Uncover, 0.6),
         (Act::Give, Act::Put, 0.4),
     ];
+    let mut failed = Vec::new();
     for (i, (first, second, pause)) in cases.into_iter().enumerate() {
         let (a, b, seq) = pair(first, second, HELD_OUT_SEEDS + 7_000 + 100 * i as u64, pause);
         let what = format!("{} then {} ({pause} s later)", a.description, b.description);
@@ -85,6 +86,9 @@ fn two_actions_less_than_the_gap_apart_are_recognized_as_two() {
             segment.end
         );
         let got = names(&recognize_all(segment, &obs, &defs, &params.matcher));
-        assert_eq!(got, vec![truth(&a), truth(&b)], "{what}");
+        if got != vec![truth(&a), truth(&b)] {
+            failed.push(format!("{what}: {got:?}"));
+        }
     }
+    assert!(failed.is_empty(), "{failed:#?}");
 }

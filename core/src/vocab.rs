@@ -130,6 +130,7 @@ pub mod kb {
         CONTACT = "contact";
         VISIBLE = "visible";
         DISPLACED = "displaced";
+        INSIDE = "inside";
         PERCEIVED_AS = "perceivedAs";
         ROLE_VARIABLE_PROP = "roleVariable";
         VARIABLE_TYPE = "variableType";

@@ -45,6 +45,9 @@ pub enum Kind {
     /// displaced(x): a state fact only (x's place after the action differs
     /// from its place before; `Segment::displaced`).
     Displaced,
+    /// inside(x, y): a state fact only, in argument order (x's centre is
+    /// within y's extent; `Segment::inside_before`).
+    Inside,
 }
 
 impl Kind {
@@ -54,11 +57,18 @@ impl Kind {
             Kind::Contact => kb::CONTACT,
             Kind::Visible => kb::VISIBLE,
             Kind::Displaced => kb::DISPLACED,
+            Kind::Inside => kb::INSIDE,
         }
     }
 
     fn from_iri(iri: &str) -> Option<Kind> {
-        [Kind::Moving, Kind::Contact, Kind::Visible, Kind::Displaced]
+        [
+            Kind::Moving,
+            Kind::Contact,
+            Kind::Visible,
+            Kind::Displaced,
+            Kind::Inside,
+        ]
             .into_iter()
             .find(|k| k.iri() == iri)
     }
@@ -79,9 +89,10 @@ pub struct RoleAtom {
 }
 
 impl RoleAtom {
-    /// An atom with a contact's names sorted.
+    /// An atom with a contact's names sorted (`inside` keeps its order).
     pub fn new(kind: Kind, a: &str, b: Option<&str>, holds: bool) -> RoleAtom {
         let (first, second) = match b {
+            Some(b) if kind == Kind::Inside => (a.to_owned(), Some(b.to_owned())),
             Some(b) if b < a => (b.to_owned(), Some(a.to_owned())),
             Some(b) => (a.to_owned(), Some(b.to_owned())),
             None => (a.to_owned(), None),
@@ -231,6 +242,25 @@ pub fn displaced_atoms(
         .collect()
 }
 
+/// The `inside` facts of every ordered pair of object roles in `roles`
+/// (role name, entity name, human): true for the pairs in `inside`.
+pub fn inside_atoms(
+    roles: &[(String, String, bool)],
+    inside: &BTreeSet<(String, String)>,
+) -> Vec<RoleAtom> {
+    let objects: Vec<&(String, String, bool)> = roles.iter().filter(|r| !r.2).collect();
+    let mut out = Vec::new();
+    for (ra, ea, _) in &objects {
+        for (rb, eb, _) in &objects {
+            if ra != rb {
+                let holds = inside.contains(&(ea.clone(), eb.clone()));
+                out.push(RoleAtom::new(Kind::Inside, ra, Some(rb), holds));
+            }
+        }
+    }
+    out
+}
+
 /// Learns an example from a segment and its description.
 pub fn learn(segment: &Segment, obs: &Observation, label: &Label) -> Result<Example, WatchError> {
     let agent = obs
@@ -298,10 +328,16 @@ pub fn learn(segment: &Segment, obs: &Observation, label: &Label) -> Result<Exam
             })
             .collect(),
         events,
-        enabling: state_atoms(&roles, &segment.before),
+        enabling: {
+            let mut before = state_atoms(&roles, &segment.before);
+            before.extend(inside_atoms(&roles, &segment.inside_before));
+            before.sort();
+            before
+        },
         resulting: {
             let mut after = state_atoms(&roles, &segment.after);
             after.extend(displaced_atoms(&roles, &segment.displaced));
+            after.extend(inside_atoms(&roles, &segment.inside_after));
             after.sort();
             after
         },
@@ -506,7 +542,7 @@ pub fn read(root: &NamedNode, triples: &[Triple]) -> Result<Option<Definition>, 
         }
         .ok_or_else(|| {
             bad(format!(
-                "<{node}> has no kb:primitive moving, contact, visible or displaced"
+                "<{node}> has no kb:primitive moving, contact, visible, displaced or inside"
             ))
         })?;
         let first = text(node, kb::FIRST_ROLE)

@@ -32,7 +32,7 @@ pub const LEARN_SEEDS: u64 = 1_000;
 /// First seed of the tuning trials.
 pub const TUNING_SEEDS: u64 = 50_000;
 /// First seed of the held-out trials.
-pub const HELD_OUT_SEEDS: u64 = 900_000;
+pub const HELD_OUT_SEEDS: u64 = 2_000_000;
 /// CHRIS's accuracy across bodies (seed 002 V-B).
 pub const CHRIS_ACCURACY: f64 = 85.0;
 

@@ -29,7 +29,7 @@
 //! recognized (the robot asks).
 
 use super::definition::{
-    Definition, Example, Kind, RoleAtom, atoms, displaced_atoms, state_atoms,
+    Definition, Example, Kind, RoleAtom, atoms, displaced_atoms, inside_atoms, state_atoms,
 };
 use super::observe::{Observation, Segment};
 use crate::assess::primitives::Primitive;
@@ -59,9 +59,10 @@ pub struct MatchParams {
     pub swap_window: f64,
     /// An enabling or resulting fact that differs. Default 0.25.
     pub state: f64,
-    /// A resulting `displaced` fact that differs (an object the example
-    /// left in place was moved away, or the other way). Default 0.6.
-    pub displaced: f64,
+    /// A `displaced` or `inside` fact that differs (an object the example
+    /// left in place was moved away, a thing it covered is not under the
+    /// cover). Default 0.6.
+    pub place: f64,
     /// Scores above this are rejected. Default 0.42.
     pub reject_above: f64,
     /// A segment is cut in two actions only between events at least this
@@ -86,11 +87,11 @@ impl Default for MatchParams {
             swap: 0.1,
             swap_window: 0.3,
             state: 0.25,
-            displaced: 0.6,
+            place: 0.6,
             reject_above: 0.42,
             split_min_gap: 0.15,
             split_min_events: 3,
-            split_penalty: 0.1,
+            split_penalty: 0.0,
         }
     }
 }
@@ -137,7 +138,7 @@ fn miss(p: &MatchParams, a: &RoleAtom) -> f64 {
     match a.kind {
         Kind::Moving => p.miss_moving,
         Kind::Contact => p.miss_contact,
-        Kind::Visible | Kind::Displaced => p.miss_visible,
+        Kind::Visible | Kind::Displaced | Kind::Inside => p.miss_visible,
     }
 }
 
@@ -176,7 +177,7 @@ fn extra(p: &MatchParams, a: &RoleAtom) -> f64 {
     match a.kind {
         Kind::Moving => p.extra_moving,
         Kind::Contact => p.extra_contact,
-        Kind::Visible | Kind::Displaced => p.extra_visible,
+        Kind::Visible | Kind::Displaced | Kind::Inside => p.extra_visible,
     }
 }
 
@@ -383,12 +384,12 @@ fn cost_of(
         .zip(binding)
         .filter_map(|(r, b)| b.clone().map(|e| (r.name.clone(), e, r.human)))
         .collect();
+    let mut before = state_atoms(&bound, &segment.before);
+    before.extend(inside_atoms(&bound, &segment.inside_before));
     let mut after = state_atoms(&bound, &segment.after);
     after.extend(displaced_atoms(&bound, &segment.displaced));
-    for (want, seen) in [
-        (&ex.enabling, state_atoms(&bound, &segment.before)),
-        (&ex.resulting, after),
-    ] {
+    after.extend(inside_atoms(&bound, &segment.inside_after));
+    for (want, seen) in [(&ex.enabling, before), (&ex.resulting, after)] {
         for fact in want.iter().filter(|f| expected(f)) {
             let differs = seen.iter().any(|s| {
                 s.kind == fact.kind
@@ -397,10 +398,9 @@ fn cost_of(
                     && s.holds != fact.holds
             });
             if differs {
-                cost += if fact.kind == Kind::Displaced {
-                    p.displaced
-                } else {
-                    p.state
+                cost += match fact.kind {
+                    Kind::Displaced | Kind::Inside => p.place,
+                    _ => p.state,
                 };
             }
         }
@@ -549,6 +549,8 @@ mod tests {
             before: [ct("cup", "shelf")].into_iter().collect(),
             after,
             displaced: BTreeSet::new(),
+            inside_before: BTreeSet::new(),
+            inside_after: BTreeSet::new(),
         };
         let obs = Observation {
             segments: vec![seg.clone()],

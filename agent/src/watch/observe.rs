@@ -43,6 +43,12 @@ pub struct Segment {
     /// motion displace nothing): a resulting state that tells an object
     /// moved away (take, cover) from one only touched.
     pub displaced: BTreeSet<String>,
+    /// Pairs (x, y) of objects with x's centre inside y's extent before
+    /// the segment (a ball under an upturned bowl): what a cover encloses,
+    /// whether or not the observer sees it or their walls touch.
+    pub inside_before: BTreeSet<(String, String)>,
+    /// ... and after it.
+    pub inside_after: BTreeSet<(String, String)>,
 }
 
 /// A watched sequence: its segments, and who and what was in it.
@@ -143,9 +149,29 @@ fn without_flicker(events: Vec<Event>, window: f64) -> Vec<Event> {
         .collect()
 }
 
+/// Where each object is: its mean centre and its shape's half extents.
+type Places = BTreeMap<String, (nalgebra::Vector3<f64>, [f64; 3])>;
+
+/// The pairs (x, y) of `places` with x's centre within y's extent (its
+/// axis-aligned half extents about its centre, rotation ignored) and x
+/// the smaller. What stands on a thing is above its extent, not in it.
+fn inside(places: &Places) -> BTreeSet<(String, String)> {
+    let mut out = BTreeSet::new();
+    for (x, (px, hx)) in places {
+        for (y, (py, hy)) in places {
+            let within = (0..3).all(|i| (px[i] - py[i]).abs() < hy[i]);
+            let smaller = hx.iter().product::<f64>() < hy.iter().product::<f64>();
+            if x != y && within && smaller {
+                out.insert((x.clone(), y.clone()));
+            }
+        }
+    }
+    out
+}
+
 /// The mean position of every object over the snapshots in `[from, to]`
-/// (the nearest snapshot when none falls in it).
-fn mean_places(seq: &Sequence, from: f64, to: f64) -> BTreeMap<String, nalgebra::Vector3<f64>> {
+/// (the nearest snapshot when none falls in it), with its half extents.
+fn mean_places(seq: &Sequence, from: f64, to: f64) -> Places {
     let mut frames: Vec<&World> = seq
         .frames
         .iter()
@@ -162,17 +188,21 @@ fn mean_places(seq: &Sequence, from: f64, to: f64) -> BTreeMap<String, nalgebra:
             frames.push(w);
         }
     }
-    let mut sums: BTreeMap<String, (nalgebra::Vector3<f64>, f64)> = BTreeMap::new();
+    let mut sums: BTreeMap<String, (nalgebra::Vector3<f64>, f64, [f64; 3])> = BTreeMap::new();
     for w in frames {
         for o in &w.objects {
-            let e = sums
-                .entry(o.id.clone())
-                .or_insert((nalgebra::Vector3::zeros(), 0.0));
+            let e = sums.entry(o.id.clone()).or_insert((
+                nalgebra::Vector3::zeros(),
+                0.0,
+                o.shape.half_extents(),
+            ));
             e.0 += o.pose.translation.vector;
             e.1 += 1.0;
         }
     }
-    sums.into_iter().map(|(id, (s, n))| (id, s / n)).collect()
+    sums.into_iter()
+        .map(|(id, (s, n, h))| (id, (s / n, h)))
+        .collect()
 }
 
 /// Watches a sequence: primitives, segments and their states.
@@ -239,9 +269,9 @@ pub fn observe(
         let (was, is) = (places(start - w, start), places(end, end + w));
         let displaced = was
             .iter()
-            .filter(|(id, p)| {
+            .filter(|(id, (p, _))| {
                 is.get(*id)
-                    .is_some_and(|q| (q - *p).norm() > params.displace_threshold)
+                    .is_some_and(|(q, _)| (q - p).norm() > params.displace_threshold)
             })
             .map(|(id, _)| id.clone())
             .collect();
@@ -252,6 +282,8 @@ pub fn observe(
             before,
             after: state.clone(),
             displaced,
+            inside_before: inside(&was),
+            inside_after: inside(&is),
         });
     }
     Ok(Observation {
