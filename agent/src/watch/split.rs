@@ -99,19 +99,12 @@ pub fn recognize_all(
     p: &MatchParams,
 ) -> Vec<Verdict> {
     let whole = recognize(segment, obs, defs, p);
-    if std::env::var("WATCH_DEBUG").is_ok() {
-        eprintln!("whole: {whole:?}");
-        for e in &segment.events {
-            eprintln!("  {:.2} {} {}", e.t, e.primitive, e.holds);
-        }
-    }
+
     let mut best: Option<(f64, Verdict, Verdict)> = None;
     for cut in cuts(segment, obs, p.split_min_gap, p.split_min_events) {
         let (a, b) = parts(segment, cut);
         let (va, vb) = (recognize(&a, obs, defs, p), recognize(&b, obs, defs, p));
-        if std::env::var("WATCH_DEBUG").is_ok() {
-            eprintln!("cut {cut} at {:.2}: {va:?} / {vb:?}", segment.events[cut].t);
-        }
+
         let (Verdict::Recognized(ra), Verdict::Recognized(rb)) = (&va, &vb) else {
             continue;
         };
