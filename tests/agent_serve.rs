@@ -654,7 +654,13 @@ fn watch_my_actions_works_over_post_say_post_watch_and_agent_chat() {
     let tiago = Observer::tiago("jido");
     let shown = trial(Act::Take, 400, &tiago, &NoiseModel::a());
     let again = trial(Act::Take, 411, &tiago, &NoiseModel::a());
-    let say = |text: &str| post_json(&served.http, "/say", &serde_json::json!({"speaker": "tom", "text": text}));
+    let say = |text: &str| {
+        post_json(
+            &served.http,
+            "/say",
+            &serde_json::json!({"speaker": "tom", "text": text}),
+        )
+    };
     let show = |t: &fleetkb_agent::watch::simulate::Trial| {
         let worlds: Vec<serde_json::Value> = to_jsonl(&t.sequence)
             .lines()
@@ -685,7 +691,11 @@ fn watch_my_actions_works_over_post_say_post_watch_and_agent_chat() {
     )
     .expect("POST /watch");
     assert_eq!(bad.status, 400, "{}", bad.body);
-    assert!(bad.body.contains("snapshots:2: time: missing"), "{}", bad.body);
+    assert!(
+        bad.body.contains("snapshots:2: time: missing"),
+        "{}",
+        bad.body
+    );
 
     let a = say(&shown.description);
     assert_eq!(a["answer"], "Ok. Show me something.", "{a}");
@@ -726,8 +736,15 @@ fn watch_my_actions_works_over_post_say_post_watch_and_agent_chat() {
     // The background sync pushed what tom taught.
     let addr = hub.trim_start_matches("http://").to_owned();
     eventually("actions/take reaches the hub", || {
-        request(&addr, "GET", "/fleets/lab/items/actions/take", Some("tok-r2"), &[], b"")
-            .is_ok_and(|a| a.status == 200)
+        request(
+            &addr,
+            "GET",
+            "/fleets/lab/items/actions/take",
+            Some("tok-r2"),
+            &[],
+            b"",
+        )
+        .is_ok_and(|a| a.status == 200)
     });
 }
 

@@ -27,9 +27,7 @@
 //! lines).
 
 use fleetkb_agent::platform::PlatformLibrary;
-use fleetkb_agent::watch::evaluate::{
-    HELD_OUT_SEEDS, TUNING_SEEDS, TrialSet, evaluate, learn_all,
-};
+use fleetkb_agent::watch::evaluate::{HELD_OUT_SEEDS, TUNING_SEEDS, TrialSet, evaluate, learn_all};
 use fleetkb_agent::watch::simulate::{Act, Cast, NoiseModel, Observer, trial, trial_of};
 use fleetkb_agent::watch::{MatchParams, Verdict, WatchParams, observe, recognize};
 use std::time::Instant;
@@ -182,7 +180,13 @@ fn main() {
     let mut times = Vec::new();
     for i in 0..trials {
         let act = Act::ALL[i % Act::ALL.len()];
-        let t = trial_of(Cast::HeldOut, act, HELD_OUT_SEEDS + i as u64, &icub, &NoiseModel::b());
+        let t = trial_of(
+            Cast::HeldOut,
+            act,
+            HELD_OUT_SEEDS + i as u64,
+            &icub,
+            &NoiseModel::b(),
+        );
         let obs = observe(&t.sequence, &lib, &params).expect("observe");
         if let Some(s) = fleetkb_agent::watch::evaluate::main_segment(&obs) {
             let start = Instant::now();

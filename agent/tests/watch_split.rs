@@ -45,7 +45,12 @@ fn truth(t: &Trial) -> String {
 
 /// The first pair of trials of `first` then `second` (seeds from `seed`)
 /// whose scenes do not run into each other.
-fn pair(first: Act, second: Act, seed: u64, pause: f64) -> (Trial, Trial, fleetkb_agent::assess::world::Sequence) {
+fn pair(
+    first: Act,
+    second: Act,
+    seed: u64,
+    pause: f64,
+) -> (Trial, Trial, fleetkb_agent::assess::world::Sequence) {
     let icub = Observer::icub("icub");
     let noise = NoiseModel::b();
     for k in 0..50 {
@@ -73,7 +78,12 @@ fn two_actions_less_than_the_gap_apart_are_recognized_as_two() {
     ];
     let mut failed = Vec::new();
     for (i, (first, second, pause)) in cases.into_iter().enumerate() {
-        let (a, b, seq) = pair(first, second, HELD_OUT_SEEDS + 7_000 + 100 * i as u64, pause);
+        let (a, b, seq) = pair(
+            first,
+            second,
+            HELD_OUT_SEEDS + 7_000 + 100 * i as u64,
+            pause,
+        );
         let what = format!("{} then {} ({pause} s later)", a.description, b.description);
         let obs = observe(&seq, &lib, &params).expect("observes");
         let seg = main_segment(&obs).expect("a segment");

@@ -190,8 +190,7 @@ fn via_service(addr: &str, args: &ChatArgs, world: Option<&str>, mut shows: Show
         if a.status != 200 {
             return Err(a.message());
         }
-        let mut v: serde_json::Value =
-            serde_json::from_str(&a.body).map_err(|e| e.to_string())?;
+        let mut v: serde_json::Value = serde_json::from_str(&a.body).map_err(|e| e.to_string())?;
         print(args, &v);
         while v["watching"] == serde_json::Value::Bool(true)
             && let Some((file, text)) = shows.pop_front()

@@ -122,15 +122,15 @@ impl Dialogue {
         'segments: for segment in &obs.segments {
             for verdict in watch::recognize_all(segment, obs, &defs, params) {
                 match verdict {
-                Verdict::Recognized(r) => reply.say(sentence(&r, obs)),
-                Verdict::Unknown { .. } => {
-                    reply.say("Need to learn this one.");
-                    reply.asks = true;
-                    if let Some(w) = self.watching.get_mut(speaker) {
-                        w.unknown = Some((segment.clone(), obs.clone()));
+                    Verdict::Recognized(r) => reply.say(sentence(&r, obs)),
+                    Verdict::Unknown { .. } => {
+                        reply.say("Need to learn this one.");
+                        reply.asks = true;
+                        if let Some(w) = self.watching.get_mut(speaker) {
+                            w.unknown = Some((segment.clone(), obs.clone()));
+                        }
+                        break 'segments;
                     }
-                    break 'segments;
-                }
                 }
             }
         }

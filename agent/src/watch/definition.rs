@@ -69,8 +69,8 @@ impl Kind {
             Kind::Displaced,
             Kind::Inside,
         ]
-            .into_iter()
-            .find(|k| k.iri() == iri)
+        .into_iter()
+        .find(|k| k.iri() == iri)
     }
 }
 

@@ -262,7 +262,10 @@ mod tests {
             assert_eq!(score.confusion.values().sum::<usize>(), 3);
             assert!(score.right_args <= score.right && score.right <= 3);
             let report = score.report();
-            assert!(report.contains("confusion") && report.contains("CHRIS 85%"), "{report}");
+            assert!(
+                report.contains("confusion") && report.contains("CHRIS 85%"),
+                "{report}"
+            );
         }
     }
 }

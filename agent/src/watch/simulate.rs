@@ -848,7 +848,11 @@ pub fn one_after_another(first: &Trial, second: &Trial, pause: f64) -> Option<Se
     let (Some((_, a0)), Some((_, b0))) = (a.first(), b.first()) else {
         return None;
     };
-    let rate = if a.len() > 1 { 1.0 / (a[1].0 - a[0].0) } else { 1.0 };
+    let rate = if a.len() > 1 {
+        1.0 / (a[1].0 - a[0].0)
+    } else {
+        1.0
+    };
     let clash = b0.objects.iter().filter(|o| o.id != "table").any(|o| {
         a0.objects.iter().any(|p| {
             p.id == o.id

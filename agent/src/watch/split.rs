@@ -10,9 +10,9 @@
 //! `split_penalty` is below the whole segment's score: a single action is
 //! kept whole unless two explain it clearly better.
 
+use super::Definition;
 use super::matcher::{MatchParams, Verdict, recognize};
 use super::observe::{Observation, Segment};
-use super::Definition;
 use crate::assess::primitives::Primitive;
 use std::collections::BTreeSet;
 
@@ -41,7 +41,11 @@ fn parts(segment: &Segment, cut: usize) -> (Segment, Segment) {
         inside_after: segment.inside_after.clone(),
     };
     (
-        part(&segment.events[..cut], segment.before.clone(), state.clone()),
+        part(
+            &segment.events[..cut],
+            segment.before.clone(),
+            state.clone(),
+        ),
         part(&segment.events[cut..], state, segment.after.clone()),
     )
 }

@@ -329,10 +329,7 @@ async fn watch(State(s): State<Arc<Service>>, body: Bytes) -> Result<axum::Json<
         .to_owned();
     let snapshots = match v.get("snapshots") {
         Some(Value::String(lines)) => lines.clone(),
-        Some(Value::Array(worlds)) => worlds
-            .iter()
-            .map(|w| format!("{w}\n"))
-            .collect::<String>(),
+        Some(Value::Array(worlds)) => worlds.iter().map(|w| format!("{w}\n")).collect::<String>(),
         _ => {
             return Err(bad(
                 "the body has no \"snapshots\": an array of world snapshots, each with its \"time\", or a string of JSON lines".into(),
