@@ -145,15 +145,7 @@ fn two_peoples_watched_actions_become_a_shared_plan_on_the_hub() {
             let t = trial(act, 300 + 10 * k + act as u64, &tiago, &a);
             let path = root.join(format!("train-{}-{k}.jsonl", act.verb()));
             std::fs::write(&path, to_jsonl(&t.sequence)).expect("write");
-            let o = fleetkb(&[
-                "agent",
-                "watch",
-                "--kb",
-                &bert,
-                &path.display().to_string(),
-                "--teach",
-                &t.description,
-            ]);
+            let o = agent_watch(&bert, &path, &["--teach", &t.description]);
             assert!(o.status.success(), "{}: {}", t.description, text(&o));
         }
     }
@@ -168,15 +160,7 @@ fn two_peoples_watched_actions_become_a_shared_plan_on_the_hub() {
         .expect("two scenes fit one table");
     let path = root.join("two-people.jsonl");
     std::fs::write(&path, fleetkb_agent::watch::to_jsonl(&seq)).expect("write");
-    let o = fleetkb(&[
-        "agent",
-        "watch",
-        "--kb",
-        &bert,
-        &path.display().to_string(),
-        "--plan",
-        "Tidy up",
-    ]);
+    let o = agent_watch(&bert, &path, &["--plan", "Tidy up"]);
     let out = String::from_utf8_lossy(&o.stdout).to_string();
     assert!(o.status.success(), "{}", text(&o));
     assert!(out.contains("staged plans/tidy-up"), "{out}");
@@ -236,4 +220,12 @@ fn two_peoples_watched_actions_become_a_shared_plan_on_the_hub() {
         "{}",
         got.body
     );
+}
+
+/// `fleetkb agent watch --kb KB SNAPSHOTS MORE...`.
+fn agent_watch(kb: &str, snapshots: &std::path::Path, more: &[&str]) -> std::process::Output {
+    let path = snapshots.display().to_string();
+    let mut args = vec!["agent", "watch", "--kb", kb, &path];
+    args.extend_from_slice(more);
+    fleetkb(&args)
 }

@@ -178,35 +178,34 @@ fn via_service(addr: &str, args: &ChatArgs, world: Option<&str>, mut shows: Show
             Err(e) => return super::fail(2, format!("agent chat: {e}")),
         }
     }
-    lines(|_, line| {
-        let body = serde_json::json!({"speaker": args.speaker, "text": line, "lang": args.lang});
+    // One JSON request to the service, its JSON answer.
+    let post = |path: &str, body: serde_json::Value| -> Result<serde_json::Value, String> {
         let a = call(
             addr,
             "POST",
-            "/say",
+            path,
             Some("application/json"),
             Some(body.to_string().into_bytes()),
         )?;
         if a.status != 200 {
             return Err(a.message());
         }
-        let mut v: serde_json::Value = serde_json::from_str(&a.body).map_err(|e| e.to_string())?;
+        serde_json::from_str(&a.body).map_err(|e| e.to_string())
+    };
+    lines(|_, line| {
+        let mut v = post(
+            "/say",
+            serde_json::json!({"speaker": args.speaker, "text": line, "lang": args.lang}),
+        )?;
         print(args, &v);
         while v["watching"] == serde_json::Value::Bool(true)
             && let Some((file, text)) = shows.pop_front()
         {
-            let body = serde_json::json!({"speaker": args.speaker, "snapshots": text});
-            let a = call(
-                addr,
-                "POST",
+            v = post(
                 "/watch",
-                Some("application/json"),
-                Some(body.to_string().into_bytes()),
-            )?;
-            if a.status != 200 {
-                return Err(format!("--watch {file}: {}", a.message()));
-            }
-            v = serde_json::from_str(&a.body).map_err(|e| e.to_string())?;
+                serde_json::json!({"speaker": args.speaker, "snapshots": text}),
+            )
+            .map_err(|e| format!("--watch {file}: {e}"))?;
             print(args, &v);
         }
         Ok(())
