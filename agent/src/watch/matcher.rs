@@ -70,7 +70,8 @@ pub struct MatchParams {
     pub split_min_gap: f64,
     /// ... with at least this many events each side. Default 3.
     pub split_min_events: usize,
-    /// Added to the score of two actions against one. Default 0.1.
+    /// Added to the score of two actions against one. Default 0 (two
+    /// recognized parts must already score below the whole).
     pub split_penalty: f64,
 }
 

@@ -386,6 +386,67 @@ mod tests {
         assert!(e.to_string().contains("empty"), "{e}");
     }
 
+    fn ev(t: f64, p: Primitive, holds: bool) -> Event {
+        Event {
+            t,
+            primitive: p,
+            holds,
+        }
+    }
+
+    /// Each case: events in, the times of the events kept.
+    #[test]
+    fn flicker_of_visibility_and_object_contact_is_dropped_and_the_rest_kept() {
+        let vis = || Primitive::Visible("ball".into());
+        let rest = || Primitive::Contact("ball".into(), "bowl".into());
+        let hand = || Primitive::Contact("ball".into(), "tom.hand".into());
+        let cases: Vec<(&str, Vec<Event>, Vec<f64>)> = vec![
+            (
+                "a hand passes in front: hidden and seen again 0.3 s later",
+                vec![ev(1.0, vis(), false), ev(1.3, vis(), true)],
+                vec![],
+            ),
+            (
+                "a cover hides it for good",
+                vec![ev(1.0, vis(), false), ev(2.0, vis(), true)],
+                vec![1.0, 2.0],
+            ),
+            (
+                "jitter: a ball in a bowl touches it on and off",
+                vec![
+                    ev(1.0, rest(), true),
+                    ev(1.2, rest(), false),
+                    ev(3.0, rest(), true),
+                ],
+                vec![3.0],
+            ),
+            (
+                "a touch is short and kept",
+                vec![ev(1.0, hand(), true), ev(1.2, hand(), false)],
+                vec![1.0, 1.2],
+            ),
+        ];
+        for (what, events, kept) in cases {
+            let got: Vec<f64> = without_flicker(events, 0.5).iter().map(|e| e.t).collect();
+            assert_eq!(got, kept, "{what}");
+        }
+    }
+
+    #[test]
+    fn a_thing_under_a_cover_is_inside_it_and_a_thing_on_a_table_is_not() {
+        let at = |x: f64, y: f64, z: f64, h: [f64; 3]| (nalgebra::Vector3::new(x, y, z), h);
+        let places: Places = [
+            ("table".to_owned(), at(0.45, 0.0, 0.725, [0.3, 0.5, 0.025])),
+            ("ball".to_owned(), at(0.4, 0.1, 0.78, [0.03; 3])),
+            ("bowl".to_owned(), at(0.41, 0.09, 0.81, [0.07, 0.07, 0.06])),
+            ("book".to_owned(), at(0.6, -0.2, 0.765, [0.07, 0.09, 0.015])),
+        ]
+        .into_iter()
+        .collect();
+        let got: Vec<(String, String)> = inside(&places).into_iter().collect();
+        assert_eq!(got, vec![("ball".to_owned(), "bowl".to_owned())]);
+    }
+
     #[test]
     fn snapshots_with_increasing_time_make_a_sequence() {
         let second = SNAP.replace("0.0", "0.5");
