@@ -129,6 +129,8 @@ pub mod kb {
         MOVING = "moving";
         CONTACT = "contact";
         VISIBLE = "visible";
+        DISPLACED = "displaced";
+        INSIDE = "inside";
         PERCEIVED_AS = "perceivedAs";
         ROLE_VARIABLE_PROP = "roleVariable";
         VARIABLE_TYPE = "variableType";

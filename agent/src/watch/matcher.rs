@@ -28,8 +28,11 @@
 //! win); the lowest wins, and above `reject_above` the segment is not
 //! recognized (the robot asks).
 
-use super::definition::{Definition, Example, Kind, RoleAtom, atoms, state_atoms};
+use super::definition::{
+    Definition, Example, Kind, RoleAtom, atoms, displaced_atoms, inside_atoms, state_atoms,
+};
 use super::observe::{Observation, Segment};
+use crate::assess::primitives::Primitive;
 use oxigraph::model::NamedNode;
 use std::collections::BTreeMap;
 
@@ -56,8 +59,20 @@ pub struct MatchParams {
     pub swap_window: f64,
     /// An enabling or resulting fact that differs. Default 0.25.
     pub state: f64,
+    /// A `displaced` or `inside` fact that differs (an object the example
+    /// left in place was moved away, a thing it covered is not under the
+    /// cover). Default 0.6.
+    pub place: f64,
     /// Scores above this are rejected. Default 0.42.
     pub reject_above: f64,
+    /// A segment is cut in two actions only between events at least this
+    /// far apart, seconds (`watch::split`). Default 0.15.
+    pub split_min_gap: f64,
+    /// ... with at least this many events each side. Default 3.
+    pub split_min_events: usize,
+    /// Added to the score of two actions against one. Default 0 (two
+    /// recognized parts must already score below the whole).
+    pub split_penalty: f64,
 }
 
 impl Default for MatchParams {
@@ -73,7 +88,11 @@ impl Default for MatchParams {
             swap: 0.1,
             swap_window: 0.3,
             state: 0.25,
+            place: 0.6,
             reject_above: 0.42,
+            split_min_gap: 0.15,
+            split_min_events: 3,
+            split_penalty: 0.0,
         }
     }
 }
@@ -120,7 +139,7 @@ fn miss(p: &MatchParams, a: &RoleAtom) -> f64 {
     match a.kind {
         Kind::Moving => p.miss_moving,
         Kind::Contact => p.miss_contact,
-        Kind::Visible => p.miss_visible,
+        Kind::Visible | Kind::Displaced | Kind::Inside => p.miss_visible,
     }
 }
 
@@ -159,7 +178,7 @@ fn extra(p: &MatchParams, a: &RoleAtom) -> f64 {
     match a.kind {
         Kind::Moving => p.extra_moving,
         Kind::Contact => p.extra_contact,
-        Kind::Visible => p.extra_visible,
+        Kind::Visible | Kind::Displaced | Kind::Inside => p.extra_visible,
     }
 }
 
@@ -211,7 +230,6 @@ pub fn align_weighted(
 /// after name (an object the robot never saw change, the ball a cover
 /// hid from the start, can still take a role).
 fn entities(segment: &Segment, obs: &Observation) -> (Vec<String>, Vec<String>) {
-    use crate::assess::primitives::Primitive;
     let mut hands = Vec::new();
     let mut things = Vec::new();
     let states = segment.before.iter().chain(segment.after.iter());
@@ -322,7 +340,7 @@ fn cost_of(
             .chain(segment.before.iter())
             .chain(segment.after.iter())
             .any(|x| match x {
-                crate::assess::primitives::Primitive::Contact(a, b) => {
+                Primitive::Contact(a, b) => {
                     (a == e && hands.contains(&b.as_str()))
                         || (b == e && hands.contains(&a.as_str()))
                 }
@@ -334,19 +352,46 @@ fn cost_of(
         None if touched(e) => format!("{INVOLVED}{e}"),
         None => format!("{UNBOUND}{e}"),
     });
-    let mut cost = align_weighted(p, &ex.events, weight, &observed);
+    // What this observer never sees (not before, during or after the
+    // segment; another body's view) cannot be seen to change: the
+    // example's visibility of that role is not expected.
+    let unseen: Vec<&str> = ex
+        .roles
+        .iter()
+        .zip(binding)
+        .filter(|(r, _)| !r.human)
+        .filter_map(|(r, b)| {
+            let e = b.as_deref()?;
+            let seen = segment.before.contains(&Primitive::Visible(e.to_owned()))
+                || segment.after.contains(&Primitive::Visible(e.to_owned()))
+                || segment
+                    .events
+                    .iter()
+                    .any(|x| x.primitive == Primitive::Visible(e.to_owned()));
+            (!seen).then_some(r.name.as_str())
+        })
+        .collect();
+    let expected = |a: &RoleAtom| !(a.kind == Kind::Visible && unseen.contains(&a.first.as_str()));
+    let weight: Vec<f64> = ex
+        .events
+        .iter()
+        .zip(weight)
+        .map(|(a, w)| if expected(a) { *w } else { 0.0 })
+        .collect();
+    let mut cost = align_weighted(p, &ex.events, &weight, &observed);
     let bound: Vec<(String, String, bool)> = ex
         .roles
         .iter()
         .zip(binding)
         .filter_map(|(r, b)| b.clone().map(|e| (r.name.clone(), e, r.human)))
         .collect();
-    for (want, state) in [
-        (&ex.enabling, &segment.before),
-        (&ex.resulting, &segment.after),
-    ] {
-        let seen = state_atoms(&bound, state);
-        for fact in want {
+    let mut before = state_atoms(&bound, &segment.before);
+    before.extend(inside_atoms(&bound, &segment.inside_before));
+    let mut after = state_atoms(&bound, &segment.after);
+    after.extend(displaced_atoms(&bound, &segment.displaced));
+    after.extend(inside_atoms(&bound, &segment.inside_after));
+    for (want, seen) in [(&ex.enabling, before), (&ex.resulting, after)] {
+        for fact in want.iter().filter(|f| expected(f)) {
             let differs = seen.iter().any(|s| {
                 s.kind == fact.kind
                     && s.first == fact.first
@@ -354,7 +399,10 @@ fn cost_of(
                     && s.holds != fact.holds
             });
             if differs {
-                cost += p.state;
+                cost += match fact.kind {
+                    Kind::Displaced | Kind::Inside => p.place,
+                    _ => p.state,
+                };
             }
         }
     }
@@ -501,6 +549,9 @@ mod tests {
             events,
             before: [ct("cup", "shelf")].into_iter().collect(),
             after,
+            displaced: BTreeSet::new(),
+            inside_before: BTreeSet::new(),
+            inside_after: BTreeSet::new(),
         };
         let obs = Observation {
             segments: vec![seg.clone()],

@@ -37,6 +37,18 @@ pub struct Segment {
     pub before: BTreeSet<Primitive>,
     /// The primitives that held just after the last event.
     pub after: BTreeSet<Primitive>,
+    /// The objects whose place after the segment differs from their place
+    /// before it by more than `WatchParams::displace_threshold` (each place
+    /// the mean over `displace_window` seconds, so jitter and a false
+    /// motion displace nothing): a resulting state that tells an object
+    /// moved away (take, cover) from one only touched.
+    pub displaced: BTreeSet<String>,
+    /// Pairs (x, y) of objects with x's centre inside y's extent before
+    /// the segment (a ball under an upturned bowl): what a cover encloses,
+    /// whether or not the observer sees it or their walls touch.
+    pub inside_before: BTreeSet<(String, String)>,
+    /// ... and after it.
+    pub inside_after: BTreeSet<(String, String)>,
 }
 
 /// A watched sequence: its segments, and who and what was in it.
@@ -103,6 +115,96 @@ fn hold_missing(seq: &Sequence, hold: usize) -> Sequence {
     }
 }
 
+/// Drops each change of visibility, or of contact between two objects,
+/// that is undone within `window` seconds (both events): a hand passing
+/// between the observer and a thing makes visibility flicker, and jitter
+/// makes a thing resting in or by another touch it on and off; what a
+/// cover hides stays hidden, and objects that come to rest together stay
+/// so. Contacts of a hand are kept: a touch is short.
+fn without_flicker(events: Vec<Event>, window: f64) -> Vec<Event> {
+    let flickers = |p: &Primitive| match p {
+        Primitive::Visible(_) => true,
+        Primitive::Contact(a, b) => !a.ends_with(".hand") && !b.ends_with(".hand"),
+        Primitive::Moving(_) => false,
+    };
+    let mut keep = vec![true; events.len()];
+    for i in 0..events.len() {
+        if !keep[i] || !flickers(&events[i].primitive) {
+            continue;
+        }
+        let undone = (i + 1..events.len())
+            .take_while(|&j| events[j].t - events[i].t <= window)
+            .find(|&j| keep[j] && events[j].primitive == events[i].primitive);
+        if let Some(j) = undone
+            && events[j].holds != events[i].holds
+        {
+            keep[i] = false;
+            keep[j] = false;
+        }
+    }
+    events
+        .into_iter()
+        .zip(keep)
+        .filter_map(|(e, k)| k.then_some(e))
+        .collect()
+}
+
+/// Where each object is: its mean centre and its shape's half extents.
+type Places = BTreeMap<String, (nalgebra::Vector3<f64>, [f64; 3])>;
+
+/// The pairs (x, y) of `places` with x's centre within y's extent (its
+/// axis-aligned half extents about its centre, rotation ignored) and x
+/// the smaller. What stands on a thing is above its extent, not in it.
+fn inside(places: &Places) -> BTreeSet<(String, String)> {
+    let mut out = BTreeSet::new();
+    for (x, (px, hx)) in places {
+        for (y, (py, hy)) in places {
+            let within = (0..3).all(|i| (px[i] - py[i]).abs() < hy[i]);
+            let smaller = hx.iter().product::<f64>() < hy.iter().product::<f64>();
+            if x != y && within && smaller {
+                out.insert((x.clone(), y.clone()));
+            }
+        }
+    }
+    out
+}
+
+/// The mean position of every object over the snapshots in `[from, to]`
+/// (the nearest snapshot when none falls in it), with its half extents.
+fn mean_places(seq: &Sequence, from: f64, to: f64) -> Places {
+    let mut frames: Vec<&World> = seq
+        .frames
+        .iter()
+        .filter(|(t, _)| *t >= from && *t <= to)
+        .map(|(_, w)| w)
+        .collect();
+    if frames.is_empty() {
+        let mid = (from + to) / 2.0;
+        if let Some((_, w)) = seq
+            .frames
+            .iter()
+            .min_by(|a, b| (a.0 - mid).abs().total_cmp(&(b.0 - mid).abs()))
+        {
+            frames.push(w);
+        }
+    }
+    let mut sums: BTreeMap<String, (nalgebra::Vector3<f64>, f64, [f64; 3])> = BTreeMap::new();
+    for w in frames {
+        for o in &w.objects {
+            let e = sums.entry(o.id.clone()).or_insert((
+                nalgebra::Vector3::zeros(),
+                0.0,
+                o.shape.half_extents(),
+            ));
+            e.0 += o.pose.translation.vector;
+            e.1 += 1.0;
+        }
+    }
+    sums.into_iter()
+        .map(|(id, (s, n, h))| (id, (s / n, h)))
+        .collect()
+}
+
 /// Watches a sequence: primitives, segments and their states.
 pub fn observe(
     seq: &Sequence,
@@ -110,7 +212,8 @@ pub fn observe(
     params: &WatchParams,
 ) -> Result<Observation, WatchError> {
     let held = hold_missing(seq, params.hold_frames);
-    let prims = detect(&held, platforms, &params.primitives, &Thresholds::default())?;
+    let mut prims = detect(&held, platforms, &params.primitives, &Thresholds::default())?;
+    prims.events = without_flicker(prims.events, params.flicker);
     let mut humans = BTreeSet::new();
     let mut objects = BTreeSet::new();
     for (_, w) in &held.frames {
@@ -148,6 +251,7 @@ pub fn observe(
     }
     let mut state = prims.initial.clone();
     let mut segments = Vec::new();
+    let places = |from: f64, to: f64| mean_places(&held, from, to);
     for events in runs {
         let before = state.clone();
         for e in &events {
@@ -160,12 +264,26 @@ pub fn observe(
         if events.len() < params.min_events {
             continue;
         }
+        let (start, end) = (events[0].t, events[events.len() - 1].t);
+        let w = params.displace_window;
+        let (was, is) = (places(start - w, start), places(end, end + w));
+        let displaced = was
+            .iter()
+            .filter(|(id, (p, _))| {
+                is.get(*id)
+                    .is_some_and(|(q, _)| (q - p).norm() > params.displace_threshold)
+            })
+            .map(|(id, _)| id.clone())
+            .collect();
         segments.push(Segment {
-            start: events[0].t,
-            end: events[events.len() - 1].t,
+            start,
+            end,
             events,
             before,
             after: state.clone(),
+            displaced,
+            inside_before: inside(&was),
+            inside_after: inside(&is),
         });
     }
     Ok(Observation {
@@ -266,6 +384,67 @@ mod tests {
         assert!(e.to_string().starts_with("s.jsonl:1: not JSON"), "{e}");
         let e = read_jsonl("", "s.jsonl").expect_err("empty");
         assert!(e.to_string().contains("empty"), "{e}");
+    }
+
+    fn ev(t: f64, p: Primitive, holds: bool) -> Event {
+        Event {
+            t,
+            primitive: p,
+            holds,
+        }
+    }
+
+    /// Each case: events in, the times of the events kept.
+    #[test]
+    fn flicker_of_visibility_and_object_contact_is_dropped_and_the_rest_kept() {
+        let vis = || Primitive::Visible("ball".into());
+        let rest = || Primitive::Contact("ball".into(), "bowl".into());
+        let hand = || Primitive::Contact("ball".into(), "tom.hand".into());
+        let cases: Vec<(&str, Vec<Event>, Vec<f64>)> = vec![
+            (
+                "a hand passes in front: hidden and seen again 0.3 s later",
+                vec![ev(1.0, vis(), false), ev(1.3, vis(), true)],
+                vec![],
+            ),
+            (
+                "a cover hides it for good",
+                vec![ev(1.0, vis(), false), ev(2.0, vis(), true)],
+                vec![1.0, 2.0],
+            ),
+            (
+                "jitter: a ball in a bowl touches it on and off",
+                vec![
+                    ev(1.0, rest(), true),
+                    ev(1.2, rest(), false),
+                    ev(3.0, rest(), true),
+                ],
+                vec![3.0],
+            ),
+            (
+                "a touch is short and kept",
+                vec![ev(1.0, hand(), true), ev(1.2, hand(), false)],
+                vec![1.0, 1.2],
+            ),
+        ];
+        for (what, events, kept) in cases {
+            let got: Vec<f64> = without_flicker(events, 0.5).iter().map(|e| e.t).collect();
+            assert_eq!(got, kept, "{what}");
+        }
+    }
+
+    #[test]
+    fn a_thing_under_a_cover_is_inside_it_and_a_thing_on_a_table_is_not() {
+        let at = |x: f64, y: f64, z: f64, h: [f64; 3]| (nalgebra::Vector3::new(x, y, z), h);
+        let places: Places = [
+            ("table".to_owned(), at(0.45, 0.0, 0.725, [0.3, 0.5, 0.025])),
+            ("ball".to_owned(), at(0.4, 0.1, 0.78, [0.03; 3])),
+            ("bowl".to_owned(), at(0.41, 0.09, 0.81, [0.07, 0.07, 0.06])),
+            ("book".to_owned(), at(0.6, -0.2, 0.765, [0.07, 0.09, 0.015])),
+        ]
+        .into_iter()
+        .collect();
+        let got: Vec<(String, String)> = inside(&places).into_iter().collect();
+        assert_eq!(got, vec![("ball".to_owned(), "bowl".to_owned())]);
     }
 
     #[test]
