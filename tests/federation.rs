@@ -18,11 +18,13 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 /// A TCP proxy that can be cut (every connection closed, new ones closed
-/// at once) and restored, and pointed at another address.
+/// at once) and restored, made to stall (new connections accepted and
+/// held open, nothing ever sent on them), and pointed at another address.
 struct Proxy {
     addr: String,
     target: Arc<Mutex<String>>,
     up: Arc<AtomicBool>,
+    stalled: Arc<AtomicBool>,
     open: Arc<Mutex<Vec<TcpStream>>>,
 }
 
@@ -34,17 +36,25 @@ impl Proxy {
             addr,
             target: Arc::new(Mutex::new(target.to_owned())),
             up: Arc::new(AtomicBool::new(true)),
+            stalled: Arc::new(AtomicBool::new(false)),
             open: Arc::new(Mutex::new(Vec::new())),
         };
-        let (target, up, open) = (
+        let (target, up, stalled, open) = (
             Arc::clone(&proxy.target),
             Arc::clone(&proxy.up),
+            Arc::clone(&proxy.stalled),
             Arc::clone(&proxy.open),
         );
         std::thread::spawn(move || {
+            // Stalled connections, never answered nor closed.
+            let mut held = Vec::new();
             for client in listener.incoming().flatten() {
                 if !up.load(Ordering::SeqCst) {
                     let _ = client.shutdown(Shutdown::Both);
+                    continue;
+                }
+                if stalled.load(Ordering::SeqCst) {
+                    held.push(client);
                     continue;
                 }
                 let to = target.lock().expect("target").clone();
@@ -90,6 +100,20 @@ impl Proxy {
 
     fn restore(&self) {
         self.up.store(true, Ordering::SeqCst);
+    }
+
+    /// From now on, connections are accepted and never answered; the
+    /// open ones are closed (so the followers connect again, into it).
+    fn stall(&self) {
+        self.stalled.store(true, Ordering::SeqCst);
+        for s in self.open.lock().expect("open").drain(..) {
+            let _ = s.shutdown(Shutdown::Both);
+        }
+    }
+
+    /// New connections are forwarded again (stalled ones stay stalled).
+    fn unstall(&self) {
+        self.stalled.store(false, Ordering::SeqCst);
     }
 
     fn point_at(&self, target: &str) {
@@ -370,7 +394,8 @@ fn open_conflicts(addr: &str) -> usize {
 }
 
 #[test]
-fn a_clash_made_while_the_site_was_cut_off_is_a_conflict_upstream_and_at_the_site() {
+fn a_clash_made_while_the_site_was_cut_off_is_a_conflict_upstream_and_at_the_site_until_resolved_upstream()
+ {
     let dir = tempfile::tempdir().expect("temp dir");
     let fleets = dir.path().join("fleets");
     write_fleet(&fleets, 4);
@@ -438,6 +463,219 @@ fn a_clash_made_while_the_site_was_cut_off_is_a_conflict_upstream_and_at_the_sit
         "one open conflict on each hub: upstream {}, site {}",
         open_conflicts(&upstream.addr),
         open_conflicts(&site.addr)
+    );
+
+    // Resolved upstream (the site's side), the clash closes at the site
+    // too, and both hubs hold the same item.
+    let open = json(&upstream.addr, "/fleets/lab/conflicts").expect("conflicts");
+    let id = open[0]["id"].as_str().expect("conflict id");
+    let r = request(
+        &upstream.addr,
+        "POST",
+        &format!("/fleets/lab/conflicts/{id}/resolve"),
+        Some("tok-op"),
+        &[("Content-Type", "application/json")],
+        br#"{"take": "theirs"}"#,
+    )
+    .expect("resolve");
+    assert_eq!(r.status, 200, "{}", r.body);
+    let item = |addr: &str| {
+        request(
+            addr,
+            "GET",
+            "/fleets/lab/items/experiences/shared",
+            Some("tok-op"),
+            &[("Accept", "application/n-triples")],
+            b"",
+        )
+        .ok()
+        .map(|a| a.body)
+    };
+    assert!(
+        eventually(30, || open_conflicts(&site.addr) == 0
+            && item(&site.addr) == item(&upstream.addr)),
+        "the site's conflict closed with the upstream's resolution: {} open, site {:?}, upstream {:?}",
+        open_conflicts(&site.addr),
+        item(&site.addr),
+        item(&upstream.addr)
+    );
+    assert!(
+        item(&upstream.addr).is_some_and(|t| t.contains("wipe")),
+        "the upstream took the site's side: {:?}",
+        item(&upstream.addr)
+    );
+    assert_eq!(open_conflicts(&upstream.addr), 0);
+    for mut p in [upstream, site] {
+        let _ = p.child.kill();
+        let _ = p.child.wait();
+    }
+}
+
+#[test]
+fn a_stalled_upstream_does_not_hang_the_replica_which_catches_up_once_it_answers() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let fleets = dir.path().join("fleets");
+    write_fleet(&fleets, 4);
+    let upstream = start(&dir.path().join("upstream"), &fleets, &[]);
+    let graph_base = json(&upstream.addr, "/fleets/lab").expect("summary")["graph_base"]
+        .as_str()
+        .expect("graph base")
+        .to_owned();
+    let link = Proxy::start(&upstream.addr);
+    let url = format!("http://{}", link.addr);
+    let replica = start(
+        &dir.path().join("replica"),
+        &fleets,
+        &[
+            "--replica",
+            "--upstream",
+            &url,
+            "--fleet",
+            "lab",
+            "--token",
+            "tok-op",
+            "--timeout",
+            "2",
+        ],
+    );
+    let up = upstream.addr.clone();
+    let at_up = move || up.clone();
+    link.stall();
+    // Pushed while every connection to the upstream stalls: the
+    // replica's fetches hang on the stalled link until they time out.
+    assert!(push_until_acknowledged(
+        &at_up,
+        "tok-r1",
+        &graph_base,
+        "while-stalled"
+    ));
+    std::thread::sleep(Duration::from_secs(3));
+    assert!(
+        !has_item(&replica.addr, "while-stalled"),
+        "nothing passes a stalled link"
+    );
+    link.unstall();
+    assert!(push_until_acknowledged(
+        &at_up,
+        "tok-r1",
+        &graph_base,
+        "after-stall"
+    ));
+    assert!(
+        eventually(30, || has_item(&replica.addr, "while-stalled")
+            && has_item(&replica.addr, "after-stall")
+            && head(&replica.addr) == head(&upstream.addr)),
+        "the replica caught up after the stall: {:?} vs {:?}",
+        head(&replica.addr),
+        head(&upstream.addr)
+    );
+    for mut p in [upstream, replica] {
+        let _ = p.child.kill();
+        let _ = p.child.wait();
+    }
+}
+
+/// A new experience item `name` holding a literal of `len` bytes.
+fn patch_with_literal(graph_base: &str, name: &str, prev: &str, len: usize) -> String {
+    let g = format!("<{graph_base}experiences/{name}>");
+    let s = format!("<http://example.org/{name}>");
+    let mut text = patch(graph_base, name, prev);
+    text.push_str(&format!(
+        "A {s} <http://www.w3.org/2000/01/rdf-schema#comment> \"{}\" {g} .\n",
+        "x".repeat(len)
+    ));
+    text
+}
+
+fn site_status(addr: &str) -> serde_json::Value {
+    json(addr, "/fleets/lab/follow").expect("follow status")
+}
+
+#[test]
+fn a_patch_the_upstream_refuses_for_good_is_set_aside_and_the_next_ones_go_on() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let fleets = dir.path().join("fleets");
+    write_fleet(&fleets, 4);
+    // The upstream takes smaller literals than the site: an item the site
+    // took is refused upstream with 413, whatever is resent.
+    let upstream = start_hub_command(
+        &["hub", "serve"],
+        &dir.path().join("upstream"),
+        &fleets,
+        &["--reload-poll", "0", "--max-literal", "256"],
+    );
+    let graph_base = json(&upstream.addr, "/fleets/lab").expect("summary")["graph_base"]
+        .as_str()
+        .expect("graph base")
+        .to_owned();
+    let url = format!("http://{}", upstream.addr);
+    let site_data = dir.path().join("site");
+    let site = start(
+        &site_data,
+        &fleets,
+        &[
+            "--site",
+            "--upstream",
+            &url,
+            "--fleet",
+            "lab",
+            "--token",
+            "tok-r4",
+        ],
+    );
+    let headers = [("Content-Type", "application/rdf-patch")];
+    let h = head(&site.addr).expect("head");
+    let big = patch_with_literal(&graph_base, "big", &h, 1000);
+    let r = request(
+        &site.addr,
+        "POST",
+        "/fleets/lab/changes",
+        Some("tok-r2"),
+        &headers,
+        big.as_bytes(),
+    )
+    .expect("push");
+    assert_eq!(r.status, 201, "the site takes it: {}", r.body);
+    assert!(
+        eventually(30, || site_status(&site.addr)["refused"]
+            .as_array()
+            .is_some_and(|r| r.len() == 1)),
+        "the refused patch is set aside: {}",
+        site_status(&site.addr)
+    );
+    let status = site_status(&site.addr);
+    let refused = &status["refused"][0];
+    assert_eq!(refused["status"], 413, "{status}");
+    assert!(
+        refused["error"]
+            .as_str()
+            .is_some_and(|e| e.contains("item_too_large")),
+        "the upstream's error is kept: {status}"
+    );
+    let file = site_data
+        .join("lab.git")
+        .join(refused["file"].as_str().expect("file"));
+    let kept = std::fs::read_to_string(&file).expect("the refused patch is kept");
+    assert!(kept.contains("experiences/big"), "{kept}");
+    // The next patch is not held behind it.
+    let site_addr = site.addr.clone();
+    assert!(push_until_acknowledged(
+        &move || site_addr.clone(),
+        "tok-r2",
+        &graph_base,
+        "after-refusal"
+    ));
+    assert!(
+        eventually(30, || has_item(&upstream.addr, "after-refusal")),
+        "the next patch reached the upstream"
+    );
+    assert!(
+        !has_item(&upstream.addr, "big"),
+        "the refused item is not upstream"
+    );
+    assert!(
+        has_item(&site.addr, "big"),
+        "the refused item stays at the site"
     );
     for mut p in [upstream, site] {
         let _ = p.child.kill();

@@ -9,10 +9,7 @@
 
 use crate::auth::Caller;
 use crate::config::FleetConfig;
-use crate::index::{
-    ConflictEntry, ConflictRecord, Index, MainEntry, PatchRecord, PushOutcome, TrailerFormat,
-    Trailers,
-};
+use crate::index::{ConflictEntry, ConflictRecord, Index, PushOutcome, Trailers};
 use crate::infer::Inferencer;
 use crate::metrics::{FleetMetrics, Metrics};
 use crate::repo::{self, MAIN_REF, RepoError};
@@ -28,7 +25,7 @@ use oxigraph::io::{RdfFormat, RdfParser};
 use oxigraph::model::{GraphName, NamedNode, NamedOrBlankNode, Quad, Term, Triple};
 use oxigraph::store::Store;
 use serde::Serialize;
-use std::collections::{BTreeMap, HashMap, HashSet};
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, RwLock, mpsc};
 use std::time::{Duration, Instant};
@@ -340,7 +337,7 @@ impl Fleet {
         drop(repo);
         let repo = repo::open(&path)?;
         let started = Instant::now();
-        let index = build_index(&repo, &refs)?;
+        let index = crate::history::build_index(&repo, &refs)?;
         let index_ms = started.elapsed().as_millis() as u64;
         let (store, mut restored) = open_store(&path, &config, &index, &options.progress)?;
         restored.index_ms = index_ms;
@@ -1092,171 +1089,6 @@ pub(crate) fn tree_delta(
         .into_iter()
         .filter_map(|(path, blob)| Some((ItemRef::from_repo_path(&path)?, blob)))
         .collect())
-}
-
-/// Rebuilds the index from main's history, its refs and its `conflicts/`.
-///
-/// Trailers are read only from a commit's final paragraph ([`Trailers::parse`]);
-/// a block without the version line is trusted only on commits that do not
-/// descend from a versioned one (they predate the format). A commit whose
-/// block is missing, malformed or untrusted is logged and indexed from its
-/// tree instead (its diff against its first parent). Last, main's tree is
-/// the truth: every item on it must be in the index with its blob and vice
-/// versa; a disagreement is logged and repaired from the tree, never fatal.
-pub(crate) fn build_index(
-    repo: &Repository,
-    refs: &BTreeMap<String, Oid>,
-) -> Result<Index, FleetError> {
-    let head = refs
-        .get(MAIN_REF)
-        .copied()
-        .ok_or_else(|| FleetError::Store("main is missing".into()))?;
-    let mut chain = HashSet::new();
-    let mut at = Some(head);
-    while let Some(c) = at {
-        chain.insert(c);
-        at = repo.find_commit(c)?.parent_ids().next();
-    }
-    let mut ix = Index::default();
-    let mut resolved_in: HashMap<String, String> = HashMap::new();
-    // Commits that are versioned or descend from one: a legacy block there
-    // was not written by a hub of the old format, so it is not trusted.
-    let mut versioned: HashSet<Oid> = HashSet::new();
-    for c in repo::history(repo, &[head])? {
-        let after_versioning = c.parents.iter().any(|p| versioned.contains(p));
-        let trusted = match Trailers::parse(&c.message) {
-            Ok((t, TrailerFormat::Versioned)) => {
-                versioned.insert(c.id);
-                Some(t)
-            }
-            Ok((mut t, TrailerFormat::Legacy)) if !after_versioning => {
-                // The old block named no member: the pusher is the author.
-                if let Some(p) = &mut t.patch {
-                    p.member = c.author.clone();
-                }
-                Some(t)
-            }
-            Ok((_, TrailerFormat::Legacy)) => {
-                tracing::warn!(commit = %c.id, "an unversioned trailer block on a commit after the versioned format; indexed from its tree");
-                None
-            }
-            Err(e) => {
-                tracing::warn!(commit = %c.id, error = %e, "commit trailers not read; indexed from its tree");
-                None
-            }
-        };
-        if after_versioning {
-            versioned.insert(c.id);
-        }
-        let t = match trusted {
-            Some(t) => t,
-            None => Trailers {
-                items: tree_delta(
-                    repo,
-                    c.parents
-                        .first()
-                        .map(|p| repo.find_commit(*p).map(|p| p.tree_id()))
-                        .transpose()?,
-                    c.tree,
-                )?,
-                ..Trailers::default()
-            },
-        };
-        if chain.contains(&c.id) {
-            if let Some(p) = &t.patch
-                && fleetkb_core::ids::MemberId::new(&p.member).is_ok()
-            {
-                ix.patches.insert(
-                    (p.member.clone(), p.id.clone()),
-                    PatchRecord {
-                        digest: p.digest.clone(),
-                        outcome: PushOutcome {
-                            commit: t.push.unwrap_or(c.id).to_string(),
-                            head: c.id.to_string(),
-                            merged: c.parents.len() > 1,
-                            conflicts: t.conflicts.clone(),
-                        },
-                    },
-                );
-            }
-            for r in &t.resolved {
-                resolved_in.insert(r.clone(), c.id.to_string());
-            }
-            ix.push_main(MainEntry {
-                id: c.id,
-                tree: c.tree,
-                author: c.author.clone(),
-                items: t.items,
-            });
-        } else if let Some(parent) = c.parents.first() {
-            ix.push_side(c.id, c.tree, *parent, &t.items);
-        }
-    }
-    for (name, target) in refs {
-        if let Some(robot) = name.strip_prefix("refs/robots/") {
-            ix.robots.insert(robot.to_owned(), *target);
-        }
-    }
-    let Some(tree) = ix.head().map(|e| e.tree) else {
-        return Ok(ix);
-    };
-    cross_check(repo, tree, &mut ix)?;
-    for (folder, _) in repo::list_folder(repo, tree, "conflicts")? {
-        let Some(id) = folder.strip_suffix('/') else {
-            continue;
-        };
-        let files: HashMap<String, Oid> =
-            repo::list_folder(repo, tree, &format!("conflicts/{id}"))?
-                .into_iter()
-                .collect();
-        let Some(record) = files.get("record.json") else {
-            continue;
-        };
-        let bytes = repo::read_blob(repo, *record)?;
-        let record: ConflictRecord = serde_json::from_slice(&bytes).map_err(|e| {
-            FleetError::Repo(RepoError::Damaged {
-                path: repo.path().to_owned(),
-                message: format!("conflicts/{id}/record.json: {e}"),
-            })
-        })?;
-        ix.conflicts.insert(
-            id.to_owned(),
-            ConflictEntry {
-                record,
-                sides: [
-                    files.get("base.nt").copied(),
-                    files.get("ours.nt").copied(),
-                    files.get("theirs.nt").copied(),
-                ],
-                resolved_in: resolved_in.get(id).cloned(),
-            },
-        );
-    }
-    Ok(ix)
-}
-
-/// Makes the index's head agree with main's tree, which is the truth: an
-/// item the trailers lost is put back, one they named (with a blob that
-/// may not even exist) but the tree lacks is dropped, each with a warning.
-fn cross_check(repo: &Repository, tree: Oid, ix: &mut Index) -> Result<(), FleetError> {
-    let on_tree: BTreeMap<ItemRef, Oid> = tree_items(repo, tree)?.into_iter().collect();
-    let mut repairs: Vec<(ItemRef, Option<Oid>)> = Vec::new();
-    for (item, blob) in &on_tree {
-        if ix.head_items.get(item) != Some(blob) {
-            tracing::warn!(%item, blob = %blob, indexed = ?ix.head_items.get(item), "main's tree holds an item the commit trailers do not; the tree wins");
-            repairs.push((item.clone(), Some(*blob)));
-        }
-    }
-    for (item, blob) in &ix.head_items {
-        if !on_tree.contains_key(item) {
-            tracing::warn!(%item, blob = %blob, "the commit trailers name an item main's tree does not hold; ignored");
-            repairs.push((item.clone(), None));
-        }
-    }
-    for (item, blob) in repairs {
-        ix.correct_head(&item, blob);
-    }
-    Ok(())
 }
 
 /// A store holding main's items: loaded from the newest snapshot that is

@@ -79,6 +79,18 @@ impl Hub {
             })
         })?;
         let lock = crate::repo::DataLock::acquire(data)?;
+        Hub::open_locked(lock, configs, data, max_body, options)
+    }
+
+    /// [`Hub::open`] with the data folder's lock already held (taken by
+    /// the caller before anything else touches the folder).
+    pub fn open_locked(
+        lock: crate::repo::DataLock,
+        configs: Vec<FleetConfig>,
+        data: &FsPath,
+        max_body: usize,
+        options: FleetOptions,
+    ) -> Result<Hub, FleetError> {
         let metrics = Arc::new(Metrics::default());
         let tokens = Tokens::new(&configs);
         let mut fleets = BTreeMap::new();
@@ -540,6 +552,7 @@ pub fn app(state: AppState) -> Router {
         .route("/fleets/{fleet}/events", get(events))
         .merge(crate::sparql::routes())
         .merge(crate::git_http::routes())
+        .merge(crate::follow::routes())
         .fallback(|| async { ApiError::not_found("no such endpoint") })
         .method_not_allowed_fallback(|method: Method| async move {
             ApiError::bad_request(format!("method {method} is not allowed on this path"))

@@ -23,7 +23,7 @@ pub struct PushOutcome {
 }
 
 /// One commit on main's first-parent chain.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct MainEntry {
     pub id: Oid,
     pub tree: Oid,
@@ -45,7 +45,7 @@ pub struct PatchRecord {
 }
 
 /// A robot's commit that main reached through a merge (second parent).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SideEntry {
     pub tree: Oid,
     /// The main commit this commit's content is relative to.
@@ -107,7 +107,7 @@ pub struct ResolutionJson {
 }
 
 /// A conflict record and the blobs of its stored files.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ConflictEntry {
     pub record: ConflictRecord,
     /// Blobs of `base.nt`, `ours.nt`, `theirs.nt` (`None`: the side is empty).
@@ -409,7 +409,7 @@ pub enum Place {
 }
 
 /// The index of one fleet.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Index {
     pub main: Vec<MainEntry>,
     pos: HashMap<Oid, usize>,

@@ -6,7 +6,9 @@
 //! its repository; everything HTTP handlers read comes from in-memory
 //! indexes that the writer publishes after a batch is durable.
 
-#![forbid(unsafe_code)]
+// `deny`, not `forbid`: the one exception is `repo::fetch::set_timeouts`
+// (libgit2's timeouts have only `unsafe` setters).
+#![deny(unsafe_code)]
 
 pub mod auth;
 pub mod config;
@@ -15,6 +17,7 @@ pub mod console;
 pub mod fleet;
 pub mod follow;
 pub mod git_http;
+pub(crate) mod history;
 pub mod http;
 pub mod index;
 pub mod infer;

@@ -218,6 +218,37 @@ pub fn history(repo: &Repository, tips: &[Oid]) -> Result<Vec<CommitInfo>, RepoE
     Ok(out)
 }
 
+/// The commits reachable from `tip` but not from `known`, parents before
+/// children: what a fetch brought on top of a main already indexed.
+pub fn history_after(
+    repo: &Repository,
+    tip: Oid,
+    known: Oid,
+) -> Result<Vec<CommitInfo>, RepoError> {
+    let mut walk = repo.revwalk()?;
+    walk.set_sorting(git2::Sort::TOPOLOGICAL | git2::Sort::REVERSE)?;
+    walk.push(tip)?;
+    walk.hide(known)?;
+    walk.map(|id| commit_info(repo, id?)).collect()
+}
+
+/// Whether the message of `tip` or of one of its ancestors satisfies
+/// `test`; the walk stops at the first that does.
+pub fn any_ancestor(
+    repo: &Repository,
+    tip: Oid,
+    mut test: impl FnMut(&str) -> bool,
+) -> Result<bool, RepoError> {
+    let mut walk = repo.revwalk()?;
+    walk.push(tip)?;
+    for id in walk {
+        if test(repo.find_commit(id?)?.message().unwrap_or("")) {
+            return Ok(true);
+        }
+    }
+    Ok(false)
+}
+
 /// A blob's bytes.
 pub fn read_blob(repo: &Repository, id: Oid) -> Result<Vec<u8>, RepoError> {
     Ok(repo.find_blob(id)?.content().to_vec())

@@ -150,12 +150,24 @@ pub async fn serve_with(
     if configs.is_empty() {
         return Err(ServeError::NoFleets(options.fleets.clone()));
     }
-    if let Some(follow) = extras.follow.clone() {
-        let (data, fleets) = (options.data.clone(), configs.clone());
-        tokio::task::spawn_blocking(move || crate::follow::prepare(&data, &fleets, &follow))
-            .await
-            .map_err(|e| ServeError::Serve(std::io::Error::other(e)))??;
-    }
+    // The data folder's lock comes first: `hub follow`'s first-start copy
+    // of its fleet writes there, and must not while another hub runs on it.
+    let (data, fleets, follow) = (options.data.clone(), configs.clone(), extras.follow.clone());
+    let lock = tokio::task::spawn_blocking(move || {
+        std::fs::create_dir_all(&data).map_err(|source| {
+            FleetError::Repo(crate::repo::RepoError::Io {
+                path: data.clone(),
+                source,
+            })
+        })?;
+        let lock = crate::repo::DataLock::acquire(&data).map_err(FleetError::Repo)?;
+        if let Some(follow) = follow {
+            crate::follow::prepare(&data, &fleets, &follow)?;
+        }
+        Ok::<_, ServeError>(lock)
+    })
+    .await
+    .map_err(|e| ServeError::Serve(std::io::Error::other(e)))??;
     let listener = tokio::net::TcpListener::bind(&options.listen)
         .await
         .map_err(|source| ServeError::Listen {
@@ -176,10 +188,11 @@ pub async fn serve_with(
         queue: options.write_queue,
         ..FleetOptions::default()
     };
-    let mut hub =
-        tokio::task::spawn_blocking(move || Hub::open(configs, &data, max_body, fleet_options))
-            .await
-            .map_err(|e| ServeError::Serve(std::io::Error::other(e)))??;
+    let mut hub = tokio::task::spawn_blocking(move || {
+        Hub::open_locked(lock, configs, &data, max_body, fleet_options)
+    })
+    .await
+    .map_err(|e| ServeError::Serve(std::io::Error::other(e)))??;
     hub.sparql.limits = options.sparql;
     let hub = Arc::new(hub);
     let follower = extras.follow.clone().map(|f| {

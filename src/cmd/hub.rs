@@ -96,6 +96,10 @@ pub struct FollowArgs {
     /// down (every 30 s while it is up).
     #[arg(long, default_value_t = 1)]
     pub poll: u64,
+    /// Seconds a fetch waits on a silent upstream (each read or write)
+    /// before it fails and is retried.
+    #[arg(long, default_value_t = 30)]
+    pub timeout: u64,
     #[command(flatten)]
     pub serve: ServeArgs,
 }
@@ -216,6 +220,7 @@ pub fn run(command: HubCommand) -> ExitCode {
                     fleetkb_hub::follow::Mode::Site
                 },
                 poll: std::time::Duration::from_secs(args.poll.max(1)),
+                timeout: std::time::Duration::from_secs(args.timeout.max(1)),
             };
             run_hub(args.serve, Some(follow))
         }

@@ -3,22 +3,26 @@
 //! [`crate::repo::fetch`].
 //!
 //! Runs on the fleet's writer thread ([`crate::writer::Job::Adopt`]), the
-//! only code that moves refs. The index is rebuilt by the hub's own loader
-//! (`fleet::build_index`, what a start does), so the replica knows the
-//! upstream's history exactly as the upstream does; the store is given the
-//! items that differ between the old and the new head, through the
-//! writer's usual publish (store, index, events, inference), so the cost
-//! in the store is the change, not the fleet.
+//! only code that moves refs. The index is extended by the new commits
+//! only ([`crate::history::extend`], the reading a start does, commit by
+//! commit), as the writer's own updates, so a fast-forward costs what the
+//! upstream changed, not the fleet's history; only a move that is not a
+//! plain extension rebuilds it from the whole history. The store is given
+//! the items that differ between the old and the new head's trees, through
+//! the writer's usual publish (store, index, events, inference).
 
 use crate::fleet::{Event, FleetError};
+use crate::history;
 use crate::index::Index;
 use crate::repo::{self, MAIN_REF};
+use crate::writer::Update;
 use git2::Oid;
 use std::collections::BTreeMap;
 
 /// What a fast-forward publishes.
 pub(crate) struct Adopted {
-    pub index: Index,
+    /// The index updates, in order.
+    pub updates: Vec<Update>,
     /// Graph IRI and its new N-Triples (`None`: removed).
     pub store: Vec<(String, Option<String>)>,
     pub events: Vec<Event>,
@@ -26,7 +30,7 @@ pub(crate) struct Adopted {
 
 /// Prepares the move of main to `refs[MAIN_REF]`; refuses anything but a
 /// fast-forward (a replica never drops history it served). `None`: main
-/// is already there.
+/// and the robot refs are already there.
 pub(crate) fn prepare(
     cx: &crate::writer::Ctx<'_>,
     path: &std::path::Path,
@@ -37,50 +41,69 @@ pub(crate) fn prepare(
         .get(MAIN_REF)
         .ok_or_else(|| FleetError::BadRequest("the upstream has no main".into()))?;
     let repo = repo::open(path)?;
-    let old_head = working.head_id();
+    let old_head = working.head();
     let same_robots = working.robots.len() + 1 == refs.len()
         && working
             .robots
             .iter()
             .all(|(r, c)| refs.get(&repo::robot_ref(r)) == Some(c));
-    if old_head == Some(new_head) && same_robots {
+    if old_head.map(|h| h.id) == Some(new_head) && same_robots {
         return Ok(None);
     }
-    if let Some(old) = old_head
-        && !repo::fetch::descends_from(&repo, new_head, old)?
+    let history::Extension { updates, main } = match history::extend(&repo, working, refs)? {
+        Some(x) => x,
+        None => rebuild(&repo, working, refs, new_head)?,
+    };
+    let new_tree = repo.find_commit(new_head)?.tree_id();
+    let base = cx.graph_base;
+    let mut store = Vec::new();
+    for (item, blob) in crate::fleet::tree_delta(&repo, old_head.map(|h| h.tree), new_tree)? {
+        let text =
+            match blob {
+                Some(b) => Some(String::from_utf8(repo::read_blob(&repo, b)?).map_err(|e| {
+                    FleetError::Store(format!("upstream's {item} is not UTF-8: {e}"))
+                })?),
+                None => None,
+            };
+        store.push((base.item_graph(&item), text));
+    }
+    let events = main
+        .iter()
+        .map(|(c, items)| {
+            let summary = crate::index::message_text(&c.message);
+            let summary = summary.lines().next().unwrap_or_default();
+            cx.commit_event(c.id, &c.parents, &c.author, summary, items)
+        })
+        .collect();
+    Ok(Some(Adopted {
+        updates,
+        store,
+        events,
+    }))
+}
+
+/// The whole index rebuilt, for a move [`history::extend`] cannot follow
+/// commit by commit; still only a fast-forward.
+fn rebuild(
+    repo: &git2::Repository,
+    working: &Index,
+    refs: &BTreeMap<String, Oid>,
+    new_head: Oid,
+) -> Result<history::Extension, FleetError> {
+    if let Some(old) = working.head_id()
+        && !repo::fetch::descends_from(repo, new_head, old)?
     {
         return Err(FleetError::BadRequest(format!(
             "the upstream's main {new_head} does not descend from this replica's main {old}; a replica only fast-forwards"
         )));
     }
-    let index = crate::fleet::build_index(&repo, refs)?;
-    let mut store = Vec::new();
-    let base = cx.graph_base;
-    let old_items = &working.head_items;
-    for (item, blob) in &index.head_items {
-        if old_items.get(item) != Some(blob) {
-            let bytes = repo::read_blob(&repo, *blob)?;
-            let text = String::from_utf8(bytes)
-                .map_err(|e| FleetError::Store(format!("upstream's {item} is not UTF-8: {e}")))?;
-            store.push((base.item_graph(item), Some(text)));
-        }
+    let index = history::build_index(repo, refs)?;
+    let mut main = Vec::new();
+    for entry in index.main.iter().skip(working.main.len()) {
+        main.push((repo::commit_info(repo, entry.id)?, entry.items.clone()));
     }
-    for item in old_items.keys() {
-        if !index.head_items.contains_key(item) {
-            store.push((base.item_graph(item), None));
-        }
-    }
-    let known = working.main.len();
-    let mut events = Vec::new();
-    for entry in index.main.iter().skip(known) {
-        let c = repo::commit_info(&repo, entry.id)?;
-        let summary = crate::index::message_text(&c.message);
-        let summary = summary.lines().next().unwrap_or_default();
-        events.push(cx.commit_event(c.id, &c.parents, &c.author, summary, &entry.items));
-    }
-    Ok(Some(Adopted {
-        index,
-        store,
-        events,
-    }))
+    Ok(history::Extension {
+        updates: vec![Update::Replace(Box::new(index))],
+        main,
+    })
 }

@@ -15,6 +15,9 @@
 //!   through the normal merge, where a clash is a conflict record at the
 //!   site, as the upstream records its own.
 //!
+//! [`status`] serves what the follower is doing at
+//! `GET /fleets/{fleet}/follow`.
+//!
 //! On both, the hub's writer thread stays the only writer of main: the
 //! replica's fast-forward is a writer job ([`crate::writer::Job::Adopt`]),
 //! and the site's merge of the upstream is a push.
@@ -23,7 +26,10 @@ pub mod adopt;
 pub mod replica;
 pub mod site;
 pub mod state;
+pub mod status;
 pub mod upstream;
+
+pub use status::routes;
 
 use crate::http::{ApiError, AppState};
 use axum::extract::{Request, State};
@@ -56,6 +62,9 @@ pub struct FollowOptions {
     pub mode: Mode,
     /// How often the upstream is fetched while its event stream is down.
     pub poll: Duration,
+    /// The longest a fetch waits on a silent upstream (each read or write
+    /// of its connection) before it fails and is retried.
+    pub timeout: Duration,
 }
 
 impl FollowOptions {
@@ -159,7 +168,12 @@ pub enum FollowError {
     Fleet(#[from] crate::fleet::FleetError),
 }
 
-/// Before the hub opens its fleets: makes the followed fleet's repository
+/// How long a fetch may take to connect to the upstream.
+const CONNECT_TIMEOUT: Duration = Duration::from_secs(5);
+
+/// Before the hub opens its fleets, with the data folder's lock held (the
+/// caller takes it first): sets the fetches' timeouts, makes the followed
+/// fleet's repository
 /// a copy of the upstream's when it has no main yet (so it opens on the
 /// upstream's history rather than seeding its own), and for a site hub
 /// starts or checks its state.
@@ -180,6 +194,7 @@ pub fn prepare(
     {
         return Err(FollowError::ReservedMember(options.fleet.clone()));
     }
+    crate::repo::fetch::set_timeouts(CONNECT_TIMEOUT, options.timeout);
     let path = data.join(format!("{}.git", options.fleet));
     let url = options.url("/git");
     let copy_err = |source| FollowError::Copy {

@@ -15,12 +15,15 @@
 //! runs on each local commit, each upstream event, and each poll.
 
 use super::FollowOptions;
-use super::state::{InFlight, SiteState};
+use super::state::{InFlight, Refused, SiteState};
 use super::upstream::{Link, LinkError};
 use crate::auth::Caller;
 use crate::fleet::{Fleet, FleetError};
 use crate::http::Hub;
+use crate::index::ConflictRecord;
 use crate::repo;
+use crate::writer::Take;
+use fleetkb_core::canonical::CanonicalGraph;
 use fleetkb_core::ids::{ItemRef, MemberId, commit_iri};
 use fleetkb_core::patch::{Change, Dataset, Patch};
 use git2::{Oid, Repository};
@@ -132,15 +135,48 @@ async fn forward(fleet: &Arc<Fleet>, link: &Link, state: &mut SiteState) -> Resu
             .await
             .map_err(|e| FleetError::Store(format!("building the forwarded patch: {e}")))??;
         if let Some(text) = patch {
-            let outcome = link.push(text).await?;
-            if !outcome.conflicts.is_empty() {
-                tracing::info!(fleet = %fleet.config.name, conflicts = ?outcome.conflicts, upstream = %link.options.upstream, "the upstream recorded conflicts with this site's changes");
+            match link.push(text.clone()).await {
+                Ok(outcome) => {
+                    if !outcome.conflicts.is_empty() {
+                        tracing::info!(fleet = %fleet.config.name, conflicts = ?outcome.conflicts, upstream = %link.options.upstream, "the upstream recorded conflicts with this site's changes");
+                    }
+                }
+                Err(LinkError::Refused { status, body, .. })
+                    if super::upstream::refuses_for_good(status) =>
+                {
+                    let refused = set_aside(fleet, &flight, status, body, &text)?;
+                    tracing::error!(fleet = %fleet.config.name, patch = %refused.id, status, error = %refused.error, file = %refused.file, upstream = %link.options.upstream, "the upstream refused this site's patch for good: set aside (its changes stay here only), the next ones go on");
+                    state.refused.push(refused);
+                }
+                Err(e) => return Err(e),
             }
         }
         state.forwarded = flight.to;
         state.in_flight = None;
         state.save(fleet.path())?;
     }
+}
+
+/// Keeps a refused patch's bytes in `fleetkb-refused-{to}.rdfp` in the
+/// repository folder; the record that names it goes into the state.
+fn set_aside(
+    fleet: &Fleet,
+    flight: &InFlight,
+    status: u16,
+    error: String,
+    text: &str,
+) -> Result<Refused, FleetError> {
+    let file = format!("fleetkb-refused-{}.rdfp", flight.to);
+    repo::fetch::write_file_atomically(fleet.path(), &file, text.as_bytes())?;
+    Ok(Refused {
+        id: flight.id.clone(),
+        from: flight.from.clone(),
+        to: flight.to.clone(),
+        status,
+        error,
+        at: crate::fleet::rfc3339((fleet.clock)()),
+        file,
+    })
 }
 
 /// Finds the next run of local commits after `forwarded` (skipping the
@@ -254,6 +290,7 @@ async fn merge_upstream(
     }
     let (old, merged_as) = (oid(&state.merged_upstream)?, oid(&state.merged_as)?);
     let new = refs.main;
+    close_resolved(fleet, old, new).await?;
     let f = Arc::clone(fleet);
     let changes = tokio::task::spawn_blocking(move || upstream_changes(&f, old, new, merged_as))
         .await
@@ -280,6 +317,107 @@ async fn merge_upstream(
     state.merged_upstream = new.to_string();
     state.save(fleet.path())?;
     Ok(())
+}
+
+/// Closes the site's open conflicts that the upstream has settled: each
+/// conflict record that the upstream's main from `old` to `new` resolved
+/// names an item; the site's open conflicts on that item made by merging
+/// the upstream (robot [`UPSTREAM_MEMBER`]) are resolved here with the
+/// upstream's item as it is at `new`, as [`UPSTREAM_MEMBER`] (so the
+/// resolution is not sent back). Runs before `new` is merged, so that
+/// the merge finds the site's item already equal to the upstream's. An
+/// item the upstream's resolution removed leaves the site's conflict
+/// open for an operator (logged).
+async fn close_resolved(fleet: &Arc<Fleet>, old: Oid, new: Oid) -> Result<(), FleetError> {
+    let f = Arc::clone(fleet);
+    let settled = tokio::task::spawn_blocking(move || settled_upstream(&f, old, new))
+        .await
+        .map_err(|e| FleetError::Store(format!("reading the upstream's conflicts: {e}")))??;
+    if settled.is_empty() {
+        return Ok(());
+    }
+    let caller = Caller {
+        fleet: fleet.config.name.clone(),
+        member: MemberId::new(UPSTREAM_MEMBER).map_err(|e| FleetError::Store(e.to_string()))?,
+        role: crate::config::Role::Operator,
+    };
+    for (item, upstream_id, graph) in settled {
+        let open: Vec<String> = fleet
+            .index()
+            .conflicts
+            .values()
+            .filter(|c| {
+                c.record.state == "open"
+                    && c.record.robot == UPSTREAM_MEMBER
+                    && c.record.kind == item.kind.as_str()
+                    && c.record.item == item.id.as_str()
+            })
+            .map(|c| c.record.id.clone())
+            .collect();
+        for id in open {
+            let Some(graph) = graph.clone() else {
+                tracing::warn!(fleet = %fleet.config.name, conflict = %id, %item, upstream_conflict = %upstream_id, "the upstream resolved its conflict by removing the item; this site's conflict stays open for an operator");
+                continue;
+            };
+            let message =
+                format!("resolved upstream (its conflict {upstream_id}): the upstream's {item}");
+            fleet
+                .resolve(
+                    &caller,
+                    id.clone(),
+                    Take::Edited(graph),
+                    Some(message),
+                    None,
+                )
+                .await?;
+            tracing::info!(fleet = %fleet.config.name, conflict = %id, %item, upstream_conflict = %upstream_id, "closed: the upstream resolved the same clash");
+        }
+    }
+    Ok(())
+}
+
+/// The items of the upstream's conflict records that are open (or absent)
+/// at `old` and settled at `new`, with the record's id and the item's
+/// graph at `new` (`None`: removed there).
+fn settled_upstream(
+    fleet: &Fleet,
+    old: Oid,
+    new: Oid,
+) -> Result<Vec<(ItemRef, String, Option<CanonicalGraph>)>, FleetError> {
+    let genid = fleet.config.graph_base.genid_prefix();
+    fleet.with_repo(|r| {
+        let (old_tree, new_tree) = (
+            repo::commit_info(r, old)?.tree,
+            repo::commit_info(r, new)?.tree,
+        );
+        let mut out = Vec::new();
+        for (path, blob) in repo::diff_blobs(r, Some(old_tree), new_tree)? {
+            let (Some(blob), true) = (
+                blob,
+                path.starts_with("conflicts/") && path.ends_with("/record.json"),
+            ) else {
+                continue;
+            };
+            let record: ConflictRecord = match serde_json::from_slice(&repo::read_blob(r, blob)?) {
+                Ok(c) => c,
+                Err(e) => {
+                    tracing::warn!(fleet = %fleet.config.name, %path, error = %e, "the upstream's conflict record is not readable; skipped");
+                    continue;
+                }
+            };
+            let Ok(item) = ItemRef::parse(&record.kind, &record.item) else {
+                continue;
+            };
+            if record.state == "open" {
+                continue;
+            }
+            let graph = repo::blob_at(r, new_tree, &item.repo_path())?
+                .map(|b| crate::fleet::stored_graph(r, b, &item, &genid))
+                .transpose()?;
+            out.push((item, record.id, graph));
+        }
+        Ok(out)
+    })
 }
 
 /// The upstream's changes from `old` to `new` (its commits, fetched), as

@@ -30,6 +30,28 @@ pub struct SiteState {
     /// The site commit holding exactly that main's items (the side commit
     /// of the merge's push, or the shared start).
     pub merged_as: String,
+    /// Patches the upstream refused for good, set aside so that the next
+    /// ones go on; oldest first. Their changes stay on the site's main.
+    #[serde(default)]
+    pub refused: Vec<Refused>,
+}
+
+/// A forwarded patch the upstream refused for good
+/// ([`super::upstream::refuses_for_good`]).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Refused {
+    /// The patch's id (`urn:fleetkb:site:{fleet}:{to}`).
+    pub id: String,
+    /// The site's commits it carried: (`from`, `to`] on the site's main.
+    pub from: String,
+    pub to: String,
+    /// The upstream's answer: HTTP status and body (its JSON error).
+    pub status: u16,
+    pub error: String,
+    /// When it was refused (RFC 3339).
+    pub at: String,
+    /// The patch as sent, a file in the repository folder.
+    pub file: String,
 }
 
 /// A forwarded patch: the site's changes from `from` to `to` (commits on
@@ -51,6 +73,7 @@ impl SiteState {
             in_flight: None,
             merged_upstream: head.to_owned(),
             merged_as: head.to_owned(),
+            refused: Vec::new(),
         }
     }
 

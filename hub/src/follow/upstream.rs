@@ -16,7 +16,8 @@ pub enum LinkError {
     /// The upstream cannot be reached or failed (network, 5xx): retried.
     #[error("the upstream {url} is unreachable: {message}")]
     Unreachable { url: String, message: String },
-    /// The upstream refused the request for what it is (4xx).
+    /// The upstream refused the request (4xx); [`refuses_for_good`] tells
+    /// whether resending it can ever help.
     #[error("the upstream {url} refused the request: {status} {body}")]
     Refused {
         url: String,
@@ -25,6 +26,16 @@ pub enum LinkError {
     },
     #[error(transparent)]
     Fleet(#[from] crate::fleet::FleetError),
+}
+
+/// Whether a 4xx answer to a push refuses that patch for good: resending
+/// the same bytes cannot help (a malformed, invalid or too large patch).
+/// Not so for 408 and 429 (try later), nor for the answers that concern
+/// every patch alike rather than this one (401 and 403: the token; 404:
+/// the fleet; 421: the upstream is a replica): the outbox waits for the
+/// operator to fix the link instead of setting every patch aside.
+pub fn refuses_for_good(status: u16) -> bool {
+    (400..500).contains(&status) && !matches!(status, 401 | 403 | 404 | 407 | 408 | 421 | 425 | 429)
 }
 
 /// A follower's record of its rounds: the first failure after a success
@@ -139,7 +150,7 @@ impl Link {
             .map_err(unreachable)?;
         let status = response.status();
         let body = response.text().await.map_err(unreachable)?;
-        if status.is_server_error() {
+        if status.is_server_error() || matches!(status.as_u16(), 408 | 429) {
             return Err(LinkError::Unreachable {
                 url,
                 message: format!("{status} {body}"),
@@ -182,13 +193,17 @@ impl Link {
 
     /// One connection to the event stream, until it ends or falls silent.
     async fn stream(&self, url: &str) -> Result<(), String> {
-        let mut response = self
+        // An upstream that accepts the connection and never answers must
+        // not hold the listener: the answer's head comes within SILENT.
+        let send = self
             .client
             .get(url)
             .bearer_auth(&self.options.token)
             .header("accept", "text/event-stream")
-            .send()
+            .send();
+        let mut response = tokio::time::timeout(SILENT, send)
             .await
+            .map_err(|_| "no answer for 45 s".to_owned())?
             .map_err(|e| e.to_string())?;
         if !response.status().is_success() {
             return Err(format!("answered {}", response.status()));
@@ -214,6 +229,34 @@ impl Link {
                     line.push(b);
                 }
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::refuses_for_good;
+
+    #[test]
+    fn only_answers_about_the_patch_itself_set_it_aside() {
+        let cases = [
+            (400, true),
+            (409, true),
+            (413, true),
+            (415, true),
+            (422, true),
+            (401, false),
+            (403, false),
+            (404, false),
+            (408, false),
+            (421, false),
+            (429, false),
+            (500, false),
+            (503, false),
+            (201, false),
+        ];
+        for (status, expected) in cases {
+            assert_eq!(refuses_for_good(status), expected, "{status}");
         }
     }
 }

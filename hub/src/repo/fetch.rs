@@ -8,6 +8,11 @@
 //! The hub's refs (`refs/heads/main`, `refs/robots/*` in `packed-refs`)
 //! are moved only by the writer thread, except by [`bootstrap`], which
 //! runs before a fleet opens, as the seeding of a new fleet does.
+//!
+//! A fetch never waits for ever: [`set_timeouts`] gives libgit2's sockets
+//! a connect and a read/write timeout, so an upstream that accepts the
+//! connection and then sends nothing fails the fetch (retried by the
+//! follower) instead of holding it.
 
 use super::{MAIN_REF, RepoError, refs::write_packed_refs};
 use git2::{Oid, Repository};
@@ -37,6 +42,29 @@ impl UpstreamRefs {
         out.insert(MAIN_REF.to_owned(), self.main);
         out
     }
+}
+
+/// Sets libgit2's socket timeouts for this process: `connect` to open a
+/// connection, `io` for each read or write on it. libgit2 0.21 offers them
+/// only as process-wide options whose setters are `unsafe` (they write C
+/// globals without synchronization), so this is the one place the hub
+/// uses `unsafe`; it takes effect only the first time it is called, which
+/// [`crate::follow::prepare`] does before this process fetches anything,
+/// so no fetch reads the globals while they are written.
+#[allow(unsafe_code)]
+pub fn set_timeouts(connect: std::time::Duration, io: std::time::Duration) {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    let ms = |d: std::time::Duration| i32::try_from(d.as_millis()).unwrap_or(i32::MAX).max(1);
+    ONCE.call_once(|| {
+        // SAFETY: called once (the `Once`), before any fetch of this
+        // process: nothing reads these two integers while they change.
+        // They cannot fail (libgit2 returns an error only for unknown
+        // options), so the results say nothing.
+        unsafe {
+            let _ = git2::opts::set_server_connect_timeout_in_milliseconds(ms(connect));
+            let _ = git2::opts::set_server_timeout_in_milliseconds(ms(io));
+        }
+    });
 }
 
 /// Fetches main and every robot ref of `url` (a fleet's

@@ -11,7 +11,7 @@ use tokio::sync::oneshot;
 /// A change to the index, applied to the working copy at once and to the
 /// published one after the batch is durable.
 #[derive(Debug, Clone)]
-pub(super) enum Update {
+pub(crate) enum Update {
     Main(MainEntry),
     Side {
         id: Oid,
@@ -22,7 +22,11 @@ pub(super) enum Update {
     Patch((String, String), PatchRecord),
     Robot(String, Oid),
     Conflict(Box<ConflictEntry>),
-    /// The whole index, rebuilt by a replica's fast-forward.
+    /// Main's head made to hold this blob for the item, as its tree does
+    /// (the index's repair when trailers disagree with the tree).
+    Correct(ItemRef, Option<Oid>),
+    /// The whole index, rebuilt by a replica's fast-forward that does not
+    /// extend it ([`crate::history::extend`]).
     Replace(Box<Index>),
 }
 
@@ -47,6 +51,7 @@ impl Update {
             Update::Conflict(c) => {
                 ix.conflicts.insert(c.record.id.clone(), (**c).clone());
             }
+            Update::Correct(item, blob) => ix.correct_head(item, *blob),
             Update::Replace(new) => *ix = (**new).clone(),
         }
     }

@@ -28,6 +28,7 @@ mod push;
 #[cfg(test)]
 mod tests;
 
+pub(crate) use batch::Update;
 pub use context::Ctx;
 pub use jobs::{AdoptJob, EditJob, Expect, Job, PushJob, PushedItem, ResolveJob, Take};
 pub(crate) use push::already_applied;
@@ -101,7 +102,7 @@ impl<S: Storage> Writer<S> {
                 let res = crate::follow::adopt::prepare(cx, &j.repo, ix, &j.refs).map(|adopted| {
                     let changed = adopted.is_some();
                     if let Some(a) = adopted {
-                        out.updates.push(batch::Update::Replace(Box::new(a.index)));
+                        out.updates = a.updates;
                         out.store = a.store;
                         out.events = a.events;
                     }

@@ -256,3 +256,99 @@ fn a_batch_that_cannot_be_made_durable_answers_every_job_with_the_failure_and_ch
         Some(done.head)
     );
 }
+
+/// Pushes of `lines` for item `id` on `prev` (one item each).
+fn push_on(
+    w: &mut Writer<RepoWriter<'_>>,
+    cx: &Ctx<'_>,
+    member: &str,
+    patch: &str,
+    prev: Oid,
+    id: &str,
+    lines: &[&str],
+) -> PushOutcome {
+    let base = w.working.item_at(prev, &item(id));
+    let (job, mut rx) = push_job(member, patch, prev, vec![pushed(id, base, lines)]);
+    commit_batch(w, cx, vec![job]);
+    rx.try_recv().expect("answered").expect("pushed")
+}
+
+#[test]
+fn an_index_extended_by_each_fast_forward_equals_one_rebuilt_from_the_whole_history() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("f.git");
+    let (repo, _) = open_or_init(&path).expect("repository");
+    let base = GraphBase::new(BASE).expect("base");
+    // `x:p` is functional: two sides setting it differently clash.
+    let functional = || HashSet::from(["http://x/p".to_owned()]);
+    let cx = Ctx::new("f", &base, clock, functional);
+    let mut storage = RepoWriter::new(&repo).expect("writer");
+    let (ix, seed_id, _) = seed(&mut storage);
+    let mut w = Writer::new(storage, ix);
+    let snapshot = |w: &Writer<RepoWriter<'_>>| {
+        let mut r = BTreeMap::new();
+        r.insert(MAIN_REF.to_owned(), w.working.head_id().expect("head"));
+        for (robot, c) in &w.working.robots {
+            r.insert(robot_ref(robot), *c);
+        }
+        r
+    };
+    let mut refs = vec![snapshot(&w)];
+    w.storage.flush(&refs[0]).expect("seed durable");
+    // A fast-forward, a merge of a push on an old head (a side commit), a
+    // clash on the functional property (a conflict record), its
+    // resolution, and a run of pushes in one step.
+    push_on(&mut w, &cx, "r1", "p1", seed_id, "e1", &[&t("a", "2")]);
+    refs.push(snapshot(&w));
+    push_on(&mut w, &cx, "r2", "p2", seed_id, "e2", &[&t("c", "1")]);
+    refs.push(snapshot(&w));
+    let clash = push_on(&mut w, &cx, "r3", "p3", seed_id, "e1", &[&t("a", "3")]);
+    assert_eq!(clash.conflicts.len(), 1, "the push clashes: {clash:?}");
+    refs.push(snapshot(&w));
+    let (reply, mut re) = oneshot::channel();
+    let resolve = Job::Resolve(ResolveJob {
+        caller: caller("op", Role::Operator),
+        id: clash.conflicts[0].clone(),
+        // The resolution is validated: a whole experience.
+        take: Take::Edited(graph(&[
+            "<http://x/a> <http://www.w3.org/1999/02/22-rdf-syntax-ns#type> <https://w3id.org/fleetkb#Situation> .",
+            "<http://x/a> <https://w3id.org/fleetkb#skill> <https://w3id.org/fleetkb#grasp> .",
+            "<http://x/a> <https://w3id.org/fleetkb#performedBy> <http://x/robot> .",
+            "<http://x/a> <https://w3id.org/fleetkb#participant> <http://x/cup> .",
+            "<http://x/a> <https://w3id.org/fleetkb#outcome> <https://w3id.org/fleetkb#Success> .",
+            "<http://x/a> <http://www.w3.org/ns/prov#generatedAtTime> \"2023-11-14T22:13:20Z\"^^<http://www.w3.org/2001/XMLSchema#dateTime> .",
+        ])),
+        message: Some("edited".into()),
+        if_match: None,
+        reply,
+    });
+    commit_batch(&mut w, &cx, vec![resolve]);
+    re.try_recv().expect("answered").expect("resolved");
+    refs.push(snapshot(&w));
+    let head = w.working.head_id().expect("head");
+    push_on(&mut w, &cx, "r1", "p5", head, "e3", &[&t("d", "1")]);
+    push_on(&mut w, &cx, "r2", "p6", head, "e4", &[&t("e", "1")]);
+    push_on(&mut w, &cx, "r3", "p7", seed_id, "e5", &[&t("f", "1")]);
+    refs.push(snapshot(&w));
+
+    let mut extended = crate::history::build_index(&repo, &refs[0]).expect("first index");
+    for (step, r) in refs.iter().enumerate().skip(1) {
+        let x = crate::history::extend(&repo, &extended, r)
+            .expect("extends")
+            .unwrap_or_else(|| panic!("step {step} is a plain extension"));
+        for u in &x.updates {
+            u.apply(&mut extended);
+        }
+        let rebuilt = crate::history::build_index(&repo, r).expect("rebuilt");
+        assert_eq!(extended, rebuilt, "step {step}");
+    }
+    assert_eq!(extended.conflicts.len(), 1);
+    assert_eq!(
+        extended
+            .conflicts
+            .values()
+            .next()
+            .map(|c| c.record.state.as_str()),
+        Some("resolved")
+    );
+}

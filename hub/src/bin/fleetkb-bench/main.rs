@@ -924,10 +924,16 @@ fn main() {
             return;
         }
         if std::env::args().any(|a| a == "--federation") {
+            // `--history N`: commits made upstream before the second lag run.
+            let history = args
+                .iter()
+                .position(|a| a == "--history")
+                .and_then(|i| args.get(i + 1))
+                .map(|v| v.parse().expect("--history takes a number of commits"));
             let plan = if smoke {
-                federation::Plan { pushes: 20, rate: 100.0, clients: 2, query_for: Duration::from_millis(300) }
+                federation::Plan { pushes: 20, rate: 100.0, clients: 2, query_for: Duration::from_millis(300), history: history.unwrap_or(200) }
             } else {
-                federation::Plan { pushes: 1000, rate: 100.0, clients: 8, query_for: Duration::from_secs(5) }
+                federation::Plan { pushes: 1000, rate: 100.0, clients: 8, query_for: Duration::from_secs(5), history: history.unwrap_or(20_000) }
             };
             federation::bench(plan).await;
             return;
