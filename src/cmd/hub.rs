@@ -50,7 +50,10 @@ copied from the upstream (the fleet file here needs the same graph base).
              operator there), from a durable outbox, so while the link is
              down the site keeps working and catches up when it returns.
              The upstream's main is merged back; clashes are conflicts on
-             both hubs. No member here may be named `upstream`.
+             both hubs, closed here when resolved upstream. A patch the
+             upstream refuses for good (a 4xx about the patch) is set
+             aside (GET /fleets/{fleet}/follow lists it) and the next ones
+             go on. No member here may be named `upstream`.
 
 The token may be given in FLEETKB_UPSTREAM_TOKEN instead of --token (so it
 stays out of the process list).
