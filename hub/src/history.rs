@@ -54,7 +54,8 @@ pub(crate) fn build_index(
                 patch,
                 resolved,
             } => {
-                if let Some((key, record)) = patch {
+                if let Some(p) = patch {
+                    let (key, record) = *p;
                     ix.patches.insert(key, record);
                 }
                 for r in resolved {
@@ -96,12 +97,15 @@ pub(crate) fn build_index(
     Ok(ix)
 }
 
+/// Items a commit changed, with their new blob (`None`: removed).
+pub(crate) type Changed = Vec<(ItemRef, Option<Oid>)>;
+
 /// What a fast-forward of `working` to `refs` changes in the index.
 pub(crate) struct Extension {
     /// The writer's updates, in order.
     pub updates: Vec<Update>,
     /// The new commits on main, oldest first, with the items each changed.
-    pub main: Vec<(CommitInfo, Vec<(ItemRef, Option<Oid>)>)>,
+    pub main: Vec<(CommitInfo, Changed)>,
 }
 
 /// The index updates that take `working` to the index of `refs`, reading
@@ -149,7 +153,8 @@ pub(crate) fn extend(
                 patch,
                 resolved,
             } => {
-                if let Some((key, record)) = patch {
+                if let Some(p) = patch {
+                    let (key, record) = *p;
                     updates.push(Update::Patch(key, record));
                 }
                 for r in resolved {
@@ -223,16 +228,13 @@ enum Step {
     /// A commit on main's first-parent chain.
     Main {
         entry: MainEntry,
-        /// The push id it applied, with its outcome.
-        patch: Option<((String, String), PatchRecord)>,
+        /// The push id it applied (member, id), with its outcome.
+        patch: Option<Box<((String, String), PatchRecord)>>,
         /// Conflict ids it resolved.
         resolved: Vec<String>,
     },
     /// A robot's commit main reached through a merge.
-    Side {
-        parent: Oid,
-        items: Vec<(ItemRef, Option<Oid>)>,
-    },
+    Side { parent: Oid, items: Changed },
     /// A parentless commit off main (nothing to index).
     Root,
 }
@@ -258,7 +260,7 @@ fn step(
         .as_ref()
         .filter(|p| fleetkb_core::ids::MemberId::new(&p.member).is_ok())
         .map(|p| {
-            (
+            Box::new((
                 (p.member.clone(), p.id.clone()),
                 PatchRecord {
                     digest: p.digest.clone(),
@@ -269,7 +271,7 @@ fn step(
                         conflicts: t.conflicts.clone(),
                     },
                 },
-            )
+            ))
         });
     Ok(Step::Main {
         patch,
