@@ -65,6 +65,8 @@ fn federation_benchmark_smoke_mode_runs_an_upstream_and_two_replicas() {
             "replica lag at",
             "replicas' main equals the upstream's: true",
             "upstream + 2 replicas",
+            "replicas caught up true",
+            "commits of history: p50",
         ],
     );
 }
