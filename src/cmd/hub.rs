@@ -50,7 +50,10 @@ copied from the upstream (the fleet file here needs the same graph base).
              operator there), from a durable outbox, so while the link is
              down the site keeps working and catches up when it returns.
              The upstream's main is merged back; clashes are conflicts on
-             both hubs. No member here may be named `upstream`.
+             both hubs, closed here when resolved upstream. A patch the
+             upstream refuses for good (a 4xx about the patch) is set
+             aside (GET /fleets/{fleet}/follow lists it) and the next ones
+             go on. No member here may be named `upstream`.
 
 The token may be given in FLEETKB_UPSTREAM_TOKEN instead of --token (so it
 stays out of the process list).
@@ -96,6 +99,10 @@ pub struct FollowArgs {
     /// down (every 30 s while it is up).
     #[arg(long, default_value_t = 1)]
     pub poll: u64,
+    /// Seconds a fetch waits on a silent upstream (each read or write)
+    /// before it fails and is retried.
+    #[arg(long, default_value_t = 30)]
+    pub timeout: u64,
     #[command(flatten)]
     pub serve: ServeArgs,
 }
@@ -216,6 +223,7 @@ pub fn run(command: HubCommand) -> ExitCode {
                     fleetkb_hub::follow::Mode::Site
                 },
                 poll: std::time::Duration::from_secs(args.poll.max(1)),
+                timeout: std::time::Duration::from_secs(args.timeout.max(1)),
             };
             run_hub(args.serve, Some(follow))
         }
