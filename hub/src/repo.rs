@@ -32,6 +32,7 @@ mod objects;
 mod pack;
 mod refs;
 mod repack;
+mod similar;
 mod storage;
 mod writer;
 

@@ -21,6 +21,8 @@ use std::sync::Arc;
 pub(super) struct Group {
     /// Trees (a folder's versions) rather than blobs.
     pub(super) tree: bool,
+    /// Git's hash of the path ([`super::similar::name_hash`]).
+    pub(super) name_hash: u32,
     pub(super) versions: Vec<Oid>,
 }
 
@@ -78,6 +80,7 @@ impl Planner<'_> {
         if g == n {
             self.groups.push(Group {
                 tree,
+                name_hash: super::similar::name_hash(path),
                 versions: Vec::new(),
             });
         }
@@ -144,8 +147,10 @@ impl Planner<'_> {
     }
 }
 
-/// The groups of versions among `fold` (the objects a repack folds) with
-/// at least two versions, found from the commits among them.
+/// The groups of versions among `fold` (the objects a repack folds),
+/// found from the commits among them; a group of one version is an object
+/// only one path of the folded commits holds (a candidate for
+/// [`super::similar`]).
 pub(super) fn plan(repo: &Repository, fold: &HashSet<Oid>) -> Result<Vec<Group>, RepoError> {
     let odb = repo.odb()?;
     let mut commits: HashMap<Oid, (Oid, Option<Oid>)> = HashMap::new();
@@ -155,24 +160,32 @@ pub(super) fn plan(repo: &Repository, fold: &HashSet<Oid>) -> Result<Vec<Group>,
             commits.insert(*id, (c.tree_id(), c.parent_ids().next()));
         }
     }
-    // Parents before children (depth-first over first parents in the fold).
-    let mut order = Vec::with_capacity(commits.len());
-    let mut done: HashSet<Oid> = HashSet::with_capacity(commits.len());
-    let mut ids: Vec<Oid> = commits.keys().copied().collect();
-    ids.sort_unstable();
-    for start in ids {
+    // Parents before children, and each commit beside the others of its
+    // depth along first parents: a robot's commit (based on an older main)
+    // comes next to main's commit of the same depth, so the versions of a
+    // folder it holds sit next to the ones they differ least from.
+    let mut depth: HashMap<Oid, usize> = HashMap::with_capacity(commits.len());
+    for start in commits.keys() {
         let mut chain = Vec::new();
-        let mut at = Some(start);
+        let mut at = Some(*start);
+        let mut base = 0;
         while let Some(c) = at {
-            if done.contains(&c) || !commits.contains_key(&c) {
+            if let Some(d) = depth.get(&c) {
+                base = d + 1;
                 break;
             }
-            done.insert(c);
+            let Some(&(_, parent)) = commits.get(&c) else {
+                break;
+            };
             chain.push(c);
-            at = commits[&c].1;
+            at = parent;
         }
-        order.extend(chain.into_iter().rev());
+        for (k, c) in chain.into_iter().rev().enumerate() {
+            depth.insert(c, base + k);
+        }
     }
+    let mut order: Vec<Oid> = commits.keys().copied().collect();
+    order.sort_unstable_by_key(|c| (depth[c], *c));
     let mut p = Planner {
         fold,
         paths: HashMap::new(),
@@ -194,10 +207,7 @@ pub(super) fn plan(repo: &Repository, fold: &HashSet<Oid>) -> Result<Vec<Group>,
         };
         p.diff(&odb, parent_tree, tree, "")?;
     }
-    Ok(p.groups
-        .into_iter()
-        .filter(|g| g.versions.len() > 1)
-        .collect())
+    Ok(p.groups)
 }
 
 #[cfg(test)]

@@ -21,17 +21,16 @@ fn is_hub_ref(name: &str) -> bool {
     name == MAIN_REF || name.starts_with("refs/robots/")
 }
 
-/// Replaces `packed-refs` with exactly `refs`, durably: lock file (created
-/// exclusively; removed again on any failure), fsync, rename, fsync of the
-/// folder.
+/// Replaces `packed-refs` with `refs` (the complete set of the hub's refs)
+/// and the refs of others it holds (an operator's tags and branches, which
+/// `git gc` or `git pack-refs` packed there), kept as they are, with their
+/// peeled lines; durably: lock file (created exclusively; removed again on
+/// any failure), fsync, rename, fsync of the folder. The file is read after
+/// the lock is taken, so no other program's write is lost.
 pub(super) fn write_packed_refs(
     git_dir: &Path,
     refs: &BTreeMap<String, Oid>,
 ) -> Result<(), RepoError> {
-    let mut text = String::from("# pack-refs with: peeled fully-peeled sorted \n");
-    for (name, id) in refs {
-        text.push_str(&format!("{id} {name}\n"));
-    }
     let lock = git_dir.join("packed-refs.lock");
     let target = git_dir.join("packed-refs");
     let mut f = match std::fs::OpenOptions::new()
@@ -46,6 +45,47 @@ pub(super) fn write_packed_refs(
         Err(e) => return Err(io_err(&lock)(e)),
     };
     let temp = TempFile::adopt(lock.clone());
+    let mut lines: BTreeMap<&str, String> = refs
+        .iter()
+        .map(|(name, id)| (name.as_str(), format!("{id} {name}\n")))
+        .collect();
+    let old = match std::fs::read_to_string(git_dir.join("packed-refs")) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
+        Err(e) => return Err(io_err(&git_dir.join("packed-refs"))(e)),
+    };
+    let mut kept: Option<&str> = None;
+    for line in old.lines() {
+        if let Some(peeled) = line.strip_prefix('^') {
+            // The peeled id of the ref line before it, if that one is kept.
+            if let Some(text) = kept.and_then(|name| lines.get_mut(name)) {
+                text.push_str(&format!("^{peeled}\n"));
+            }
+            continue;
+        }
+        kept = line
+            .split_once(' ')
+            .map(|(_, name)| name)
+            .filter(|name| !line.starts_with('#') && !is_hub_ref(name));
+        if let Some(name) = kept {
+            lines.insert(name, format!("{line}\n"));
+        }
+    }
+    // The peeling the old file promised holds for the refs kept from it.
+    let header = match old.lines().next().and_then(|l| l.strip_prefix("# pack-refs with:")) {
+        Some(traits) if lines.len() > refs.len() => {
+            let has = |t: &str| traits.split_whitespace().any(|w| w == t);
+            match (has("peeled"), has("fully-peeled")) {
+                (_, true) => "# pack-refs with: peeled fully-peeled sorted \n",
+                (true, false) => "# pack-refs with: peeled sorted \n",
+                _ => "# pack-refs with: sorted \n",
+            }
+        }
+        Some(_) | None if lines.len() > refs.len() => "# pack-refs with: sorted \n",
+        _ => "# pack-refs with: peeled fully-peeled sorted \n",
+    };
+    let mut text = String::from(header);
+    text.extend(lines.into_values());
     f.write_all(text.as_bytes()).map_err(io_err(&lock))?;
     f.sync_all().map_err(io_err(&lock))?;
     drop(f);
@@ -267,6 +307,67 @@ mod tests {
         assert!(file.exists(), "nothing is changed");
         std::fs::write(&file, "not an id\n").expect("loose ref");
         assert!(read_refs(&open(&path).expect("open")).is_err());
+    }
+
+    /// `git` in `dir` without the user's configuration; its stdout, or
+    /// `None` when no git is installed.
+    fn git(dir: &Path, args: &[&str]) -> Option<String> {
+        let out = std::process::Command::new("git")
+            .args(["-c", "user.name=op", "-c", "user.email=op@x.invalid"])
+            .args(args)
+            .env("GIT_CONFIG_GLOBAL", "/dev/null")
+            .env("GIT_CONFIG_NOSYSTEM", "1")
+            .current_dir(dir)
+            .output()
+            .ok()?;
+        assert!(
+            out.status.success(),
+            "git {args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        Some(String::from_utf8_lossy(&out.stdout).into_owned())
+    }
+
+    #[test]
+    fn refs_an_operator_packed_survive_the_hubs_ref_writes() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let (path, first, second) = two_commits(dir.path());
+        let (one, two) = (first.to_string(), second.to_string());
+        // An annotated tag and a branch of an operator's, packed by
+        // `git pack-refs --all` (as `git gc` does) beside the hub's refs.
+        let Some(_) = git(&path, &["tag", "-a", "-m", "release", "v1", &one]) else {
+            return;
+        };
+        git(&path, &["update-ref", "refs/heads/ops", &two]);
+        git(&path, &["pack-refs", "--all"]);
+        let theirs = |path: &Path| {
+            git(path, &["show-ref", "-d"])
+                .expect("git")
+                .lines()
+                .filter(|l| !l.contains("refs/robots/") && !l.contains(MAIN_REF))
+                .map(str::to_owned)
+                .collect::<Vec<_>>()
+        };
+        let before = theirs(&path);
+        assert_eq!(before.len(), 3, "{before:?}");
+        // The hub moves its refs twice (a flush, then a start's adoption).
+        let repo = open(&path).expect("open");
+        let mut w = RepoWriter::new(&repo).expect("writer");
+        let mut refs = BTreeMap::new();
+        refs.insert(MAIN_REF.to_owned(), first);
+        refs.insert(robot_ref("r9"), second);
+        w.flush(&refs).expect("flush");
+        assert_eq!(theirs(&path), before, "the operator's refs are kept");
+        let file = path.join("refs/robots/r3");
+        std::fs::create_dir_all(file.parent().expect("parent")).expect("dir");
+        std::fs::write(&file, format!("{second}\n")).expect("loose ref");
+        let read = read_refs(&open(&path).expect("open")).expect("refs");
+        assert_eq!(read.get(&robot_ref("r3")), Some(&second));
+        assert!(!read.contains_key("refs/heads/ops"), "not the hub's");
+        assert_eq!(theirs(&path), before);
+        let main = git(&path, &["rev-parse", MAIN_REF]).expect("git");
+        assert_eq!(main.trim(), one, "the hub's write stands");
+        git(&path, &["fsck", "--strict", "--no-dangling"]);
     }
 
     #[test]
