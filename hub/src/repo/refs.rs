@@ -72,7 +72,11 @@ pub(super) fn write_packed_refs(
         }
     }
     // The peeling the old file promised holds for the refs kept from it.
-    let header = match old.lines().next().and_then(|l| l.strip_prefix("# pack-refs with:")) {
+    let header = match old
+        .lines()
+        .next()
+        .and_then(|l| l.strip_prefix("# pack-refs with:"))
+    {
         Some(traits) if lines.len() > refs.len() => {
             let has = |t: &str| traits.split_whitespace().any(|w| w == t);
             match (has("peeled"), has("fully-peeled")) {

@@ -12,13 +12,13 @@
 //! to 5 min), so a full disk is not filled again by a temporary pack.
 
 use super::deltas::{Group, base_index, plan};
-use super::similar::Window;
 use super::objects::TreeObj;
 use super::pack::{
     PackFiles, PackOut, REPACK_LEVEL, blob_delta, crc32, crc32_continue, entry_header, entry_size,
     free_space, inflate, list_packs, ofs_delta_base, ofs_delta_offset, orphan_files, pack_index,
     pack_object_header, read_pack_index, starts_stored, sync_dir, tree_delta, write_temp, zlib,
 };
+use super::similar::Window;
 use super::writer::RepoWriter;
 use super::{RepoError, io_err};
 use git2::{ObjectType, Oid, Repository};
@@ -77,6 +77,22 @@ const FULL_FOLD_SHARE: u64 = 8;
 /// Bytes the packs besides the largest must pass before their size alone
 /// calls for a repack (below it, only the count does).
 const REPACK_MIN_REST: u64 = 64 << 10;
+
+/// The nice value of a fold's own thread: on a busy machine the writer and
+/// the HTTP threads go first and the fold takes what CPU is left, so a
+/// fold of the whole repository does not slow pushes down.
+const FOLD_NICE: i32 = 10;
+
+/// Lowers the calling thread's CPU priority to [`FOLD_NICE`] (Linux, where
+/// the nice value is per thread; elsewhere it would be the process's, so
+/// nothing is done). A refusal only leaves the priority as it was.
+fn lower_priority() {
+    #[cfg(target_os = "linux")]
+    if let Err(e) = rustix::process::setpriority_process(Some(rustix::thread::gettid()), FOLD_NICE)
+    {
+        tracing::debug!(error = %e, "the fold's thread keeps its priority");
+    }
+}
 
 /// Free bytes a repack of `bytes` needs.
 fn room_needed(bytes: u64) -> u64 {
@@ -150,7 +166,10 @@ impl RepoWriter<'_> {
             let folder = Folder::open(&self.path)?;
             std::thread::Builder::new()
                 .name("repack".into())
-                .spawn(move || folder.fold(fold, RepackStop::Done))
+                .spawn(move || {
+                    lower_priority();
+                    folder.fold(fold, RepackStop::Done)
+                })
                 .map_err(io_err(&self.path))
         });
         match started {
@@ -859,6 +878,28 @@ mod tests {
         }
     }
 
+    fn author() -> Author {
+        Author {
+            name: "r1".into(),
+            email: "r1@x.invalid".into(),
+            time: 1_700_000_000,
+        }
+    }
+
+    /// A commit of `tree` on `parents`, which it then replaces, made main.
+    fn commit_on_main(
+        w: &mut RepoWriter<'_>,
+        tree: Oid,
+        parents: &mut Vec<Oid>,
+        refs: &mut BTreeMap<String, Oid>,
+        message: &str,
+    ) -> Oid {
+        let c = w.commit(tree, parents, &author(), message).expect("commit");
+        *parents = vec![c];
+        refs.insert(MAIN_REF.to_owned(), c);
+        c
+    }
+
     /// `packs` flushes of two commits each: a growing folder (so the second
     /// tree of a pack is a delta), blobs that recur in many packs, and a
     /// revert that makes a tree recur. Returns the refs.
@@ -867,11 +908,6 @@ mod tests {
         packs: usize,
         repack_at: Option<usize>,
     ) -> BTreeMap<String, Oid> {
-        let author = Author {
-            name: "r1".into(),
-            email: "r1@x.invalid".into(),
-            time: 1_700_000_000,
-        };
         let mut tree = w.empty_tree().expect("empty");
         let mut parents = Vec::new();
         let mut refs = BTreeMap::new();
@@ -893,11 +929,7 @@ mod tests {
                     changes.push((format!("experiences/e-{:05}.nt", n - 1), None));
                 }
                 tree = w.update_tree(tree, &changes).expect("tree");
-                let c = w
-                    .commit(tree, &parents, &author, &format!("c{n}\n"))
-                    .expect("commit");
-                parents = vec![c];
-                refs.insert(MAIN_REF.to_owned(), c);
+                let c = commit_on_main(w, tree, &mut parents, &mut refs, &format!("c{n}\n"));
                 refs.insert(robot_ref(&format!("r{}", n % 3)), c);
             }
             w.flush(&refs).expect("flush");
@@ -1024,11 +1056,6 @@ mod tests {
     /// 20-triple experiences, one version each, in packs of 25 as pushes
     /// make them; returns the raw bytes of the items.
     fn experiences(w: &mut RepoWriter<'_>, packs: usize) -> usize {
-        let author = Author {
-            name: "r1".into(),
-            email: "r1@x.invalid".into(),
-            time: 1_700_000_000,
-        };
         let mut tree = w.empty_tree().expect("empty");
         let mut parents = Vec::new();
         let mut refs = BTreeMap::new();
@@ -1049,11 +1076,7 @@ mod tests {
                 changes.push((format!("experiences/{:02x}/r-{n}.nt", n % 7), Some(blob)));
             }
             tree = w.update_tree(tree, &changes).expect("tree");
-            let c = w
-                .commit(tree, &parents, &author, &format!("c{p}\n"))
-                .expect("commit");
-            parents = vec![c];
-            refs.insert(MAIN_REF.to_owned(), c);
+            commit_on_main(w, tree, &mut parents, &mut refs, &format!("c{p}\n"));
             w.flush(&refs).expect("flush");
         }
         raw
@@ -1113,7 +1136,10 @@ mod tests {
         let fold = packs_to_fold(&mut p);
         assert_eq!(fold.len(), 3);
         assert_eq!(p.len(), 2);
-        assert!(!due(&[10_000, 10_000, 20_000, mb, 16 * mb], REPACK_THRESHOLD));
+        assert!(!due(
+            &[10_000, 10_000, 20_000, mb, 16 * mb],
+            REPACK_THRESHOLD
+        ));
         // Past an eighth: every pack, the largest too.
         let sizes = [mb, mb, 4 * mb, 16 * mb];
         assert!(due(&sizes, REPACK_THRESHOLD));

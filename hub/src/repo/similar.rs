@@ -38,9 +38,9 @@ pub(super) fn name_hash(path: &str) -> u32 {
 }
 
 fn block_hash(block: &[u8]) -> u32 {
-    block
-        .iter()
-        .fold(0u32, |h, b| h.wrapping_mul(PRIME).wrapping_add(u32::from(*b)))
+    block.iter().fold(0u32, |h, b| {
+        h.wrapping_mul(PRIME).wrapping_add(u32::from(*b))
+    })
 }
 
 /// An object indexed as a delta base: where each sampled block occurs.
@@ -248,7 +248,10 @@ mod tests {
             (b"abc".to_vec(), b"".to_vec()),
             (long.clone(), long[100..4000].to_vec()),
             (long.clone(), [&long[..], &long[..]].concat()),
-            (b"0123456789abcdefXYZ".to_vec(), b"--0123456789abcdef--".to_vec()),
+            (
+                b"0123456789abcdefXYZ".to_vec(),
+                b"--0123456789abcdef--".to_vec(),
+            ),
             (vec![0u8; 3000], vec![0u8; 70_000]),
         ];
         for (base, target) in cases {
@@ -273,7 +276,10 @@ mod tests {
         w.push(experience(7).into_bytes().into(), 500, 3);
         let target = experience(8);
         let mut d = Vec::new();
-        assert_eq!(w.best(target.as_bytes(), 50, usize::MAX, &mut d), Some((500, 3)));
+        assert_eq!(
+            w.best(target.as_bytes(), 50, usize::MAX, &mut d),
+            Some((500, 3))
+        );
         assert_eq!(
             apply_delta(experience(7).as_bytes(), &d).as_deref(),
             Some(target.as_bytes())

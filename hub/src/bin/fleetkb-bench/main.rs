@@ -9,6 +9,9 @@
 //! `--scale` measures what a push costs on a small and on a large fleet,
 //! over real HTTP (see [`scale_bench`]): latency, throughput at 1 and 64
 //! robots and bytes added to the repository per push, with the ratios.
+//! `--fold REPO` folds a stopped fleet repository (one that
+//! `FLEETKB_SCALE_KEEP=DIR --scale` kept) into one pack in place and prints
+//! its size and time beside libgit2's `PackBuilder`.
 //!
 //! `--federation` runs an upstream and two read replicas (`hub follow`)
 //! and measures the replicas' lag at 100 pushes/s and query throughput of

@@ -369,7 +369,10 @@ pub async fn bench(plan: Plan) {
         let (pb, pb_s) = r.packbuilder;
         let gc = r.gc.unwrap_or(0).max(1);
         let ratio = |b: u64| {
-            r.gc.map_or_else(|| "no git".to_owned(), |_| format!("{:.2}x", b as f64 / gc as f64))
+            r.gc.map_or_else(
+                || "no git".to_owned(),
+                |_| format!("{:.2}x", b as f64 / gc as f64),
+            )
         };
         println!(
             "  repository at {} triples after the pushes: {:.1} MiB ({}), {:.1} MiB once the hub stopped ({}); git gc --aggressive {:.1} MiB; libgit2 PackBuilder {:.1} MiB ({}) in {:.1} s",
