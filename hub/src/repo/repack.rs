@@ -78,22 +78,6 @@ const FULL_FOLD_SHARE: u64 = 8;
 /// calls for a repack (below it, only the count does).
 const REPACK_MIN_REST: u64 = 64 << 10;
 
-/// The nice value of a fold's own thread: on a busy machine the writer and
-/// the HTTP threads go first and the fold takes what CPU is left, so a
-/// fold of the whole repository does not slow pushes down.
-const FOLD_NICE: i32 = 10;
-
-/// Lowers the calling thread's CPU priority to [`FOLD_NICE`] (Linux, where
-/// the nice value is per thread; elsewhere it would be the process's, so
-/// nothing is done). A refusal only leaves the priority as it was.
-fn lower_priority() {
-    #[cfg(target_os = "linux")]
-    if let Err(e) = rustix::process::setpriority_process(Some(rustix::thread::gettid()), FOLD_NICE)
-    {
-        tracing::debug!(error = %e, "the fold's thread keeps its priority");
-    }
-}
-
 /// Free bytes a repack of `bytes` needs.
 fn room_needed(bytes: u64) -> u64 {
     bytes + bytes / 4 + (1 << 20)
@@ -166,10 +150,7 @@ impl RepoWriter<'_> {
             let folder = Folder::open(&self.path)?;
             std::thread::Builder::new()
                 .name("repack".into())
-                .spawn(move || {
-                    lower_priority();
-                    folder.fold(fold, RepackStop::Done)
-                })
+                .spawn(move || folder.fold(fold, RepackStop::Done))
                 .map_err(io_err(&self.path))
         });
         match started {
