@@ -1471,10 +1471,8 @@ mod seed_tests {
         );
         assert_eq!(repo::read_refs(&git).expect("refs"), on_disk);
         // A flush that fails leaves the refs as they were.
-        let mut failing = repo::MemStorage {
-            fail_flush: true,
-            ..Default::default()
-        };
+        let mut failing = repo::MemStorage::default();
+        failing.fail_flush = true;
         let mut none = BTreeMap::new();
         assert!(seed(&mut failing, &mut none, "f", 1_700_000_000).is_err());
         assert!(none.is_empty());

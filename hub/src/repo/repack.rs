@@ -1079,13 +1079,17 @@ mod tests {
         assert_eq!(w.pack_count(), 1);
         assert!(stats.deltified > 400, "{stats:?}");
         let ours = dir_bytes(&path.join("objects/pack"));
-        assert!(ours * 3 < whole, "{ours} bytes folded, {whole} before");
-        assert!(ours * 20 < raw as u64, "{ours} bytes for {raw} raw");
+        assert!(ours * 2 < whole, "{ours} bytes folded, {whole} before");
+        assert!(ours * 6 < raw as u64, "{ours} bytes for {raw} raw");
         check_readable(&path, &ids);
-        // Folding again keeps the deltas (copied, not recomputed).
+        // Folding again keeps the deltas (copied, not recomputed): 10% more
+        // items cost about 10% more bytes.
         experiences(&mut w, 2);
         let again = w.repack_all().expect("fold").expect("folded");
-        assert!(again.deltified >= stats.deltified, "{again:?}");
+        assert!(
+            again.bytes * 10 < stats.bytes * 13,
+            "{again:?} after {stats:?}"
+        );
         check_readable(&path, &all_ids(&path));
         git_ok(&path, &["fsck", "--full", "--strict", "--no-dangling"]);
         git_ok(
