@@ -20,6 +20,7 @@ fn noise(rate_hz: f64, jitter: f64, drop_rate: f64, drop_burst: usize) -> NoiseM
         drop_rate,
         drop_burst,
         occlusion: 0.0,
+        line_of_sight: 0.0,
     }
 }
 

@@ -13,7 +13,10 @@
 //! - the held-out sets: 120 trials each of the held-out cast (other seeds,
 //!   people, objects, sizes, placements, trajectory ranges) through noise
 //!   B, and through noise C (15 Hz, 4 mm jitter, 12 mm bias, drops and
-//!   hands occluding what they come near), which nothing was tuned on.
+//!   hands occluding what they come near), which nothing was tuned on,
+//!   and through noise D (25 Hz, 5 mm jitter, 10 mm bias, drops in bursts
+//!   of 5, hands, arms and other objects occluding), defined before any
+//!   of its results was seen.
 //!
 //! Each set prints the accuracy (action, and action with agent and
 //! objects), the confusion matrix, and the accuracy of a baseline matcher
@@ -42,6 +45,7 @@ fn show(act: Act, seed: u64, cast: Cast, lib: &PlatformLibrary, params: &WatchPa
         ("tiago A", Observer::tiago("bert"), NoiseModel::a()),
         ("icub B", Observer::icub("icub"), NoiseModel::b()),
         ("icub C", Observer::icub("icub"), NoiseModel::c()),
+        ("icub D", Observer::icub("icub"), NoiseModel::d()),
     ] {
         let t = trial_of(cast, act, seed, &observer, &noise);
         let obs = observe(&t.sequence, lib, params).expect("observe");
@@ -153,6 +157,15 @@ fn main() {
                 first_seed: HELD_OUT_SEEDS + 100_000,
                 trials,
                 noise: NoiseModel::c(),
+            },
+        ),
+        (
+            "held-out set, noise D (evaluation only)",
+            TrialSet {
+                cast: Cast::HeldOut,
+                first_seed: HELD_OUT_SEEDS + 200_000,
+                trials,
+                noise: NoiseModel::d(),
             },
         ),
     ];

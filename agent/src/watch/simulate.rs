@@ -79,7 +79,16 @@ pub struct NoiseModel {
     /// person's hand is hidden by it (a drop of `drop_burst` snapshots):
     /// the occlusions of a camera that looks past the hands. 0 for none.
     pub occlusion: f64,
+    /// Chance, per snapshot, that an object whose line of sight from the
+    /// observer's eye ([`Observer::eye`]) passes through a person's arm (a
+    /// capsule from the shoulder to the hand) or another object (a ball of
+    /// its mean half extent) is hidden (a drop of `drop_burst` snapshots).
+    /// 0 for none.
+    pub line_of_sight: f64,
 }
+
+/// The radius of a person's arm, metres, for [`NoiseModel::line_of_sight`].
+pub const ARM_RADIUS: f64 = 0.045;
 
 /// How near a hand an object must be to be hidden by it, metres.
 pub const OCCLUSION_RANGE: f64 = 0.12;
@@ -96,6 +105,7 @@ impl NoiseModel {
             drop_rate: 0.02,
             drop_burst: 1,
             occlusion: 0.0,
+            line_of_sight: 0.0,
         }
     }
 
@@ -109,6 +119,7 @@ impl NoiseModel {
             drop_rate: 0.04,
             drop_burst: 3,
             occlusion: 0.0,
+            line_of_sight: 0.0,
         }
     }
 
@@ -125,6 +136,26 @@ impl NoiseModel {
             drop_rate: 0.01,
             drop_burst: 4,
             occlusion: 0.25,
+            line_of_sight: 0.0,
+        }
+    }
+
+    /// Noise model D, for evaluation only, defined before any result was
+    /// seen and run once: 25 Hz, 5 mm jitter, 10 mm bias, 3% drops in
+    /// bursts of 5 snapshots, hands hiding what they come near (10% a
+    /// snapshot), and objects hidden behind a person's arm or another
+    /// object (50% a snapshot while the line of sight is blocked).
+    pub fn d() -> NoiseModel {
+        NoiseModel {
+            name: "D (25 Hz, jitter 5 mm, bias 10 mm, 3% drops, hands occlude 10%, arms and objects in the line of sight 50%, 5 frames each)"
+                .into(),
+            rate_hz: 25.0,
+            jitter: 0.005,
+            bias: 0.010,
+            drop_rate: 0.03,
+            drop_burst: 5,
+            occlusion: 0.1,
+            line_of_sight: 0.5,
         }
     }
 }
@@ -166,6 +197,17 @@ impl Observer {
                 ("head_2_joint".into(), 0.8),
             ],
         }
+    }
+
+    /// Where the observer's camera is, roughly (the simulator knows no
+    /// kinematics): above its base by the height of its head.
+    pub fn eye(&self) -> [f64; 3] {
+        let up = match self.platform.as_str() {
+            "tiago" => 1.45,
+            "icub" => 0.4,
+            _ => 1.0,
+        };
+        [self.base[0] + 0.05, self.base[1], self.base[2] + up]
     }
 
     /// An iCub on a stand at the table's near edge, head bent down.
@@ -534,6 +576,33 @@ fn pose(p: [f64; 3], yaw: f64, pitch: f64, roll: f64) -> Isometry3<f64> {
         Translation3::new(p[0], p[1], p[2]),
         UnitQuaternion::from_euler_angles(roll, pitch, yaw),
     )
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()
+}
+
+/// Distance from `p` to the segment `a`-`b`.
+fn point_to_segment(p: [f64; 3], a: [f64; 3], b: [f64; 3]) -> f64 {
+    let ab = [0, 1, 2].map(|i| b[i] - a[i]);
+    let len2: f64 = ab.iter().map(|x| x * x).sum();
+    let s = if len2 > 0.0 {
+        ((0..3).map(|i| (p[i] - a[i]) * ab[i]).sum::<f64>() / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    dist(p, [0, 1, 2].map(|i| a[i] + s * ab[i]))
+}
+
+/// Distance between the segments `a`-`b` and `c`-`d`, sampled along the
+/// first at 1/32 of its length (close enough for an occlusion).
+fn segments_apart(a: [f64; 3], b: [f64; 3], c: [f64; 3], d: [f64; 3]) -> f64 {
+    (0..=32)
+        .map(|k| {
+            let s = f64::from(k) / 32.0;
+            point_to_segment([0, 1, 2].map(|i| a[i] + s * (b[i] - a[i])), c, d)
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// A free spot on the table at least `min` from the others, noted in `spots`.
@@ -920,6 +989,27 @@ fn render(
                 })
                 && rng.random_bool(noise.occlusion.clamp(0.0, 1.0))
         };
+        // Arms (shoulder to hand) and objects in the line of sight.
+        let arms: Vec<([f64; 3], [f64; 3])> = people
+            .iter()
+            .zip(&hands)
+            .map(|(p, h)| ([p.head[0], p.head[1], p.head[2] - 0.25], *h))
+            .collect();
+        let eye = observer.eye();
+        let blocked = |name: &str, p: [f64; 3], rng: &mut StdRng| {
+            if noise.line_of_sight <= 0.0 {
+                return false;
+            }
+            let by_arm = arms
+                .iter()
+                .any(|(a, b)| segments_apart(eye, p, *a, *b) < ARM_RADIUS);
+            let by_object = shapes.iter().any(|(other, (shape, _))| {
+                let c = poses[other];
+                let r = shape.half_extents().iter().sum::<f64>() / 3.0;
+                other != name && point_to_segment(c, eye, p) < r
+            });
+            (by_arm || by_object) && rng.random_bool(noise.line_of_sight.clamp(0.0, 1.0))
+        };
         let mut seen = |name: &str, p: [f64; 3], occluded: bool, rng: &mut StdRng| {
             let left = dropped.entry(name.to_owned()).or_insert(0);
             if *left > 0 {
@@ -938,7 +1028,7 @@ fn render(
         };
         let mut objects = vec![table.clone()];
         for (name, (shape, cover)) in shapes {
-            let occluded = hidden(poses[name], rng);
+            let occluded = hidden(poses[name], rng) || blocked(name, poses[name], rng);
             let Some(p) = seen(name, poses[name], occluded, rng) else {
                 continue;
             };
