@@ -53,6 +53,15 @@ pub struct WatchParams {
     /// last pose for up to this many frames, as an EgoSphere keeps what it
     /// saw. Default 10.
     pub hold_frames: usize,
+    /// A hidden object is carried by a hand whose centre was within
+    /// `primitives.hand_radius + primitives.contact_off` plus this of its
+    /// surface when it was last seen (and that moved with it), metres: the
+    /// calibration error of two detections. Default 0.02.
+    pub carry_margin: f64,
+    /// A hand and an object move together when both moved more than this
+    /// between the object's last two sightings, metres (jitter moves
+    /// neither this far). Default 0.015.
+    pub carry_motion: f64,
     /// Segments with fewer events than this are noise, not actions. Default 3.
     pub min_events: usize,
     /// A change of `visible`, or of `contact` between two objects, undone
@@ -77,6 +86,8 @@ impl Default for WatchParams {
         WatchParams {
             primitives: PrimitiveParams::default(),
             hold_frames: 10,
+            carry_margin: 0.02,
+            carry_motion: 0.015,
             min_events: 3,
             flicker: 0.5,
             displace_threshold: 0.05,

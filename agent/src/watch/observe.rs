@@ -9,9 +9,13 @@
 //! second changes no primitive, yet it is one action
 //! (`split_while_moving: true` restores the plain rule).
 //!
-//! Dropped detections: a person's hand or an object missing from a
-//! snapshot keeps its last pose for `hold_frames` frames, as the EgoSphere
-//! of seed 002 keeps what it saw; after that it is gone.
+//! Dropped detections: a person's hand missing from a snapshot keeps its
+//! last pose for `hold_frames` frames, as the EgoSphere of seed 002 keeps
+//! what it saw; after that it is gone. An object missing from a snapshot
+//! is kept by object permanence: a thing that was moving with a hand when
+//! it was last seen goes on moving with that hand until it is seen again
+//! (a hand hides what it carries), anything else stays at its last pose
+//! for `hold_frames` frames.
 //!
 //! Snapshots come as JSON lines, one world (docs/reference/world-json.md)
 //! a line with its `time` in seconds, strictly increasing; an error names
@@ -70,17 +74,81 @@ impl Observation {
     }
 }
 
-/// Holds dropped detections: an entity missing from a frame keeps its last
+/// Where an object was last seen: the frame, its pose, and the frame and
+/// position of the sighting before (for the common-fate test of
+/// [`carrier`]).
+#[derive(Clone)]
+struct Sighting {
+    frame: usize,
+    object: crate::assess::Object,
+    before: Option<(usize, nalgebra::Vector3<f64>)>,
+}
+
+/// Distance from point `p` to the axis-aligned extent of `o` (rotation
+/// ignored, as [`inside`] does), metres.
+fn to_surface(p: &nalgebra::Vector3<f64>, o: &crate::assess::Object) -> f64 {
+    let c = o.pose.translation.vector;
+    let h = o.shape.half_extents();
+    let d: f64 = (0..3)
+        .map(|i| ((p[i] - c[i]).abs() - h[i]).max(0.0).powi(2))
+        .sum();
+    d.sqrt()
+}
+
+/// The hand carrying the object of `last`, if one is: the hand within
+/// `reach` of its surface when it was last seen that moved with it between
+/// its last two sightings (common fate: both moved, by more than
+/// `min_motion`, and their displacements differ by less than half the
+/// hand's). A hand that only touches a resting thing does not carry it.
+fn carrier(
+    last: &Sighting,
+    hands_at: &[BTreeMap<String, nalgebra::Vector3<f64>>],
+    reach: f64,
+    min_motion: f64,
+) -> Option<String> {
+    let (k0, p0) = last.before?;
+    let p1 = last.object.pose.translation.vector;
+    let moved = p1 - p0;
+    hands_at[last.frame]
+        .iter()
+        .filter(|(_, h1)| to_surface(h1, &last.object) <= reach)
+        .filter_map(|(id, h1)| {
+            let h0 = hands_at[k0].get(id)?;
+            let dh = h1 - h0;
+            let common = dh.norm() > min_motion && (moved - dh).norm() < 0.5 * dh.norm();
+            common.then(|| (id.clone(), to_surface(h1, &last.object)))
+        })
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(id, _)| id)
+}
+
+/// Holds dropped detections. A hand or person missing from a frame keeps
+/// its last pose for up to `hold` frames. An object missing from a frame
+/// is, by object permanence, still where it must be: carried along by the
+/// hand that was moving it when it was last seen ([`carrier`]) for as long
+/// as that hand is seen and the object is not, and otherwise at its last
 /// pose for up to `hold` frames.
-fn hold_missing(seq: &Sequence, hold: usize) -> Sequence {
-    let mut objects: BTreeMap<String, (usize, crate::assess::Object)> = BTreeMap::new();
+fn hold_missing(seq: &Sequence, hold: usize, reach: f64, min_motion: f64) -> Sequence {
+    let mut objects: BTreeMap<String, Sighting> = BTreeMap::new();
     let mut hands: BTreeMap<String, (usize, nalgebra::Isometry3<f64>)> = BTreeMap::new();
     let mut humans: BTreeMap<String, (usize, crate::assess::Human)> = BTreeMap::new();
+    // Each frame's hand positions, after holding.
+    let mut hands_at: Vec<BTreeMap<String, nalgebra::Vector3<f64>>> = Vec::new();
     let mut frames = Vec::with_capacity(seq.frames.len());
     for (k, (t, world)) in seq.frames.iter().enumerate() {
         let mut w = world.clone();
         for o in &w.objects {
-            objects.insert(o.id.clone(), (k, o.clone()));
+            let before = objects
+                .get(&o.id)
+                .map(|s| (s.frame, s.object.pose.translation.vector));
+            objects.insert(
+                o.id.clone(),
+                Sighting {
+                    frame: k,
+                    object: o.clone(),
+                    before,
+                },
+            );
         }
         for h in &mut w.humans {
             match h.hand {
@@ -97,14 +165,33 @@ fn hold_missing(seq: &Sequence, hold: usize) -> Sequence {
             }
             humans.insert(h.id.clone(), (k, h.clone()));
         }
-        for (id, (seen, o)) in &objects {
-            if *seen != k && k - seen <= hold && !w.objects.iter().any(|x| &x.id == id) {
-                w.objects.push(o.clone());
-            }
-        }
         for (id, (seen, h)) in &humans {
             if *seen != k && k - seen <= hold && !w.humans.iter().any(|x| &x.id == id) {
                 w.humans.push(h.clone());
+            }
+        }
+        hands_at.push(
+            w.humans
+                .iter()
+                .filter_map(|h| Some((h.id.clone(), h.hand?.translation.vector)))
+                .collect(),
+        );
+        for (id, last) in &objects {
+            if last.frame == k || w.objects.iter().any(|x| &x.id == id) {
+                continue;
+            }
+            let carried = carrier(last, &hands_at, reach, min_motion).and_then(|h| {
+                let now = hands_at[k].get(&h)?;
+                Some(now - hands_at[last.frame].get(&h)?)
+            });
+            match carried {
+                Some(shift) => {
+                    let mut o = last.object.clone();
+                    o.pose.translation.vector += shift;
+                    w.objects.push(o);
+                }
+                None if k - last.frame <= hold => w.objects.push(last.object.clone()),
+                None => {}
             }
         }
         frames.push((*t, w));
@@ -211,7 +298,8 @@ pub fn observe(
     platforms: &PlatformLibrary,
     params: &WatchParams,
 ) -> Result<Observation, WatchError> {
-    let held = hold_missing(seq, params.hold_frames);
+    let reach = params.primitives.hand_radius + params.primitives.contact_off + params.carry_margin;
+    let held = hold_missing(seq, params.hold_frames, reach, params.carry_motion);
     let mut prims = detect(&held, platforms, &params.primitives, &Thresholds::default())?;
     prims.events = without_flicker(prims.events, params.flicker);
     let mut humans = BTreeSet::new();
