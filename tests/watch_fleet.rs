@@ -46,8 +46,14 @@ fn actions_taught_on_a_tiago_are_recognized_on_an_icub_after_sync() {
     let first = write("test-0.jsonl", &tests[0]);
     let o = fleetkb(&["agent", "watch", "--kb", &icub, &first]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let lines = actions(&o);
+    assert!(!lines.is_empty(), "{}", text(&o));
+    for l in &lines {
+        assert!(l["action"].is_null() && l["agent"].is_null(), "{l}");
+        assert!(l["start"].as_f64() <= l["end"].as_f64(), "{l}");
+    }
     assert!(
-        String::from_utf8_lossy(&o.stdout).contains("unknown (no definitions)"),
+        text(&o).contains("unknown (no definitions)"),
         "{}",
         text(&o)
     );
@@ -62,25 +68,22 @@ fn actions_taught_on_a_tiago_are_recognized_on_an_icub_after_sync() {
                 &a,
             );
             let path = write(&format!("train-{}-{k}.jsonl", act.verb()), &t);
-            let o = fleetkb(&[
-                "agent",
-                "watch",
-                "--kb",
-                &bert,
-                &path,
-                "--teach",
-                &t.description,
-            ]);
-            assert!(o.status.success(), "{}: {}", t.description, text(&o));
-            let out = String::from_utf8_lossy(&o.stdout).to_string();
-            assert!(
-                out.contains(&format!(
-                    "taught {} (staged actions/{};",
-                    act.verb(),
-                    act.verb()
-                )),
-                "{out}"
+            // SPEC section 8's order for one, a sentence for the other.
+            let spec_order = format!("{} {} {}", act.verb(), t.agent, t.arguments.join(" "));
+            let label = if k == 0 { &spec_order } else { &t.description };
+            let o = fleetkb(&["agent", "watch", "--kb", &bert, &path, "--teach", label]);
+            assert!(o.status.success(), "{label}: {}", text(&o));
+            let taught = actions(&o);
+            assert_eq!(taught.len(), 1, "{}", text(&o));
+            assert_eq!(taught[0]["action"], act.verb(), "{label}");
+            assert_eq!(taught[0]["agent"], t.agent.as_str(), "{label}");
+            assert_eq!(
+                taught[0]["objects"],
+                serde_json::json!(t.arguments),
+                "{label}"
             );
+            let staged = format!("taught {} (staged actions/{};", act.verb(), act.verb());
+            assert!(text(&o).contains(&staged), "{}", text(&o));
         }
     }
     for kb in [&bert, &icub] {
@@ -92,23 +95,54 @@ fn actions_taught_on_a_tiago_are_recognized_on_an_icub_after_sync() {
     for (i, t) in tests.iter().enumerate() {
         let path = write(&format!("test-{i}.jsonl"), t);
         let o = fleetkb(&["agent", "watch", "--kb", &icub, &path]);
-        let out = String::from_utf8_lossy(&o.stdout).to_string();
         assert!(o.status.success(), "{}: {}", t.description, text(&o));
-        let mut want = format!(
+        let want = serde_json::json!({
+            "action": t.act.verb(),
+            "agent": t.agent,
+            "objects": t.arguments,
+        });
+        let got = actions(&o);
+        assert!(
+            got.iter().any(|l| l["action"] == want["action"]
+                && l["agent"] == want["agent"]
+                && l["objects"] == want["objects"]
+                && l["start"].as_f64() < l["end"].as_f64()),
+            "{}: expected {want} in {}",
+            t.description,
+            text(&o)
+        );
+        // --text keeps the human form.
+        let o = fleetkb(&["agent", "watch", "--kb", &icub, &path, "--text"]);
+        let out = String::from_utf8_lossy(&o.stdout).to_string();
+        let human = format!(
             "{} agent={} object={}",
             t.act.verb(),
             t.agent,
             t.arguments[0]
         );
-        if let Some(second) = t.arguments.get(1) {
-            want.push_str(&format!(" object2={second}"));
-        }
-        assert!(
-            out.contains(&want),
-            "{}: expected {want:?} in {out}",
-            t.description
-        );
+        assert!(out.contains(&human), "{}: {out}", t.description);
     }
+
+    // Several files are one series: the first test split in two.
+    let whole = std::fs::read_to_string(&first).expect("read");
+    let lines: Vec<&str> = whole.lines().collect();
+    let (head, tail) = lines.split_at(lines.len() / 2);
+    let (p1, p2) = (root.join("part-1.jsonl"), root.join("part-2.jsonl"));
+    std::fs::write(&p1, head.join("\n")).expect("write");
+    std::fs::write(&p2, tail.join("\n")).expect("write");
+    let (p1, p2) = (p1.display().to_string(), p2.display().to_string());
+    let o = fleetkb(&["agent", "watch", "--kb", &icub, &p1, &p2]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        actions(&o)
+            .iter()
+            .any(|l| l["action"] == tests[0].act.verb()),
+        "{}",
+        text(&o)
+    );
+    let o = fleetkb(&["agent", "watch", "--kb", &icub, &p2, &p1]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("part-1.jsonl:1: time:"), "{}", text(&o));
 
     // A bad snapshot line is named, and nothing is staged.
     let bad = root.join("bad.jsonl");
@@ -162,9 +196,13 @@ fn two_peoples_watched_actions_become_a_shared_plan_on_the_hub() {
     let path = root.join("two-people.jsonl");
     std::fs::write(&path, fleetkb_agent::watch::to_jsonl(&seq)).expect("write");
     let o = agent_watch(&bert, &path, &["--plan", "Tidy up"]);
-    let out = String::from_utf8_lossy(&o.stdout).to_string();
     assert!(o.status.success(), "{}", text(&o));
-    assert!(out.contains("staged plans/tidy-up"), "{out}");
+    let got: Vec<String> = actions(&o)
+        .iter()
+        .map(|l| l["action"].to_string())
+        .collect();
+    assert_eq!(got, ["\"take\"", "\"touch\""], "{}", text(&o));
+    assert!(text(&o).contains("staged plans/tidy-up"), "{}", text(&o));
     let o = fleetkb(&["agent", "sync", "--kb", &bert]);
     assert!(o.status.success(), "{}", text(&o));
 
@@ -229,4 +267,12 @@ fn agent_watch(kb: &str, snapshots: &std::path::Path, more: &[&str]) -> std::pro
     let mut args = vec!["agent", "watch", "--kb", kb, &path];
     args.extend_from_slice(more);
     fleetkb(&args)
+}
+
+/// Every stdout line of `o` as JSON (an action line of SPEC section 8).
+fn actions(o: &std::process::Output) -> Vec<serde_json::Value> {
+    String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("not a JSON line ({e}): {l}")))
+        .collect()
 }

@@ -10,23 +10,29 @@ use std::process::ExitCode;
 /// `--help` of `fleetkb agent watch`.
 pub const HELP: &str = "\
 The snapshots are JSON lines: one world (docs/reference/world-json.md) a line,
-with its `time` in seconds, strictly increasing. Primitives (moving, contact,
-visible to the observing robot) are cut into segments at gaps of 1 s; each
-segment is printed on stdout as `START-END ACTION agent=WHO ROLE=WHAT ...
-score=S`, or `START-END unknown` when no definition matches well. --teach
-learns the longest segment as the action described (\"Larry takes the ball\")
-and stages it in the item actions/{verb} for the next `agent sync`; --plan
-stages the recognized actions as a shared plan (plans/{name}).
+with its `time` in seconds, strictly increasing (several files are read in
+order as one series; a file may also hold one world over several lines).
+Primitives (moving, contact, visible to the observing robot) are cut into
+segments at gaps of 1 s. Each action segmented is one JSON line on stdout:
+  {\"action\": \"take\", \"agent\": \"larry\", \"objects\": [\"ball\"], \"start\": 1.2, \"end\": 3.4}
+with `action` and `agent` null (and no objects) when no definition matches
+well. --text prints `START-END ACTION agent=WHO ROLE=WHAT ... score=S` lines
+instead. --teach labels the one action the series shows (its longest
+segment), as \"ACTION AGENT OBJECT...\" (\"take larry ball\") or as a
+sentence (\"Larry takes the ball\"), prints it as a JSON line and stages its
+definition in the item actions/{action} for the next `agent sync`; --plan
+stages the recognized actions as a shared plan (plans/{name}). What is staged
+is said on stderr.
 
 Example:
-  fleetkb agent watch --kb ./kb take.jsonl --teach \"Larry takes the ball\"
+  fleetkb agent watch --kb ./kb take.jsonl --teach \"take larry ball\"
   fleetkb agent watch --kb ./kb other-take.jsonl
 
 Exit codes:
   0  every segment was recognized (or the example was taught)
-  1  some segment matched no definition well (printed as unknown)
+  1  some segment matched no definition well (its action is null)
   2  bad usage, an unreadable or invalid snapshot (file and line on stderr), a
-     description that does not fit what was seen, or an unusable knowledge base
+     label that does not fit what was seen, or an unusable knowledge base
      (also when a running `agent serve` holds it: stop it first)";
 
 #[derive(Debug, Args)]
@@ -34,11 +40,17 @@ pub struct WatchArgs {
     /// The knowledge base folder.
     #[arg(long)]
     pub kb: PathBuf,
-    /// The snapshots (JSON lines, each with `time`).
-    pub snapshots: PathBuf,
-    /// Learn the longest segment as this description ("Larry takes the ball").
+    /// The snapshot files, read in order as one series (JSON lines, each
+    /// with `time`).
+    #[arg(required = true)]
+    pub snapshots: Vec<PathBuf>,
+    /// Learn the longest segment as this action: "ACTION AGENT OBJECT..."
+    /// ("take larry ball") or a sentence ("Larry takes the ball").
     #[arg(long)]
     pub teach: Option<String>,
+    /// Print human-readable lines instead of JSON lines.
+    #[arg(long)]
+    pub text: bool,
     /// Stage the recognized actions as a shared plan of this name.
     #[arg(long)]
     pub plan: Option<String>,
@@ -53,18 +65,22 @@ pub struct WatchArgs {
 
 pub fn run(args: &WatchArgs) -> ExitCode {
     use fleetkb_agent::watch::{self, Verdict, WatchParams};
-    let file = args.snapshots.display().to_string();
-    let text = match std::fs::read_to_string(&args.snapshots) {
-        Ok(t) => t,
-        Err(e) => return super::fail(2, format!("agent watch: {file}: cannot read: {e}")),
-    };
-    let seq = match watch::read_jsonl(&text, &file) {
+    let mut files = Vec::new();
+    for path in &args.snapshots {
+        let file = path.display().to_string();
+        match std::fs::read_to_string(path) {
+            Ok(t) => files.push((t, file)),
+            Err(e) => return super::fail(2, format!("agent watch: {file}: cannot read: {e}")),
+        }
+    }
+    let file = files
+        .iter()
+        .map(|(_, f)| f.as_str())
+        .collect::<Vec<_>>()
+        .join(", ");
+    let seq = match watch::read_series(&files) {
         Ok(s) => s,
         Err(e) => return super::fail(2, format!("agent watch: {e}")),
-    };
-    let label = match args.teach.as_deref().map(watch::Label::parse).transpose() {
-        Ok(l) => l,
-        Err(e) => return super::fail(2, format!("agent watch: --teach: {e}")),
     };
     let _lock = match super::serve::client::route(&args.kb) {
         Ok(super::serve::client::Route::Direct(lock)) => lock,
@@ -86,6 +102,15 @@ pub fn run(args: &WatchArgs) -> ExitCode {
     let obs = match watch::observe(&seq, &platforms, &params) {
         Ok(o) => o,
         Err(e) => return super::fail(2, format!("agent watch: {file}: {e}")),
+    };
+    let label = match args
+        .teach
+        .as_deref()
+        .map(|t| watch::Label::parse_seen(t, &obs.humans))
+        .transpose()
+    {
+        Ok(l) => l,
+        Err(e) => return super::fail(2, format!("agent watch: --teach: {e}")),
     };
     let mut kb = match fleetkb_agent::kb::Kb::open(
         &args.kb,
@@ -115,9 +140,25 @@ pub fn run(args: &WatchArgs) -> ExitCode {
                 if let Err(e) = kb.sync_to_disk() {
                     return super::fail(2, format!("agent watch: {e}"));
                 }
-                println!(
-                    "{:.2}-{:.2} taught {} (staged {item}; `fleetkb agent sync` shares it)",
-                    segment.start, segment.end, label.verb
+                if args.text {
+                    println!(
+                        "{:.2}-{:.2} taught {}",
+                        segment.start, segment.end, label.verb
+                    );
+                } else {
+                    let objects = label.objects.iter().map(String::as_str).collect();
+                    let line = action_line(
+                        Some(&label.verb),
+                        Some(&label.agent),
+                        objects,
+                        segment.start,
+                        segment.end,
+                    );
+                    println!("{line}");
+                }
+                eprintln!(
+                    "fleetkb: agent watch: taught {} (staged {item}; `fleetkb agent sync` shares it)",
+                    label.verb
                 );
                 ExitCode::SUCCESS
             }
@@ -139,33 +180,47 @@ pub fn run(args: &WatchArgs) -> ExitCode {
     for (segment, verdict) in verdicts {
         match verdict {
             Verdict::Recognized(r) => {
-                let args: Vec<String> = r
-                    .arguments
-                    .iter()
-                    .map(|(k, v)| format!("{k}={v}"))
-                    .collect();
-                println!(
-                    "{:.2}-{:.2} {} agent={} {} score={:.2}",
-                    r.start,
-                    r.end,
-                    r.name,
-                    r.agent,
-                    args.join(" "),
-                    r.score
-                );
+                if args.text {
+                    let args: Vec<String> = r
+                        .arguments
+                        .iter()
+                        .map(|(k, v)| format!("{k}={v}"))
+                        .collect();
+                    println!(
+                        "{:.2}-{:.2} {} agent={} {} score={:.2}",
+                        r.start,
+                        r.end,
+                        r.name,
+                        r.agent,
+                        args.join(" "),
+                        r.score
+                    );
+                } else {
+                    let objects = r.arguments.iter().map(|(_, v)| v.as_str()).collect();
+                    println!(
+                        "{}",
+                        action_line(Some(&r.name), Some(&r.agent), objects, r.start, r.end)
+                    );
+                }
                 seen.push(r);
             }
             Verdict::Unknown { best } => {
                 unknown = true;
-                match best {
-                    Some((name, score)) => println!(
-                        "{:.2}-{:.2} unknown (closest: {name}, score {score:.2})",
+                let why = match best {
+                    Some((name, score)) => format!("closest: {name}, score {score:.2}"),
+                    None => "no definitions".to_owned(),
+                };
+                if args.text {
+                    println!("{:.2}-{:.2} unknown ({why})", segment.start, segment.end);
+                } else {
+                    println!(
+                        "{}",
+                        action_line(None, None, Vec::new(), segment.start, segment.end)
+                    );
+                    eprintln!(
+                        "fleetkb: agent watch: {:.2}-{:.2} unknown ({why})",
                         segment.start, segment.end
-                    ),
-                    None => println!(
-                        "{:.2}-{:.2} unknown (no definitions)",
-                        segment.start, segment.end
-                    ),
+                    );
                 }
             }
         }
@@ -189,7 +244,7 @@ pub fn run(args: &WatchArgs) -> ExitCode {
             })
             .and_then(|()| kb.sync_to_disk().map_err(|e| e.to_string()));
         match staged {
-            Ok(()) => println!("staged plans/{id}"),
+            Ok(()) => eprintln!("fleetkb: agent watch: staged plans/{id}"),
             Err(e) => return super::fail(2, format!("agent watch: --plan: {e}")),
         }
     }
@@ -198,4 +253,23 @@ pub fn run(args: &WatchArgs) -> ExitCode {
     } else {
         ExitCode::SUCCESS
     }
+}
+
+/// One action as SPEC section 8 prints it: `{action, agent, objects[],
+/// start, end}`, `action` and `agent` null when unknown.
+fn action_line(
+    action: Option<&str>,
+    agent: Option<&str>,
+    objects: Vec<&str>,
+    start: f64,
+    end: f64,
+) -> String {
+    serde_json::json!({
+        "action": action,
+        "agent": agent,
+        "objects": objects,
+        "start": start,
+        "end": end,
+    })
+    .to_string()
 }

@@ -3,6 +3,11 @@
 //! "Larry gives the ball to Robert". The first word is the agent, the
 //! second the verb (its base form is the action's name), then the objects
 //! in the order spoken; articles and prepositions only separate them.
+//!
+//! `fleetkb agent watch --teach` also takes SPEC section 8's order,
+//! "ACTION AGENT OBJECT..." ("take larry ball"): [`Label::parse_seen`]
+//! tells the two apart by who was seen (the agent is a person in the
+//! series), so neither order needs a keyword.
 
 use super::WatchError;
 
@@ -99,9 +104,88 @@ impl Label {
     }
 }
 
+impl Label {
+    /// Parses a description in either order, "WHO does WHAT" or "ACTION
+    /// WHO WHAT..." (each word after WHO one object): the order is the one
+    /// whose agent is among `people` (the people seen), the first when
+    /// both or neither are. An error says what is missing.
+    pub fn parse_seen(
+        text: &str,
+        people: &std::collections::BTreeSet<String>,
+    ) -> Result<Label, WatchError> {
+        let words: Vec<String> = text
+            .split_whitespace()
+            .map(|w| {
+                w.trim_matches(|c: char| !c.is_alphanumeric())
+                    .to_lowercase()
+            })
+            .filter(|w| !w.is_empty())
+            .collect();
+        let action_first = match words.as_slice() {
+            [first, second, _, ..] => !people.contains(first) && people.contains(second),
+            _ => false,
+        };
+        if !action_first {
+            return Label::parse(text);
+        }
+        let objects: Vec<String> = words[2..]
+            .iter()
+            .filter(|w| !SEPARATORS.contains(&w.as_str()))
+            .cloned()
+            .collect();
+        if objects.is_empty() {
+            return Err(WatchError::Label(format!(
+                "\"{}\" names no object: \"ACTION AGENT OBJECT...\" (\"take larry ball\")",
+                text.trim()
+            )));
+        }
+        Ok(Label {
+            agent: words[1].clone(),
+            verb: base_form(&words[0]),
+            objects,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Each case: the text, then agent, verb and objects; the people seen
+    /// are larry and robert.
+    #[test]
+    fn both_orders_of_a_label_are_read_by_who_was_seen() {
+        let people = ["larry".to_owned(), "robert".to_owned()].into();
+        let cases = [
+            ("take larry ball", "larry", "take", vec!["ball"]),
+            (
+                "cover larry ball box",
+                "larry",
+                "cover",
+                vec!["ball", "box"],
+            ),
+            (
+                "give larry ball robert",
+                "larry",
+                "give",
+                vec!["ball", "robert"],
+            ),
+            ("Larry takes the ball", "larry", "take", vec!["ball"]),
+            (
+                "Larry gives the ball to Robert",
+                "larry",
+                "give",
+                vec!["ball", "robert"],
+            ),
+        ];
+        for (text, agent, verb, objects) in cases {
+            let l = Label::parse_seen(text, &people).expect(text);
+            assert_eq!((l.agent.as_str(), l.verb.as_str()), (agent, verb), "{text}");
+            assert_eq!(l.objects, objects, "{text}");
+        }
+        let e = Label::parse_seen("take larry the", &people).expect_err("no object");
+        assert!(e.to_string().contains("ACTION AGENT OBJECT"), "{e}");
+    }
 
     #[test]
     fn descriptions_give_agent_base_verb_and_objects_in_order() {

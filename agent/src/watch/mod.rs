@@ -35,7 +35,7 @@ pub mod split;
 pub use definition::{Definition, Example, RoleAtom, definitions_in};
 pub use label::Label;
 pub use matcher::{MatchParams, Recognition, Verdict, recognize};
-pub use observe::{Observation, Segment, observe, read_jsonl, to_jsonl};
+pub use observe::{Observation, Segment, observe, read_jsonl, read_series, to_jsonl};
 pub use split::recognize_all;
 
 use crate::assess::primitives::PrimitiveParams;

@@ -391,7 +391,16 @@ pub fn read_jsonl(text: &str, file: &str) -> Result<Sequence, WatchError> {
     };
     let mut frames: Vec<(f64, World)> = Vec::new();
     let mut base: Option<String> = None;
-    for (n, raw) in text.lines().enumerate() {
+    // A file holding one world over several lines is one snapshot.
+    let whole = [(0, text.trim())];
+    let lines: Vec<(usize, &str)> = if text.trim().lines().nth(1).is_some()
+        && serde_json::from_str::<serde_json::Value>(text).is_ok()
+    {
+        whole.to_vec()
+    } else {
+        text.lines().enumerate().collect()
+    };
+    for (n, raw) in lines {
         let line = n + 1;
         if raw.trim().is_empty() {
             continue;
@@ -438,6 +447,45 @@ pub fn read_jsonl(text: &str, file: &str) -> Result<Sequence, WatchError> {
         return Err(bad(0, "no snapshot: the file is empty".into()));
     };
     Ok(Sequence { base, frames })
+}
+
+/// Reads a series of snapshot files, in order, into one sequence: each
+/// file (`(text, name)`) JSON lines as [`read_jsonl`] reads them, or one
+/// world over several lines; times increase across files, and every
+/// snapshot has the first one's base.
+pub fn read_series(files: &[(String, String)]) -> Result<Sequence, WatchError> {
+    let mut out: Option<Sequence> = None;
+    for (text, file) in files {
+        let seq = read_jsonl(text, file)?;
+        let Some(all) = out.as_mut() else {
+            out = Some(seq);
+            continue;
+        };
+        let bad = |problem: String| WatchError::Snapshot {
+            file: file.clone(),
+            line: 1,
+            problem,
+        };
+        if seq.base != all.base {
+            return Err(bad(format!(
+                "base: `{}` differs from the first file's `{}`",
+                seq.base, all.base
+            )));
+        }
+        if let (Some((last, _)), Some((first, _))) = (all.frames.last(), seq.frames.first())
+            && first <= last
+        {
+            return Err(bad(format!(
+                "time: {first} is not after the previous file's last snapshot, {last}"
+            )));
+        }
+        all.frames.extend(seq.frames);
+    }
+    out.ok_or_else(|| WatchError::Snapshot {
+        file: String::new(),
+        line: 0,
+        problem: "no snapshot file".into(),
+    })
 }
 
 /// Writes a sequence as JSON lines, the format [`read_jsonl`] reads.
@@ -533,6 +581,28 @@ mod tests {
         .collect();
         let got: Vec<(String, String)> = inside(&places).into_iter().collect();
         assert_eq!(got, vec![("ball".to_owned(), "bowl".to_owned())]);
+    }
+
+    #[test]
+    fn a_series_of_files_is_one_sequence_and_time_must_go_on_across_them() {
+        let one = |t: f64| SNAP.replace("0.0", &format!("{t:.1}"));
+        let pretty = serde_json::to_string_pretty(
+            &serde_json::from_str::<serde_json::Value>(&one(2.0)).expect("json"),
+        )
+        .expect("pretty");
+        let files = vec![
+            (
+                format!("{}\n{}\n", one(0.0), one(1.0)),
+                "a.jsonl".to_owned(),
+            ),
+            (pretty, "b.json".to_owned()),
+        ];
+        let seq = read_series(&files).expect("reads");
+        let times: Vec<f64> = seq.frames.iter().map(|(t, _)| *t).collect();
+        assert_eq!(times, vec![0.0, 1.0, 2.0]);
+        let back = vec![files[0].clone(), (one(0.5), "c.jsonl".to_owned())];
+        let e = read_series(&back).expect_err("time goes back");
+        assert!(e.to_string().starts_with("c.jsonl:1: time: 0.5"), "{e}");
     }
 
     #[test]
