@@ -256,7 +256,7 @@ pub fn run(args: &WatchArgs) -> ExitCode {
 }
 
 /// One action as SPEC section 8 prints it: `{action, agent, objects[],
-/// start, end}`, `action` and `agent` null when unknown.
+/// start, end}` in that order, `action` and `agent` null when unknown.
 fn action_line(
     action: Option<&str>,
     agent: Option<&str>,
@@ -264,12 +264,13 @@ fn action_line(
     start: f64,
     end: f64,
 ) -> String {
-    serde_json::json!({
-        "action": action,
-        "agent": agent,
-        "objects": objects,
-        "start": start,
-        "end": end,
-    })
-    .to_string()
+    use serde_json::json;
+    format!(
+        "{{\"action\":{},\"agent\":{},\"objects\":{},\"start\":{},\"end\":{}}}",
+        json!(action),
+        json!(agent),
+        json!(objects),
+        json!(start),
+        json!(end)
+    )
 }
