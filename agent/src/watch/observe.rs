@@ -583,6 +583,103 @@ mod tests {
         assert_eq!(got, vec![("ball".to_owned(), "bowl".to_owned())]);
     }
 
+    /// A sequence of a hand at `hand(k)` and a ball at `ball(k)` (None:
+    /// not detected), 10 frames a second.
+    fn scene(hand: impl Fn(f64) -> [f64; 3], ball: impl Fn(usize) -> Option<[f64; 3]>) -> Sequence {
+        use crate::assess::world::{Human, Object, ShapeSpec};
+        let at = |p: [f64; 3]| nalgebra::Isometry3::translation(p[0], p[1], p[2]);
+        let frames = (0..8)
+            .map(|k| {
+                let objects = ball(k)
+                    .map(|p| Object {
+                        id: "ball".into(),
+                        class: None,
+                        shape: ShapeSpec::Sphere { radius: 0.03 },
+                        pose: at(p),
+                        open_top: false,
+                        wall: 0.01,
+                    })
+                    .into_iter()
+                    .collect();
+                let human = Human {
+                    id: "tom".into(),
+                    class: "Human".into(),
+                    head: at([1.0, 0.0, 1.5]),
+                    hand: Some(at(hand(k as f64))),
+                    pointing: false,
+                    fov_deg: None,
+                    foa_deg: None,
+                    reach: None,
+                };
+                let world = World {
+                    base: "http://x/".into(),
+                    objects,
+                    humans: vec![human],
+                    robots: vec![],
+                };
+                (k as f64 / 10.0, world)
+            })
+            .collect();
+        Sequence {
+            base: "http://x/".into(),
+            frames,
+        }
+    }
+
+    /// Each case: the hand's path, the ball's detections, and where the
+    /// ball is held at frame 5 (x), or None when it is forgotten.
+    #[test]
+    fn a_hidden_thing_moves_with_the_hand_that_carries_it_and_a_touched_one_stays() {
+        let lift = |k: f64| [0.4 + 0.05 * k, 0.0, 0.9];
+        let under = |k: usize| [0.4 + 0.05 * k as f64, 0.0, 0.83];
+        let cases: Vec<(
+            &str,
+            Box<dyn Fn(f64) -> [f64; 3]>,
+            Box<dyn Fn(usize) -> Option<[f64; 3]>>,
+            Option<f64>,
+        )> = vec![
+            (
+                "carried, hidden from frame 3: follows the hand",
+                Box::new(lift),
+                Box::new(move |k| (k < 3).then(|| under(k))),
+                Some(0.65),
+            ),
+            (
+                "at rest, the hand withdraws, hidden from frame 3: stays",
+                Box::new(lift),
+                Box::new(|k| (k < 3).then_some([0.4, 0.0, 0.83])),
+                Some(0.4),
+            ),
+            (
+                "carried by a hand far from it: not the carrier, stays",
+                Box::new(|k| [0.4 + 0.05 * k, 0.5, 0.9]),
+                Box::new(move |k| (k < 3).then(|| under(k))),
+                Some(0.5),
+            ),
+        ];
+        for (what, hand, ball, want) in cases {
+            let held = hold_missing(&scene(hand, ball), 10, 0.08, 0.015);
+            let x = held.frames[5]
+                .1
+                .objects
+                .iter()
+                .find(|o| o.id == "ball")
+                .map(|o| o.pose.translation.vector.x);
+            match (x, want) {
+                (Some(x), Some(w)) => assert!((x - w).abs() < 1e-9, "{what}: at {x}"),
+                (x, w) => assert_eq!(x, w, "{what}"),
+            }
+        }
+        // Not carried and hidden longer than `hold` frames: forgotten.
+        let held = hold_missing(
+            &scene(|_| [0.0; 3], |k| (k < 1).then_some([0.4, 0.0, 0.83])),
+            2,
+            0.08,
+            0.015,
+        );
+        assert!(held.frames[5].1.objects.is_empty());
+    }
+
     #[test]
     fn a_series_of_files_is_one_sequence_and_time_must_go_on_across_them() {
         let one = |t: f64| SNAP.replace("0.0", &format!("{t:.1}"));
