@@ -102,3 +102,51 @@ fn two_actions_less_than_the_gap_apart_are_recognized_as_two() {
     }
     assert!(failed.is_empty(), "{failed:#?}");
 }
+
+/// Two people acting at the same time on disjoint things (their motions
+/// start together, so no moment without a moving hand separates them)
+/// are both recognized, each with its agent and objects
+/// (`watch::together`; reported in the order of their first events,
+/// which need not be the order the scripts started).
+#[test]
+fn two_people_acting_at_once_on_different_things_are_both_recognized() {
+    let lib = lib();
+    let params = WatchParams::default();
+    let defs: Vec<Definition> = learn_all(&lib, &params, &NoiseModel::a(), 3).expect("learns");
+    let cases = [
+        (Act::Take, Act::Touch),
+        (Act::Cover, Act::Take),
+        (Act::Put, Act::Touch),
+        (Act::Touch, Act::Uncover),
+    ];
+    let mut failed = Vec::new();
+    for (i, (first, second)) in cases.into_iter().enumerate() {
+        // A negative pause: the second starts with the first.
+        let (a, b, seq) = (0..20u64)
+            .find_map(|k| {
+                let seed = HELD_OUT_SEEDS + 9_000 + 100 * i as u64 + 2 * k;
+                let icub = Observer::icub("icub");
+                let x = trial_of(Cast::Tuning, first, seed, &icub, &NoiseModel::b());
+                let y = trial_of(Cast::HeldOut, second, seed + 1, &icub, &NoiseModel::b());
+                let at_once = -(x.end - x.start);
+                one_after_another(&x, &y, at_once).map(|s| (x, y, s))
+            })
+            .expect("two scenes fit one table");
+        let what = format!("{} while {}", a.description, b.description);
+        let obs = observe(&seq, &lib, &params).expect("observes");
+        let seg = main_segment(&obs).expect("a segment");
+        let got = names(&recognize_all(
+            &obs.segments[seg],
+            &obs,
+            &defs,
+            &params.matcher,
+        ));
+        let mut want = vec![truth(&a), truth(&b)];
+        let (mut got_sorted, _) = (got.clone(), want.sort());
+        got_sorted.sort();
+        if got_sorted != want {
+            failed.push(format!("{what}: {got:?}"));
+        }
+    }
+    assert!(failed.is_empty(), "{failed:#?}");
+}

@@ -13,6 +13,8 @@
 //!   a rejection when nothing matches well;
 //! - `split`: a segment explained as two actions one after the other,
 //!   when two were done less than the segment gap apart;
+//! - `together`: a segment divided by person, when two people act at
+//!   once on disjoint things;
 //! - `plan`: recognized actions of two people → a shared plan item;
 //! - `simulate`: scripted cover, uncover, take, put, touch and give scenes
 //!   with random people, objects and trajectories (a tuning cast and a
@@ -31,6 +33,7 @@ pub mod observe;
 pub mod plan;
 pub mod simulate;
 pub mod split;
+pub mod together;
 
 pub use definition::{Definition, Example, RoleAtom, definitions_in};
 pub use label::Label;

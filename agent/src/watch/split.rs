@@ -94,8 +94,9 @@ fn score(v: &Verdict) -> f64 {
     }
 }
 
-/// The segment as one action or, when two explain it clearly better, as
-/// two in time order.
+/// The segment as one action per person when people acted at once on
+/// disjoint things (`together`, each part recognized), else as one action
+/// or, when two explain it clearly better, as two in time order.
 pub fn recognize_all(
     segment: &Segment,
     obs: &Observation,
@@ -103,6 +104,18 @@ pub fn recognize_all(
     p: &MatchParams,
 ) -> Vec<Verdict> {
     let whole = recognize(segment, obs, defs, p);
+    // Two people at once on disjoint things: each person's part alone.
+    let by_people = super::together::by_people(segment, obs, p.split_min_events)
+        .map(|parts| {
+            let each: Vec<(Verdict, usize)> = parts
+                .iter()
+                .map(|s| (recognize(s, obs, defs, p), s.events.len()))
+                .collect();
+            let n: usize = each.iter().map(|(_, n)| n).sum();
+            let s = each.iter().map(|(v, n)| score(v) * *n as f64).sum::<f64>() / n.max(1) as f64;
+            (s, each.into_iter().map(|(v, _)| v).collect::<Vec<_>>())
+        })
+        .filter(|(_, each)| each.iter().all(|v| matches!(v, Verdict::Recognized(_))));
 
     let mut best: Option<(f64, Verdict, Verdict)> = None;
     for cut in cuts(segment, obs, p.split_min_gap, p.split_min_events) {
@@ -118,8 +131,16 @@ pub fn recognize_all(
             best = Some((s, va, vb));
         }
     }
-    match best {
-        Some((s, a, b)) if s < score(&whole) => vec![a, b],
-        _ => vec![whole],
+    let mut out = (score(&whole), vec![whole]);
+    if let Some((s, a, b)) = best
+        && s < out.0
+    {
+        out = (s, vec![a, b]);
     }
+    if let Some((s, each)) = by_people
+        && s < out.0
+    {
+        out = (s, each);
+    }
+    out.1
 }
