@@ -632,12 +632,9 @@ mod tests {
     fn a_hidden_thing_moves_with_the_hand_that_carries_it_and_a_touched_one_stays() {
         let lift = |k: f64| [0.4 + 0.05 * k, 0.0, 0.9];
         let under = |k: usize| [0.4 + 0.05 * k as f64, 0.0, 0.83];
-        let cases: Vec<(
-            &str,
-            Box<dyn Fn(f64) -> [f64; 3]>,
-            Box<dyn Fn(usize) -> Option<[f64; 3]>>,
-            Option<f64>,
-        )> = vec![
+        type Hand = Box<dyn Fn(f64) -> [f64; 3]>;
+        type Ball = Box<dyn Fn(usize) -> Option<[f64; 3]>>;
+        let cases: Vec<(&str, Hand, Ball, Option<f64>)> = vec![
             (
                 "carried, hidden from frame 3: follows the hand",
                 Box::new(lift),
