@@ -151,37 +151,22 @@ impl Label {
 mod tests {
     use super::*;
 
-    /// Each case: the text, then agent, verb and objects; the people seen
-    /// are larry and robert.
+    /// Each case: the text, then "AGENT VERB OBJECT..." as read; the
+    /// people seen are larry and robert.
     #[test]
     fn both_orders_of_a_label_are_read_by_who_was_seen() {
         let people = ["larry".to_owned(), "robert".to_owned()].into();
         let cases = [
-            ("take larry ball", "larry", "take", vec!["ball"]),
-            (
-                "cover larry ball box",
-                "larry",
-                "cover",
-                vec!["ball", "box"],
-            ),
-            (
-                "give larry ball robert",
-                "larry",
-                "give",
-                vec!["ball", "robert"],
-            ),
-            ("Larry takes the ball", "larry", "take", vec!["ball"]),
-            (
-                "Larry gives the ball to Robert",
-                "larry",
-                "give",
-                vec!["ball", "robert"],
-            ),
+            ("take larry ball", "larry take ball"),
+            ("cover larry ball box", "larry cover ball box"),
+            ("give larry ball robert", "larry give ball robert"),
+            ("Larry takes the ball", "larry take ball"),
+            ("Larry gives the ball to Robert", "larry give ball robert"),
         ];
-        for (text, agent, verb, objects) in cases {
+        for (text, want) in cases {
             let l = Label::parse_seen(text, &people).expect(text);
-            assert_eq!((l.agent.as_str(), l.verb.as_str()), (agent, verb), "{text}");
-            assert_eq!(l.objects, objects, "{text}");
+            let got = format!("{} {} {}", l.agent, l.verb, l.objects.join(" "));
+            assert_eq!(got, want, "{text}");
         }
         let e = Label::parse_seen("take larry the", &people).expect_err("no object");
         assert!(e.to_string().contains("ACTION AGENT OBJECT"), "{e}");
