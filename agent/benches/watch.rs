@@ -16,7 +16,9 @@
 //!   hands occluding what they come near), which nothing was tuned on,
 //!   and through noise D (25 Hz, 5 mm jitter, 10 mm bias, drops in bursts
 //!   of 5, hands, arms and other objects occluding), defined before any
-//!   of its results was seen.
+//!   of its results was seen, and through noise E (12 Hz, 7 mm jitter,
+//!   6 mm bias, 5% drops, occlusions as D's), defined after D's results
+//!   and before its own.
 //!
 //! Each set prints the accuracy (action, and action with agent and
 //! objects), the confusion matrix, and the accuracy of a baseline matcher
@@ -46,6 +48,7 @@ fn show(act: Act, seed: u64, cast: Cast, lib: &PlatformLibrary, params: &WatchPa
         ("icub B", Observer::icub("icub"), NoiseModel::b()),
         ("icub C", Observer::icub("icub"), NoiseModel::c()),
         ("icub D", Observer::icub("icub"), NoiseModel::d()),
+        ("icub E", Observer::icub("icub"), NoiseModel::e()),
     ] {
         let t = trial_of(cast, act, seed, &observer, &noise);
         let obs = observe(&t.sequence, lib, params).expect("observe");
@@ -166,6 +169,15 @@ fn main() {
                 first_seed: HELD_OUT_SEEDS + 200_000,
                 trials,
                 noise: NoiseModel::d(),
+            },
+        ),
+        (
+            "held-out set, noise E (evaluation only)",
+            TrialSet {
+                cast: Cast::HeldOut,
+                first_seed: HELD_OUT_SEEDS + 300_000,
+                trials,
+                noise: NoiseModel::e(),
             },
         ),
     ];

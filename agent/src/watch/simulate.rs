@@ -140,6 +140,25 @@ impl NoiseModel {
         }
     }
 
+    /// Noise model E, for evaluation only, defined (after D's results,
+    /// before any of its own) to check the change D's misses led to: 12 Hz,
+    /// 7 mm jitter, 6 mm bias, 5% drops, hands hiding what they come near
+    /// (15% a snapshot) and the line of sight as in D (40%), each drop 3
+    /// snapshots long.
+    pub fn e() -> NoiseModel {
+        NoiseModel {
+            name: "E (12 Hz, jitter 7 mm, bias 6 mm, 5% drops, hands occlude 15%, arms and objects in the line of sight 40%, 3 frames each)"
+                .into(),
+            rate_hz: 12.0,
+            jitter: 0.007,
+            bias: 0.006,
+            drop_rate: 0.05,
+            drop_burst: 3,
+            occlusion: 0.15,
+            line_of_sight: 0.4,
+        }
+    }
+
     /// Noise model D, for evaluation only, defined before any result was
     /// seen and run once: 25 Hz, 5 mm jitter, 10 mm bias, 3% drops in
     /// bursts of 5 snapshots, hands hiding what they come near (10% a
