@@ -52,9 +52,10 @@ pub struct WatchParams {
     /// Primitive detection (contact and motion thresholds, the 1 s gap that
     /// separates actions, the observer).
     pub primitives: PrimitiveParams,
-    /// An entity missing from a snapshot (a dropped detection) keeps its
-    /// last pose for up to this many frames, as an EgoSphere keeps what it
-    /// saw. Default 10.
+    /// A hand or person missing from a snapshot (a dropped detection)
+    /// keeps its last pose for up to this many frames, as an EgoSphere
+    /// keeps what it saw (a missing object is kept until seen again, see
+    /// `observe`). Default 10.
     pub hold_frames: usize,
     /// A hidden object is carried by a hand whose centre was within
     /// `primitives.hand_radius + primitives.contact_off` plus this of its

@@ -15,7 +15,7 @@
 //! is kept by object permanence: a thing that was moving with a hand when
 //! it was last seen goes on moving with that hand until it is seen again
 //! (a hand hides what it carries), anything else stays at its last pose
-//! for `hold_frames` frames.
+//! until it is seen again (what a cover hides is still under it).
 //!
 //! Snapshots come as JSON lines, one world (docs/reference/world-json.md)
 //! a line with its `time` in seconds, strictly increasing; an error names
@@ -127,7 +127,7 @@ fn carrier(
 /// is, by object permanence, still where it must be: carried along by the
 /// hand that was moving it when it was last seen ([`carrier`]) for as long
 /// as that hand is seen and the object is not, and otherwise at its last
-/// pose for up to `hold` frames.
+/// pose until it is seen again (a thing a cover hides is still there).
 fn hold_missing(seq: &Sequence, hold: usize, reach: f64, min_motion: f64) -> Sequence {
     let mut objects: BTreeMap<String, Sighting> = BTreeMap::new();
     let mut hands: BTreeMap<String, (usize, nalgebra::Isometry3<f64>)> = BTreeMap::new();
@@ -190,8 +190,7 @@ fn hold_missing(seq: &Sequence, hold: usize, reach: f64, min_motion: f64) -> Seq
                     o.pose.translation.vector += shift;
                     w.objects.push(o);
                 }
-                None if k - last.frame <= hold => w.objects.push(last.object.clone()),
-                None => {}
+                None => w.objects.push(last.object.clone()),
             }
         }
         frames.push((*t, w));
@@ -627,7 +626,7 @@ mod tests {
     }
 
     /// Each case: the hand's path, the ball's detections, and where the
-    /// ball is held at frame 5 (x), or None when it is forgotten.
+    /// ball is held at frame 5 (x).
     #[test]
     fn a_hidden_thing_moves_with_the_hand_that_carries_it_and_a_touched_one_stays() {
         let lift = |k: f64| [0.4 + 0.05 * k, 0.0, 0.9];
@@ -667,14 +666,14 @@ mod tests {
                 (x, w) => assert_eq!(x, w, "{what}"),
             }
         }
-        // Not carried and hidden longer than `hold` frames: forgotten.
+        // At rest and hidden longer than `hold` frames: still there.
         let held = hold_missing(
             &scene(|_| [0.0; 3], |k| (k < 1).then_some([0.4, 0.0, 0.83])),
             2,
             0.08,
             0.015,
         );
-        assert!(held.frames[5].1.objects.is_empty());
+        assert_eq!(held.frames[7].1.objects.len(), 1);
     }
 
     #[test]
