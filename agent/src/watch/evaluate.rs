@@ -11,7 +11,7 @@
 //!   weight of `MatchParams` and `WatchParams` was chosen, and *held-out*
 //!   sets (the held-out cast: other people, objects, sizes, placements and
 //!   trajectory ranges; seeds from [`HELD_OUT_SEEDS`]) under noise B and
-//!   under noise C, which nothing was tuned on;
+//!   under noises C, D and E, which nothing was tuned on;
 //! - each set reports the accuracy of the action, of the action with its
 //!   agent and objects, the confusion matrix, and the same trials under a
 //!   matcher that accepts exact sequences only.

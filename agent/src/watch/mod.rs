@@ -18,7 +18,7 @@
 //! - `plan`: recognized actions of two people → a shared plan item;
 //! - `simulate`: scripted cover, uncover, take, put, touch and give scenes
 //!   with random people, objects and trajectories (a tuning cast and a
-//!   held-out one), and perception noise models A, B and C, for the
+//!   held-out one), and perception noise models A to E, for the
 //!   benchmark and the tests;
 //! - `evaluate`: the benchmark's protocol (learn, then recognize a tuning
 //!   set and held-out sets), shared by the benchmark and its smoke test.
