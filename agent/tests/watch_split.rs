@@ -16,6 +16,14 @@ fn lib() -> PlatformLibrary {
     PlatformLibrary::new(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../robots"))
 }
 
+/// The platforms, the default parameters and the benchmark's definitions.
+fn learned() -> (PlatformLibrary, WatchParams, Vec<Definition>) {
+    let lib = lib();
+    let params = WatchParams::default();
+    let defs = learn_all(&lib, &params, &NoiseModel::a(), 3).expect("learns");
+    (lib, params, defs)
+}
+
 fn names(verdicts: &[Verdict]) -> Vec<String> {
     verdicts
         .iter()
@@ -65,9 +73,7 @@ fn pair(
 
 #[test]
 fn two_actions_less_than_the_gap_apart_are_recognized_as_two() {
-    let lib = lib();
-    let params = WatchParams::default();
-    let defs: Vec<Definition> = learn_all(&lib, &params, &NoiseModel::a(), 3).expect("learns");
+    let (lib, params, defs) = learned();
     let cases = [
         (Act::Touch, Act::Take, 0.4),
         (Act::Take, Act::Touch, 0.3),
@@ -110,9 +116,7 @@ fn two_actions_less_than_the_gap_apart_are_recognized_as_two() {
 /// which need not be the order the scripts started).
 #[test]
 fn two_people_acting_at_once_on_different_things_are_both_recognized() {
-    let lib = lib();
-    let params = WatchParams::default();
-    let defs: Vec<Definition> = learn_all(&lib, &params, &NoiseModel::a(), 3).expect("learns");
+    let (lib, params, defs) = learned();
     let cases = [
         (Act::Take, Act::Touch),
         (Act::Cover, Act::Take),
