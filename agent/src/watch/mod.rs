@@ -13,10 +13,12 @@
 //!   a rejection when nothing matches well;
 //! - `split`: a segment explained as two actions one after the other,
 //!   when two were done less than the segment gap apart;
+//! - `together`: a segment divided by person, when two people act at
+//!   once on disjoint things;
 //! - `plan`: recognized actions of two people → a shared plan item;
 //! - `simulate`: scripted cover, uncover, take, put, touch and give scenes
 //!   with random people, objects and trajectories (a tuning cast and a
-//!   held-out one), and perception noise models A, B and C, for the
+//!   held-out one), and perception noise models A to E, for the
 //!   benchmark and the tests;
 //! - `evaluate`: the benchmark's protocol (learn, then recognize a tuning
 //!   set and held-out sets), shared by the benchmark and its smoke test.
@@ -31,11 +33,12 @@ pub mod observe;
 pub mod plan;
 pub mod simulate;
 pub mod split;
+pub mod together;
 
 pub use definition::{Definition, Example, RoleAtom, definitions_in};
 pub use label::Label;
 pub use matcher::{MatchParams, Recognition, Verdict, recognize};
-pub use observe::{Observation, Segment, observe, read_jsonl, to_jsonl};
+pub use observe::{Observation, Segment, observe, read_jsonl, read_series, to_jsonl};
 pub use split::recognize_all;
 
 use crate::assess::primitives::PrimitiveParams;
@@ -49,10 +52,20 @@ pub struct WatchParams {
     /// Primitive detection (contact and motion thresholds, the 1 s gap that
     /// separates actions, the observer).
     pub primitives: PrimitiveParams,
-    /// An entity missing from a snapshot (a dropped detection) keeps its
-    /// last pose for up to this many frames, as an EgoSphere keeps what it
-    /// saw. Default 10.
+    /// A hand or person missing from a snapshot (a dropped detection)
+    /// keeps its last pose for up to this many frames, as an EgoSphere
+    /// keeps what it saw (a missing object is kept until seen again, see
+    /// `observe`). Default 10.
     pub hold_frames: usize,
+    /// A hidden object is carried by a hand whose centre was within
+    /// `primitives.hand_radius + primitives.contact_off` plus this of its
+    /// surface when it was last seen (and that moved with it), metres: the
+    /// calibration error of two detections. Default 0.02.
+    pub carry_margin: f64,
+    /// A hand and an object move together when both moved more than this
+    /// between the object's last two sightings, metres (jitter moves
+    /// neither this far). Default 0.015.
+    pub carry_motion: f64,
     /// Segments with fewer events than this are noise, not actions. Default 3.
     pub min_events: usize,
     /// A change of `visible`, or of `contact` between two objects, undone
@@ -77,6 +90,8 @@ impl Default for WatchParams {
         WatchParams {
             primitives: PrimitiveParams::default(),
             hold_frames: 10,
+            carry_margin: 0.02,
+            carry_motion: 0.015,
             min_events: 3,
             flicker: 0.5,
             displace_threshold: 0.05,

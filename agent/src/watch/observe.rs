@@ -9,9 +9,13 @@
 //! second changes no primitive, yet it is one action
 //! (`split_while_moving: true` restores the plain rule).
 //!
-//! Dropped detections: a person's hand or an object missing from a
-//! snapshot keeps its last pose for `hold_frames` frames, as the EgoSphere
-//! of seed 002 keeps what it saw; after that it is gone.
+//! Dropped detections: a person's hand missing from a snapshot keeps its
+//! last pose for `hold_frames` frames, as the EgoSphere of seed 002 keeps
+//! what it saw; after that it is gone. An object missing from a snapshot
+//! is kept by object permanence: a thing that was moving with a hand when
+//! it was last seen goes on moving with that hand until it is seen again
+//! (a hand hides what it carries), anything else stays at its last pose
+//! until it is seen again (what a cover hides is still under it).
 //!
 //! Snapshots come as JSON lines, one world (docs/reference/world-json.md)
 //! a line with its `time` in seconds, strictly increasing; an error names
@@ -70,17 +74,81 @@ impl Observation {
     }
 }
 
-/// Holds dropped detections: an entity missing from a frame keeps its last
-/// pose for up to `hold` frames.
-fn hold_missing(seq: &Sequence, hold: usize) -> Sequence {
-    let mut objects: BTreeMap<String, (usize, crate::assess::Object)> = BTreeMap::new();
+/// Where an object was last seen: the frame, its pose, and the frame and
+/// position of the sighting before (for the common-fate test of
+/// [`carrier`]).
+#[derive(Clone)]
+struct Sighting {
+    frame: usize,
+    object: crate::assess::Object,
+    before: Option<(usize, nalgebra::Vector3<f64>)>,
+}
+
+/// Distance from point `p` to the axis-aligned extent of `o` (rotation
+/// ignored, as [`inside`] does), metres.
+fn to_surface(p: &nalgebra::Vector3<f64>, o: &crate::assess::Object) -> f64 {
+    let c = o.pose.translation.vector;
+    let h = o.shape.half_extents();
+    let d: f64 = (0..3)
+        .map(|i| ((p[i] - c[i]).abs() - h[i]).max(0.0).powi(2))
+        .sum();
+    d.sqrt()
+}
+
+/// The hand carrying the object of `last`, if one is: the hand within
+/// `reach` of its surface when it was last seen that moved with it between
+/// its last two sightings (common fate: both moved, by more than
+/// `min_motion`, and their displacements differ by less than half the
+/// hand's). A hand that only touches a resting thing does not carry it.
+fn carrier(
+    last: &Sighting,
+    hands_at: &[BTreeMap<String, nalgebra::Vector3<f64>>],
+    reach: f64,
+    min_motion: f64,
+) -> Option<String> {
+    let (k0, p0) = last.before?;
+    let p1 = last.object.pose.translation.vector;
+    let moved = p1 - p0;
+    hands_at[last.frame]
+        .iter()
+        .filter(|(_, h1)| to_surface(h1, &last.object) <= reach)
+        .filter_map(|(id, h1)| {
+            let h0 = hands_at[k0].get(id)?;
+            let dh = h1 - h0;
+            let common = dh.norm() > min_motion && (moved - dh).norm() < 0.5 * dh.norm();
+            common.then(|| (id.clone(), to_surface(h1, &last.object)))
+        })
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(id, _)| id)
+}
+
+/// Holds dropped detections. A hand or person missing from a frame keeps
+/// its last pose for up to `hold` frames. An object missing from a frame
+/// is, by object permanence, still where it must be: carried along by the
+/// hand that was moving it when it was last seen ([`carrier`]) for as long
+/// as that hand is seen and the object is not, and otherwise at its last
+/// pose until it is seen again (a thing a cover hides is still there).
+fn hold_missing(seq: &Sequence, hold: usize, reach: f64, min_motion: f64) -> Sequence {
+    let mut objects: BTreeMap<String, Sighting> = BTreeMap::new();
     let mut hands: BTreeMap<String, (usize, nalgebra::Isometry3<f64>)> = BTreeMap::new();
     let mut humans: BTreeMap<String, (usize, crate::assess::Human)> = BTreeMap::new();
+    // Each frame's hand positions, after holding.
+    let mut hands_at: Vec<BTreeMap<String, nalgebra::Vector3<f64>>> = Vec::new();
     let mut frames = Vec::with_capacity(seq.frames.len());
     for (k, (t, world)) in seq.frames.iter().enumerate() {
         let mut w = world.clone();
         for o in &w.objects {
-            objects.insert(o.id.clone(), (k, o.clone()));
+            let before = objects
+                .get(&o.id)
+                .map(|s| (s.frame, s.object.pose.translation.vector));
+            objects.insert(
+                o.id.clone(),
+                Sighting {
+                    frame: k,
+                    object: o.clone(),
+                    before,
+                },
+            );
         }
         for h in &mut w.humans {
             match h.hand {
@@ -97,14 +165,32 @@ fn hold_missing(seq: &Sequence, hold: usize) -> Sequence {
             }
             humans.insert(h.id.clone(), (k, h.clone()));
         }
-        for (id, (seen, o)) in &objects {
-            if *seen != k && k - seen <= hold && !w.objects.iter().any(|x| &x.id == id) {
-                w.objects.push(o.clone());
-            }
-        }
         for (id, (seen, h)) in &humans {
             if *seen != k && k - seen <= hold && !w.humans.iter().any(|x| &x.id == id) {
                 w.humans.push(h.clone());
+            }
+        }
+        hands_at.push(
+            w.humans
+                .iter()
+                .filter_map(|h| Some((h.id.clone(), h.hand?.translation.vector)))
+                .collect(),
+        );
+        for (id, last) in &objects {
+            if last.frame == k || w.objects.iter().any(|x| &x.id == id) {
+                continue;
+            }
+            let carried = carrier(last, &hands_at, reach, min_motion).and_then(|h| {
+                let now = hands_at[k].get(&h)?;
+                Some(now - hands_at[last.frame].get(&h)?)
+            });
+            match carried {
+                Some(shift) => {
+                    let mut o = last.object.clone();
+                    o.pose.translation.vector += shift;
+                    w.objects.push(o);
+                }
+                None => w.objects.push(last.object.clone()),
             }
         }
         frames.push((*t, w));
@@ -211,7 +297,8 @@ pub fn observe(
     platforms: &PlatformLibrary,
     params: &WatchParams,
 ) -> Result<Observation, WatchError> {
-    let held = hold_missing(seq, params.hold_frames);
+    let reach = params.primitives.hand_radius + params.primitives.contact_off + params.carry_margin;
+    let held = hold_missing(seq, params.hold_frames, reach, params.carry_motion);
     let mut prims = detect(&held, platforms, &params.primitives, &Thresholds::default())?;
     prims.events = without_flicker(prims.events, params.flicker);
     let mut humans = BTreeSet::new();
@@ -303,7 +390,16 @@ pub fn read_jsonl(text: &str, file: &str) -> Result<Sequence, WatchError> {
     };
     let mut frames: Vec<(f64, World)> = Vec::new();
     let mut base: Option<String> = None;
-    for (n, raw) in text.lines().enumerate() {
+    // A file holding one world over several lines is one snapshot.
+    let whole = [(0, text.trim())];
+    let lines: Vec<(usize, &str)> = if text.trim().lines().nth(1).is_some()
+        && serde_json::from_str::<serde_json::Value>(text).is_ok()
+    {
+        whole.to_vec()
+    } else {
+        text.lines().enumerate().collect()
+    };
+    for (n, raw) in lines {
         let line = n + 1;
         if raw.trim().is_empty() {
             continue;
@@ -350,6 +446,45 @@ pub fn read_jsonl(text: &str, file: &str) -> Result<Sequence, WatchError> {
         return Err(bad(0, "no snapshot: the file is empty".into()));
     };
     Ok(Sequence { base, frames })
+}
+
+/// Reads a series of snapshot files, in order, into one sequence: each
+/// file (`(text, name)`) JSON lines as [`read_jsonl`] reads them, or one
+/// world over several lines; times increase across files, and every
+/// snapshot has the first one's base.
+pub fn read_series(files: &[(String, String)]) -> Result<Sequence, WatchError> {
+    let mut out: Option<Sequence> = None;
+    for (text, file) in files {
+        let seq = read_jsonl(text, file)?;
+        let Some(all) = out.as_mut() else {
+            out = Some(seq);
+            continue;
+        };
+        let bad = |problem: String| WatchError::Snapshot {
+            file: file.clone(),
+            line: 1,
+            problem,
+        };
+        if seq.base != all.base {
+            return Err(bad(format!(
+                "base: `{}` differs from the first file's `{}`",
+                seq.base, all.base
+            )));
+        }
+        if let (Some((last, _)), Some((first, _))) = (all.frames.last(), seq.frames.first())
+            && first <= last
+        {
+            return Err(bad(format!(
+                "time: {first} is not after the previous file's last snapshot, {last}"
+            )));
+        }
+        all.frames.extend(seq.frames);
+    }
+    out.ok_or_else(|| WatchError::Snapshot {
+        file: String::new(),
+        line: 0,
+        problem: "no snapshot file".into(),
+    })
 }
 
 /// Writes a sequence as JSON lines, the format [`read_jsonl`] reads.
@@ -445,6 +580,122 @@ mod tests {
         .collect();
         let got: Vec<(String, String)> = inside(&places).into_iter().collect();
         assert_eq!(got, vec![("ball".to_owned(), "bowl".to_owned())]);
+    }
+
+    /// A sequence of a hand at `hand(k)` and a ball at `ball(k)` (None:
+    /// not detected), 10 frames a second.
+    fn scene(hand: impl Fn(f64) -> [f64; 3], ball: impl Fn(usize) -> Option<[f64; 3]>) -> Sequence {
+        use crate::assess::world::{Human, Object, ShapeSpec};
+        let at = |p: [f64; 3]| nalgebra::Isometry3::translation(p[0], p[1], p[2]);
+        let frames = (0..8)
+            .map(|k| {
+                let objects = ball(k)
+                    .map(|p| Object {
+                        id: "ball".into(),
+                        class: None,
+                        shape: ShapeSpec::Sphere { radius: 0.03 },
+                        pose: at(p),
+                        open_top: false,
+                        wall: 0.01,
+                    })
+                    .into_iter()
+                    .collect();
+                let human = Human {
+                    id: "tom".into(),
+                    class: "Human".into(),
+                    head: at([1.0, 0.0, 1.5]),
+                    hand: Some(at(hand(k as f64))),
+                    pointing: false,
+                    fov_deg: None,
+                    foa_deg: None,
+                    reach: None,
+                };
+                let world = World {
+                    base: "http://x/".into(),
+                    objects,
+                    humans: vec![human],
+                    robots: vec![],
+                };
+                (k as f64 / 10.0, world)
+            })
+            .collect();
+        Sequence {
+            base: "http://x/".into(),
+            frames,
+        }
+    }
+
+    /// Each case: the hand's path, the ball's detections, and where the
+    /// ball is held at frame 5 (x).
+    #[test]
+    fn a_hidden_thing_moves_with_the_hand_that_carries_it_and_a_touched_one_stays() {
+        let lift = |k: f64| [0.4 + 0.05 * k, 0.0, 0.9];
+        let under = |k: usize| [0.4 + 0.05 * k as f64, 0.0, 0.83];
+        type Hand = Box<dyn Fn(f64) -> [f64; 3]>;
+        type Ball = Box<dyn Fn(usize) -> Option<[f64; 3]>>;
+        let cases: Vec<(&str, Hand, Ball, Option<f64>)> = vec![
+            (
+                "carried, hidden from frame 3: follows the hand",
+                Box::new(lift),
+                Box::new(move |k| (k < 3).then(|| under(k))),
+                Some(0.65),
+            ),
+            (
+                "at rest, the hand withdraws, hidden from frame 3: stays",
+                Box::new(lift),
+                Box::new(|k| (k < 3).then_some([0.4, 0.0, 0.83])),
+                Some(0.4),
+            ),
+            (
+                "carried by a hand far from it: not the carrier, stays",
+                Box::new(|k| [0.4 + 0.05 * k, 0.5, 0.9]),
+                Box::new(move |k| (k < 3).then(|| under(k))),
+                Some(0.5),
+            ),
+        ];
+        for (what, hand, ball, want) in cases {
+            let held = hold_missing(&scene(hand, ball), 10, 0.08, 0.015);
+            let x = held.frames[5]
+                .1
+                .objects
+                .iter()
+                .find(|o| o.id == "ball")
+                .map(|o| o.pose.translation.vector.x);
+            match (x, want) {
+                (Some(x), Some(w)) => assert!((x - w).abs() < 1e-9, "{what}: at {x}"),
+                (x, w) => assert_eq!(x, w, "{what}"),
+            }
+        }
+        // At rest and hidden longer than `hold` frames: still there.
+        let held = hold_missing(
+            &scene(|_| [0.0; 3], |k| (k < 1).then_some([0.4, 0.0, 0.83])),
+            2,
+            0.08,
+            0.015,
+        );
+        assert_eq!(held.frames[7].1.objects.len(), 1);
+    }
+
+    #[test]
+    fn a_series_of_files_is_one_sequence_and_time_must_go_on_across_them() {
+        let one = |t: f64| SNAP.replace("0.0", &format!("{t:.1}"));
+        let pretty = serde_json::to_string_pretty(
+            &serde_json::from_str::<serde_json::Value>(&one(2.0)).expect("json"),
+        )
+        .expect("pretty");
+        let files = vec![
+            (
+                format!("{}\n{}\n", one(0.0), one(1.0)),
+                "a.jsonl".to_owned(),
+            ),
+            (pretty, "b.json".to_owned()),
+        ];
+        let seq = read_series(&files).expect("reads");
+        let times: Vec<f64> = seq.frames.iter().map(|(t, _)| *t).collect();
+        assert_eq!(times, vec![0.0, 1.0, 2.0]);
+        let back = vec![files[0].clone(), (one(0.5), "c.jsonl".to_owned())];
+        let e = read_series(&back).expect_err("time goes back");
+        assert!(e.to_string().starts_with("c.jsonl:1: time: 0.5"), "{e}");
     }
 
     #[test]
