@@ -132,6 +132,38 @@ fn start(data: &Path, fleets: &Path, follow: &[&str]) -> HubProcess {
     start_hub_command(&command, data, fleets, &["--reload-poll", "0"])
 }
 
+/// `hub follow --{mode} --upstream URL --fleet lab --token TOKEN {extra}`
+/// with its data in `dir/{mode}`.
+fn follower(
+    dir: &Path,
+    fleets: &Path,
+    mode: &str,
+    url: &str,
+    token: &str,
+    extra: &[&str],
+) -> HubProcess {
+    let flag = format!("--{mode}");
+    let mut args = vec![
+        flag.as_str(),
+        "--upstream",
+        url,
+        "--fleet",
+        "lab",
+        "--token",
+        token,
+    ];
+    args.extend_from_slice(extra);
+    start(&dir.join(mode), fleets, &args)
+}
+
+/// The graph base of the `lab` fleet on the hub at `addr`.
+fn graph_base(addr: &str) -> String {
+    json(addr, "/fleets/lab").expect("summary")["graph_base"]
+        .as_str()
+        .expect("graph base")
+        .to_owned()
+}
+
 fn json(addr: &str, path: &str) -> Option<serde_json::Value> {
     let a = request(addr, "GET", path, Some("tok-op"), &[], b"").ok()?;
     (a.status == 200).then(|| serde_json::from_str(&a.body).ok())?
@@ -227,40 +259,13 @@ fn every_acknowledged_push_reaches_the_upstream_through_kills_and_cuts_and_the_r
     write_fleet(&fleets, 4);
     let data_u = dir.path().join("upstream");
     let mut upstream = start(&data_u, &fleets, &[]);
-    let graph_base = json(&upstream.addr, "/fleets/lab").expect("summary")["graph_base"]
-        .as_str()
-        .expect("graph base")
-        .to_owned();
+    let graph_base = graph_base(&upstream.addr);
     let to_replica = Proxy::start(&upstream.addr);
     let to_site = Proxy::start(&upstream.addr);
     let url_r = format!("http://{}", to_replica.addr);
     let url_s = format!("http://{}", to_site.addr);
-    let mut replica = start(
-        &dir.path().join("replica"),
-        &fleets,
-        &[
-            "--replica",
-            "--upstream",
-            &url_r,
-            "--fleet",
-            "lab",
-            "--token",
-            "tok-op",
-        ],
-    );
-    let mut site = start(
-        &dir.path().join("site"),
-        &fleets,
-        &[
-            "--site",
-            "--upstream",
-            &url_s,
-            "--fleet",
-            "lab",
-            "--token",
-            "tok-r4",
-        ],
-    );
+    let mut replica = follower(dir.path(), &fleets, "replica", &url_r, "tok-op", &[]);
+    let mut site = follower(dir.path(), &fleets, "site", &url_s, "tok-r4", &[]);
     assert_eq!(
         head(&replica.addr),
         head(&upstream.addr),
@@ -400,25 +405,10 @@ fn a_clash_made_while_the_site_was_cut_off_is_a_conflict_upstream_and_at_the_sit
     let fleets = dir.path().join("fleets");
     write_fleet(&fleets, 4);
     let upstream = start(&dir.path().join("upstream"), &fleets, &[]);
-    let graph_base = json(&upstream.addr, "/fleets/lab").expect("summary")["graph_base"]
-        .as_str()
-        .expect("graph base")
-        .to_owned();
+    let graph_base = graph_base(&upstream.addr);
     let link = Proxy::start(&upstream.addr);
     let url = format!("http://{}", link.addr);
-    let site = start(
-        &dir.path().join("site"),
-        &fleets,
-        &[
-            "--site",
-            "--upstream",
-            &url,
-            "--fleet",
-            "lab",
-            "--token",
-            "tok-r4",
-        ],
-    );
+    let site = follower(dir.path(), &fleets, "site", &url, "tok-r4", &[]);
     let up = upstream.addr.clone();
     assert!(push_until_acknowledged(
         &|| up.clone(),
@@ -517,26 +507,16 @@ fn a_stalled_upstream_does_not_hang_the_replica_which_catches_up_once_it_answers
     let fleets = dir.path().join("fleets");
     write_fleet(&fleets, 4);
     let upstream = start(&dir.path().join("upstream"), &fleets, &[]);
-    let graph_base = json(&upstream.addr, "/fleets/lab").expect("summary")["graph_base"]
-        .as_str()
-        .expect("graph base")
-        .to_owned();
+    let graph_base = graph_base(&upstream.addr);
     let link = Proxy::start(&upstream.addr);
     let url = format!("http://{}", link.addr);
-    let replica = start(
-        &dir.path().join("replica"),
+    let replica = follower(
+        dir.path(),
         &fleets,
-        &[
-            "--replica",
-            "--upstream",
-            &url,
-            "--fleet",
-            "lab",
-            "--token",
-            "tok-op",
-            "--timeout",
-            "2",
-        ],
+        "replica",
+        &url,
+        "tok-op",
+        &["--timeout", "2"],
     );
     let up = upstream.addr.clone();
     let at_up = move || up.clone();
@@ -604,25 +584,10 @@ fn a_patch_the_upstream_refuses_for_good_is_set_aside_and_the_next_ones_go_on() 
         &fleets,
         &["--reload-poll", "0", "--max-literal", "256"],
     );
-    let graph_base = json(&upstream.addr, "/fleets/lab").expect("summary")["graph_base"]
-        .as_str()
-        .expect("graph base")
-        .to_owned();
+    let graph_base = graph_base(&upstream.addr);
     let url = format!("http://{}", upstream.addr);
     let site_data = dir.path().join("site");
-    let site = start(
-        &site_data,
-        &fleets,
-        &[
-            "--site",
-            "--upstream",
-            &url,
-            "--fleet",
-            "lab",
-            "--token",
-            "tok-r4",
-        ],
-    );
+    let site = follower(dir.path(), &fleets, "site", &url, "tok-r4", &[]);
     let headers = [("Content-Type", "application/rdf-patch")];
     let h = head(&site.addr).expect("head");
     let big = patch_with_literal(&graph_base, "big", &h, 1000);
