@@ -279,38 +279,6 @@ fn seed_items() -> Vec<(ItemRef, CanonicalGraph)> {
         .collect()
 }
 
-/// Writes a new fleet's first commit (the bundled ontology's items) through
-/// `storage` and makes it main in `refs`, durably.
-fn seed(
-    storage: &mut dyn repo::Storage,
-    refs: &mut BTreeMap<String, Oid>,
-    fleet: &str,
-    now: i64,
-) -> Result<Oid, repo::RepoError> {
-    let mut trailers = Trailers::default();
-    let mut changes = Vec::new();
-    for (item, graph) in seed_items() {
-        let blob = storage.blob(graph.to_ntriples().as_bytes())?;
-        trailers.added += graph.len() as u64;
-        changes.push((item.repo_path(), Some(blob)));
-        trailers.items.push((item, Some(blob)));
-    }
-    let empty = storage.empty_tree()?;
-    let tree = storage.update_tree(empty, &changes)?;
-    let author = repo::Author {
-        name: "fleetkb-hub".into(),
-        email: "hub@fleetkb.invalid".into(),
-        time: now,
-    };
-    let message = trailers.message(&format!("seed fleet {fleet} with the bundled ontology"));
-    let root = storage.commit(tree, &[], &author, &message)?;
-    let mut next = refs.clone();
-    next.insert(MAIN_REF.to_owned(), root);
-    storage.flush(&next)?;
-    *refs = next;
-    Ok(root)
-}
-
 impl Fleet {
     /// Opens the fleet's repository under `data` (creating and seeding it on
     /// first start), rebuilds every index from it and starts the writer.
@@ -340,7 +308,28 @@ impl Fleet {
         let mut refs = repo::read_refs(&repo)?;
         if !refs.contains_key(MAIN_REF) {
             let mut w = repo::RepoWriter::new(&repo)?;
-            seed(&mut w, &mut refs, config.name.as_str(), (options.clock)())?;
+            let mut tree = w.empty_tree()?;
+            let mut trailers = Trailers::default();
+            let mut changes = Vec::new();
+            for (item, graph) in seed_items() {
+                let blob = w.blob(graph.to_ntriples().as_bytes())?;
+                trailers.added += graph.len() as u64;
+                changes.push((item.repo_path(), Some(blob)));
+                trailers.items.push((item, Some(blob)));
+            }
+            tree = w.update_tree(tree, &changes)?;
+            let author = repo::Author {
+                name: "fleetkb-hub".into(),
+                email: "hub@fleetkb.invalid".into(),
+                time: (options.clock)(),
+            };
+            let message = trailers.message(&format!(
+                "seed fleet {} with the bundled ontology",
+                config.name
+            ));
+            let root = w.commit(tree, &[], &author, &message)?;
+            refs.insert(MAIN_REF.to_owned(), root);
+            w.flush(&refs)?;
         }
         // A repository from before the sharded layout is moved first, so
         // that main's tree is in one layout before anything indexes it.
@@ -1279,34 +1268,3 @@ fn load_store(
 }
 
 pub use fleetkb_core::time::rfc3339;
-
-#[cfg(test)]
-mod seed_tests {
-    use super::*;
-
-    #[test]
-    fn the_seed_commit_is_the_same_through_either_storage_and_all_or_nothing() {
-        let mut mem = repo::MemStorage::default();
-        let mut refs = BTreeMap::new();
-        let root = seed(&mut mem, &mut refs, "f", 1_700_000_000).expect("seed");
-        assert_eq!(refs.get(MAIN_REF), Some(&root));
-        assert_eq!(mem.refs(), &refs);
-        assert_eq!(mem.flushes(), 1);
-        let dir = tempfile::tempdir().expect("temp dir");
-        let (git, _) = repo::open_or_init(&dir.path().join("f.git")).expect("init");
-        let mut w = repo::RepoWriter::new(&git).expect("writer");
-        let mut on_disk = BTreeMap::new();
-        assert_eq!(
-            seed(&mut w, &mut on_disk, "f", 1_700_000_000).expect("seed"),
-            root,
-            "the same objects, so the same commit id"
-        );
-        assert_eq!(repo::read_refs(&git).expect("refs"), on_disk);
-        // A flush that fails leaves the refs as they were.
-        let mut failing = repo::MemStorage::default();
-        failing.fail_flush = true;
-        let mut none = BTreeMap::new();
-        assert!(seed(&mut failing, &mut none, "f", 1_700_000_000).is_err());
-        assert!(none.is_empty());
-    }
-}

@@ -32,7 +32,6 @@ mod objects;
 mod pack;
 mod refs;
 mod repack;
-mod similar;
 mod storage;
 mod writer;
 

@@ -1,8 +1,8 @@
 //! A fleet taking pushes one batch at a time folds its packs: the pack count
 //! stays bounded, reads through the fleet (pooled reader handles) never fail
 //! while the writer repacks, and afterwards every acknowledged item is
-//! there, `git fsck --full` is clean and `git clone` works, and after a
-//! `git gc` and a restart the hub reads git's packs.
+//! there, `git fsck --full` is clean and `git clone` works, before and after
+//! a restart.
 
 mod common;
 
@@ -119,9 +119,6 @@ async fn two_hundred_pushes_keep_packs_bounded_and_reads_never_fail() {
         .collect();
     let head = t.head();
     drop(fleet);
-    // Stock git repacks what the hub folded, and the hub reads git's packs.
-    assert_git(&path, &["gc", "--quiet", "--prune=now"]);
-    assert_git(&path, &["fsck", "--full", "--strict", "--no-dangling"]);
     let t = t.restart();
     assert_eq!(t.head(), head);
     let fleet = t.fleet();

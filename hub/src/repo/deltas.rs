@@ -21,8 +21,6 @@ use std::sync::Arc;
 pub(super) struct Group {
     /// Trees (a folder's versions) rather than blobs.
     pub(super) tree: bool,
-    /// Git's hash of the path ([`super::similar::name_hash`]).
-    pub(super) name_hash: u32,
     pub(super) versions: Vec<Oid>,
 }
 
@@ -80,7 +78,6 @@ impl Planner<'_> {
         if g == n {
             self.groups.push(Group {
                 tree,
-                name_hash: super::similar::name_hash(path),
                 versions: Vec::new(),
             });
         }
@@ -147,10 +144,8 @@ impl Planner<'_> {
     }
 }
 
-/// The groups of versions among `fold` (the objects a repack folds),
-/// found from the commits among them; a group of one version is an object
-/// only one path of the folded commits holds (a candidate for
-/// [`super::similar`]).
+/// The groups of versions among `fold` (the objects a repack folds) with
+/// at least two versions, found from the commits among them.
 pub(super) fn plan(repo: &Repository, fold: &HashSet<Oid>) -> Result<Vec<Group>, RepoError> {
     let odb = repo.odb()?;
     let mut commits: HashMap<Oid, (Oid, Option<Oid>)> = HashMap::new();
@@ -160,32 +155,24 @@ pub(super) fn plan(repo: &Repository, fold: &HashSet<Oid>) -> Result<Vec<Group>,
             commits.insert(*id, (c.tree_id(), c.parent_ids().next()));
         }
     }
-    // Parents before children, and each commit beside the others of its
-    // depth along first parents: a robot's commit (based on an older main)
-    // comes next to main's commit of the same depth, so the versions of a
-    // folder it holds sit next to the ones they differ least from.
-    let mut depth: HashMap<Oid, usize> = HashMap::with_capacity(commits.len());
-    for start in commits.keys() {
+    // Parents before children (depth-first over first parents in the fold).
+    let mut order = Vec::with_capacity(commits.len());
+    let mut done: HashSet<Oid> = HashSet::with_capacity(commits.len());
+    let mut ids: Vec<Oid> = commits.keys().copied().collect();
+    ids.sort_unstable();
+    for start in ids {
         let mut chain = Vec::new();
-        let mut at = Some(*start);
-        let mut base = 0;
+        let mut at = Some(start);
         while let Some(c) = at {
-            if let Some(d) = depth.get(&c) {
-                base = d + 1;
+            if done.contains(&c) || !commits.contains_key(&c) {
                 break;
             }
-            let Some(&(_, parent)) = commits.get(&c) else {
-                break;
-            };
+            done.insert(c);
             chain.push(c);
-            at = parent;
+            at = commits[&c].1;
         }
-        for (k, c) in chain.into_iter().rev().enumerate() {
-            depth.insert(c, base + k);
-        }
+        order.extend(chain.into_iter().rev());
     }
-    let mut order: Vec<Oid> = commits.keys().copied().collect();
-    order.sort_unstable_by_key(|c| (depth[c], *c));
     let mut p = Planner {
         fold,
         paths: HashMap::new(),
@@ -207,7 +194,10 @@ pub(super) fn plan(repo: &Repository, fold: &HashSet<Oid>) -> Result<Vec<Group>,
         };
         p.diff(&odb, parent_tree, tree, "")?;
     }
-    Ok(p.groups)
+    Ok(p.groups
+        .into_iter()
+        .filter(|g| g.versions.len() > 1)
+        .collect())
 }
 
 #[cfg(test)]

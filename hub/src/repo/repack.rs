@@ -1,12 +1,9 @@
 //! Folding packs together (see the invariants in [`super`]).
 //!
-//! When: above [`REPACK_THRESHOLD`] packs (the small ones are folded), or
-//! when the packs besides the largest hold more than an eighth of its bytes
-//! (then every pack is, the largest too: each push's pack holds the whole
-//! new version of what it changed and each experience whole; folding turns
-//! those into deltas of earlier versions, or of similar items, so storage
-//! follows the changes, not the versions, and comes within reach of `git gc
-//! --aggressive`). Never without
+//! When: above [`REPACK_THRESHOLD`] packs, or when the packs besides the
+//! largest hold more than a quarter of its bytes (each push's pack holds
+//! the whole new version of what it changed; folding turns those into
+//! deltas, so storage follows the changes, not the versions). Never without
 //! the free space the new pack needs (the folded bytes plus a quarter and
 //! 1 MiB), and after a failure not again before a back-off (1 s, doubling
 //! to 5 min), so a full disk is not filled again by a temporary pack.
@@ -18,7 +15,6 @@ use super::pack::{
     free_space, inflate, list_packs, ofs_delta_base, ofs_delta_offset, orphan_files, pack_index,
     pack_object_header, read_pack_index, starts_stored, sync_dir, tree_delta, write_temp, zlib,
 };
-use super::similar::Window;
 use super::writer::RepoWriter;
 use super::{RepoError, io_err};
 use git2::{ObjectType, Oid, Repository};
@@ -65,14 +61,8 @@ fn due(sizes: &[u64], threshold: usize) -> bool {
     }
     let largest = sizes.iter().copied().max().unwrap_or(0);
     let rest: u64 = sizes.iter().sum::<u64>() - largest;
-    sizes.len() > threshold.max(1) || rest > (largest / FULL_FOLD_SHARE).max(REPACK_MIN_REST)
+    sizes.len() > threshold.max(1) || rest > (largest / 4).max(REPACK_MIN_REST)
 }
-
-/// The share of the largest pack's bytes (one in this many) the other packs
-/// may hold before a repack folds every pack, the largest too: a pack's
-/// first version of each folder, and each blob it stores whole, become
-/// deltas only in a pack that also holds their neighbours.
-const FULL_FOLD_SHARE: u64 = 8;
 
 /// Bytes the packs besides the largest must pass before their size alone
 /// calls for a repack (below it, only the count does).
@@ -162,23 +152,6 @@ impl RepoWriter<'_> {
         }
     }
 
-    /// Folds every pack into one now, on the caller's thread, after the
-    /// fold running on its own thread, if any (an operator's or a
-    /// benchmark's full repack). `Ok(None)`: fewer than two packs, or
-    /// objects made since the last flush are in no pack yet.
-    pub fn repack_all(&mut self) -> Result<Option<RepackStats>, RepoError> {
-        self.wait_for_repack();
-        if !self.pending.is_empty() {
-            return Ok(None);
-        }
-        let packs = self.packs_without_orphans()?;
-        if packs.len() < 2 {
-            return Ok(None);
-        }
-        let stats = Folder::open(&self.path)?.fold(packs, RepackStop::Done)?;
-        self.folded(stats).map(Some)
-    }
-
     /// Whether a repack runs on its own thread (see
     /// [`RepoWriter::repack_in_background`]).
     pub fn repacking(&self) -> bool {
@@ -215,19 +188,12 @@ impl RepoWriter<'_> {
     /// writes and repacks left. Only ever called on the writer's thread with
     /// no repack running: nothing else makes those files, so none is in use.
     fn packs_due_for_folding(&mut self) -> Result<Vec<PackFiles>, RepoError> {
-        let mut packs = self.packs_without_orphans()?;
-        Ok(packs_to_fold(&mut packs))
-    }
-
-    /// The packs, after removing what interrupted writes and repacks left
-    /// (see [`RepoWriter::packs_due_for_folding`]).
-    fn packs_without_orphans(&self) -> Result<Vec<PackFiles>, RepoError> {
         let dir = self.path.join("objects").join("pack");
-        let packs = list_packs(&dir)?;
+        let mut packs = list_packs(&dir)?;
         for orphan in orphan_files(&dir)? {
             std::fs::remove_file(&orphan).map_err(io_err(&orphan))?;
         }
-        Ok(packs)
+        Ok(packs_to_fold(&mut packs))
     }
 
     /// After a fold: the packs as they are now (the folded ones gone, the
@@ -271,9 +237,7 @@ impl Folder {
     }
 
     /// Folds `fold` into one new pack, durably, then removes them. Versions
-    /// of a path become deltas of earlier ones ([`super::deltas`]), blobs
-    /// that are their path's only version deltas of similar ones
-    /// ([`Folder::write_similar`]); other
+    /// of a path become deltas of earlier ones ([`super::deltas`]); other
     /// entries are copied as they are stored (deltas keep their base, at
     /// its new place; stored, uncompressed ones of older hubs are
     /// compressed). `stop` ends it early, as a crash would (for tests).
@@ -317,17 +281,9 @@ impl Folder {
             deltified: 0,
         };
         let src = Sources::new(&fold, &indexes)?;
-        let (groups, singles): (Vec<Group>, Vec<Group>) =
-            groups.into_iter().partition(|g| g.versions.len() > 1);
         for g in &groups {
             self.write_group(g, &src, &mut out, &mut w)?;
         }
-        let singles = singles
-            .into_iter()
-            .filter(|g| !g.tree)
-            .filter_map(|g| Some((g.name_hash, *g.versions.first()?)))
-            .collect();
-        self.write_similar(singles, &src, &mut out, &mut w)?;
         drop(src);
         let mut entry = Vec::new();
         for (p, idx) in fold.iter().zip(indexes) {
@@ -511,77 +467,6 @@ impl Folder {
                     last.push(slot);
                 }
             }
-        }
-        Ok(())
-    }
-
-    /// Writes the blobs that are the only version of their path among the
-    /// folded objects and are stored whole, sorted by path hash and size,
-    /// each as a delta of a similar one written before it when that is
-    /// smaller than the blob whole ([`super::similar`]). Those stored as
-    /// deltas already (by an earlier repack) are left to
-    /// [`Folder::copy_pack`], which keeps them.
-    fn write_similar(
-        &self,
-        singles: Vec<(u32, Oid)>,
-        src: &Sources,
-        out: &mut PackOut,
-        w: &mut Written,
-    ) -> Result<(), RepoError> {
-        let mut todo = Vec::with_capacity(singles.len());
-        for (hash, id) in singles {
-            if let Some((3, _, bytes, _)) = src.entry(id)? {
-                todo.push((hash, entry_size(&bytes).unwrap_or(0), id));
-            }
-        }
-        todo.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(b.1.cmp(&a.1)).then(a.2.cmp(&b.2)));
-        let mut window = Window::default();
-        let (mut delta, mut entry, mut whole) = (Vec::new(), Vec::new(), Vec::new());
-        for (_, size, id) in todo {
-            let Some((_, head_len, stored, _)) = src.entry(id)? else {
-                continue;
-            };
-            if w.at.contains_key(&id) {
-                continue;
-            }
-            let data: Arc<[u8]> = usize::try_from(size)
-                .ok()
-                .and_then(|size| inflate(&stored[head_len..], size))
-                .ok_or_else(|| self.damaged(format!("blob {id} does not inflate")))?
-                .into();
-            whole.clear();
-            whole.extend_from_slice(&stored[..head_len]);
-            zlib(&mut whole, &data, REPACK_LEVEL);
-            if stored.len() <= whole.len() {
-                whole.clone_from(&stored);
-            }
-            let start = out.pos;
-            let mut written = None;
-            if let Some((base_at, base_depth)) =
-                window.best(&data, MAX_DELTA_DEPTH, data.len() / 2, &mut delta)
-            {
-                entry.clear();
-                pack_object_header(&mut entry, 6, delta.len() as u64);
-                ofs_delta_offset(&mut entry, start - base_at);
-                zlib(&mut entry, &delta, REPACK_LEVEL);
-                if entry.len() < whole.len() {
-                    out.write(&entry)?;
-                    written = Some((crc32(&entry), base_depth + 1));
-                }
-            }
-            let (crc, depth) = match written {
-                Some(x) => x,
-                None => {
-                    out.write(&whole)?;
-                    (crc32(&whole), 0)
-                }
-            };
-            if depth > 0 {
-                w.deltified += 1;
-            }
-            w.index.push((id, crc, start));
-            w.at.insert(id, (start, depth));
-            window.push(data, start, depth);
         }
         Ok(())
     }
@@ -812,19 +697,11 @@ pub struct RepackStats {
     pub elapsed: std::time::Duration,
 }
 
-/// The packs to fold, smallest first: every one once the packs besides
-/// the largest hold more than one [`FULL_FOLD_SHARE`]th of its bytes (the
-/// size tier: a full fold costs a copy of the repository, so it comes at
-/// most once per that share of growth); before, all but the large ones that
-/// form a geometric run (each at least twice the size of everything
-/// smaller), so a repack copies recent small packs, not the whole history
-/// every time. At least two packs are folded.
+/// The packs to fold, smallest first: all but the large ones that form a
+/// geometric run (each at least twice the size of everything smaller), so
+/// a repack copies recent small packs, not the whole history every time.
+/// At least two packs are folded.
 pub(super) fn packs_to_fold(packs: &mut Vec<PackFiles>) -> Vec<PackFiles> {
-    let largest = packs.last().map_or(0, |p| p.size);
-    let rest = packs.iter().map(|p| p.size).sum::<u64>() - largest;
-    if rest > (largest / FULL_FOLD_SHARE).max(REPACK_MIN_REST) {
-        return std::mem::take(packs);
-    }
     let mut acc = 0u64;
     let mut k = 0;
     while k < packs.len() && (k < 2 || packs[k].size < 2 * acc) {
@@ -859,28 +736,6 @@ mod tests {
         }
     }
 
-    fn author() -> Author {
-        Author {
-            name: "r1".into(),
-            email: "r1@x.invalid".into(),
-            time: 1_700_000_000,
-        }
-    }
-
-    /// A commit of `tree` on `parents`, which it then replaces, made main.
-    fn commit_on_main(
-        w: &mut RepoWriter<'_>,
-        tree: Oid,
-        parents: &mut Vec<Oid>,
-        refs: &mut BTreeMap<String, Oid>,
-        message: &str,
-    ) -> Oid {
-        let c = w.commit(tree, parents, &author(), message).expect("commit");
-        *parents = vec![c];
-        refs.insert(MAIN_REF.to_owned(), c);
-        c
-    }
-
     /// `packs` flushes of two commits each: a growing folder (so the second
     /// tree of a pack is a delta), blobs that recur in many packs, and a
     /// revert that makes a tree recur. Returns the refs.
@@ -889,6 +744,11 @@ mod tests {
         packs: usize,
         repack_at: Option<usize>,
     ) -> BTreeMap<String, Oid> {
+        let author = Author {
+            name: "r1".into(),
+            email: "r1@x.invalid".into(),
+            time: 1_700_000_000,
+        };
         let mut tree = w.empty_tree().expect("empty");
         let mut parents = Vec::new();
         let mut refs = BTreeMap::new();
@@ -910,7 +770,11 @@ mod tests {
                     changes.push((format!("experiences/e-{:05}.nt", n - 1), None));
                 }
                 tree = w.update_tree(tree, &changes).expect("tree");
-                let c = commit_on_main(w, tree, &mut parents, &mut refs, &format!("c{n}\n"));
+                let c = w
+                    .commit(tree, &parents, &author, &format!("c{n}\n"))
+                    .expect("commit");
+                parents = vec![c];
+                refs.insert(MAIN_REF.to_owned(), c);
                 refs.insert(robot_ref(&format!("r{}", n % 3)), c);
             }
             w.flush(&refs).expect("flush");
@@ -1032,105 +896,6 @@ mod tests {
                 "fleetkb {ours} bytes, git gc --aggressive {theirs}"
             );
         }
-    }
-
-    /// 20-triple experiences, one version each, in packs of 25 as pushes
-    /// make them; returns the raw bytes of the items.
-    fn experiences(w: &mut RepoWriter<'_>, packs: usize) -> usize {
-        let mut tree = w.empty_tree().expect("empty");
-        let mut parents = Vec::new();
-        let mut refs = BTreeMap::new();
-        let mut raw = 0;
-        for p in 0..packs {
-            let mut changes = Vec::new();
-            for i in 0..25 {
-                let n = p * 25 + i;
-                let mut text = String::new();
-                for k in 0..10 {
-                    text.push_str(&format!(
-                        "<http://example.org/run/r{}/{n}> <https://fleetkb.org/ns#participant> <http://example.org/obj/r{}/{n}/{k}> .\n<http://example.org/obj/r{}/{n}/{k}> <http://www.w3.org/1999/02/22-rdf-syntax-ns#type> <https://fleetkb.org/ns#Mug> .\n",
-                        n % 3, n % 3, n % 3
-                    ));
-                }
-                raw += text.len();
-                let blob = w.blob(text.as_bytes()).expect("blob");
-                changes.push((format!("experiences/{:02x}/r-{n}.nt", n % 7), Some(blob)));
-            }
-            tree = w.update_tree(tree, &changes).expect("tree");
-            commit_on_main(w, tree, &mut parents, &mut refs, &format!("c{p}\n"));
-            w.flush(&refs).expect("flush");
-        }
-        raw
-    }
-
-    /// Nearly every experience is the only version of its path: a full
-    /// fold makes it a delta of a similar other one, as `git gc` does, and
-    /// stock git reads, checks, clones and repacks the result.
-    #[test]
-    fn items_of_one_version_become_deltas_of_similar_items_that_git_reads() {
-        let dir = tempfile::tempdir().expect("temp dir");
-        let path = dir.path().join("f.git");
-        let (repo, _) = open_or_init(&path).expect("init");
-        let mut w = RepoWriter::new(&repo).expect("writer");
-        let raw = experiences(&mut w, 20);
-        let ids = all_ids(&path);
-        let whole = dir_bytes(&path.join("objects/pack"));
-        let stats = w.repack_all().expect("fold").expect("folded");
-        assert_eq!(w.pack_count(), 1);
-        assert!(stats.deltified > 400, "{stats:?}");
-        let ours = dir_bytes(&path.join("objects/pack"));
-        assert!(ours * 2 < whole, "{ours} bytes folded, {whole} before");
-        assert!(ours * 6 < raw as u64, "{ours} bytes for {raw} raw");
-        check_readable(&path, &ids);
-        // Folding again keeps the deltas (copied, not recomputed): 10% more
-        // items cost about 10% more bytes.
-        experiences(&mut w, 2);
-        let again = w.repack_all().expect("fold").expect("folded");
-        assert!(
-            again.bytes * 10 < stats.bytes * 13,
-            "{again:?} after {stats:?}"
-        );
-        check_readable(&path, &all_ids(&path));
-        git_ok(&path, &["fsck", "--full", "--strict", "--no-dangling"]);
-        git_ok(
-            dir.path(),
-            &["clone", "--quiet", "--bare", "--no-local", "f.git", "c.git"],
-        );
-        git_ok(&dir.path().join("c.git"), &["fsck", "--full", "--strict"]);
-        git_ok(&path, &["gc", "--quiet", "--prune=now"]);
-        git_ok(&path, &["fsck", "--full", "--strict", "--no-dangling"]);
-        check_readable(&path, &all_ids(&path));
-    }
-
-    #[test]
-    fn large_packs_are_folded_again_once_the_small_ones_pass_an_eighth_of_them() {
-        let packs = |sizes: &[u64]| -> Vec<PackFiles> {
-            sizes
-                .iter()
-                .enumerate()
-                .map(|(i, size)| PackFiles {
-                    pack: format!("p{i}.pack").into(),
-                    idx: format!("p{i}.idx").into(),
-                    size: *size,
-                })
-                .collect()
-        };
-        let mb = 1u64 << 20;
-        // Small packs under an eighth: the geometric run of large ones stays.
-        let mut p = packs(&[10_000, 10_000, 20_000, mb, 16 * mb]);
-        let fold = packs_to_fold(&mut p);
-        assert_eq!(fold.len(), 3);
-        assert_eq!(p.len(), 2);
-        assert!(!due(
-            &[10_000, 10_000, 20_000, mb, 16 * mb],
-            REPACK_THRESHOLD
-        ));
-        // Past an eighth: every pack, the largest too.
-        let sizes = [mb, mb, 4 * mb, 16 * mb];
-        assert!(due(&sizes, REPACK_THRESHOLD));
-        let mut p = packs(&sizes);
-        assert_eq!(packs_to_fold(&mut p).len(), 4);
-        assert!(p.is_empty());
     }
 
     #[test]

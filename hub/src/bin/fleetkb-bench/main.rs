@@ -9,9 +9,6 @@
 //! `--scale` measures what a push costs on a small and on a large fleet,
 //! over real HTTP (see [`scale_bench`]): latency, throughput at 1 and 64
 //! robots and bytes added to the repository per push, with the ratios.
-//! `--fold REPO` folds a stopped fleet repository (one that
-//! `FLEETKB_SCALE_KEEP=DIR --scale` kept) into one pack in place and prints
-//! its size and time beside libgit2's `PackBuilder`.
 //!
 //! `--federation` runs an upstream and two read replicas (`hub follow`)
 //! and measures the replicas' lag at 100 pushes/s and query throughput of
@@ -495,23 +492,6 @@ fn gc_copy_bytes(path: &std::path::Path) -> Option<(u64, f64)> {
     })
 }
 
-/// The bytes of one pack of every object reachable from the refs of the
-/// repository at `path` as libgit2's own packer (`PackBuilder`) writes it,
-/// and the seconds it took.
-fn packbuilder_bytes(path: &std::path::Path) -> (u64, f64) {
-    let repo = git2::Repository::open_bare(path).expect("open");
-    let t = Instant::now();
-    let mut pb = repo.packbuilder().expect("packbuilder");
-    let mut walk = repo.revwalk().expect("walk");
-    for r in fleetkb_hub::repo::read_refs(&repo).expect("refs").values() {
-        walk.push(*r).expect("push");
-    }
-    pb.insert_walk(&mut walk).expect("insert");
-    let mut buf = git2::Buf::new();
-    pb.write_buf(&mut buf).expect("pack");
-    (buf.len() as u64, t.elapsed().as_secs_f64())
-}
-
 fn mib(bytes: u64) -> String {
     format!("{:.2} MiB", bytes as f64 / (1 << 20) as f64)
 }
@@ -623,8 +603,21 @@ async fn storage_bench(smoke: bool) {
             true
         })
         .expect("objects");
+    // libgit2's own packer over the same history.
+    let t = Instant::now();
+    let mut pb = repo.packbuilder().expect("packbuilder");
+    let mut walk = repo.revwalk().expect("walk");
+    for r in fleetkb_hub::repo::read_refs(&repo).expect("refs").values() {
+        walk.push(*r).expect("push");
+    }
+    pb.insert_walk(&mut walk).expect("insert");
+    let mut buf = git2::Buf::new();
+    pb.write_buf(&mut buf).expect("pack");
+    let libgit2 = buf.len() as u64;
+    let libgit2_s = t.elapsed().as_secs_f64();
+    drop(pb);
+    drop(walk);
     drop(repo);
-    let (libgit2, libgit2_s) = packbuilder_bytes(&path);
     let (gc, gc_s) = match gc_copy_bytes(&path) {
         Some((bytes, s)) => (Some(bytes), s),
         None => (None, 0.0),
@@ -910,9 +903,6 @@ fn main() {
                 let pushes = pushes.parse().expect("--reopen takes a number of pushes");
                 return footprint::reopen(data.as_ref(), fleets.as_ref(), pushes, from).await;
             }
-            // A stopped fleet repository (one `FLEETKB_SCALE_KEEP` kept)
-            // folded into one pack, in place: `--scale`'s last figures.
-            [mode, repo] if mode == "--fold" => return scale::fold_figures(repo.as_ref()),
             _ => {}
         }
         if std::env::args().any(|a| a == "--scale") {

@@ -42,53 +42,9 @@ struct Figures {
     first_pass: Duration,
     /// Memory, restart and bulk load (the large fleet only).
     footprint: Option<Footprint>,
-    /// The repository's objects after the pushes (the large fleet only).
-    repo: Option<RepoFigures>,
-}
-
-/// The large fleet's repository against what git and libgit2 make of it.
-struct RepoFigures {
-    /// Bytes under `objects/` right after the last push is acknowledged.
-    after_pushes: u64,
-    /// Bytes under `objects/` once the hub has stopped (the fold running
-    /// then has finished: what an operator's `du` finds afterwards).
-    stopped: u64,
-    /// A `git gc --aggressive` copy's objects (`None` without git).
-    gc: Option<u64>,
-    /// One pack of libgit2's `PackBuilder` over every object, and its time.
-    packbuilder: (u64, f64),
-    /// The hub's own fold of every pack into one afterwards: bytes under
-    /// `objects/`, and its time.
-    full_fold: (u64, f64),
-}
-
-/// `--fold REPO`: the repository's size, libgit2's `PackBuilder` pack of
-/// it, then the hub's fold of every pack (in place), and their times.
-pub fn fold_figures(path: &Path) {
-    let mib = |b: u64| b as f64 / (1 << 20) as f64;
-    let before = dir_bytes(&path.join("objects"));
-    let (pb, pb_s) = crate::packbuilder_bytes(path);
-    let (folded, fold_s) = full_fold(path);
-    println!(
-        "{}: {:.2} MiB; libgit2 PackBuilder {:.2} MiB in {:.1} s; folded {:.2} MiB in {:.1} s",
-        path.display(),
-        mib(before),
-        mib(pb),
-        pb_s,
-        mib(folded),
-        fold_s
-    );
-}
-
-/// Folds every pack of the stopped repository at `path` into one, as the
-/// hub's repack does; the bytes under `objects/` then, and the seconds.
-fn full_fold(path: &Path) -> (u64, f64) {
-    let repo = fleetkb_hub::repo::open(path).expect("open");
-    let mut w = fleetkb_hub::repo::RepoWriter::new(&repo).expect("writer");
-    let t = Instant::now();
-    w.repack_all().expect("full fold");
-    let s = t.elapsed().as_secs_f64();
-    (dir_bytes(&path.join("objects")), s)
+    /// The repository's objects after the pushes, and a `git gc
+    /// --aggressive` copy's (the large fleet only; `None` without git).
+    gc: Option<(u64, u64)>,
 }
 
 /// What the children of [`crate::footprint`] measured on the large fleet.
@@ -253,28 +209,22 @@ async fn one_size(triples: usize, plan: &Plan, footprint: bool) -> Figures {
             .dump_to_writer(oxigraph::io::RdfFormat::NQuads, file)
             .expect("dump");
     }
-    let after_pushes = dir_bytes(&objects);
-    let path = fleet.path().to_owned();
-    drop(fleet);
-    hub.shutdown();
-    drop(hub);
-    let repo = footprint.then(|| RepoFigures {
-        after_pushes,
-        stopped: dir_bytes(&objects),
-        gc: crate::gc_copy_bytes(&path).map(|(g, _)| g),
-        packbuilder: crate::packbuilder_bytes(&path),
-        full_fold: full_fold(&path),
-    });
+    let gc = footprint
+        .then(|| crate::gc_copy_bytes(fleet.path()).map(|(g, _)| (dir_bytes(&objects), g)))
+        .flatten();
     if footprint && let Some(keep) = std::env::var_os("FLEETKB_SCALE_KEEP") {
         // For a look at the repository afterwards (`git verify-pack -v`).
         let _ = std::process::Command::new("cp")
             .arg("-a")
-            .arg(&path)
+            .arg(fleet.path())
             .arg(&keep)
             .status();
     }
+    drop(fleet);
+    hub.shutdown();
+    drop(hub);
     Figures {
-        repo,
+        gc,
         triples,
         fill: fill_time,
         one,
@@ -364,34 +314,13 @@ pub async fn bench(plan: Plan) {
         small.growth / 1024.0,
         plan.small
     );
-    if let Some(r) = &large.repo {
-        let mib = |b: u64| b as f64 / (1 << 20) as f64;
-        let (pb, pb_s) = r.packbuilder;
-        let gc = r.gc.unwrap_or(0).max(1);
-        let ratio = |b: u64| {
-            r.gc.map_or_else(
-                || "no git".to_owned(),
-                |_| format!("{:.2}x", b as f64 / gc as f64),
-            )
-        };
+    if let Some((ours, gc)) = large.gc {
         println!(
-            "  repository at {} triples after the pushes: {:.1} MiB ({}), {:.1} MiB once the hub stopped ({}); git gc --aggressive {:.1} MiB; libgit2 PackBuilder {:.1} MiB ({}) in {:.1} s",
+            "  repository at {} triples after the pushes: {:.1} MiB, git gc --aggressive {:.1} MiB: {:.2}x",
             plan.large,
-            mib(r.after_pushes),
-            ratio(r.after_pushes),
-            mib(r.stopped),
-            ratio(r.stopped),
-            mib(gc),
-            mib(pb),
-            ratio(pb),
-            pb_s,
-        );
-        let (folded, fold_s) = r.full_fold;
-        println!(
-            "  the hub's fold of every pack afterwards: {:.1} MiB ({}) in {:.1} s (target about 1.2x git gc --aggressive)",
-            mib(folded),
-            ratio(folded),
-            fold_s,
+            ours as f64 / (1 << 20) as f64,
+            gc as f64 / (1 << 20) as f64,
+            ours as f64 / gc.max(1) as f64
         );
     }
     if let Some(f) = &large.footprint {
