@@ -91,11 +91,16 @@ impl Proxy {
         proxy
     }
 
-    fn cut(&self) {
-        self.up.store(false, Ordering::SeqCst);
+    /// Closes every connection the proxy holds open.
+    fn close_open(&self) {
         for s in self.open.lock().expect("open").drain(..) {
             let _ = s.shutdown(Shutdown::Both);
         }
+    }
+
+    fn cut(&self) {
+        self.up.store(false, Ordering::SeqCst);
+        self.close_open();
     }
 
     fn restore(&self) {
@@ -106,9 +111,7 @@ impl Proxy {
     /// open ones are closed (so the followers connect again, into it).
     fn stall(&self) {
         self.stalled.store(true, Ordering::SeqCst);
-        for s in self.open.lock().expect("open").drain(..) {
-            let _ = s.shutdown(Shutdown::Both);
-        }
+        self.close_open();
     }
 
     /// New connections are forwarded again (stalled ones stay stalled).
@@ -119,9 +122,7 @@ impl Proxy {
     fn point_at(&self, target: &str) {
         *self.target.lock().expect("target") = target.to_owned();
         // Connections to the old target are dead anyway.
-        for s in self.open.lock().expect("open").drain(..) {
-            let _ = s.shutdown(Shutdown::Both);
-        }
+        self.close_open();
     }
 }
 
